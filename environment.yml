@@ -25,6 +25,8 @@ dependencies:
   - nbval=0.11.0
   - hypothesis=6.173.2
   - ruff=0.17.7
+  # sweeps on a Dask cluster (optional extra "dask"; also used by the tests)
+  - distributed=2026.11.0
   - pip:
       - sphinx-mathjax-offline==0.0.2
       - -e .
