@@ -140,9 +140,10 @@ class TestHealthyMotion:
         assert not traj.singular.any()
 
     def test_accuracy_against_tight_solve_ivp(self, unit_arm, starts):
-        # RK4 with 4 substeps of Δs = 1/400 has a global error ~ Δs⁴ ≈ 4e-11 per unit
-        # of curvature: 1e-8 rad is a safe bound for these well-conditioned paths.
-        traj = healthy_motion(unit_arm, starts, PAPER_XD, n_points=101, substeps=4)
+        # Dormand–Prince at rtol 1e-9 keeps the global error near 1e-9 rad on these
+        # paths (measured ≤ 2e-9 over a random sample of the sweep's start
+        # configurations); 1e-8 rad leaves room for accumulation over the path.
+        traj = healthy_motion(unit_arm, starts, PAPER_XD, n_points=101)
         for q0, q_path in zip(starts, traj.q, strict=True):
             d = PAPER_XD - unit_arm.fkine(q0)
             ref = solve_ivp(
@@ -201,7 +202,9 @@ class TestHealthyMotion:
         with pytest.raises(UnreachableTargetError, match="out of reach"):
             healthy_motion(unit_arm, [0.1, 0.2, 0.3], xd)
 
-    @pytest.mark.parametrize("kw", [{"n_points": 1}, {"n_points": 2.5}, {"substeps": 0}])
+    @pytest.mark.parametrize(
+        "kw", [{"n_points": 1}, {"n_points": 2.5}, {"rtol": 0.0}, {"atol": -1.0}]
+    )
     def test_bad_discretisation(self, unit_arm, kw):
         with pytest.raises(ValueError):
             healthy_motion(unit_arm, [0.1, 0.2, 0.3], PAPER_XD, **kw)

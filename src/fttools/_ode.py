@@ -171,3 +171,103 @@ def _initial_step(rhs, y, f, rows, rtol, atol):
     with np.errstate(divide="ignore"):
         h1 = np.where(dmax <= 1e-15, np.maximum(1e-6, h0 * 1e-3), (0.01 / dmax) ** 0.2)
     return np.minimum(100 * h0, h1)
+
+
+def integrate_at(
+    rhs: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
+    y0: np.ndarray,
+    t_out: np.ndarray,
+    *,
+    rtol: float,
+    atol: float,
+    max_steps: int = 100_000,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate ``y' = rhs(y, rows)`` for every row of ``y0`` and report ``y`` at ``t_out``.
+
+    The same Dormand–Prince pair and step control as :func:`integrate`; each
+    row's step is shortened to land exactly on its next output time, so the
+    outputs are integrated values, not interpolants. ``rhs(y, rows)`` returns
+    ``(f, bad)``: a row for which any stage is ``bad`` (e.g. a singular
+    configuration) stops, and from the first output time it did not reach
+    on, its outputs repeat the last one it did reach.
+
+    Returns
+    -------
+    Y : numpy.ndarray, shape (N, len(t_out), n)
+    stop_index : numpy.ndarray of int, shape (N,)
+        Index of the first output time a row did not reach (0 if its start is
+        bad), −1 if it reached all.
+    """
+    y0 = np.array(y0, dtype=np.float64)
+    t_out = np.asarray(t_out, dtype=np.float64)
+    N, n = y0.shape
+    k = t_out.size
+    Y = np.empty((N, k, n))
+    Y[:, 0] = y0
+    stop_index = np.full(N, -1, dtype=np.int64)
+    rows = np.arange(N)
+    yl = y0.copy()
+    fl, bad = rhs(yl, rows)
+    if np.any(bad):
+        stop_index[bad] = 0
+        Y[bad] = yl[bad][:, None, :]
+        keep = ~bad
+        rows, yl, fl = rows[keep], yl[keep], fl[keep]
+    tl = np.full(rows.size, t_out[0])
+    nxt = np.ones(rows.size, dtype=np.int64)
+    h = _initial_step(lambda y, r: rhs(y, r)[0], yl, fl, rows, rtol, atol)
+    h = np.minimum(h, t_out[1] - t_out[0])
+    nsteps = np.zeros(rows.size, dtype=np.int64)
+    while rows.size:
+        h_try = np.minimum(h, t_out[nxt] - tl)
+        kk = [fl]
+        failed = np.zeros(rows.size, dtype=bool)
+        for s in range(1, 6):
+            dy = sum(a * ki for a, ki in zip(_A[s], kk, strict=False))
+            f_s, b_s = rhs(yl + h_try[:, None] * dy, rows)
+            kk.append(f_s)
+            failed |= b_s
+        y_new = yl + h_try[:, None] * sum(b * ki for b, ki in zip(_B, kk, strict=False) if b != 0.0)
+        f_new, b_new = rhs(y_new, rows)
+        failed |= b_new
+        kk.append(f_new)
+        err = h_try[:, None] * sum(e * ki for e, ki in zip(_E, kk, strict=False) if e != 0.0)
+        err_norm = _error_norm(err, yl, y_new, rtol, atol)
+        accept = (err_norm <= 1.0) & ~failed
+        with np.errstate(divide="ignore"):
+            factor = np.where(err_norm == 0, 10.0, 0.9 * err_norm ** (-0.2))
+        factor = np.clip(factor, 0.2, 10.0)
+        factor = np.where(accept, factor, np.minimum(factor, 1.0))
+        factor = np.where(failed, 0.25, factor)
+        landed = accept & (h_try >= t_out[nxt] - tl)
+        tl = np.where(landed, t_out[nxt], np.where(accept, tl + h_try, tl))
+        yl = np.where(accept[:, None], y_new, yl)
+        fl = np.where(accept[:, None], f_new, fl)
+        nsteps += accept
+        # A shortened step says nothing about the step the error allows: keep h then.
+        h = np.where(accept & (h_try < h), h, h_try * factor)
+        if np.any(landed):
+            li = np.flatnonzero(landed)
+            Y[rows[li], nxt[li]] = yl[li]
+            nxt = nxt + landed
+        # A bad stage may lie off the path, a step away from it: shrink the step until
+        # the stages stay on the path, or the path itself has met the bad set.
+        stopped = (failed & (h_try < 1e-10)) | (nsteps >= max_steps) | (h_try < 1e-14)
+        done = stopped | (nxt >= k)
+        if np.any(stopped):
+            si = np.flatnonzero(stopped & (nxt < k))
+            stop_index[rows[si]] = nxt[si]
+            for i in si:
+                Y[rows[i], nxt[i] :] = Y[rows[i], nxt[i] - 1]
+        if np.any(done):
+            keep = ~done
+            rows, yl, fl, tl, h, nxt, nsteps = (
+                rows[keep],
+                yl[keep],
+                fl[keep],
+                tl[keep],
+                h[keep],
+                nxt[keep],
+                nsteps[keep],
+            )
+    return Y, stop_index

@@ -385,8 +385,9 @@ def healthy_motion(
     xd,
     *,
     n_points: int = 101,
-    substeps: int = 4,
     law: ControlLaw | None = None,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
     singular_rcond: float = SINGULAR_RCOND,
 ) -> HealthyMotion:
     """Healthy point-to-point trajectories from many start configurations at once.
@@ -394,8 +395,9 @@ def healthy_motion(
     Integrates ``dq/ds = G(q) (x_d − x_0)`` for ``s`` from 0 to 1 — the
     time-domain law (eqs. 5–6) reparametrised by the fraction of the straight
     task-space line travelled, so neither ``K_e`` nor a speed limit enters —
-    with classical RK4 (``substeps`` steps between samples) and two
-    Gauss–Newton corrections ``q ← q + G (x(s) − f(q))`` at every sample. The
+    with the batched adaptive Dormand–Prince 5(4) method, each trajectory's
+    steps landing exactly on the samples. Every sample then gets two
+    Gauss–Newton corrections ``q ← q + G (x(s) − f(q))`` onto the line; the
     minimum-norm correction adds no self-motion, so it does not bias the
     path of the pseudoinverse (or ``W``-weighted) flow.
 
@@ -408,10 +410,10 @@ def healthy_motion(
         Desired task position(s); broadcast against ``q0``.
     n_points : int, optional
         Samples along each trajectory, ``s = 0, 1/(k−1), …, 1`` (default 101).
-    substeps : int, optional
-        RK4 steps between consecutive samples (default 4).
     law : ControlLaw, optional
         Its ``weight`` selects the generalized inverse; the default is the pseudoinverse.
+    rtol, atol : float, optional
+        Integration tolerances on the joint angles (defaults 1e-9, 1e-11).
     singular_rcond : float, optional
         Threshold on ``σ_min/σ_max`` of ``J`` that marks a trajectory singular.
 
@@ -438,8 +440,8 @@ def healthy_motion(
     law = _law(law)
     if int(n_points) != n_points or n_points < 2:
         raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
-    if int(substeps) != substeps or substeps < 1:
-        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    rtol = as_positive_scalar(rtol, "rtol")
+    atol = as_positive_scalar(atol, "atol")
     q0, xd, batch = _broadcast_inputs(arm, q0, xd)
     W_inv = law.weight_inverse(arm.n)
     N = int(np.prod(batch, dtype=np.int64))
@@ -448,42 +450,17 @@ def healthy_motion(
     x0 = arm.fkine(q)
     d = xdf - x0
     s = np.linspace(0.0, 1.0, int(n_points))
-    h = 1.0 / ((n_points - 1) * substeps)
 
-    def velocity(qq):
+    def velocity(qq, rows):
         G, _, bad = gram_inverse(arm.jacob(qq), W_inv, rcond=singular_rcond)
-        return (G @ d[:, :, None])[:, :, 0], bad
+        return (G @ d[rows][:, :, None])[:, :, 0], bad
 
-    Q = np.empty((N, n_points, arm.n))
-    Q[:, 0] = q
-    singular_index = np.full(N, -1, dtype=np.int64)
-    _, _, bad0 = gram_inverse(arm.jacob(q), W_inv, rcond=singular_rcond)
-    singular_index[bad0] = 0
-    for i in range(1, n_points):
-        alive = singular_index < 0
-        bad = np.zeros(N, dtype=bool)
-        q_previous = q.copy()
-        for _ in range(substeps):
-            k1, b1 = velocity(q)
-            k2, b2 = velocity(q + 0.5 * h * k1)
-            k3, b3 = velocity(q + 0.5 * h * k2)
-            k4, b4 = velocity(q + h * k3)
-            bad |= b1 | b2 | b3 | b4
-            step_ok = alive & ~bad
-            q = np.where(step_ok[:, None], q + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4), q)
-        target = x0 + s[i] * d
-        for _ in range(2):
-            G, _, b = gram_inverse(arm.jacob(q), W_inv, rcond=singular_rcond)
-            bad |= b
-            step_ok = alive & ~bad
-            correction = (G @ (target - arm.fkine(q))[:, :, None])[:, :, 0]
-            q = np.where(step_ok[:, None], q + correction, q)
-        newly = alive & bad
-        singular_index[newly] = i
-        # A trajectory that met a singularity keeps its last complete sample.
-        q = np.where(newly[:, None], q_previous, q)
-        Q[:, i] = q
-
+    Q, singular_index = _ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
+    line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
+    for _ in range(2):
+        G, _, bad = gram_inverse(arm.jacob(Q), W_inv, rcond=singular_rcond)
+        correction = (G @ (line - arm.fkine(Q))[..., None])[..., 0]
+        Q = np.where(bad[..., None], Q, Q + correction)
     Q = Q.reshape((*batch, n_points, arm.n))
     return HealthyMotion(
         arm=arm,
