@@ -1,28 +1,101 @@
-"""The workspace analysis of §V (in progress): the grid of initial positions.
+"""The workspace analysis of §V: every initial position, every configuration, every joint.
+
+For a desired position ``x_d`` the procedure of §V needs, once, the union
+``B_xd`` of the bounding boxes of its self-motion manifolds (§III) and, for
+every joint, the range of angles at which its stationary manifolds carry
+erroneous sinks (§IV-C) — :func:`analyse_target`. Then, for every initial
+position ``x_i`` of a grid over the workspace (:func:`workspace_grid`):
+
+1. its self-motion manifolds, discretised into configurations
+   (:func:`~fttools.selfmotion.self_motion_samples`);
+2. from each, the nominal trajectory of the healthy arm to ``x_d``
+   (:func:`~fttools.motion.healthy_motion`), sampled evenly along the
+   task-space line;
+3. at every sample point and for every joint, the *reachability guarantee*:
+   a lock there leaves ``x_d`` reachable (the joint's angle lies in the
+   range of ``B_xd``);
+4. where the joint's angle also lies in its sink range, the brute-force check
+   of §V: the failed arm is simulated to rest from that point
+   (:func:`~fttools.motion.simulate_motion`, batched over all such points)
+   and the point keeps its *convergence guarantee* only if it reaches
+   ``x_d``; elsewhere reachability implies convergence (§IV-C);
+5. the six measures (:mod:`fttools.measures`) per sample and failure case.
+
+Everything from step 1 on works on whole chunks of samples at once and runs
+on any ``concurrent.futures`` executor — local processes or a Dask cluster.
+Finished chunks and whole sweeps are saved and reused (:func:`sweep`).
 
 The paper samples the workspace of the 3R unit arm "on an equally spaced
-square grid, using 2032 samples". :func:`workspace_grid` builds such a grid:
-``size × size`` equally spaced points over the square ``[−reach, reach]²``,
-kept where the arm can reach them. For the unit arm, ``size = 52`` (spacing
-6/51) gives exactly 2032 samples, the paper's count — our reading of an
-unstated grid, and the default.
+square grid, using 2032 samples". :func:`workspace_grid` builds ``size ×
+size`` equally spaced points over the square ``[−reach, reach]²``, kept
+where the arm can reach them. For the unit arm ``size = 52`` (spacing 6/51)
+gives exactly 2032 samples, the paper's count — our reading of an unstated
+grid, and the default.
+
+References
+----------
+Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode, measures, Fig. 4).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import contextlib
+import multiprocessing
+import sys
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
+from . import _store
+from ._store import StaleResultWarning
+from ._validation import as_float_array
 from .arm import PlanarArm
-from .selfmotion import CRITICAL_MARGIN, critical_radii
+from .circle import AngleSet
+from .measures import (
+    CONVERGENCE_BASES,
+    LENGTHS,
+    MEASURES,
+    configuration_fractions,
+    joint_labels,
+    measures_from_fractions,
+    trajectory_weights,
+)
+from .motion import ControlLaw, Outcome, _law, healthy_motion, simulate_motion
+from .selfmotion import (
+    CRITICAL_MARGIN,
+    ReachabilityBoxes,
+    bounding_boxes,
+    critical_radii,
+    self_motion_samples,
+)
+from .sinks import DEFAULT_ZERO_BAND, sink_analysis
 
-__all__ = ["WorkspaceGrid", "workspace_grid"]
+__all__ = [
+    "PAPER_GRID_SIZE",
+    "StaleResultWarning",
+    "SweepResult",
+    "SweepSettings",
+    "TargetAnalysis",
+    "WorkspaceGrid",
+    "analyse_target",
+    "evaluate_samples",
+    "sweep",
+    "workspace_grid",
+]
 
 #: Grid size that gives the paper's 2032 samples for the 3R unit arm.
 PAPER_GRID_SIZE = 52
+REACHABILITY_TESTS = ("joint", "box")
+#: Angles within this distance (radians) of a range count as inside: the
+#: nominal trajectory ends on x_d's own manifold, at its box's edge when a
+#: joint ends at an extreme, and round-off must not push it out.
+RANGE_TOL = 1e-9
 
 
+# --------------------------------------------------------------------------- the grid
 @dataclass(frozen=True, eq=False)
 class WorkspaceGrid:
     """Initial positions on a square grid over the workspace.
@@ -32,9 +105,11 @@ class WorkspaceGrid:
     x : numpy.ndarray, shape (N, 2)
         The samples (reachable, away from critical radii).
     index : numpy.ndarray of int, shape (N, 2)
-        Row and column of each sample in the ``size × size`` grid.
+        Row (along x₁) and column (along x₂) of each sample in the ``size × size`` grid.
     size : int
     spacing : float
+    extent : float
+        The grid covers ``[−extent, extent]²``.
     excluded : int
         Grid points inside the workspace dropped for lying within the critical
         margin of a singular radius (none for the paper's grid).
@@ -44,10 +119,32 @@ class WorkspaceGrid:
     index: np.ndarray
     size: int
     spacing: float
+    extent: float
     excluded: int
 
     def __len__(self) -> int:
         return len(self.x)
+
+    def subset(self, which) -> WorkspaceGrid:
+        """The same grid restricted to some samples (an index array or boolean mask)."""
+        which = np.arange(len(self))[np.asarray(which)]
+        return replace(self, x=self.x[which], index=self.index[which])
+
+    def image(self, values) -> np.ndarray:
+        """Values per sample laid out as a ``size × size`` image, NaN off the samples.
+
+        Row ``r`` of the image is the grid's ``x₂`` coordinate and column ``c``
+        its ``x₁`` (``imshow(..., origin="lower")`` ready).
+        """
+        values = np.asarray(values, dtype=np.float64)
+        if values.shape[0] != len(self):
+            raise ValueError(f"need one value per sample ({len(self)}), got {values.shape[0]}")
+        out = np.full((self.size, self.size, *values.shape[1:]), np.nan)
+        out[self.index[:, 1], self.index[:, 0]] = values
+        return out
+
+    def to_dict(self) -> dict:
+        return {"size": self.size, "spacing": self.spacing, "extent": self.extent}
 
 
 def workspace_grid(arm: PlanarArm, size: int = PAPER_GRID_SIZE) -> WorkspaceGrid:
@@ -74,9 +171,10 @@ def workspace_grid(arm: PlanarArm, size: int = PAPER_GRID_SIZE) -> WorkspaceGrid
     """
     if arm.task != "position":
         raise ValueError("the workspace grid is defined for the position task")
-    if int(size) != size or size < 2:
-        raise ValueError(f"size must be an integer >= 2, got {size!r}")
-    axis = np.linspace(-arm.reach, arm.reach, int(size))
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 2:
+        raise ValueError(f"grid size must be an integer >= 2, got {size!r}")
+    size = int(size)
+    axis = np.linspace(-arm.reach, arm.reach, size)
     rows, cols = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     x = np.stack([axis[rows.ravel()], axis[cols.ravel()]], axis=-1)
     r = np.linalg.norm(x, axis=-1)
@@ -87,7 +185,702 @@ def workspace_grid(arm: PlanarArm, size: int = PAPER_GRID_SIZE) -> WorkspaceGrid
     return WorkspaceGrid(
         x=x[keep],
         index=np.stack([rows.ravel(), cols.ravel()], axis=-1)[keep],
-        size=int(size),
+        size=size,
         spacing=float(axis[1] - axis[0]),
+        extent=float(arm.reach),
         excluded=int(np.count_nonzero(inside & near)),
     )
+
+
+# --------------------------------------------------------------------------- settings
+@dataclass(frozen=True)
+class SweepSettings:
+    """The discretisation and the interpretations of a sweep (see :mod:`fttools.measures`).
+
+    Attributes
+    ----------
+    configs : int
+        Configurations per self-motion manifold of an initial position (default 16).
+    points : int
+        Sample points per nominal trajectory (default 51).
+    reachability : {"joint", "box"}
+        ``"joint"`` (default): a lock of joint ``i`` is guaranteed to leave
+        ``x_d`` reachable where ``qᵢ`` lies in the range of ``B_xd`` for joint
+        ``i`` — the exact condition. ``"box"``: the paper's pseudocode read
+        literally — only on ``T_in``, the portion of the trajectory inside
+        ``B_xd`` in all joints, for every joint. For a target with one
+        self-motion manifold both give the same arbitrary-joint measures.
+    length : {"task", "joint"}
+        How the percentage length of a trajectory is measured.
+    convergence_base : {"trajectory", "reachable"}
+        What the F measures are a percentage of.
+    empty_value : float
+        Measures of a sample without a valid configuration (default NaN).
+    zero_band : float
+        Zero band of the sink test (§IV-C).
+    law : ControlLaw
+        Gain, speed limit and weight. The guarantees do not depend on the
+        gain or the speed limit; the weight changes the paths.
+    """
+
+    configs: int = 16
+    points: int = 51
+    reachability: str = "joint"
+    length: str = "task"
+    convergence_base: str = "trajectory"
+    empty_value: float = float("nan")
+    zero_band: float = DEFAULT_ZERO_BAND
+    law: ControlLaw = field(default_factory=ControlLaw)
+
+    def __post_init__(self):
+        for name, low in (("configs", 1), ("points", 2)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        for name, allowed in (
+            ("reachability", REACHABILITY_TESTS),
+            ("length", LENGTHS),
+            ("convergence_base", CONVERGENCE_BASES),
+        ):
+            if getattr(self, name) not in allowed:
+                raise ValueError(
+                    f"{name} must be one of {', '.join(map(repr, allowed))}, "
+                    f"got {getattr(self, name)!r}"
+                )
+        if not isinstance(self.empty_value, (int, float)) or isinstance(self.empty_value, bool):
+            raise ValueError(f"empty_value must be a number or NaN, got {self.empty_value!r}")
+        object.__setattr__(self, "empty_value", float(self.empty_value))
+        if not (isinstance(self.zero_band, (int, float)) and 0.0 <= self.zero_band < 1.0):
+            raise ValueError(f"zero_band must be a number in [0, 1), got {self.zero_band!r}")
+        object.__setattr__(self, "law", _law(self.law))
+
+    def to_dict(self) -> dict:
+        return {
+            "configs": self.configs,
+            "points": self.points,
+            "reachability": self.reachability,
+            "length": self.length,
+            "convergence_base": self.convergence_base,
+            "empty_value": None if np.isnan(self.empty_value) else self.empty_value,
+            "zero_band": self.zero_band,
+            "law": self.law.to_dict(),
+        }
+
+
+# --------------------------------------------------------------------------- the target
+@dataclass(frozen=True, eq=False)
+class TargetAnalysis:
+    """What §V computes once for ``x_d``: the boxes and the sink range of every joint.
+
+    Attributes
+    ----------
+    arm : PlanarArm
+    xd : numpy.ndarray, shape (2,)
+    boxes : ReachabilityBoxes
+        ``B_xd``.
+    reachable : tuple of AngleSet
+        Per joint (index 0 is joint 1), the angles at which a lock leaves ``x_d`` reachable.
+    sink_ranges : tuple of AngleSet
+        Per joint, the angles at which the failed arm has an erroneous sink.
+    zero_band : float
+    """
+
+    arm: PlanarArm
+    xd: np.ndarray
+    boxes: ReachabilityBoxes
+    reachable: tuple[AngleSet, ...]
+    sink_ranges: tuple[AngleSet, ...]
+    zero_band: float
+
+    def overlap(self, joint: int) -> AngleSet:
+        """Angles of ``joint`` (from 1) to check by brute force: reachable and in a sink range."""
+        return self.reachable[joint - 1] & self.sink_ranges[joint - 1]
+
+    def to_dict(self) -> dict:
+        def arcs(s: AngleSet):
+            return [list(a) for a in s.to_degrees()]
+
+        return {
+            "xd": self.xd.tolist(),
+            "links": self.arm.links.tolist(),
+            "boxes": self.boxes.to_dict()["manifolds"],
+            "reachable_deg": {str(i + 1): arcs(s) for i, s in enumerate(self.reachable)},
+            "sink_range_deg": {str(i + 1): arcs(s) for i, s in enumerate(self.sink_ranges)},
+            "zero_band": self.zero_band,
+        }
+
+
+def _sink_range(arm, xd, joint, law, zero_band):
+    return sink_analysis(arm, xd, joint, law=law, zero_band=zero_band).sink_range
+
+
+def analyse_target(
+    arm: PlanarArm,
+    xd,
+    *,
+    law: ControlLaw | None = None,
+    zero_band: float = DEFAULT_ZERO_BAND,
+    executor: Executor | None = None,
+) -> TargetAnalysis:
+    """The boxes ``B_xd`` and the sink range of every joint for a desired position (§V, step 1).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    xd : array_like, shape (2,)
+    law : ControlLaw, optional
+    zero_band : float, optional
+        Zero band of the sink test (§IV-C).
+    executor : concurrent.futures.Executor, optional
+        Analyse the joints in parallel on it.
+
+    Returns
+    -------
+    TargetAnalysis
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm
+    >>> from fttools.workspace import analyse_target
+    >>> target = analyse_target(PlanarArm(), [1.5, 1.5])
+    >>> np.round(np.degrees(target.reachable[0].intervals), 2).tolist()
+    [[-24.3, 114.3]]
+    >>> target.overlap(1).is_empty
+    True
+    """
+    xd = arm.check_reachable(xd, "x_d")
+    law = _law(law)
+    boxes = bounding_boxes(arm, xd)
+    joints = range(1, arm.n + 1)
+    if executor is None:
+        sinks = [_sink_range(arm, xd, j, law, zero_band) for j in joints]
+    else:
+        futures = [executor.submit(_sink_range, arm, xd, j, law, zero_band) for j in joints]
+        sinks = [f.result() for f in futures]
+    return TargetAnalysis(
+        arm=arm,
+        xd=np.array(xd, dtype=np.float64),
+        boxes=boxes,
+        reachable=tuple(boxes.reachable_angles(j) for j in joints),
+        sink_ranges=tuple(sinks),
+        zero_band=float(zero_band),
+    )
+
+
+# --------------------------------------------------------------------------- the engine
+def _configurations(arm, x, configs):
+    """All start configurations of the samples ``x`` and the sample each belongs to."""
+    qs, owner = [], []
+    for k, xi in enumerate(x):
+        q = np.concatenate(self_motion_samples(arm, xi, configs))
+        qs.append(q)
+        owner.append(np.full(len(q), k))
+    return np.concatenate(qs), np.concatenate(owner)
+
+
+def _guarantees(target: TargetAnalysis, q, reachability: str):
+    """Per point and joint: reachability guaranteed, and in need of the brute-force check."""
+    n = target.arm.n
+    if reachability == "box":
+        inside = target.boxes.contains(q, RANGE_TOL)
+        reach = np.repeat(inside[..., None], n, axis=-1)
+    else:
+        reach = np.stack(
+            [target.reachable[i].contains(q[..., i], RANGE_TOL) for i in range(n)], axis=-1
+        )
+    in_sinks = np.stack(
+        [target.sink_ranges[i].contains(q[..., i], RANGE_TOL) for i in range(n)], axis=-1
+    )
+    return reach, reach & in_sinks
+
+
+def _brute_force(arm, q, xd, joint_index, law):
+    """True where the arm with ``joint_index`` locked at ``q`` comes to rest at ``x_d``."""
+    if len(q) == 0:
+        return np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int64)
+    locked = np.zeros(q.shape, dtype=bool)
+    locked[np.arange(len(q)), joint_index] = True
+    result = simulate_motion(arm, q, xd, failed=locked, law=law)
+    return result.outcome == Outcome.CORRECT, result.outcome
+
+
+def evaluate_samples(
+    arm: PlanarArm, xd, x, target: TargetAnalysis, settings: SweepSettings
+) -> dict[str, np.ndarray]:
+    """Run the §V procedure for some initial positions, all in one batch.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    xd : array_like, shape (2,)
+    x : array_like, shape (N, 2)
+        Initial positions.
+    target : TargetAnalysis
+        From :func:`analyse_target` for the same ``arm`` and ``xd``.
+    settings : SweepSettings
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``"<measure>"`` of shape ``(N, n + 1)`` (columns: any joint, joint 1,
+        …, joint n) for each of the six measures; ``"configurations"`` and
+        ``"valid"`` (configurations, and those whose nominal trajectory is
+        free of singularities) of shape ``(N,)``; ``"brute_force"`` and
+        ``"brute_force_failed"`` of shape ``(N, n)``: checks simulated per
+        joint, and those that did not reach ``x_d``.
+    """
+    xd = np.asarray(xd, dtype=np.float64)
+    x = as_float_array(x, "x").reshape(-1, 2)
+    n = arm.n
+    q0, owner = _configurations(arm, x, settings.configs)
+    nominal = healthy_motion(arm, q0, xd, n_points=settings.points, law=settings.law)
+    valid = ~nominal.singular
+    configurations = np.bincount(owner, minlength=len(x))
+    q, owner = nominal.q[valid], owner[valid]
+    reach, check = _guarantees(target, q, settings.reachability)
+    converge = reach.copy()
+    brute = np.zeros((len(x), n), dtype=np.int64)
+    brute_failed = np.zeros((len(x), n), dtype=np.int64)
+    for i in range(n):
+        where = np.nonzero(check[..., i])
+        if where[0].size == 0:
+            continue
+        ok, _ = _brute_force(arm, q[where], xd, i, settings.law)
+        converge[where[0], where[1], i] = ok
+        np.add.at(brute[:, i], owner[where[0]], 1)
+        np.add.at(brute_failed[:, i], owner[where[0]], ~ok)
+    # Failure cases: an arbitrary joint (all must hold), then each joint.
+    reach_cases = np.concatenate([reach.all(axis=-1, keepdims=True), reach], axis=-1)
+    conv_cases = np.concatenate([converge.all(axis=-1, keepdims=True), converge], axis=-1)
+    w = trajectory_weights(q, settings.length)
+    r_frac, r_full = configuration_fractions(reach_cases, w)
+    c_frac, c_full = configuration_fractions(conv_cases, w)
+    out = measures_from_fractions(
+        owner,
+        len(x),
+        r_frac,
+        r_full,
+        c_frac,
+        c_full,
+        convergence_base=settings.convergence_base,
+        empty_value=settings.empty_value,
+    )
+    out["configurations"] = configurations
+    out["valid"] = np.bincount(owner, minlength=len(x))
+    out["brute_force"] = brute
+    out["brute_force_failed"] = brute_failed
+    return out
+
+
+# --------------------------------------------------------------------------- results
+_COUNTS = ("configurations", "valid", "brute_force", "brute_force_failed")
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """The six measures over the workspace for one desired position (§V, Fig. 4).
+
+    Attributes
+    ----------
+    arm : PlanarArm
+    xd : numpy.ndarray, shape (2,)
+    grid : WorkspaceGrid
+        The initial positions; ``grid.x[k]`` is sample ``k``.
+    settings : SweepSettings
+    measures : dict
+        ``measures[name][case]``: array of shape ``(N,)`` in percent, NaN where
+        undefined; ``name`` in ``MEASURES``, ``case`` in ``"any"``, ``"1"``, ….
+    configurations, valid : numpy.ndarray of int, shape (N,)
+        Configurations per sample, and those with a singularity-free nominal trajectory.
+    brute_force, brute_force_failed : numpy.ndarray of int, shape (N, n)
+        Brute-force simulations per sample and joint, and those that missed ``x_d``.
+    target : dict
+        ``TargetAnalysis.to_dict()`` of ``x_d`` (boxes, sink ranges).
+    key : str
+        The parameters' key (see :func:`sweep`).
+    elapsed : float
+        Wall time of the computation, in seconds (0 for a reloaded result's reuse).
+    version : str
+        The fttools version that computed it.
+    """
+
+    arm: PlanarArm
+    xd: np.ndarray
+    grid: WorkspaceGrid
+    settings: SweepSettings
+    measures: dict
+    configurations: np.ndarray
+    valid: np.ndarray
+    brute_force: np.ndarray
+    brute_force_failed: np.ndarray
+    target: dict
+    key: str
+    elapsed: float
+    version: str
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.grid.x
+
+    @property
+    def cases(self) -> tuple[str, ...]:
+        return joint_labels(self.arm.n)
+
+    def __len__(self) -> int:
+        return len(self.grid)
+
+    def measure(self, name: str, joint="any") -> np.ndarray:
+        """One measure per sample for a failure of ``joint`` (from 1) or of ``"any"`` joint."""
+        if name not in MEASURES:
+            raise ValueError(f"unknown measure {name!r}; choose from {', '.join(MEASURES)}")
+        case = str(joint)
+        if case not in self.cases:
+            raise ValueError(
+                f"joint must be 'any' or a joint number 1..{self.arm.n}, got {joint!r}"
+            )
+        return self.measures[name][case]
+
+    def image(self, name: str, joint="any") -> np.ndarray:
+        """A measure as a ``size × size`` image over the grid (NaN off the samples)."""
+        return self.grid.image(self.measure(name, joint))
+
+    def to_dict(self) -> dict:
+        """The JSON contract of ``fttools sweep --json`` (NaN → ``None``)."""
+
+        def listed(a):
+            return [None if not np.isfinite(v) else float(v) for v in a]
+
+        return {
+            "xd": self.xd.tolist(),
+            "links": self.arm.links.tolist(),
+            "samples": len(self),
+            "x": self.x.tolist(),
+            "grid": self.grid.to_dict(),
+            "settings": self.settings.to_dict(),
+            "measures": {
+                name: {case: listed(self.measures[name][case]) for case in self.cases}
+                for name in MEASURES
+            },
+            "configurations": self.configurations.tolist(),
+            "valid_configurations": self.valid.tolist(),
+            "brute_force_checks": {
+                str(j + 1): self.brute_force[:, j].tolist() for j in range(self.arm.n)
+            },
+            "target": self.target,
+            "fttools_version": self.version,
+            "key": self.key,
+        }
+
+    # ----------------------------------------------------------------- files
+    def _arrays(self) -> dict[str, np.ndarray]:
+        arrays = {
+            "x": self.grid.x,
+            "index": self.grid.index,
+            "measures": np.stack(
+                [np.stack([self.measures[m][c] for c in self.cases], -1) for m in MEASURES], 0
+            ),
+        }
+        arrays.update({name: getattr(self, name) for name in _COUNTS})
+        return arrays
+
+    def _meta(self) -> dict:
+        return {
+            "kind": "fttools.sweep",
+            "parameters": _parameters(self.arm, self.xd, self.grid, self.settings),
+            "grid": {**self.grid.to_dict(), "excluded": self.grid.excluded},
+            "target": self.target,
+            "elapsed": self.elapsed,
+            "version": self.version,
+        }
+
+    def save(self, path) -> Path:
+        """Save to a compressed ``.npz`` file (atomically), parameters and version inside."""
+        path = Path(path)
+        _store.save_arrays(path, self.key, self._arrays(), self._meta())
+        return path
+
+    @classmethod
+    def load(cls, path) -> SweepResult:
+        """Load a result saved by :meth:`save`; ``ValueError`` if the file is not one."""
+        key, meta, arrays = _store.read_arrays(Path(path))
+        if meta.get("kind") != "fttools.sweep":
+            raise ValueError(f"{path} is not an fttools sweep result")
+        return _result_from_file(key, meta, arrays)
+
+
+def _result_from_file(key, meta, arrays) -> SweepResult:
+    p = meta["parameters"]
+    arm = PlanarArm(p["links"])
+    law = ControlLaw(**p["settings"].pop("law"))
+    empty = p["settings"].pop("empty_value")
+    settings = SweepSettings(
+        **p["settings"], law=law, empty_value=float("nan") if empty is None else empty
+    )
+    g = meta["grid"]
+    grid = WorkspaceGrid(
+        x=arrays["x"],
+        index=arrays["index"],
+        size=int(g["size"]),
+        spacing=float(g["spacing"]),
+        extent=float(g["extent"]),
+        excluded=int(g["excluded"]),
+    )
+    cases = joint_labels(arm.n)
+    measures = {
+        m: {c: arrays["measures"][k][:, j] for j, c in enumerate(cases)}
+        for k, m in enumerate(MEASURES)
+    }
+    return SweepResult(
+        arm=arm,
+        xd=np.array(p["xd"]),
+        grid=grid,
+        settings=settings,
+        measures=measures,
+        **{name: arrays[name] for name in _COUNTS},
+        target=meta["target"],
+        key=key,
+        elapsed=float(meta["elapsed"]),
+        version=str(meta["version"]),
+    )
+
+
+def _parameters(arm, xd, grid, settings) -> dict:
+    from . import __version__
+
+    return {
+        "links": arm.links.tolist(),
+        "task": arm.task,
+        "xd": np.asarray(xd, dtype=np.float64).tolist(),
+        "grid": {**grid.to_dict(), "samples": len(grid)},
+        # Samples by value: a subset of a grid is another sweep.
+        "samples_digest": _store.parameters_key({"x": np.round(grid.x, 12).tolist()}),
+        "settings": settings.to_dict(),
+        "fttools": __version__,
+    }
+
+
+# --------------------------------------------------------------------------- the driver
+@contextlib.contextmanager
+def _executor_for(workers, scheduler, executor):
+    if executor is not None:
+        yield executor
+        return
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError as exc:  # pragma: no cover - the extra is installed in CI
+            raise ValueError(
+                "a Dask scheduler needs dask.distributed: pip install 'fttools[dask]'"
+            ) from exc
+        with Client(scheduler) as client:
+            yield client.get_executor()
+        return
+    if workers == 1:
+        yield None
+        return
+    # 'spawn' starts clean interpreters: no fork of a process with threads (Jupyter, BLAS).
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        yield pool
+
+
+def _chunk_path(directory: Path, index: int) -> Path:
+    return directory / f"chunk-{index:05d}.npz"
+
+
+def sweep(
+    arm: PlanarArm,
+    xd,
+    *,
+    grid: int | WorkspaceGrid = PAPER_GRID_SIZE,
+    settings: SweepSettings | None = None,
+    target: TargetAnalysis | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    executor: Executor | None = None,
+    chunk_size: int = 64,
+    cache: str | Path | None = None,
+    progress: bool = False,
+    **options,
+) -> SweepResult:
+    """The workspace analysis of §V: the six measures at every initial position of a grid.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        A planar 3R arm with the position task (any link lengths).
+    xd : array_like, shape (2,)
+        The desired position.
+    grid : int or WorkspaceGrid, optional
+        Points per side of the grid (default 52, the paper's 2032 samples for
+        the unit arm), or a grid (e.g. ``workspace_grid(arm).subset(...)``).
+    settings : SweepSettings, optional
+        Discretisation and interpretations; ``**options`` are its fields as
+        keywords (``configs=32``), an alternative to passing ``settings``.
+    target : TargetAnalysis, optional
+        The boxes and sink ranges of ``x_d``, if already computed (they do not
+        depend on the grid or the discretisation of the trajectories).
+    workers : int, optional
+        Local processes (default 1: in this process).
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:8786``) to run on instead.
+    executor : concurrent.futures.Executor, optional
+        Any executor to run on instead (not shut down here).
+    chunk_size : int, optional
+        Initial positions per task (default 64).
+    cache : str or Path, optional
+        Directory for results. A finished sweep is saved there as
+        ``sweep-<key>.npz`` and returned as it is when the same parameters
+        are asked again; while it runs, every finished chunk is saved, so an
+        interrupted sweep resumes where it stopped. Files are written
+        atomically. A stale, foreign or corrupt file is recomputed with a
+        :class:`StaleResultWarning`.
+    progress : bool, optional
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ValueError
+        Bad parameters, an arm that is not a planar 3R arm with the position
+        task, or an unreachable or singular ``x_d`` (``UnreachableTargetError``,
+        ``SingularConfigurationError``).
+
+    References
+    ----------
+    Goel, Maciejewski & Balakrishnan, §V.
+
+    Examples
+    --------
+    A few samples of the paper's grid, with a coarse discretisation:
+
+    >>> import numpy as np
+    >>> from fttools import PlanarArm
+    >>> from fttools.workspace import sweep, workspace_grid
+    >>> arm = PlanarArm()
+    >>> grid = workspace_grid(arm).subset([0, 1000, 2000])
+    >>> result = sweep(arm, [1.5, 1.5], grid=grid, configs=4, points=11)
+    >>> result.measure("R100").shape
+    (3,)
+    >>> bool(np.all(result.measure("F100") <= result.measure("R100")))
+    True
+    """
+    from . import __version__
+
+    if settings is None:
+        settings = SweepSettings(**options)
+    elif options:
+        raise ValueError(f"pass either settings or its fields, not both ({', '.join(options)})")
+    if arm.task != "position" or arm.n != 3:
+        raise ValueError(
+            f"the workspace sweep needs a planar 3R arm with the position task "
+            f"(n = {arm.n}, task = {arm.task!r})"
+        )
+    xd = arm.check_reachable(xd, "x_d")
+    if xd.shape != (2,):
+        raise ValueError(f"x_d must be one position of shape (2,), got shape {xd.shape}")
+    if not isinstance(grid, WorkspaceGrid):
+        grid = workspace_grid(arm, grid)
+    if len(grid) == 0:
+        raise ValueError("the grid has no samples")
+    for name, value in (("workers", workers), ("chunk_size", chunk_size)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if sum(x is not None for x in (scheduler, executor)) + (workers > 1) > 1:
+        raise ValueError("choose one of workers > 1, scheduler and executor")
+    if target is not None and (
+        not np.allclose(target.xd, xd, rtol=0, atol=1e-12)
+        or not np.array_equal(target.arm.links, arm.links)
+        or target.zero_band != settings.zero_band
+    ):
+        raise ValueError("target was analysed for another arm, x_d or zero band")
+
+    key = _store.parameters_key(_parameters(arm, xd, grid, settings))
+    final = chunk_dir = None
+    if cache is not None:
+        cache = Path(cache)
+        final = cache / f"sweep-{key[:16]}.npz"
+        chunk_dir = cache / f"sweep-{key[:16]}.chunks"
+        found = _store.load_if_current(final, key)
+        if found is not None:
+            return _result_from_file(key, *found)
+
+    start = time.perf_counter()
+    chunks = [np.arange(a, min(a + chunk_size, len(grid))) for a in range(0, len(grid), chunk_size)]
+    parts: dict[int, dict] = {}
+    if chunk_dir is not None:
+        for k in range(len(chunks)):
+            found = _store.load_if_current(_chunk_path(chunk_dir, k), f"{key}:{k}")
+            if found is not None:
+                parts[k] = found[1]
+
+    def finished(k, part):
+        parts[k] = part
+        if chunk_dir is not None:
+            _store.save_arrays(_chunk_path(chunk_dir, k), f"{key}:{k}", part, {"chunk": k})
+
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=len(chunks),
+        initial=len(parts),
+        desc="sweep",
+        unit="chunk",
+        disable=not progress,
+        file=sys.stderr,
+    )
+    try:
+        with _executor_for(int(workers), scheduler, executor) as ex:
+            if target is None:
+                target = analyse_target(
+                    arm, xd, law=settings.law, zero_band=settings.zero_band, executor=ex
+                )
+            todo = [k for k in range(len(chunks)) if k not in parts]
+            if ex is None:
+                for k in todo:
+                    finished(k, evaluate_samples(arm, xd, grid.x[chunks[k]], target, settings))
+                    bar.update()
+            else:
+                futures = {
+                    ex.submit(evaluate_samples, arm, xd, grid.x[chunks[k]], target, settings): k
+                    for k in todo
+                }
+                try:
+                    for future in as_completed(futures):
+                        finished(futures[future], future.result())
+                        bar.update()
+                except BaseException:
+                    for future in futures:
+                        future.cancel()
+                    raise
+    finally:
+        bar.close()
+
+    def joined(name):
+        return np.concatenate([parts[k][name] for k in range(len(chunks))], axis=0)
+
+    cases = joint_labels(arm.n)
+    measures = {m: {c: joined(m)[:, j] for j, c in enumerate(cases)} for m in MEASURES}
+    result = SweepResult(
+        arm=arm,
+        xd=np.array(xd),
+        grid=grid,
+        settings=settings,
+        measures=measures,
+        **{name: joined(name) for name in _COUNTS},
+        target=target.to_dict(),
+        key=key,
+        elapsed=time.perf_counter() - start,
+        version=__version__,
+    )
+    if final is not None:
+        result.save(final)
+        for k in range(len(chunks)):
+            _chunk_path(chunk_dir, k).unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            chunk_dir.rmdir()
+    return result

@@ -1,0 +1,90 @@
+"""Result files that are written atomically and recognised by a key.
+
+A sweep's results are saved as compressed NumPy archives. Each archive holds
+the key of the parameters that produced it (a SHA-256 of their canonical
+JSON, which includes the fttools version), so a file that is stale (other
+parameters or another version), foreign (not a sweep file) or corrupt
+(truncated, unreadable) is recognised and never silently reused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import warnings
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+FORMAT_VERSION = 1
+
+
+class StaleResultWarning(UserWarning):
+    """A saved result did not match the request and is being recomputed."""
+
+
+def parameters_key(parameters: dict) -> str:
+    """SHA-256 of the canonical JSON of ``parameters``."""
+    text = json.dumps({"format": FORMAT_VERSION, **parameters}, sort_keys=True, allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def save_arrays(path: Path, key: str, arrays: dict[str, np.ndarray], meta: dict) -> None:
+    """Write ``arrays`` and ``meta`` to ``path`` atomically: a temporary file, then a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(
+                fh,
+                __key__=np.array(key),
+                __meta__=np.array(json.dumps(meta, allow_nan=True)),
+                **arrays,
+            )
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_arrays(path: Path) -> tuple[str, dict, dict[str, np.ndarray]]:
+    """Key, metadata and arrays of a result file; ``ValueError`` if it is not one."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if "__key__" not in data.files or "__meta__" not in data.files:
+                raise ValueError(f"{path} is not an fttools result file (no key inside)")
+            key = str(data["__key__"])
+            meta = json.loads(str(data["__meta__"]))
+            arrays = {k: data[k] for k in data.files if not k.startswith("__")}
+    except (OSError, EOFError, zipfile.BadZipFile, json.JSONDecodeError, KeyError) as exc:
+        raise ValueError(f"{path} is unreadable or corrupt: {exc}") from exc
+    return key, meta, arrays
+
+
+def load_if_current(path: Path, key: str) -> tuple[dict, dict[str, np.ndarray]] | None:
+    """The contents of ``path`` if it exists and carries ``key``; else ``None``.
+
+    A file that exists but is corrupt, foreign or stale gets a
+    :class:`StaleResultWarning` naming the reason, and is removed so that it
+    is recomputed.
+    """
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        found, meta, arrays = read_arrays(path)
+    except ValueError as exc:
+        reason = str(exc)
+    else:
+        if found == key:
+            return meta, arrays
+        reason = f"{path} was computed with other parameters or another fttools version"
+    warnings.warn(f"{reason}; recomputing it", StaleResultWarning, stacklevel=3)
+    path.unlink(missing_ok=True)
+    return None
