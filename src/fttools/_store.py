@@ -57,13 +57,18 @@ def read_arrays(path: Path) -> tuple[str, dict, dict[str, np.ndarray]]:
     """Key, metadata and arrays of a result file; ``ValueError`` if it is not one."""
     try:
         with np.load(path, allow_pickle=False) as data:
-            if "__key__" not in data.files or "__meta__" not in data.files:
-                raise ValueError(f"{path} is not an fttools result file (no key inside)")
-            key = str(data["__key__"])
-            meta = json.loads(str(data["__meta__"]))
-            arrays = {k: data[k] for k in data.files if not k.startswith("__")}
-    except (OSError, EOFError, zipfile.BadZipFile, json.JSONDecodeError, KeyError) as exc:
+            files = set(data.files)
+            contents = {k: data[k] for k in files}
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{path} is unreadable or corrupt: {exc}") from exc
+    if not {"__key__", "__meta__"} <= files:
+        raise ValueError(f"{path} is not an fttools result file (no key inside)")
+    try:
+        meta = json.loads(str(contents["__meta__"]))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is corrupt: unreadable metadata ({exc})") from exc
+    key = str(contents["__key__"])
+    arrays = {k: v for k, v in contents.items() if not k.startswith("__")}
     return key, meta, arrays
 
 

@@ -1,0 +1,381 @@
+"""The §V workspace sweep: grid, engine, reference, executors, result files (fttools.workspace)."""
+
+import json
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+from conftest import PAPER_XD
+
+import fttools.workspace as ws
+from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError
+from fttools.measures import MEASURES
+from fttools.reference import reference_evaluate
+from fttools.workspace import (
+    StaleResultWarning,
+    SweepResult,
+    SweepSettings,
+    TargetAnalysis,
+    analyse_target,
+    evaluate_samples,
+    sweep,
+    workspace_grid,
+)
+
+#: An arm and target whose sink range of joint 1 overlaps its reachable range,
+#: so that the brute-force step of §V has work to do.
+UNEQUAL_LINKS = [1.0, 0.7, 0.4]
+UNEQUAL_XD = np.array([0.735, 0.735])
+COARSE = SweepSettings(configs=4, points=11)
+
+
+@pytest.fixture(scope="module")
+def paper_target():
+    return analyse_target(PlanarArm(), PAPER_XD)
+
+
+@pytest.fixture(scope="module")
+def unequal_target():
+    return analyse_target(PlanarArm(UNEQUAL_LINKS), UNEQUAL_XD)
+
+
+@pytest.fixture(scope="module")
+def paper_subset():
+    """Eight samples spread over the paper's grid."""
+    grid = workspace_grid(PlanarArm())
+    return grid.subset(np.linspace(0, len(grid) - 1, 8).astype(int))
+
+
+def fake_target(arm, xd, reachable, sinks=None):
+    """A target whose ranges are set by hand (no analysis)."""
+    sinks = sinks or (AngleSet.empty(),) * arm.n
+    return TargetAnalysis(
+        arm=arm,
+        xd=np.asarray(xd, float),
+        boxes=ws.bounding_boxes(arm, xd),
+        reachable=tuple(reachable),
+        sink_ranges=tuple(sinks),
+        zero_band=0.02,
+    )
+
+
+def assert_same_measures(a, b):
+    for name in MEASURES:
+        np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-9, equal_nan=True)
+    for name in ("configurations", "valid", "brute_force", "brute_force_failed"):
+        np.testing.assert_array_equal(a[name], b[name])
+
+
+class TestGrid:
+    def test_the_paper_grid_has_2032_samples(self, unit_arm):
+        grid = workspace_grid(unit_arm)
+        assert (len(grid), grid.size, grid.excluded) == (2032, 52, 0)
+        np.testing.assert_allclose(grid.spacing, 6 / 51, rtol=1e-15)
+
+    def test_image_puts_samples_at_their_grid_cells(self, unit_arm):
+        grid = workspace_grid(unit_arm, 12)
+        image = grid.image(grid.x[:, 0])
+        r, c = grid.index[5]
+        assert image[c, r] == grid.x[5, 0]
+        assert np.isnan(image).sum() == 12 * 12 - len(grid)
+
+    def test_subset(self, unit_arm):
+        grid = workspace_grid(unit_arm).subset([3, 7])
+        assert len(grid) == 2 and grid.size == 52
+
+    @pytest.mark.parametrize("size", [1, 2.5, True])
+    def test_bad_size(self, unit_arm, size):
+        with pytest.raises(ValueError, match="grid size"):
+            workspace_grid(unit_arm, size)
+
+
+class TestSettings:
+    @pytest.mark.parametrize(
+        "kw",
+        [
+            {"configs": 0},
+            {"points": 1},
+            {"configs": 2.0},
+            {"reachability": "all"},
+            {"length": "time"},
+            {"convergence_base": "path"},
+            {"zero_band": 1.5},
+            {"empty_value": "zero"},
+        ],
+    )
+    def test_bad_settings(self, kw):
+        with pytest.raises(ValueError, match=next(iter(kw))):
+            SweepSettings(**kw)
+
+
+class TestTarget:
+    def test_paper_box_and_sink_ranges(self, paper_target):
+        bounds = np.degrees([s.intervals[0] for s in paper_target.reachable])
+        # The paper's bounds to its two decimals (0.005°).
+        np.testing.assert_allclose(
+            bounds, [[-24.30, 114.30], [-111.80, 111.80], [-111.80, 111.80]], atol=0.005
+        )
+        for j in (1, 2, 3):
+            assert paper_target.overlap(j).measure < 1e-9
+
+    def test_unequal_arm_needs_brute_force_for_joint_1(self, unequal_target):
+        assert np.degrees(unequal_target.overlap(1).measure) > 30
+        assert unequal_target.overlap(2).is_empty and unequal_target.overlap(3).is_empty
+
+
+class TestHandCheckable:
+    def test_a_sample_at_the_target_stays_inside_the_box(self, unit_arm, paper_target):
+        # x_i = x_d: the nominal trajectories do not move and lie on x_d's own manifold.
+        out = evaluate_samples(unit_arm, PAPER_XD, [PAPER_XD], paper_target, COARSE)
+        for name in ("R100", "Ravg", "F100", "Favg"):
+            np.testing.assert_allclose(out[name], 100.0, atol=1e-9)
+        np.testing.assert_allclose(out["Rsens"], 0.0, atol=1e-9)
+        assert out["valid"][0] == out["configurations"][0] > 0
+
+    def test_a_sample_near_the_base_leaves_the_box(self, unit_arm, paper_target):
+        # Near the base joint 2 is bent far beyond ±111.8° on every configuration,
+        # so no trajectory is guaranteed all the way, for joint 2 or for any joint.
+        x = np.array([[0.05, 0.05]])
+        out = evaluate_samples(unit_arm, PAPER_XD, x, paper_target, COARSE)
+        assert out["R100"][0, 0] == 0.0 and out["R100"][0, 2] == 0.0
+        assert 0.0 < out["Ravg"][0, 0] < 100.0
+        assert np.all(out["F100"] <= out["R100"])
+
+    def test_ranges_set_by_hand(self, unit_arm):
+        # Joint 1 always reachable, joint 2 never, joint 3 on the half q3 >= 0.
+        full, none, half = AngleSet.full(), AngleSet.empty(), AngleSet.arc(0.0, np.pi)
+        target = fake_target(unit_arm, PAPER_XD, [full, none, half])
+        settings = SweepSettings(configs=6, points=21)
+        x = np.array([[0.4, -1.2]])
+        out = evaluate_samples(unit_arm, PAPER_XD, x, target, settings)
+        assert out["R100"][0, 1] == 100.0 and out["Rsens"][0, 1] == 0.0
+        assert out["Ravg"][0, 2] == 0.0 and out["Ravg"][0, 0] == 0.0
+        # Joint 3 by hand: the trapezoidal fraction of points with q3 in [0, π].
+        q0 = np.concatenate(ws.self_motion_samples(unit_arm, x[0], 6))
+        q = ws.healthy_motion(unit_arm, q0, PAPER_XD, n_points=21).q
+        ok = half.contains(q[..., 2], ws.RANGE_TOL)
+        w = np.r_[0.5, np.ones(19), 0.5] / 20
+        np.testing.assert_allclose(out["Ravg"][0, 3], 100 * np.mean(ok @ w), atol=1e-9)
+        # No sinks anywhere: convergence equals reachability, with no simulation.
+        for r, f in (("R100", "F100"), ("Ravg", "Favg"), ("Rsens", "Fsens")):
+            np.testing.assert_array_equal(out[r], out[f])
+        assert out["brute_force"].sum() == 0
+
+    def test_box_reading_is_never_more_generous(self, unit_arm, paper_target, paper_subset):
+        joint = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, COARSE)
+        box_settings = SweepSettings(configs=4, points=11, reachability="box")
+        box = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, box_settings)
+        assert np.all(box["Ravg"] <= joint["Ravg"] + 1e-9)
+        # One manifold for x_d: the arbitrary-joint measures coincide.
+        np.testing.assert_allclose(box["Ravg"][:, 0], joint["Ravg"][:, 0], atol=1e-9)
+
+
+class TestAgainstReference:
+    def test_paper_target(self, unit_arm, paper_target, paper_subset):
+        x = paper_subset.x[:4]
+        fast = evaluate_samples(unit_arm, PAPER_XD, x, paper_target, COARSE)
+        plain = reference_evaluate(unit_arm, PAPER_XD, x, paper_target, COARSE)
+        assert_same_measures(fast, plain)
+
+    def test_with_brute_force(self, unequal_target):
+        arm = PlanarArm(UNEQUAL_LINKS)
+        grid = workspace_grid(arm)
+        x = grid.x[[700, 1450]]
+        settings = SweepSettings(configs=3, points=7)
+        fast = evaluate_samples(arm, UNEQUAL_XD, x, unequal_target, settings)
+        assert fast["brute_force"][:, 0].sum() > 0
+        plain = reference_evaluate(arm, UNEQUAL_XD, x, unequal_target, settings)
+        assert_same_measures(fast, plain)
+
+    def test_gain_and_speed_limit_do_not_change_the_measures(self, unequal_target):
+        arm = PlanarArm(UNEQUAL_LINKS)
+        x = workspace_grid(arm).x[[700, 1450]]
+        base = evaluate_samples(
+            arm, UNEQUAL_XD, x, unequal_target, SweepSettings(configs=3, points=7)
+        )
+        law = ControlLaw(gain=5.0, max_speed=0.3)
+        other = evaluate_samples(
+            arm, UNEQUAL_XD, x, unequal_target, SweepSettings(configs=3, points=7, law=law)
+        )
+        assert_same_measures(base, other)
+
+
+class TestSweep:
+    def test_executors_give_the_serial_result(self, unit_arm, paper_target, paper_subset):
+        kw = dict(grid=paper_subset, settings=COARSE, target=paper_target, chunk_size=3)
+        serial = sweep(unit_arm, PAPER_XD, **kw)
+        pooled = sweep(unit_arm, PAPER_XD, workers=2, **kw)
+        with ThreadPoolExecutor(2) as pool:
+            threaded = sweep(unit_arm, PAPER_XD, executor=pool, **kw)
+        for other in (pooled, threaded):
+            assert other.key == serial.key
+            for name in MEASURES:
+                np.testing.assert_array_equal(
+                    other.measures[name]["any"], serial.measures[name]["any"]
+                )
+
+    def test_dask_cluster_gives_the_serial_result(self, unit_arm, paper_target, paper_subset):
+        distributed = pytest.importorskip("distributed")
+        kw = dict(grid=paper_subset, settings=COARSE, target=paper_target, chunk_size=3)
+        serial = sweep(unit_arm, PAPER_XD, **kw)
+        with distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster:
+            dask = sweep(unit_arm, PAPER_XD, scheduler=cluster.scheduler_address, **kw)
+        for name in MEASURES:
+            for case in serial.cases:
+                np.testing.assert_array_equal(
+                    dask.measures[name][case], serial.measures[name][case]
+                )
+
+    def test_result_matches_evaluate_samples(self, unit_arm, paper_target, paper_subset):
+        result = sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target)
+        direct = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, COARSE)
+        for name in MEASURES:
+            for j, case in enumerate(result.cases):
+                np.testing.assert_array_equal(result.measure(name, case), direct[name][:, j])
+        d = result.to_dict()
+        assert set(d["measures"]) == set(MEASURES)
+        assert set(d["measures"]["R100"]) == {"any", "1", "2", "3"}
+        assert d["samples"] == len(d["x"]) == len(d["measures"]["Fsens"]["2"]) == 8
+
+    @pytest.mark.parametrize(
+        "kw, match",
+        [
+            ({"workers": 0}, "workers"),
+            ({"chunk_size": 0}, "chunk_size"),
+            ({"workers": 2, "scheduler": "tcp://localhost:1"}, "choose one"),
+            ({"configs": 0}, "configs"),
+            ({"settings": COARSE, "configs": 3}, "either settings"),
+        ],
+    )
+    def test_bad_parameters(self, unit_arm, paper_subset, kw, match):
+        with pytest.raises(ValueError, match=match):
+            sweep(unit_arm, PAPER_XD, grid=paper_subset, **kw)
+
+    def test_bad_arm_and_target(self, unit_arm, paper_target, paper_subset):
+        with pytest.raises(UnreachableTargetError):
+            sweep(unit_arm, [3.5, 0.0], grid=paper_subset)
+        with pytest.raises(ValueError, match="3R"):
+            sweep(PlanarArm([1, 1, 1, 1]), PAPER_XD)
+        with pytest.raises(ValueError, match="another arm"):
+            sweep(unit_arm, [1.0, 1.5], grid=paper_subset, target=paper_target)
+
+
+class TestResultFiles:
+    @pytest.fixture
+    def run(self, unit_arm, paper_target, paper_subset, tmp_path):
+        calls = []
+        real = ws.evaluate_samples
+
+        def counted(*args, **kw):
+            calls.append(len(args[2]))
+            return real(*args, **kw)
+
+        def run(monkeypatch, **kw):
+            monkeypatch.setattr(ws, "evaluate_samples", counted)
+            return sweep(
+                unit_arm,
+                PAPER_XD,
+                grid=paper_subset,
+                settings=COARSE,
+                target=paper_target,
+                chunk_size=3,
+                cache=tmp_path,
+                **kw,
+            )
+
+        run.calls = calls
+        return run
+
+    def test_saved_results_reload_identically(self, run, monkeypatch, tmp_path):
+        first = run(monkeypatch)
+        loaded = SweepResult.load(next(tmp_path.glob("sweep-*.npz")))
+        # JSON turns the target's tuples into lists; compare it through JSON too.
+        assert loaded.to_dict() == first.to_dict() | {
+            "target": json.loads(json.dumps(first.target))
+        }
+        assert loaded.settings.to_dict() == first.settings.to_dict()
+        assert loaded.version == first.version
+
+    def test_same_parameters_are_not_recomputed(self, run, monkeypatch):
+        first = run(monkeypatch)
+        n = len(run.calls)
+        again = run(monkeypatch)
+        assert len(run.calls) == n == 3
+        assert again.to_dict()["measures"] == first.to_dict()["measures"]
+
+    def test_interrupted_sweep_resumes_from_finished_chunks(
+        self, run, monkeypatch, unit_arm, paper_target, paper_subset, tmp_path
+    ):
+        real = ws.evaluate_samples
+        done = []
+
+        def interrupted(*args, **kw):
+            if len(done) == 2:
+                raise KeyboardInterrupt
+            done.append(1)
+            return real(*args, **kw)
+
+        monkeypatch.setattr(ws, "evaluate_samples", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            sweep(
+                unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target,
+                chunk_size=3, cache=tmp_path,
+            )  # fmt: skip
+        assert len(list(tmp_path.glob("*.chunks/chunk-*.npz"))) == 2
+        assert not list(tmp_path.rglob("*.tmp"))
+        resumed = run(monkeypatch)
+        assert run.calls == [2]  # only the last chunk (samples 6, 7) was left
+        fresh = sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target)
+        assert resumed.to_dict()["measures"] == fresh.to_dict()["measures"]
+        assert not list(tmp_path.glob("*.chunks"))
+
+    @pytest.mark.parametrize("damage", ["corrupt", "foreign", "stale"])
+    def test_damaged_result_is_recomputed_with_a_warning(self, run, monkeypatch, tmp_path, damage):
+        first = run(monkeypatch)
+        path = next(tmp_path.glob("sweep-*.npz"))
+        if damage == "corrupt":
+            path.write_bytes(path.read_bytes()[:200])
+        elif damage == "foreign":
+            np.savez(path, data=np.arange(3))
+        else:
+            _, meta, arrays = ws._store.read_arrays(path)
+            ws._store.save_arrays(path, "0" * 64, arrays, meta)
+        with pytest.warns(StaleResultWarning):
+            again = run(monkeypatch)
+        assert len(run.calls) == 6
+        assert again.to_dict()["measures"] == first.to_dict()["measures"]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            run(monkeypatch)  # the recomputed file is good again
+
+    def test_damaged_chunk_is_recomputed(self, run, monkeypatch, tmp_path, unit_arm, paper_subset):
+        key = ws._store.parameters_key(ws._parameters(unit_arm, PAPER_XD, paper_subset, COARSE))
+        chunk = tmp_path / f"sweep-{key[:16]}.chunks" / "chunk-00001.npz"
+        chunk.parent.mkdir()
+        chunk.write_bytes(b"not a zip file")
+        with pytest.warns(StaleResultWarning, match="corrupt"):
+            run(monkeypatch)
+        assert len(run.calls) == 3
+
+    def test_a_failed_write_leaves_the_old_file(self, tmp_path, monkeypatch):
+        path = tmp_path / "r.npz"
+        ws._store.save_arrays(path, "k1", {"a": np.arange(3)}, {})
+
+        def broken(*args, **kw):
+            raise OSError("disk full")
+
+        monkeypatch.setattr(np, "savez_compressed", broken)
+        with pytest.raises(OSError, match="disk full"):
+            ws._store.save_arrays(path, "k2", {"a": np.arange(4)}, {})
+        key, _, arrays = ws._store.read_arrays(path)
+        assert key == "k1" and arrays["a"].tolist() == [0, 1, 2]
+        assert list(tmp_path.iterdir()) == [path]
+
+    def test_load_refuses_other_files(self, tmp_path):
+        path = tmp_path / "x.npz"
+        np.savez(path, a=np.arange(2))
+        with pytest.raises(ValueError, match="not an fttools result"):
+            SweepResult.load(path)
