@@ -23,6 +23,13 @@ __all__ = ["PlanarArm"]
 _TASK_DIMENSIONS = {"position": 2, "pose": 3}
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of 3-vectors along the last axis (``np.cross`` without its overhead)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 class PlanarArm:
     """A planar serial manipulator with revolute joints.
 
@@ -359,7 +366,7 @@ class PlanarArm:
         J = self.jacob(q)
         if self.m == 2:
             r0, r1 = J[..., 0, :], J[..., 1, :]
-            v = np.cross(r0, r1)
+            v = cross3(r0, r1)
         else:
             cols = np.arange(self.n)
             v = np.stack(

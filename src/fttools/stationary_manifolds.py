@@ -37,7 +37,7 @@ import numpy as np
 
 from ._containers import SequenceOf
 from ._validation import as_batch, joint_indices
-from .arm import PlanarArm
+from .arm import PlanarArm, cross3
 from .circle import wrap
 from .inverse import gram_inverse
 from .motion import SINGULAR_RCOND
@@ -88,19 +88,23 @@ def condition_gradients(arm: PlanarArm, q, xd, joint: int) -> np.ndarray:
         dP[..., 1, k] = lever[..., 0]
     g1 = -np.einsum("...ak,...a->...k", J, p_i) + np.einsum("...a,...ak->...k", e, J - dP)
     r0, r1 = J[..., 0, :], J[..., 1, :]
+    a, b = (i + 1) % 3, (i + 2) % 3  # component i of a cross product uses these
+
+    def cross_i(u, v):
+        return u[..., a] * v[..., b] - u[..., b] * v[..., a]
+
     g2 = np.stack(
-        [
-            np.cross(H[..., 0, :, k], r1)[..., i] + np.cross(r0, H[..., 1, :, k])[..., i]
-            for k in range(arm.n)
-        ],
+        [cross_i(H[..., 0, :, k], r1) + cross_i(r0, H[..., 1, :, k]) for k in range(arm.n)],
         axis=-1,
     )
     return np.stack([g1, g2], axis=-2)
 
 
-def _project(arm, q, xd, joint, iters=8):
+def _project(arm, q, xd, joint, iters=8, tol=1e-14):
     for _ in range(iters):
         c = conditions(arm, q, xd, joint)
+        if np.max(np.abs(c), initial=0.0) <= tol:
+            break  # Newton has converged: further steps only add round-off
         M = condition_gradients(arm, q, xd, joint)
         q = q - (np.linalg.pinv(M, rcond=1e-12) @ c[..., None])[..., 0]
     return q
@@ -108,7 +112,7 @@ def _project(arm, q, xd, joint, iters=8):
 
 def _tangent(arm, q, xd, joint):
     M = condition_gradients(arm, q, xd, joint)
-    t = np.cross(M[..., 0, :], M[..., 1, :])
+    t = cross3(M[..., 0, :], M[..., 1, :])
     norms = np.linalg.norm(M, axis=-1)
     # sin of the angle between the two gradients: 0 where the rank of M drops.
     rank_measure = np.linalg.norm(t, axis=-1) / np.maximum(np.prod(norms, axis=-1), 1e-300)
