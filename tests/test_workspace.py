@@ -12,6 +12,7 @@ import fttools.workspace as ws
 from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError
 from fttools.measures import MEASURES
 from fttools.reference import reference_evaluate
+from fttools.selfmotion import self_motion_samples
 from fttools.workspace import (
     StaleResultWarning,
     SweepResult,
@@ -152,7 +153,7 @@ class TestHandCheckable:
         assert out["R100"][0, 1] == 100.0 and out["Rsens"][0, 1] == 0.0
         assert out["Ravg"][0, 2] == 0.0 and out["Ravg"][0, 0] == 0.0
         # Joint 3 by hand: the trapezoidal fraction of points with q3 in [0, π].
-        q0 = np.concatenate(ws.self_motion_samples(unit_arm, x[0], 6))
+        q0 = np.concatenate(self_motion_samples(unit_arm, x[0], 6))
         q = ws.healthy_motion(unit_arm, q0, PAPER_XD, n_points=21).q
         ok = half.contains(q[..., 2], ws.RANGE_TOL)
         w = np.r_[0.5, np.ones(19), 0.5] / 20

@@ -379,6 +379,48 @@ class HealthyMotion:
         return t
 
 
+def _planar_position_velocity(links, L, q, d, rcond):
+    """``G(q) d`` and the singular mask for planar arms with the position task, fast.
+
+    The hot loop of the sweep, written joint by joint on 1-D arrays (faster
+    than small trailing axes): the Jacobian's rows in closed form, no input
+    checks, the minimum-norm solution through the 2×2 Gram matrix, its
+    determinant by Cauchy–Binet (as :func:`~fttools.inverse.gram_inverse`, so
+    the singular test resolves ``σ_min/σ_max`` to round-off). ``q`` has shape
+    ``(N, n)``, ``d`` ``(N, 2)``; ``L`` is the Cholesky factor of ``W⁻¹`` or ``None``.
+    """
+    n = q.shape[-1]
+    theta = np.cumsum(np.ascontiguousarray(np.moveaxis(q, -1, 0)), axis=0)
+    d0, d1 = np.ascontiguousarray(d[..., 0]), np.ascontiguousarray(d[..., 1])
+    a, b = [None] * n, [None] * n  # columns of the Jacobian's two rows
+    sa = sb = 0.0
+    for k in range(n - 1, -1, -1):
+        sa = sa - links[k] * np.sin(theta[k])
+        sb = sb + links[k] * np.cos(theta[k])
+        a[k], b[k] = sa, sb
+    if L is not None:
+        A, B = np.stack(a, axis=-1) @ L, np.stack(b, axis=-1) @ L
+        a, b = [A[..., k] for k in range(n)], [B[..., k] for k in range(n)]
+    aa = sum(x * x for x in a)
+    bb = sum(x * x for x in b)
+    ab = sum(x * y for x, y in zip(a, b, strict=True))
+    det = 0.0
+    for i in range(n - 1):
+        for j in range(i + 1, n):
+            minor = a[i] * b[j] - a[j] * b[i]
+            det = det + minor * minor
+    half_trace = 0.5 * (aa + bb)
+    lam_max = half_trace + np.sqrt(np.maximum(half_trace * half_trace - det, 0.0))
+    bad = np.sqrt(det) < rcond * lam_max
+    safe = np.where(bad, 1.0, det)
+    y0 = np.where(bad, 0.0, (bb * d0 - ab * d1) / safe)
+    y1 = np.where(bad, 0.0, (aa * d1 - ab * d0) / safe)
+    v = np.stack([x * y0 + y * y1 for x, y in zip(a, b, strict=True)], axis=-1)
+    if L is not None:
+        v = v @ L.T
+    return v, bad
+
+
 def healthy_motion(
     arm: PlanarArm,
     q0,
@@ -396,8 +438,8 @@ def healthy_motion(
     time-domain law (eqs. 5–6) reparametrised by the fraction of the straight
     task-space line travelled, so neither ``K_e`` nor a speed limit enters —
     with the batched adaptive Dormand–Prince 5(4) method, each trajectory's
-    steps landing exactly on the samples. Every sample then gets two
-    Gauss–Newton corrections ``q ← q + G (x(s) − f(q))`` onto the line; the
+    steps landing exactly on the samples. Every sample then gets a
+    Gauss–Newton correction ``q ← q + G (x(s) − f(q))`` onto the line; the
     minimum-norm correction adds no self-motion, so it does not bias the
     path of the pseudoinverse (or ``W``-weighted) flow.
 
@@ -451,16 +493,28 @@ def healthy_motion(
     d = xdf - x0
     s = np.linspace(0.0, 1.0, int(n_points))
 
-    def velocity(qq, rows):
-        G, _, bad = gram_inverse(arm.jacob(qq), W_inv, rcond=singular_rcond)
-        return (G @ d[rows][:, :, None])[:, :, 0], bad
+    if arm.m == 2:
+        L = None if W_inv is None else np.linalg.cholesky(W_inv)
+
+        def velocity(qq, rows):
+            return _planar_position_velocity(arm.links, L, qq, d[rows], singular_rcond)
+    else:
+
+        def velocity(qq, rows):
+            G, _, bad = gram_inverse(arm.jacob(qq), W_inv, rcond=singular_rcond)
+            return (G @ d[rows][:, :, None])[:, :, 0], bad
 
     Q, singular_index = _ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
+    # One Gauss–Newton step squares the integration error's task-space part (~rtol).
     line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
-    for _ in range(2):
+    if arm.m == 2:
+        correction, bad = _planar_position_velocity(
+            arm.links, L, Q, line - arm.fkine(Q), singular_rcond
+        )
+    else:
         G, _, bad = gram_inverse(arm.jacob(Q), W_inv, rcond=singular_rcond)
         correction = (G @ (line - arm.fkine(Q))[..., None])[..., 0]
-        Q = np.where(bad[..., None], Q, Q + correction)
+    Q = np.where(bad[..., None], Q, Q + correction)
     Q = Q.reshape((*batch, n_points, arm.n))
     return HealthyMotion(
         arm=arm,

@@ -23,7 +23,9 @@ __all__ = [
     "plot_box_3d",
     "plot_joint_path",
     "plot_joint_path_3d",
+    "plot_measure_map",
     "plot_task_path",
+    "plot_workspace_measures",
     "setup_joint_axes",
     "setup_task_axes",
 ]
@@ -286,3 +288,77 @@ def plot_joint_path_3d(q, ax, *, joints=(1, 2, 3), **line_kw):
     deg = np.insert(deg, idx, np.nan, axis=0)
     (line,) = ax.plot(deg[:, 0], deg[:, 1], deg[:, 2], **line_kw)
     return line
+
+
+# ---------------------------------------------------------------- workspace maps (§V, Fig. 4)
+_MEASURE_TITLES = {
+    "R100": r"$\mathcal{R}_{100}$",
+    "Ravg": r"$\mathcal{R}_{avg}$",
+    "Rsens": r"$\mathcal{R}_{sens}$",
+    "F100": r"$\mathcal{F}_{100}$",
+    "Favg": r"$\mathcal{F}_{avg}$",
+    "Fsens": r"$\mathcal{F}_{sens}$",
+}
+
+
+def plot_measure_map(result, name: str, joint="any", ax=None, *, colorbar=True, **imshow_kw):
+    """Shade the workspace by one measure of a sweep (one panel of Fig. 4).
+
+    Parameters
+    ----------
+    result : fttools.workspace.SweepResult
+    name : str
+        ``"R100"``, ``"Ravg"``, ``"Rsens"``, ``"F100"``, ``"Favg"`` or ``"Fsens"``.
+    joint : "any" or int
+        The failure case: an arbitrary joint (default) or a joint numbered from 1.
+    ax : matplotlib.axes.Axes, optional
+    colorbar : bool
+        Add a colour bar in percent.
+    **imshow_kw
+        Passed to ``imshow`` (default: grey scale from 0 to 100 %, white = 100).
+
+    Returns
+    -------
+    matplotlib.image.AxesImage
+    """
+    ax = _axes(ax)
+    grid = result.grid
+    half = grid.spacing / 2
+    extent = (-grid.extent - half, grid.extent + half, -grid.extent - half, grid.extent + half)
+    kw = {"cmap": "gray", "vmin": 0.0, "vmax": 100.0, "origin": "lower", "extent": extent}
+    kw.update(imshow_kw)
+    image = ax.imshow(result.image(name, joint), interpolation="nearest", **kw)
+    theta = np.linspace(0, 2 * np.pi, 361)
+    for radius in {float(result.arm.reach), float(result.arm.inner_radius)} - {0.0}:
+        ax.plot(radius * np.cos(theta), radius * np.sin(theta), color="0.5", lw=0.6)
+    ax.plot(*result.xd, marker="*", color="tab:red", ms=9, ls="none", label=r"$\mathbf{x}_d$")
+    case = "arbitrary joint" if str(joint) == "any" else f"joint {joint}"
+    ax.set_title(f"{_MEASURE_TITLES.get(name, name)} ({case})")
+    ax.set_aspect("equal")
+    ax.set_xlabel("$x_1$")
+    ax.set_ylabel("$x_2$")
+    if colorbar:
+        ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="%")
+    return image
+
+
+def plot_workspace_measures(
+    result, names=("R100", "F100", "Ravg", "Rsens"), joint="any", *, ncols=2, figsize=None
+):
+    """Panels of workspace maps, by default Fig. 4: R100, F100, Ravg, Rsens for an arbitrary joint.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    names = list(names)
+    nrows = -(-len(names) // ncols)
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=figsize or (4.6 * ncols, 4.0 * nrows), squeeze=False
+    )
+    for ax, name in zip(axes.flat, names, strict=False):
+        plot_measure_map(result, name, joint, ax)
+    for ax in axes.flat[len(names) :]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    return fig

@@ -823,6 +823,12 @@ def self_motion_samples(
     x = _check_target(arm, x)
     if int(n_per_manifold) != n_per_manifold or n_per_manifold < 1:
         raise ValueError(f"n_per_manifold must be a positive integer, got {n_per_manifold!r}")
+    near = _samples_near(arm, x, n_per_manifold, resolution)
+    return [project_to_target(arm, pts, x)[0] for pts in near]
+
+
+def _sampling_polylines(arm, x, resolution):
+    """Dense closed polylines of the manifolds of ``x``, with their closing points."""
     l1, l2, l3 = arm.links
     polylines: list[tuple[np.ndarray, np.ndarray | None]] = []
     extrema = _extrema_3r(arm, x, 0)
@@ -855,9 +861,55 @@ def self_motion_samples(
             # Back at the first end the curve may have turned once in a joint (through q3 = π).
             turns = np.round((down[0] - up[0]) / (2 * np.pi))
             polylines.append((poly, up[0] + 2 * np.pi * turns))
-    samples = []
-    for poly, closing in polylines:
-        pts, _ = resample_polyline(poly, int(n_per_manifold), closing=closing)
-        pts, _ = project_to_target(arm, pts, x)
-        samples.append(pts)
-    return samples
+    return polylines
+
+
+def _samples_near(arm, x, n_per_manifold, resolution=721):
+    """The samples of :func:`self_motion_samples` before their projection onto ``f(q) = x``."""
+    polylines = _sampling_polylines(arm, x, resolution)
+    return [resample_polyline(poly, int(n_per_manifold), closing=c)[0] for poly, c in polylines]
+
+
+def self_motion_samples_many(
+    arm: PlanarArm, x, n_per_manifold: int = 16
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`self_motion_samples` for many targets, projected in one batch.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    x : array_like, shape (N, 2)
+    n_per_manifold : int, optional
+
+    Returns
+    -------
+    q : numpy.ndarray, shape (M, 3)
+        The configurations of all targets, target by target, manifold by manifold.
+    owner : numpy.ndarray of int, shape (M,)
+        The target (row of ``x``) of each configuration.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm
+    >>> from fttools.selfmotion import self_motion_samples, self_motion_samples_many
+    >>> arm = PlanarArm()
+    >>> q, owner = self_motion_samples_many(arm, [[-0.65, 0.35], [1.5, 1.5]], 8)
+    >>> np.bincount(owner).tolist()
+    [16, 8]
+    >>> bool(np.allclose(q[16:], self_motion_samples(arm, [1.5, 1.5], 8)[0], atol=1e-12))
+    True
+    """
+    if not _is_3r(arm):
+        raise ValueError("self_motion_samples needs a planar 3R arm with the position task")
+    x = as_batch(x, 2, "x").reshape(-1, 2)
+    if int(n_per_manifold) != n_per_manifold or n_per_manifold < 1:
+        raise ValueError(f"n_per_manifold must be a positive integer, got {n_per_manifold!r}")
+    near, owner = [], []
+    for k, xk in enumerate(x):
+        pts = np.concatenate(_samples_near(arm, _check_target(arm, xk), n_per_manifold))
+        near.append(pts)
+        owner.append(np.full(len(pts), k))
+    owner = np.concatenate(owner)
+    q, _ = project_to_target(arm, np.concatenate(near), x[owner])
+    return q, owner

@@ -69,7 +69,7 @@ from .selfmotion import (
     ReachabilityBoxes,
     bounding_boxes,
     critical_radii,
-    self_motion_samples,
+    self_motion_samples_many,
 )
 from .sinks import DEFAULT_ZERO_BAND, sink_analysis
 
@@ -370,16 +370,6 @@ def analyse_target(
 
 
 # --------------------------------------------------------------------------- the engine
-def _configurations(arm, x, configs):
-    """All start configurations of the samples ``x`` and the sample each belongs to."""
-    qs, owner = [], []
-    for k, xi in enumerate(x):
-        q = np.concatenate(self_motion_samples(arm, xi, configs))
-        qs.append(q)
-        owner.append(np.full(len(q), k))
-    return np.concatenate(qs), np.concatenate(owner)
-
-
 def _guarantees(target: TargetAnalysis, q, reachability: str):
     """Per point and joint: reachability guaranteed, and in need of the brute-force check."""
     n = target.arm.n
@@ -434,7 +424,7 @@ def evaluate_samples(
     xd = np.asarray(xd, dtype=np.float64)
     x = as_float_array(x, "x").reshape(-1, 2)
     n = arm.n
-    q0, owner = _configurations(arm, x, settings.configs)
+    q0, owner = self_motion_samples_many(arm, x, settings.configs)
     nominal = healthy_motion(arm, q0, xd, n_points=settings.points, law=settings.law)
     valid = ~nominal.singular
     configurations = np.bincount(owner, minlength=len(x))
@@ -699,7 +689,7 @@ def sweep(
     workers: int = 1,
     scheduler: str | None = None,
     executor: Executor | None = None,
-    chunk_size: int = 64,
+    chunk_size: int = 128,
     cache: str | Path | None = None,
     progress: bool = False,
     **options,
@@ -728,7 +718,7 @@ def sweep(
     executor : concurrent.futures.Executor, optional
         Any executor to run on instead (not shut down here).
     chunk_size : int, optional
-        Initial positions per task (default 64).
+        Initial positions per task (default 128).
     cache : str or Path, optional
         Directory for results. A finished sweep is saved there as
         ``sweep-<key>.npz`` and returned as it is when the same parameters
