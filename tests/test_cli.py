@@ -205,3 +205,49 @@ def test_sinks_bad_input(capsys, argv, message):
     xd = [] if "--xd" in argv else ["--xd", "1.5", "1.5"]
     status, out, err = run(capsys, "sinks", *xd, *argv)
     assert status == 2 and out == "" and message in err and err.count("\n") == 1
+
+
+def test_sweep_json_contract_and_plot(capsys, tmp_path):
+    out_json, out_png = tmp_path / "sweep.json", tmp_path / "fig4.png"
+    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "8", "--configs", "3", "--points", "7"]
+    status, out, err = run(capsys, *argv, "--json", str(out_json), "--plot", str(out_png))
+    assert status == 0, err
+    doc = json.loads(out_json.read_text())
+    assert doc["xd"] == [1.5, 1.5]
+    assert doc["samples"] == len(doc["x"]) > 0
+    assert set(doc["measures"]) == {"R100", "Ravg", "Rsens", "F100", "Favg", "Fsens"}
+    for per_case in doc["measures"].values():
+        assert set(per_case) == {"any", "1", "2", "3"}
+        for values in per_case.values():
+            assert len(values) == doc["samples"]
+            assert all(v is None or 0.0 <= v <= 100.0 for v in values)
+    assert out_png.stat().st_size > 0
+    assert "R100 = 100 %" in out and "written to" in out
+
+
+def test_sweep_cache_reuses_the_result(capsys, tmp_path):
+    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "6", "--configs", "2", "--points", "5"]
+    assert run(capsys, *argv, "--cache", str(tmp_path))[0] == 0
+    saved = list(tmp_path.glob("sweep-*.npz"))
+    assert len(saved) == 1
+    mtime = saved[0].stat().st_mtime_ns
+    assert run(capsys, *argv, "--cache", str(tmp_path))[0] == 0
+    assert saved[0].stat().st_mtime_ns == mtime
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--xd", "3.5", "1"], "out of reach"),
+        (["--grid", "1"], "grid size"),
+        (["--configs", "0"], "configs"),
+        (["--points", "1"], "points"),
+        (["--workers", "0"], "workers"),
+        (["--links", "1", "1"], "3R"),
+        (["--json", "."], "directory"),
+    ],
+)
+def test_sweep_bad_input(capsys, argv, message):
+    xd = [] if "--xd" in argv else ["--xd", "1.5", "1.5"]
+    status, out, err = run(capsys, "sweep", *xd, *argv)
+    assert status == 2 and out == "" and message in err and err.count("\n") == 1

@@ -169,6 +169,63 @@ def _cmd_sinks(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from pathlib import Path
+
+    from .measures import MEASURES
+    from .workspace import SweepSettings, sweep
+
+    arm = PlanarArm(args.links)
+    settings = SweepSettings(
+        configs=args.configs,
+        points=args.points,
+        reachability=args.reachability,
+        length=args.length,
+        convergence_base=args.convergence_base,
+    )
+    if args.json is not None and Path(args.json).is_dir():
+        raise ValueError(f"--json {args.json} is a directory; give a file name")
+    result = sweep(
+        arm,
+        args.xd,
+        grid=args.grid,
+        settings=settings,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        cache=args.cache,
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
+    if args.json is not None:
+        with open(args.json, "w") as fh:
+            json.dump(result.to_dict(), fh)
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from .plotting import plot_workspace_measures
+
+        fig = plot_workspace_measures(result)
+        fig.savefig(args.plot, dpi=120)
+    print(
+        f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
+        f"(grid {result.grid.size} x {result.grid.size}), "
+        f"{int(result.configurations.sum())} configurations, "
+        f"{int(result.brute_force.sum())} brute-force checks, {result.elapsed:.1f} s"
+    )
+    print("mean over the workspace, % (NaN-free samples):")
+    print("  case    " + "".join(f"{m:>8}" for m in MEASURES))
+    for case in result.cases:
+        values = [np.nanmean(result.measure(m, case)) for m in MEASURES]
+        label = "any" if case == "any" else f"joint {case}"
+        print(f"  {label:<8}" + "".join(f"{v:8.2f}" for v in values))
+    full = np.mean(result.measure("R100") == 100.0) * 100
+    print(f"initial positions with R100 = 100 % for an arbitrary joint: {full:.1f} %")
+    for path, what in ((args.json, "measures"), (args.plot, "Fig. 4 panels")):
+        if path is not None:
+            print(f"{what} written to {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for the documentation and the tests)."""
     parser = _Parser(
@@ -279,6 +336,86 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"half-width of the zero band (default {DEFAULT_ZERO_BAND})",
     )
     p.set_defaults(func=_cmd_sinks)
+
+    p = sub.add_parser(
+        "sweep",
+        help="the workspace analysis of section V: the six measures at every initial position",
+        description=(
+            "For the desired position x_d, evaluate every initial position of a square "
+            "grid over the workspace (paper section V): the configurations on its "
+            "self-motion manifolds, their nominal trajectories to x_d, where a locked "
+            "joint leaves x_d reachable (the box B_xd) and where the arm also converges "
+            "to it (sink ranges, brute-force checks). Prints a summary; --json writes "
+            "R100, Ravg, Rsens, F100, Favg, Fsens per sample for an arbitrary joint and "
+            "for each joint, --plot the panels of Fig. 4."
+        ),
+    )
+    p.add_argument(
+        "--xd", nargs=2, type=float, required=True, metavar=("X", "Y"), help="desired position"
+    )
+    p.add_argument(
+        "--links",
+        nargs="+",
+        type=float,
+        default=[1.0, 1.0, 1.0],
+        metavar="L",
+        help="link lengths of the planar 3R arm (default: 1 1 1, the paper's arm)",
+    )
+    p.add_argument(
+        "--grid",
+        type=int,
+        default=52,
+        metavar="N",
+        help="grid points per side of [-reach, reach]^2 (default 52: 2032 samples for 1 1 1)",
+    )
+    p.add_argument(
+        "--configs",
+        type=int,
+        default=16,
+        metavar="N",
+        help="configurations per self-motion manifold (default 16)",
+    )
+    p.add_argument(
+        "--points", type=int, default=51, metavar="N", help="points per trajectory (default 51)"
+    )
+    p.add_argument(
+        "--reachability",
+        choices=["joint", "box"],
+        default="joint",
+        help="reachability test: each joint's range (default) or the whole box B_xd",
+    )
+    p.add_argument(
+        "--length",
+        choices=["task", "joint"],
+        default="task",
+        help="percentage length measured along the task-space line (default) or in joint space",
+    )
+    p.add_argument(
+        "--convergence-base",
+        choices=["trajectory", "reachable"],
+        default="trajectory",
+        help="F measures as a percentage of the whole trajectory (default) or of its "
+        "reachable portion",
+    )
+    p.add_argument(
+        "--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="run on a Dask cluster at this scheduler address (needs fttools[dask])",
+    )
+    p.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="save results here, reuse them for the same parameters, resume interrupted sweeps",
+    )
+    p.add_argument("--json", default=None, metavar="PATH", help="write the measures as JSON")
+    p.add_argument("--plot", default=None, metavar="PATH", help="write the Fig. 4 panels")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
     return parser
 
 
