@@ -20,7 +20,7 @@ resident set size).
 
 Usage::
 
-    .venv/bin/python benchmarks/sweep_benchmark.py [--subset 24] [--brute-subset 4] [--workers 1]
+    .venv/bin/python benchmarks/sweep_benchmark.py [--subset 128] [--brute-subset 4] [--workers 1]
 
 Results are also written to ``benchmarks/results/sweep_benchmark.json``.
 """
@@ -111,7 +111,7 @@ def full_sweep(workers: int) -> dict:
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--subset", type=int, default=24, help="samples for the paper's case")
+    parser.add_argument("--subset", type=int, default=128, help="samples for the paper's case")
     parser.add_argument(
         "--brute-subset", type=int, default=4, help="samples for the brute-force case"
     )

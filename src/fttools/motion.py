@@ -388,6 +388,7 @@ def _planar_position_velocity(links, L, q, d, rcond):
     determinant by Cauchy–Binet (as :func:`~fttools.inverse.gram_inverse`, so
     the singular test resolves ``σ_min/σ_max`` to round-off). ``q`` has shape
     ``(N, n)``, ``d`` ``(N, 2)``; ``L`` is the Cholesky factor of ``W⁻¹`` or ``None``.
+    Returns ``(v, ratio, singular)`` like ``gram_inverse``: ``v = 0`` where singular.
     """
     n = q.shape[-1]
     theta = np.cumsum(np.ascontiguousarray(np.moveaxis(q, -1, 0)), axis=0)
@@ -411,14 +412,16 @@ def _planar_position_velocity(links, L, q, d, rcond):
             det = det + minor * minor
     half_trace = 0.5 * (aa + bb)
     lam_max = half_trace + np.sqrt(np.maximum(half_trace * half_trace - det, 0.0))
-    bad = np.sqrt(det) < rcond * lam_max
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(lam_max > 0, np.sqrt(det) / lam_max, 0.0)
+    bad = ratio < rcond
     safe = np.where(bad, 1.0, det)
     y0 = np.where(bad, 0.0, (bb * d0 - ab * d1) / safe)
     y1 = np.where(bad, 0.0, (aa * d1 - ab * d0) / safe)
     v = np.stack([x * y0 + y * y1 for x, y in zip(a, b, strict=True)], axis=-1)
     if L is not None:
         v = v @ L.T
-    return v, bad
+    return v, ratio, bad
 
 
 def healthy_motion(
@@ -497,7 +500,8 @@ def healthy_motion(
         L = None if W_inv is None else np.linalg.cholesky(W_inv)
 
         def velocity(qq, rows):
-            return _planar_position_velocity(arm.links, L, qq, d[rows], singular_rcond)
+            v, _, bad = _planar_position_velocity(arm.links, L, qq, d[rows], singular_rcond)
+            return v, bad
     else:
 
         def velocity(qq, rows):
@@ -508,7 +512,7 @@ def healthy_motion(
     # One Gauss–Newton step squares the integration error's task-space part (~rtol).
     line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
     if arm.m == 2:
-        correction, bad = _planar_position_velocity(
+        correction, _, bad = _planar_position_velocity(
             arm.links, L, Q, line - arm.fkine(Q), singular_rcond
         )
     else:
@@ -758,10 +762,15 @@ def simulate_motion(
     xdf = xd.reshape(N, arm.m)
     lockf = locked.reshape(N, arm.n)
 
+    L = None if W_inv is None else np.linalg.cholesky(W_inv)
+
     def unit_gain_field(q, rows):
         error = xdf[rows] - arm.fkine(q)
-        G, ratio, _bad = gram_inverse(arm.jacob(q), W_inv, rcond=singular_rcond)
-        h = (G @ error[:, :, None])[:, :, 0]
+        if arm.m == 2:
+            h, ratio, _ = _planar_position_velocity(arm.links, L, q, error, singular_rcond)
+        else:
+            G, ratio, _ = gram_inverse(arm.jacob(q), W_inv, rcond=singular_rcond)
+            h = (G @ error[:, :, None])[:, :, 0]
         return np.where(lockf[rows], 0.0, h), error, ratio
 
     def rhs(q, rows):
