@@ -53,7 +53,9 @@ class TestMeasures:
         rfull = np.array([[True], [False], [False]])
         cf = np.array([[1.0], [0.25], [0.0]])
         cfull = np.array([[True], [False], [False]])
-        m = measures_from_fractions(np.zeros(3, int), 2, rf, rfull, cf, cfull)
+        m = measures_from_fractions(
+            np.zeros(3, int), 2, rf, rfull, cf, cfull, convergence_base="trajectory"
+        )
         got = {k: float(v[0, 0]) for k, v in m.items()}
         expected = {"R100": 100 / 3, "Ravg": 50.0, "Rsens": 100.0}
         expected |= {"F100": 100 / 3, "Favg": 125 / 3, "Fsens": 100.0}
@@ -101,12 +103,13 @@ class TestMeasures:
         arrays(np.int64, 6, elements=st.integers(0, 2)),
     )
     def test_convergence_measures_never_exceed_reachability(self, reach, extra, owner):
-        # A convergence guarantee implies reachability, so F ≤ R (trajectory base).
+        # A convergence guarantee implies reachability, so F ≤ R relative to the whole
+        # trajectory (relative to the reachable portion F may exceed R).
         conv = reach & extra
         w = trajectory_weights(np.zeros((6, 9, 1)))
         rf, rfull = configuration_fractions(reach, w)
         cf, cfull = configuration_fractions(conv, w)
-        m = measures_from_fractions(owner, 3, rf, rfull, cf, cfull)
+        m = measures_from_fractions(owner, 3, rf, rfull, cf, cfull, convergence_base="trajectory")
         for r, f in (("R100", "F100"), ("Ravg", "Favg")):
             ok = ~np.isnan(m[r])
             assert np.all(m[f][ok] <= m[r][ok] + 1e-12)

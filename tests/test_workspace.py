@@ -141,7 +141,8 @@ class TestHandCheckable:
         out = evaluate_samples(unit_arm, PAPER_XD, x, paper_target, COARSE)
         assert out["R100"][0, 0] == 0.0 and out["R100"][0, 2] == 0.0
         assert 0.0 < out["Ravg"][0, 0] < 100.0
-        assert np.all(out["F100"] <= out["R100"])
+        # Relative to the reachable portion, F is defined only where some is reachable.
+        assert np.isnan(out["F100"][0, 0]) == (out["R100"][0, 0] == 0.0)
 
     def test_ranges_set_by_hand(self, unit_arm):
         # Joint 1 always reachable, joint 2 never, joint 3 on the half q3 >= 0.
@@ -158,10 +159,18 @@ class TestHandCheckable:
         ok = half.contains(q[..., 2], ws.RANGE_TOL)
         w = np.r_[0.5, np.ones(19), 0.5] / 20
         np.testing.assert_allclose(out["Ravg"][0, 3], 100 * np.mean(ok @ w), atol=1e-9)
-        # No sinks anywhere: convergence equals reachability, with no simulation.
+        # No sinks anywhere: convergence equals reachability, with no simulation. Relative
+        # to the reachable portion F is then 100 % (Fsens 0) wherever it is defined...
+        assert out["brute_force"].sum() == 0
+        defined = out["Ravg"] > 0
+        np.testing.assert_array_equal(np.isnan(out["Favg"]), ~defined)
+        np.testing.assert_allclose(out["Favg"][defined], 100.0, atol=1e-9)
+        np.testing.assert_allclose(out["Fsens"][defined], 0.0, atol=1e-9)
+        # ... and relative to the whole trajectory it equals R.
+        whole = SweepSettings(configs=6, points=21, convergence_base="trajectory")
+        out = evaluate_samples(unit_arm, PAPER_XD, x, target, whole)
         for r, f in (("R100", "F100"), ("Ravg", "Favg"), ("Rsens", "Fsens")):
             np.testing.assert_array_equal(out[r], out[f])
-        assert out["brute_force"].sum() == 0
 
     def test_box_reading_is_never_more_generous(self, unit_arm, paper_target, paper_subset):
         joint = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, COARSE)

@@ -25,12 +25,16 @@ Two choices the paper leaves open are parameters here:
   straight line, sampled evenly in it), or ``"joint"``, arc length in joint
   space. Point flags are integrated with the trapezoidal rule.
 * ``convergence_base`` — what the F measures are a percentage *of*:
-  ``"trajectory"`` (default) the whole trajectory, so a convergence guarantee
-  (which implies reachability) gives ``F ≤ R`` everywhere; or
-  ``"reachable"``, the reachable portion only: ``F100`` counts the
-  configurations with full convergence among those with full reachability,
-  and ``Favg`` and ``Fsens`` use the per-configuration ratio of convergent to
-  reachable length, over configurations with some reachable length.
+  ``"reachable"`` (default), the portion of the trajectory that guarantees
+  reachability — ``F100`` counts the configurations with full convergence
+  among those with full reachability, ``Favg`` and ``Fsens`` use the
+  per-configuration ratio of convergent to reachable length, over the
+  configurations with some reachable length (undefined, NaN, where there is
+  none); or ``"trajectory"``, the whole trajectory, so that a convergence
+  guarantee (which implies reachability) gives ``F ≤ R`` everywhere. The
+  default follows the paper's wording ("over trajectory segments
+  guaranteeing reachability") and is the reading under which its remarks on
+  Fig. 4 hold (regions with nonzero R have high F; Fsens is low).
 
 A sample with no valid configuration (every nominal trajectory meets a
 singularity) gets ``empty_value`` (default NaN; ``null`` in JSON).
@@ -137,7 +141,7 @@ def measures_from_fractions(
     conv_fraction,
     conv_full,
     *,
-    convergence_base: str = "trajectory",
+    convergence_base: str = "reachable",
     empty_value: float = np.nan,
 ) -> dict[str, np.ndarray]:
     """The six measures per sample from per-configuration fractions (§V).
@@ -152,8 +156,8 @@ def measures_from_fractions(
         guarantee, per failure case.
     reach_full, conv_full : numpy.ndarray of bool, shape (M, c)
         Whether the guarantee holds along the whole trajectory.
-    convergence_base : {"trajectory", "reachable"}
-        See the module notes.
+    convergence_base : {"reachable", "trajectory"}
+        See the module notes (default ``"reachable"``).
     empty_value : float
         Value of every measure at a sample without configurations.
 
@@ -170,12 +174,18 @@ def measures_from_fractions(
     quarter and nowhere convergent.
 
     >>> import numpy as np
-    >>> m = measures_from_fractions(
-    ...     np.array([0, 0]), 1,
-    ...     np.array([[1.0], [0.25]]), np.array([[True], [False]]),
-    ...     np.array([[0.5], [0.0]]), np.array([[False], [False]]))
+    >>> args = (np.array([0, 0]), 1,
+    ...         np.array([[1.0], [0.25]]), np.array([[True], [False]]),
+    ...         np.array([[0.5], [0.0]]), np.array([[False], [False]]))
+    >>> m = measures_from_fractions(*args, convergence_base="trajectory")
     >>> [round(float(m[k][0, 0]), 3) for k in ("R100", "Ravg", "Rsens", "F100", "Favg", "Fsens")]
     [50.0, 62.5, 75.0, 0.0, 25.0, 50.0]
+
+    Relative to the reachable portion, the convergent shares are ½ and 0:
+
+    >>> m = measures_from_fractions(*args)
+    >>> [round(float(m[k][0, 0]), 3) for k in ("F100", "Favg", "Fsens")]
+    [0.0, 25.0, 50.0]
     """
     _check_choice(convergence_base, CONVERGENCE_BASES, "convergence_base")
     sample = np.asarray(sample, dtype=np.int64)

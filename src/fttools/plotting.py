@@ -301,7 +301,16 @@ _MEASURE_TITLES = {
 }
 
 
-def plot_measure_map(result, name: str, joint="any", ax=None, *, colorbar=True, **imshow_kw):
+def plot_measure_map(
+    result,
+    name: str,
+    joint="any",
+    ax=None,
+    *,
+    colorbar=True,
+    undefined_color="#b9d3ea",
+    **imshow_kw,
+):
     """Shade the workspace by one measure of a sweep (one panel of Fig. 4).
 
     Parameters
@@ -314,6 +323,9 @@ def plot_measure_map(result, name: str, joint="any", ax=None, *, colorbar=True, 
     ax : matplotlib.axes.Axes, optional
     colorbar : bool
         Add a colour bar in percent.
+    undefined_color : color
+        Samples where the measure is undefined (e.g. F relative to the
+        reachable portion where nothing is reachable) are painted in it.
     **imshow_kw
         Passed to ``imshow`` (default: grey scale from 0 to 100 %, white = 100).
 
@@ -327,7 +339,20 @@ def plot_measure_map(result, name: str, joint="any", ax=None, *, colorbar=True, 
     extent = (-grid.extent - half, grid.extent + half, -grid.extent - half, grid.extent + half)
     kw = {"cmap": "gray", "vmin": 0.0, "vmax": 100.0, "origin": "lower", "extent": extent}
     kw.update(imshow_kw)
-    image = ax.imshow(result.image(name, joint), interpolation="nearest", **kw)
+    values = result.image(name, joint)
+    image = ax.imshow(values, interpolation="nearest", **kw)
+    sampled = np.isfinite(grid.image(np.zeros(len(grid))))
+    undefined = sampled & np.isnan(values)
+    if np.any(undefined):
+        from matplotlib.colors import ListedColormap
+
+        ax.imshow(
+            np.where(undefined, 1.0, np.nan),
+            cmap=ListedColormap([undefined_color]),
+            interpolation="nearest",
+            origin=kw["origin"],
+            extent=kw["extent"],
+        )
     theta = np.linspace(0, 2 * np.pi, 361)
     for radius in {float(result.arm.reach), float(result.arm.inner_radius)} - {0.0}:
         ax.plot(radius * np.cos(theta), radius * np.sin(theta), color="0.5", lw=0.6)

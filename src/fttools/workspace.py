@@ -212,8 +212,9 @@ class SweepSettings:
         self-motion manifold both give the same arbitrary-joint measures.
     length : {"task", "joint"}
         How the percentage length of a trajectory is measured.
-    convergence_base : {"trajectory", "reachable"}
-        What the F measures are a percentage of.
+    convergence_base : {"reachable", "trajectory"}
+        What the F measures are a percentage of: the reachable portion of the
+        trajectory (default) or the whole trajectory (then ``F ≤ R``).
     empty_value : float
         Measures of a sample without a valid configuration (default NaN).
     zero_band : float
@@ -227,7 +228,7 @@ class SweepSettings:
     points: int = 51
     reachability: str = "joint"
     length: str = "task"
-    convergence_base: str = "trajectory"
+    convergence_base: str = "reachable"
     empty_value: float = float("nan")
     zero_band: float = DEFAULT_ZERO_BAND
     law: ControlLaw = field(default_factory=ControlLaw)
@@ -746,17 +747,21 @@ def sweep(
 
     Examples
     --------
-    A few samples of the paper's grid, with a coarse discretisation:
+    A few samples of the paper's grid, with a coarse discretisation; the
+    analysis of ``x_d`` is done once and shared by two readings of F:
 
     >>> import numpy as np
     >>> from fttools import PlanarArm
-    >>> from fttools.workspace import sweep, workspace_grid
+    >>> from fttools.workspace import analyse_target, sweep, workspace_grid
     >>> arm = PlanarArm()
+    >>> target = analyse_target(arm, [1.5, 1.5])
     >>> grid = workspace_grid(arm).subset([0, 1000, 2000])
-    >>> result = sweep(arm, [1.5, 1.5], grid=grid, configs=4, points=11)
-    >>> result.measure("R100").shape
+    >>> result = sweep(arm, [1.5, 1.5], grid=grid, configs=4, points=11, target=target)
+    >>> result.measure("Ravg").shape
     (3,)
-    >>> bool(np.all(result.measure("F100") <= result.measure("R100")))
+    >>> whole = sweep(arm, [1.5, 1.5], grid=grid, configs=4, points=11, target=target,
+    ...               convergence_base="trajectory")
+    >>> bool(np.all(whole.measure("Favg") <= whole.measure("Ravg")))
     True
     """
     from . import __version__
