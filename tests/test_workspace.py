@@ -61,6 +61,18 @@ def fake_target(arm, xd, reachable, sinks=None):
     )
 
 
+_REAL_EVALUATE = ws.evaluate_samples
+
+
+def _dies_on_the_second_chunk(arm, xd, x, target, settings):
+    """Stands in for evaluate_samples in a forked worker, which it kills on chunk 2."""
+    import os
+
+    if len(x) and np.allclose(x[0], _dies_on_the_second_chunk.marker):
+        os._exit(1)
+    return _REAL_EVALUATE(arm, xd, x, target, settings)
+
+
 def assert_same_measures(a, b):
     for name in MEASURES:
         np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-9, equal_nan=True)
@@ -341,6 +353,29 @@ class TestResultFiles:
         fresh = sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target)
         assert resumed.to_dict()["measures"] == fresh.to_dict()["measures"]
         assert not list(tmp_path.glob("*.chunks"))
+
+    def test_killed_worker_sweep_resumes(
+        self, run, monkeypatch, unit_arm, paper_target, paper_subset, tmp_path
+    ):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures.process import BrokenProcessPool
+
+        # A forked worker inherits the patched module, so its second chunk kills it.
+        _dies_on_the_second_chunk.marker = paper_subset.x[3]
+        monkeypatch.setattr(ws, "evaluate_samples", _dies_on_the_second_chunk)
+        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
+        with pool, pytest.raises(BrokenProcessPool) as exc:
+            sweep(
+                unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target,
+                chunk_size=3, cache=tmp_path, executor=pool,
+            )  # fmt: skip
+        assert any("run the same sweep again to resume" in note for note in exc.value.__notes__)
+        assert len(list(tmp_path.glob("*.chunks/chunk-*.npz"))) == 1
+        resumed = run(monkeypatch)
+        assert run.calls == [3, 2]  # chunks 2 and 3 were left
+        fresh = sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target)
+        assert resumed.to_dict()["measures"] == fresh.to_dict()["measures"]
 
     @pytest.mark.parametrize("damage", ["corrupt", "foreign", "stale"])
     def test_damaged_result_is_recomputed_with_a_warning(self, run, monkeypatch, tmp_path, damage):

@@ -43,7 +43,7 @@ import contextlib
 import multiprocessing
 import sys
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import BrokenExecutor, Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -848,10 +848,24 @@ def sweep(
                     for future in as_completed(futures):
                         finished(futures[future], future.result())
                         bar.update()
-                except BaseException:
+                except BaseException as exc:
                     for future in futures:
                         future.cancel()
+                    if isinstance(exc, BrokenExecutor):
+                        exc.add_note(
+                            "A worker process died (killed, out of memory, or - if this "
+                            "happened at once - a script that runs a sweep with workers > 1 "
+                            "without an `if __name__ == '__main__':` guard; workers are "
+                            "spawned and import the main script)."
+                        )
                     raise
+    except BaseException as exc:
+        if chunk_dir is not None:
+            exc.add_note(
+                f"{len(parts)} of {len(chunks)} chunks are finished and saved in "
+                f"{chunk_dir}; run the same sweep again to resume."
+            )
+        raise
     finally:
         bar.close()
 
