@@ -6,5 +6,6 @@ chapters:
   - file: notebooks/02_reachability
   - file: notebooks/03_convergence
   - file: notebooks/04_sinks
+  - file: notebooks/05_workspace
   - file: reproduction_notes
   - file: bibliography

@@ -371,9 +371,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--configs",
         type=int,
-        default=16,
+        default=48,
         metavar="N",
-        help="configurations per self-motion manifold (default 16)",
+        help="configurations per self-motion manifold (default 48)",
     )
     p.add_argument(
         "--points", type=int, default=51, metavar="N", help="points per trajectory (default 51)"

@@ -200,7 +200,9 @@ class SweepSettings:
     Attributes
     ----------
     configs : int
-        Configurations per self-motion manifold of an initial position (default 16).
+        Configurations per self-motion manifold of an initial position (default
+        48: doubling it changes no measure by one percentage point on average over
+        the paper's workspace; Chapter 5 measures it).
     points : int
         Sample points per nominal trajectory (default 51).
     reachability : {"joint", "box"}
@@ -224,7 +226,7 @@ class SweepSettings:
         gain or the speed limit; the weight changes the paths.
     """
 
-    configs: int = 16
+    configs: int = 48
     points: int = 51
     reachability: str = "joint"
     length: str = "task"
