@@ -12,9 +12,9 @@ Two integrators, both batched over many start configurations:
 
 * :func:`healthy_motion` — the nominal trajectory of the healthy arm, as a
   function of the fraction ``s ∈ [0, 1]`` of the straight task-space line
-  travelled. Along it ``dq/ds = G(q) (x_d − x_0)``; fixed-step RK4 plus a
-  Newton correction back onto the line keeps ``f(q(s))`` on the line to
-  round-off.
+  travelled. Along it ``dq/ds = G(q) (x_d − x_0)``; a batched adaptive
+  Dormand–Prince method whose steps land on the samples, plus a Newton
+  correction back onto the line, keeps ``f(q(s))`` on the line to round-off.
 * :func:`simulate_motion` — the arm with any set of locked joints (or none),
   integrated in time with the actual control law until it comes to rest,
   with a batched adaptive Dormand–Prince method (one step size per
