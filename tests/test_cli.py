@@ -245,9 +245,41 @@ def test_sweep_cache_reuses_the_result(capsys, tmp_path):
         (["--workers", "0"], "workers"),
         (["--links", "1", "1"], "3R"),
         (["--json", "."], "directory"),
+        (["--json", "/nonexistent/dir/x.json"], "does not exist"),
+        (["--plot", "fig4.xyz"], "unknown image format"),
+        (["--xd", "0", "0"], "base of the arm"),
     ],
 )
 def test_sweep_bad_input(capsys, argv, message):
     xd = [] if "--xd" in argv else ["--xd", "1.5", "1.5"]
     status, out, err = run(capsys, "sweep", *xd, *argv)
     assert status == 2 and out == "" and message in err and err.count("\n") == 1
+
+
+def test_sweep_cli_equals_the_library(capsys, tmp_path):
+    from fttools import PlanarArm
+    from fttools.workspace import SweepSettings, sweep
+
+    out = tmp_path / "s.json"
+    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "7", "--configs", "3", "--points", "6"]
+    assert run(capsys, *argv, "--workers", "2", "--json", str(out))[0] == 0
+    doc = json.loads(out.read_text())
+    lib = sweep(PlanarArm(), [1.5, 1.5], grid=7, settings=SweepSettings(configs=3, points=6))
+    assert doc["measures"] == json.loads(json.dumps(lib.to_dict()["measures"]))
+    assert doc["settings"] == lib.settings.to_dict()
+
+
+def test_sweep_on_a_dask_scheduler(capsys, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "s.json"
+    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "6", "--configs", "2", "--points", "5"]
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        status, _, err = run(
+            capsys, *argv, "--scheduler", cluster.scheduler_address, "--json", str(out)
+        )
+    assert status == 0, err
+    assert run(capsys, *argv, "--json", str(tmp_path / "serial.json"))[0] == 0
+    serial = json.loads((tmp_path / "serial.json").read_text())
+    assert json.loads(out.read_text())["measures"] == serial["measures"]

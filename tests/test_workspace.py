@@ -1,5 +1,6 @@
 """The §V workspace sweep: grid, engine, reference, executors, result files (fttools.workspace)."""
 
+import dataclasses
 import json
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -228,6 +229,12 @@ class TestSweep:
         kw = dict(grid=paper_subset, settings=COARSE, target=paper_target, chunk_size=3)
         serial = sweep(unit_arm, PAPER_XD, **kw)
         pooled = sweep(unit_arm, PAPER_XD, workers=2, **kw)
+        one_chunk = sweep(unit_arm, PAPER_XD, **(kw | {"chunk_size": 100}))
+        for name in MEASURES:
+            for case in serial.cases:
+                np.testing.assert_array_equal(
+                    one_chunk.measure(name, case), serial.measure(name, case)
+                )
         with ThreadPoolExecutor(2) as pool:
             threaded = sweep(unit_arm, PAPER_XD, executor=pool, **kw)
         for other in (pooled, threaded):
@@ -236,6 +243,23 @@ class TestSweep:
                 np.testing.assert_array_equal(
                     other.measures[name]["any"], serial.measures[name]["any"]
                 )
+
+    def test_progress_bar_on_stderr(self, unit_arm, paper_target, paper_subset, capsys):
+        kw = dict(grid=paper_subset, settings=COARSE, target=paper_target, chunk_size=4)
+        sweep(unit_arm, PAPER_XD, progress=True, **kw)
+        assert "2/2" in capsys.readouterr().err
+        sweep(unit_arm, PAPER_XD, **kw)
+        assert capsys.readouterr().err == ""
+
+    def test_undefined_measures_are_null_in_json(self, unit_arm, paper_target, paper_subset):
+        result = sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target)
+        doc = json.loads(json.dumps(result.to_dict()))
+        for name in MEASURES:
+            for case in result.cases:
+                values = np.array(result.measure(name, case))
+                nulls = [v is None for v in doc["measures"][name][case]]
+                assert nulls == np.isnan(values).tolist()
+        assert any(v is None for v in doc["measures"]["F100"]["any"])  # F100 where R100 = 0
 
     def test_dask_cluster_gives_the_serial_result(self, unit_arm, paper_target, paper_subset):
         distributed = pytest.importorskip("distributed")
@@ -283,6 +307,9 @@ class TestSweep:
             sweep(PlanarArm([1, 1, 1, 1]), PAPER_XD)
         with pytest.raises(ValueError, match="another arm"):
             sweep(unit_arm, [1.0, 1.5], grid=paper_subset, target=paper_target)
+        weighted = dataclasses.replace(paper_target, law=ControlLaw(weight=[1.0, 2.0, 2.0]))
+        with pytest.raises(ValueError, match="weight W"):
+            sweep(unit_arm, PAPER_XD, grid=paper_subset, target=weighted)
 
 
 class TestResultFiles:
@@ -396,9 +423,65 @@ class TestResultFiles:
             warnings.simplefilter("error")
             run(monkeypatch)  # the recomputed file is good again
 
-    def test_damaged_chunk_is_recomputed(self, run, monkeypatch, tmp_path, unit_arm, paper_subset):
-        key = ws._store.parameters_key(ws._parameters(unit_arm, PAPER_XD, paper_subset, COARSE))
-        chunk = tmp_path / f"sweep-{key[:16]}.chunks" / "chunk-00001.npz"
+    def test_a_result_of_another_version_is_recomputed(self, run, monkeypatch):
+        import fttools
+
+        first = run(monkeypatch)
+        monkeypatch.setattr(fttools, "__version__", "0.0.0-other")
+        with pytest.warns(StaleResultWarning, match="another fttools version"):
+            again = run(monkeypatch)
+        assert len(run.calls) == 6 and again.version == "0.0.0-other"
+        assert again.to_dict()["measures"] == first.to_dict()["measures"]
+
+    def test_resume_with_another_chunk_size(
+        self, run, monkeypatch, unit_arm, paper_target, paper_subset, tmp_path
+    ):
+        real = ws.evaluate_samples
+        done = []
+
+        def interrupted(*args, **kw):
+            if len(done) == 2:
+                raise KeyboardInterrupt
+            done.append(1)
+            return real(*args, **kw)
+
+        monkeypatch.setattr(ws, "evaluate_samples", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            sweep(
+                unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target,
+                chunk_size=2, cache=tmp_path,
+            )  # fmt: skip
+        # The fixture resumes with chunks of 3: the saved chunks of 2 hold other samples.
+        with pytest.warns(StaleResultWarning):
+            resumed = run(monkeypatch)
+        assert run.calls == [3, 3, 2]
+        fresh = sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target)
+        assert resumed.to_dict()["measures"] == fresh.to_dict()["measures"]
+
+    def test_a_target_passed_in_is_part_of_the_key(
+        self, run, monkeypatch, unit_arm, paper_target, paper_subset, tmp_path
+    ):
+        first = run(monkeypatch)
+        generous = dataclasses.replace(paper_target, reachable=(AngleSet.full(),) * 3)
+        other = sweep(
+            unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=generous,
+            chunk_size=3, cache=tmp_path,
+        )  # fmt: skip
+        assert other.key != first.key
+        np.testing.assert_allclose(other.measure("Ravg"), 100.0)
+        assert run(monkeypatch).to_dict()["measures"] == first.to_dict()["measures"]
+
+    def test_cache_must_be_a_directory(self, unit_arm, paper_subset, tmp_path):
+        (tmp_path / "f").write_text("")
+        with pytest.raises(ValueError, match="directory"):
+            sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, cache=tmp_path / "f")
+
+    def test_damaged_chunk_is_recomputed(
+        self, run, monkeypatch, tmp_path, unit_arm, paper_subset, paper_target
+    ):
+        params = ws._parameters(unit_arm, PAPER_XD, paper_subset, COARSE, paper_target)
+        name, _ = ws._cache_keys(params)
+        chunk = tmp_path / f"sweep-{name[:16]}.chunks" / "chunk-00001.npz"
         chunk.parent.mkdir()
         chunk.write_bytes(b"not a zip file")
         with pytest.warns(StaleResultWarning, match="corrupt"):
@@ -418,6 +501,16 @@ class TestResultFiles:
         key, _, arrays = ws._store.read_arrays(path)
         assert key == "k1" and arrays["a"].tolist() == [0, 1, 2]
         assert list(tmp_path.iterdir()) == [path]
+
+    def test_result_files_get_the_usual_permissions(self, tmp_path):
+        import os
+
+        umask = os.umask(0o022)
+        try:
+            ws._store.save_arrays(tmp_path / "r.npz", "k", {"a": np.arange(2)}, {})
+        finally:
+            os.umask(umask)
+        assert (tmp_path / "r.npz").stat().st_mode & 0o777 == 0o644
 
     def test_load_refuses_other_files(self, tmp_path):
         path = tmp_path / "x.npz"

@@ -183,8 +183,29 @@ def _cmd_sweep(args) -> int:
         length=args.length,
         convergence_base=args.convergence_base,
     )
-    if args.json is not None and Path(args.json).is_dir():
-        raise ValueError(f"--json {args.json} is a directory; give a file name")
+    for option, path in (("--json", args.json), ("--plot", args.plot)):
+        # Check the outputs before a long computation, not after it.
+        if path is None:
+            continue
+        path = Path(path)
+        if path.is_dir():
+            raise ValueError(f"{option} {path} is a directory; give a file name")
+        if not path.parent.is_dir():
+            raise ValueError(f"{option} {path}: the directory {path.parent} does not exist")
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        formats = plt.figure().canvas.get_supported_filetypes()
+        plt.close("all")
+        suffix = Path(args.plot).suffix.lstrip(".").lower()
+        if suffix not in formats:
+            raise ValueError(
+                f"--plot {args.plot}: unknown image format {suffix!r}; "
+                f"use one of {', '.join(sorted(formats))}"
+            )
     result = sweep(
         arm,
         args.xd,
@@ -199,9 +220,6 @@ def _cmd_sweep(args) -> int:
         with open(args.json, "w") as fh:
             json.dump(result.to_dict(), fh)
     if args.plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from .plotting import plot_workspace_measures
 
         fig = plot_workspace_measures(result)
@@ -392,10 +410,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--convergence-base",
-        choices=["trajectory", "reachable"],
-        default="trajectory",
-        help="F measures as a percentage of the whole trajectory (default) or of its "
-        "reachable portion",
+        choices=["reachable", "trajectory"],
+        default="reachable",
+        help="F measures as a percentage of the reachable portion of a trajectory (default) "
+        "or of the whole trajectory",
     )
     p.add_argument(
         "--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)"
@@ -425,7 +443,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:
+        # OSError: a file that cannot be written, a cluster that cannot be reached.
         print(f"fttools {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into e.g. `head`, which closed early

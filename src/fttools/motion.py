@@ -518,7 +518,9 @@ def healthy_motion(
     else:
         G, _, bad = gram_inverse(arm.jacob(Q), W_inv, rcond=singular_rcond)
         correction = (G @ (line - arm.fkine(Q))[..., None])[..., 0]
-    Q = np.where(bad[..., None], Q, Q + correction)
+    # Samples a singular trajectory did not reach repeat its last one: leave them be.
+    unreached = (singular_index[:, None] >= 0) & (np.arange(s.size) >= singular_index[:, None])
+    Q = np.where((bad | unreached)[..., None], Q, Q + correction)
     Q = Q.reshape((*batch, n_points, arm.n))
     return HealthyMotion(
         arm=arm,

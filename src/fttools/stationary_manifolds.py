@@ -41,7 +41,7 @@ from .arm import PlanarArm, cross3
 from .circle import wrap
 from .inverse import gram_inverse
 from .motion import SINGULAR_RCOND
-from .selfmotion import extremum_configurations, resample_polyline
+from .selfmotion import CRITICAL_MARGIN, extremum_configurations, resample_polyline
 from .stationary import rest_configurations
 
 __all__ = [
@@ -365,6 +365,13 @@ def stationary_manifolds(
     """
     (i,) = joint_indices(joint, arm.n)
     xd = arm.check_reachable(xd, "x_d")
+    if np.linalg.norm(xd) < CRITICAL_MARGIN * arm.reach:
+        # At the base the target constrains no direction of joint 1, and the traces
+        # of (14) and (16) wander without closing.
+        raise ValueError(
+            f"x_d = {xd.tolist()} is at the base of the arm, where the stationary manifolds "
+            "are degenerate; choose a target away from the base"
+        )
     seeds = []
     for theta in np.linspace(-np.pi, np.pi, int(n_angles), endpoint=False) + np.pi / n_angles:
         try:

@@ -40,6 +40,7 @@ Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode, measures, Fig. 4).
 from __future__ import annotations
 
 import contextlib
+import json
 import multiprocessing
 import sys
 import time
@@ -254,8 +255,10 @@ class SweepSettings:
         if not isinstance(self.empty_value, (int, float)) or isinstance(self.empty_value, bool):
             raise ValueError(f"empty_value must be a number or NaN, got {self.empty_value!r}")
         object.__setattr__(self, "empty_value", float(self.empty_value))
-        if not (isinstance(self.zero_band, (int, float)) and 0.0 <= self.zero_band < 1.0):
-            raise ValueError(f"zero_band must be a number in [0, 1), got {self.zero_band!r}")
+        band = self.zero_band
+        if isinstance(band, bool) or not isinstance(band, (int, float)) or not 0 <= band < 1:
+            raise ValueError(f"zero_band must be a number in [0, 1), got {band!r}")
+        object.__setattr__(self, "zero_band", float(band))
         object.__setattr__(self, "law", _law(self.law))
 
     def to_dict(self) -> dict:
@@ -287,6 +290,8 @@ class TargetAnalysis:
     sink_ranges : tuple of AngleSet
         Per joint, the angles at which the failed arm has an erroneous sink.
     zero_band : float
+    law : ControlLaw
+        The control law of the sink analysis (its weight shapes the sinks).
     """
 
     arm: PlanarArm
@@ -295,6 +300,7 @@ class TargetAnalysis:
     reachable: tuple[AngleSet, ...]
     sink_ranges: tuple[AngleSet, ...]
     zero_band: float
+    law: ControlLaw = field(default_factory=ControlLaw)
 
     def overlap(self, joint: int) -> AngleSet:
         """Angles of ``joint`` (from 1) to check by brute force: reachable and in a sink range."""
@@ -369,6 +375,7 @@ def analyse_target(
         reachable=tuple(boxes.reachable_angles(j) for j in joints),
         sink_ranges=tuple(sinks),
         zero_band=float(zero_band),
+        law=law,
     )
 
 
@@ -387,6 +394,16 @@ def _guarantees(target: TargetAnalysis, q, reachability: str):
         [target.sink_ranges[i].contains(q[..., i], RANGE_TOL) for i in range(n)], axis=-1
     )
     return reach, reach & in_sinks
+
+
+def _check_target_matches(target, arm, xd, settings):
+    if (
+        not np.allclose(target.xd, xd, rtol=0, atol=1e-12)
+        or not np.array_equal(target.arm.links, arm.links)
+        or target.zero_band != settings.zero_band
+        or target.law.to_dict()["weight"] != settings.law.to_dict()["weight"]
+    ):
+        raise ValueError("target was analysed for another arm, x_d, zero band or weight W")
 
 
 def _brute_force(arm, q, xd, joint_index, law):
@@ -425,6 +442,7 @@ def evaluate_samples(
         joint, and those that did not reach ``x_d``.
     """
     xd = np.asarray(xd, dtype=np.float64)
+    _check_target_matches(target, arm, xd, settings)
     x = as_float_array(x, "x").reshape(-1, 2)
     n = arm.n
     q0, owner = self_motion_samples_many(arm, x, settings.configs)
@@ -494,9 +512,13 @@ class SweepResult:
     key : str
         The parameters' key (see :func:`sweep`).
     elapsed : float
-        Wall time of the computation, in seconds (0 for a reloaded result's reuse).
+        Wall time of the computation that produced it, in seconds (for a result
+        reused from a file: of the original computation).
     version : str
         The fttools version that computed it.
+    parameters : dict
+        Everything that determines the result (arm, ``x_d``, grid and samples,
+        settings, the analysis of ``x_d`` if one was passed, fttools version).
     """
 
     arm: PlanarArm
@@ -512,6 +534,7 @@ class SweepResult:
     key: str
     elapsed: float
     version: str
+    parameters: dict = field(default_factory=dict, repr=False)
 
     @property
     def x(self) -> np.ndarray:
@@ -581,7 +604,7 @@ class SweepResult:
     def _meta(self) -> dict:
         return {
             "kind": "fttools.sweep",
-            "parameters": _parameters(self.arm, self.xd, self.grid, self.settings),
+            "parameters": self.parameters,
             "grid": {**self.grid.to_dict(), "excluded": self.grid.excluded},
             "target": self.target,
             "elapsed": self.elapsed,
@@ -604,7 +627,7 @@ class SweepResult:
 
 
 def _result_from_file(key, meta, arrays) -> SweepResult:
-    p = meta["parameters"]
+    p = json.loads(json.dumps(meta["parameters"]))  # a copy: the settings are popped below
     arm = PlanarArm(p["links"])
     law = ControlLaw(**p["settings"].pop("law"))
     empty = p["settings"].pop("empty_value")
@@ -636,10 +659,11 @@ def _result_from_file(key, meta, arrays) -> SweepResult:
         key=key,
         elapsed=float(meta["elapsed"]),
         version=str(meta["version"]),
+        parameters=meta["parameters"],
     )
 
 
-def _parameters(arm, xd, grid, settings) -> dict:
+def _parameters(arm, xd, grid, settings, target=None) -> dict:
     from . import __version__
 
     return {
@@ -648,10 +672,23 @@ def _parameters(arm, xd, grid, settings) -> dict:
         "xd": np.asarray(xd, dtype=np.float64).tolist(),
         "grid": {**grid.to_dict(), "samples": len(grid)},
         # Samples by value: a subset of a grid is another sweep.
-        "samples_digest": _store.parameters_key({"x": np.round(grid.x, 12).tolist()}),
+        "samples_digest": _store.parameters_key({"x": grid.x.tolist()}),
         "settings": settings.to_dict(),
+        # A target passed in is part of the input (it is not recomputed); one computed
+        # here follows from the other parameters.
+        "target_digest": None if target is None else _store.parameters_key(target.to_dict()),
         "fttools": __version__,
     }
+
+
+def _cache_keys(parameters: dict) -> tuple[str, str]:
+    """The key that names a result file (without the version) and the full key inside it.
+
+    A file left by another fttools version is thus found under the same name and
+    recognised as stale by its full key.
+    """
+    unversioned = {k: v for k, v in parameters.items() if k != "fttools"}
+    return _store.parameters_key(unversioned), _store.parameters_key(parameters)
 
 
 # --------------------------------------------------------------------------- the driver
@@ -667,7 +704,11 @@ def _executor_for(workers, scheduler, executor):
             raise ValueError(
                 "a Dask scheduler needs dask.distributed: pip install 'fttools[dask]'"
             ) from exc
-        with Client(scheduler) as client:
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ValueError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from exc
+        with client:
             yield client.get_executor()
         return
     if workers == 1:
@@ -789,19 +830,18 @@ def sweep(
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
     if sum(x is not None for x in (scheduler, executor)) + (workers > 1) > 1:
         raise ValueError("choose one of workers > 1, scheduler and executor")
-    if target is not None and (
-        not np.allclose(target.xd, xd, rtol=0, atol=1e-12)
-        or not np.array_equal(target.arm.links, arm.links)
-        or target.zero_band != settings.zero_band
-    ):
-        raise ValueError("target was analysed for another arm, x_d or zero band")
+    if target is not None:
+        _check_target_matches(target, arm, xd, settings)
 
-    key = _store.parameters_key(_parameters(arm, xd, grid, settings))
+    parameters = _parameters(arm, xd, grid, settings, target)
+    name, key = _cache_keys(parameters)
     final = chunk_dir = None
     if cache is not None:
         cache = Path(cache)
-        final = cache / f"sweep-{key[:16]}.npz"
-        chunk_dir = cache / f"sweep-{key[:16]}.chunks"
+        if cache.exists() and not cache.is_dir():
+            raise ValueError(f"cache must be a directory, {cache} is a file")
+        final = cache / f"sweep-{name[:16]}.npz"
+        chunk_dir = cache / f"sweep-{name[:16]}.chunks"
         found = _store.load_if_current(final, key)
         if found is not None:
             return _result_from_file(key, *found)
@@ -809,16 +849,21 @@ def sweep(
     start = time.perf_counter()
     chunks = [np.arange(a, min(a + chunk_size, len(grid))) for a in range(0, len(grid), chunk_size)]
     parts: dict[int, dict] = {}
+
+    def chunk_key(k):
+        # The chunk size is in the key: chunk k of another chunking holds other samples.
+        return f"{key}:{chunk_size}:{k}"
+
     if chunk_dir is not None:
         for k in range(len(chunks)):
-            found = _store.load_if_current(_chunk_path(chunk_dir, k), f"{key}:{k}")
-            if found is not None:
+            found = _store.load_if_current(_chunk_path(chunk_dir, k), chunk_key(k))
+            if found is not None and all(len(a) == len(chunks[k]) for a in found[1].values()):
                 parts[k] = found[1]
 
     def finished(k, part):
         parts[k] = part
         if chunk_dir is not None:
-            _store.save_arrays(_chunk_path(chunk_dir, k), f"{key}:{k}", part, {"chunk": k})
+            _store.save_arrays(_chunk_path(chunk_dir, k), chunk_key(k), part, {"chunk": k})
 
     from tqdm import tqdm
 
@@ -871,8 +916,11 @@ def sweep(
     finally:
         bar.close()
 
-    def joined(name):
-        return np.concatenate([parts[k][name] for k in range(len(chunks))], axis=0)
+    def joined(field_name):
+        out = np.concatenate([parts[k][field_name] for k in range(len(chunks))], axis=0)
+        if len(out) != len(grid):  # pragma: no cover - guarded by the chunk keys
+            raise RuntimeError(f"{field_name}: {len(out)} rows for {len(grid)} samples")
+        return out
 
     cases = joint_labels(arm.n)
     measures = {m: {c: joined(m)[:, j] for j, c in enumerate(cases)} for m in MEASURES}
@@ -887,6 +935,7 @@ def sweep(
         key=key,
         elapsed=time.perf_counter() - start,
         version=__version__,
+        parameters=parameters,
     )
     if final is not None:
         result.save(final)
