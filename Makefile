@@ -8,10 +8,13 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 PIP    := $(BIN)/python -m pip --disable-pip-version-check
 
-.PHONY: book test lint notebooks-clean clean distclean lock help
+CHROMIUM ?= /usr/bin/chromium
+
+.PHONY: book test lint notebooks-clean browser browser-test clean distclean lock help
 
 help:
-	@echo "make book   - execute every notebook and build the HTML book into book/_build/html"
+	@echo "make book   - execute every notebook, build the HTML book into book/_build/html and"
+	@echo "              check every page in headless Chromium (screenshots in book/_build/screenshots)"
 	@echo "make test   - ruff, the output-free notebook check, unit/property/doc tests and nbval"
 	@echo "make clean  - remove the book build and caches (keeps .venv; 'make distclean' removes it too)"
 	@echo "make lock   - regenerate requirements.lock from pyproject.toml in a scratch venv"
@@ -23,9 +26,22 @@ $(STAMP): requirements.lock pyproject.toml
 	$(PIP) install --quiet --no-deps --no-build-isolation -e .
 	touch $@
 
-book: $(STAMP)
+book: $(STAMP) browser
 	$(BIN)/jupyter-book build book --warningiserror --keep-going
 	@test -f book/_build/html/index.html && echo "Book built: book/_build/html/index.html"
+	$(MAKE) browser-test
+
+# The built book in a real browser: Debian's Chromium driven by Playwright.
+browser-test: $(STAMP) browser
+	FTTOOLS_CHROMIUM=$(CHROMIUM) $(BIN)/python -m pytest -q tests/browser
+
+# Debian's Chromium for the browser test, installed where missing (Playwright's own
+# browser download needs the open internet and is never used).
+browser:
+	@test -x $(CHROMIUM) || { \
+	  echo "Installing Debian's chromium for the browser test"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq chromium; }
 
 test: $(STAMP) lint notebooks-clean
 	MPLBACKEND=Agg $(BIN)/python -m pytest

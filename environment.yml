@@ -29,4 +29,6 @@ dependencies:
   - distributed=2026.11.0
   - pip:
       - sphinx-mathjax-offline==0.0.2
+      # drives Debian's chromium (apt-get install chromium) in the browser test
+      - playwright==1.66.0
       - -e .

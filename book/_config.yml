@@ -38,6 +38,7 @@ latex:
 sphinx:
   local_extensions:
     paper_equations: _ext
+    dedupe_assets: _ext
   extra_extensions:
     - sphinx-mathjax-offline
   config:
@@ -56,6 +57,9 @@ sphinx:
     nb_render_markdown_format: myst
     suppress_warnings: []
     html_show_copyright: true
+    # The theme's light/dark switch needs a default, or it logs a console error.
+    html_context:
+      default_mode: light
     mathjax3_config:
       tex:
         tags: none

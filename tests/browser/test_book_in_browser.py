@@ -1,0 +1,185 @@
+"""The built book, opened page by page in a real browser (headless Chromium).
+
+Run by ``make book`` after the build (and so by CI); ``make test`` does not
+collect this directory, because the book must be built first. The browser is
+Debian's ``chromium`` (``make browser`` installs it where missing), driven by
+Playwright with ``executable_path`` — Playwright's own browser download is
+never used. Every page must load without console errors, every image must
+load, every equation must be typeset by MathJax, no cell may show an error or
+a traceback, and every internal link must resolve. A full-page screenshot of
+each page is saved to ``book/_build/screenshots``.
+"""
+
+from __future__ import annotations
+
+import functools
+import http.server
+import os
+import shutil
+import threading
+from pathlib import Path
+from urllib.parse import unquote, urljoin, urlparse
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+HTML = Path(os.environ.get("FTTOOLS_BOOK_HTML", ROOT / "book" / "_build" / "html"))
+SHOTS = HTML.parent / "screenshots"
+CHROMIUM = os.environ.get("FTTOOLS_CHROMIUM", "/usr/bin/chromium")
+# Pages Sphinx makes for itself (the search page needs a query to say anything).
+SKIP = {"genindex.html", "search.html"}
+PAGES = sorted(
+    p.relative_to(HTML).as_posix()
+    for p in HTML.rglob("*.html")
+    if p.name not in SKIP and not p.relative_to(HTML).parts[0].startswith("_")
+)
+
+# `make book` sets FTTOOLS_CHROMIUM: then a missing book or browser is a failure, not a skip.
+REQUIRED = "FTTOOLS_CHROMIUM" in os.environ
+MISSING = [
+    reason
+    for reason, missing in (
+        ("the book is not built", not (HTML / "index.html").exists()),
+        (f"no browser at {CHROMIUM}", shutil.which(CHROMIUM) is None),
+    )
+    if missing
+]
+if MISSING and REQUIRED:
+    raise RuntimeError("; ".join(MISSING))
+pytestmark = pytest.mark.skipif(bool(MISSING), reason="; ".join(MISSING))
+
+
+@pytest.fixture(scope="module")
+def server():
+    handler = functools.partial(_QuietHandler, directory=str(HTML))
+    httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{httpd.server_address[1]}/"
+    httpd.shutdown()
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):  # the test reports what matters
+        pass
+
+
+@pytest.fixture(scope="module")
+def browser():
+    playwright = pytest.importorskip("playwright.sync_api")
+    with playwright.sync_playwright() as p:
+        b = p.chromium.launch(
+            executable_path=CHROMIUM,
+            headless=True,
+            # The machine has no internet: keep Chromium from trying to reach it.
+            args=[
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+            ],
+        )
+        yield b
+        b.close()
+
+
+# Text that must not survive typesetting, and text that marks a failed cell.
+RAW_MATH = ("$$", "\\dot", "\\mathbf", "\\mathcal", "\\begin{")
+ERROR_MARKS = ("Traceback (most recent call last)", "Error:")
+
+VISIBLE_PROSE = """() => {
+  const clone = document.querySelector('main, article, body').cloneNode(true);
+  clone.querySelectorAll('pre, code, script, style, mjx-container, .cell_input')
+       .forEach(e => e.remove());
+  return clone.innerText;
+}"""
+
+
+def test_every_page_is_listed():
+    assert "index.html" in PAGES and len(PAGES) >= 6
+    assert any(p.startswith("notebooks/") for p in PAGES)
+
+
+@pytest.mark.parametrize("page_name", PAGES)
+def test_page(browser, server, page_name):
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    problems = []
+
+    def on_console(message):
+        # The browser asks every new site for /favicon.ico on its own; the book has none.
+        if message.type == "error" and not message.location.get("url", "").endswith("/favicon.ico"):
+            problems.append(f"console: {message.text} ({message.location.get('url')})")
+
+    page.on("console", on_console)
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    page.on(
+        "response",
+        lambda r: (
+            r.status >= 400
+            and not r.url.endswith("/favicon.ico")
+            and problems.append(f"HTTP {r.status}: {r.url}")
+        ),
+    )
+    page.on(
+        "requestfailed",
+        lambda r: problems.append(f"failed request: {r.url} ({r.failure})"),
+    )
+    response = page.goto(urljoin(server, page_name), wait_until="networkidle")
+    assert response is not None and response.ok, f"{page_name}: HTTP {response and response.status}"
+
+    # MathJax typesets asynchronously: wait for its startup promise.
+    has_mathjax = page.evaluate(
+        "async () => { const s = window.MathJax && window.MathJax.startup;"
+        " if (!s) return false; await s.promise; return true; }"
+    )
+
+    images = page.evaluate(
+        "() => Array.from(document.images)"
+        ".map(i => [i.currentSrc || i.src, i.complete, i.naturalWidth])"
+    )
+    broken = [src for src, complete, width in images if not complete or width == 0]
+    assert not broken, f"{page_name}: images that did not load: {broken}"
+
+    prose = page.evaluate(VISIBLE_PROSE)
+    raw = [m for m in RAW_MATH if m in prose]
+    assert not raw, f"{page_name}: untypeset math {raw} in the text"
+    math_nodes = page.evaluate("() => document.querySelectorAll('.math').length")
+    assert has_mathjax or math_nodes == 0, f"{page_name}: math on the page but no MathJax"
+    typeset = page.evaluate("() => document.querySelectorAll('mjx-container').length")
+    assert typeset >= math_nodes, f"{page_name}: {math_nodes} math nodes, {typeset} typeset"
+
+    outputs = page.evaluate(
+        "() => Array.from(document.querySelectorAll('.cell_output, .output'))"
+        ".map(e => [e.className, e.innerText])"
+    )
+    failed = [
+        text[:200]
+        for cls, text in outputs
+        if "traceback" in cls or "error" in cls or any(m in text for m in ERROR_MARKS)
+    ]
+    assert not failed, f"{page_name}: error outputs: {failed}"
+
+    links = page.evaluate("() => Array.from(document.querySelectorAll('a[href]')).map(a => a.href)")
+    ids = set(page.evaluate("() => Array.from(document.querySelectorAll('[id]')).map(e => e.id)"))
+    dead = []
+    here = urljoin(server, page_name)
+    for href in links:
+        url = urlparse(href)
+        if not href.startswith(server):
+            continue  # external links are not followed offline
+        target = HTML / unquote(url.path[len(urlparse(server).path) :])
+        if target.is_dir():
+            target = target / "index.html"
+        if not target.exists():
+            dead.append(href)
+        elif url.fragment and href.split("#")[0] == here.split("#")[0] and url.fragment not in ids:
+            dead.append(href)
+    assert not dead, f"{page_name}: internal links that do not resolve: {dead}"
+
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / (page_name.replace("/", "__") + ".png")), full_page=True)
+    page.close()
+    assert not problems, f"{page_name}: " + "; ".join(problems)
