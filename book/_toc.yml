@@ -7,5 +7,6 @@ chapters:
   - file: notebooks/03_convergence
   - file: notebooks/04_sinks
   - file: notebooks/05_workspace
+  - file: notebooks/06_report
   - file: reproduction_notes
   - file: bibliography
