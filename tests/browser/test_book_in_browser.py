@@ -88,7 +88,8 @@ def browser():
 
 # Text that must not survive typesetting, and text that marks a failed cell.
 RAW_MATH = ("$$", "\\dot", "\\mathbf", "\\mathcal", "\\begin{")
-ERROR_MARKS = ("Traceback (most recent call last)", "Error:")
+# (A chapter may print an error message it caught on purpose; a failed cell shows a traceback.)
+ERROR_MARKS = ("Traceback (most recent call last)",)
 
 VISIBLE_PROSE = """() => {
   const clone = document.querySelector('main, article, body').cloneNode(true);
