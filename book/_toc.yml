@@ -8,5 +8,6 @@ chapters:
   - file: notebooks/04_sinks
   - file: notebooks/05_workspace
   - file: notebooks/06_report
+  - file: notebooks/07_other_arm
   - file: reproduction_notes
   - file: bibliography
