@@ -7,7 +7,7 @@ chapters:
   - file: notebooks/03_convergence
   - file: notebooks/04_sinks
   - file: notebooks/05_workspace
-  - file: notebooks/06_report
-  - file: notebooks/07_other_arm
+  - file: notebooks/06_other_arm
+  - file: notebooks/07_report
   - file: reproduction_notes
   - file: bibliography
