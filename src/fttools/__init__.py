@@ -13,8 +13,11 @@ One module per idea of the paper:
 ``basins``    separatrices and brute-force basin maps (§IV-B, Fig. 2)
 ``stationary_manifolds`` tracing the stationary manifolds of a failed joint (§IV-C)
 ``sinks``     sink and non-sink segments, the zero band, sink ranges (§IV-C, Fig. 3)
+``workspace`` the workspace analysis of §V: grid, sweep, executors, result files
+``measures``  the six measures R100, Ravg, Rsens, F100, Favg, Fsens (§V)
+``reference`` a plain ``solve_ivp`` version of §V that the engine is checked against
 ``circle``    angles and unions of arcs on the circle
-``plotting``  drawing arms and joint-space paths
+``plotting``  drawing arms, joint-space paths and workspace maps (Figs. 1–4)
 """
 
 from importlib.metadata import PackageNotFoundError, version
