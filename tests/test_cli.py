@@ -283,3 +283,13 @@ def test_sweep_on_a_dask_scheduler(capsys, tmp_path):
     assert run(capsys, *argv, "--json", str(tmp_path / "serial.json"))[0] == 0
     serial = json.loads((tmp_path / "serial.json").read_text())
     assert json.loads(out.read_text())["measures"] == serial["measures"]
+
+
+def test_sweep_summary_with_an_undefined_measure(capsys):
+    # Near the boundary no configuration is reachable all along: F100 is undefined everywhere
+    # for an arbitrary joint, and the summary says nan instead of warning about empty means.
+    argv = ["sweep", "--xd", "2.9", "0.1", "--grid", "4", "--configs", "1", "--points", "3"]
+    status, out, err = run(capsys, *argv)
+    assert status == 0 and err == ""
+    any_row = next(line for line in out.splitlines() if line.strip().startswith("any"))
+    assert "nan" in any_row

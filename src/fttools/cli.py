@@ -232,8 +232,13 @@ def _cmd_sweep(args) -> int:
     )
     print("mean over the workspace, % (NaN-free samples):")
     print("  case    " + "".join(f"{m:>8}" for m in MEASURES))
+
+    def mean(values):
+        finite = values[np.isfinite(values)]
+        return float(finite.mean()) if finite.size else float("nan")
+
     for case in result.cases:
-        values = [np.nanmean(result.measure(m, case)) for m in MEASURES]
+        values = [mean(result.measure(m, case)) for m in MEASURES]
         label = "any" if case == "any" else f"joint {case}"
         print(f"  {label:<8}" + "".join(f"{v:8.2f}" for v in values))
     full = np.mean(result.measure("R100") == 100.0) * 100
