@@ -66,10 +66,14 @@ _REAL_EVALUATE = ws.evaluate_samples
 
 
 def _dies_on_the_second_chunk(arm, xd, x, target, settings):
-    """Stands in for evaluate_samples in a forked worker, which it kills on chunk 2."""
+    """Stands in for evaluate_samples in a worker, which it kills at a marked sample.
+
+    The marker comes through the environment, which a spawned worker inherits.
+    """
     import os
 
-    if len(x) and np.allclose(x[0], _dies_on_the_second_chunk.marker):
+    marker = json.loads(os.environ["FTTOOLS_TEST_KILL_AT"])
+    if len(x) and np.allclose(x[0], marker):
         os._exit(1)
     return _REAL_EVALUATE(arm, xd, x, target, settings)
 
@@ -388,10 +392,11 @@ class TestResultFiles:
         from concurrent.futures import ProcessPoolExecutor
         from concurrent.futures.process import BrokenProcessPool
 
-        # A forked worker inherits the patched module, so its second chunk kills it.
-        _dies_on_the_second_chunk.marker = paper_subset.x[3]
+        # The stand-in travels to the worker by reference (this test module); a spawned
+        # worker is clean (no fork of this process's threads) and dies at chunk 2.
+        monkeypatch.setenv("FTTOOLS_TEST_KILL_AT", json.dumps(paper_subset.x[3].tolist()))
         monkeypatch.setattr(ws, "evaluate_samples", _dies_on_the_second_chunk)
-        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
+        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
         with pool, pytest.raises(BrokenProcessPool) as exc:
             sweep(
                 unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target,
