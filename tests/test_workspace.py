@@ -78,6 +78,24 @@ def _dies_on_the_second_chunk(arm, xd, x, target, settings):
     return _REAL_EVALUATE(arm, xd, x, target, settings)
 
 
+def _interrupt_after_two_chunks(monkeypatch, arm, grid, target, chunk_size, cache):
+    """A cached sweep that a Ctrl-C stops after two finished chunks."""
+    done = []
+
+    def interrupted(*args, **kw):
+        if len(done) == 2:
+            raise KeyboardInterrupt
+        done.append(1)
+        return _REAL_EVALUATE(*args, **kw)
+
+    monkeypatch.setattr(ws, "evaluate_samples", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        sweep(
+            arm, PAPER_XD, grid=grid, settings=COARSE, target=target,
+            chunk_size=chunk_size, cache=cache,
+        )  # fmt: skip
+
+
 def assert_same_measures(a, b):
     for name in MEASURES:
         np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-9, equal_nan=True)
@@ -362,21 +380,7 @@ class TestResultFiles:
     def test_interrupted_sweep_resumes_from_finished_chunks(
         self, run, monkeypatch, unit_arm, paper_target, paper_subset, tmp_path
     ):
-        real = ws.evaluate_samples
-        done = []
-
-        def interrupted(*args, **kw):
-            if len(done) == 2:
-                raise KeyboardInterrupt
-            done.append(1)
-            return real(*args, **kw)
-
-        monkeypatch.setattr(ws, "evaluate_samples", interrupted)
-        with pytest.raises(KeyboardInterrupt):
-            sweep(
-                unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target,
-                chunk_size=3, cache=tmp_path,
-            )  # fmt: skip
+        _interrupt_after_two_chunks(monkeypatch, unit_arm, paper_subset, paper_target, 3, tmp_path)
         assert len(list(tmp_path.glob("*.chunks/chunk-*.npz"))) == 2
         assert not list(tmp_path.rglob("*.tmp"))
         resumed = run(monkeypatch)
@@ -441,21 +445,7 @@ class TestResultFiles:
     def test_resume_with_another_chunk_size(
         self, run, monkeypatch, unit_arm, paper_target, paper_subset, tmp_path
     ):
-        real = ws.evaluate_samples
-        done = []
-
-        def interrupted(*args, **kw):
-            if len(done) == 2:
-                raise KeyboardInterrupt
-            done.append(1)
-            return real(*args, **kw)
-
-        monkeypatch.setattr(ws, "evaluate_samples", interrupted)
-        with pytest.raises(KeyboardInterrupt):
-            sweep(
-                unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target,
-                chunk_size=2, cache=tmp_path,
-            )  # fmt: skip
+        _interrupt_after_two_chunks(monkeypatch, unit_arm, paper_subset, paper_target, 2, tmp_path)
         # The fixture resumes with chunks of 3: the saved chunks of 2 hold other samples.
         with pytest.warns(StaleResultWarning):
             resumed = run(monkeypatch)
