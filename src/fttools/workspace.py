@@ -416,6 +416,74 @@ def _brute_force(arm, q, xd, joint_index, law):
     return result.outcome == Outcome.CORRECT, result.outcome
 
 
+def _procedure_flags(arm, xd, x, target, settings) -> dict:
+    """Steps 1–4 of §V for some initial positions: the per-point flags.
+
+    Returns a dict with the valid trajectories ``q`` (M, k, n) and the sample
+    each belongs to (``owner``), the configurations per sample, and per point
+    and joint (M, k, n): ``reach`` (reachability guaranteed), ``check``
+    (also in a sink range: simulated) and ``converge`` (the convergence
+    guarantee after the brute-force check); ``outcome`` holds the
+    simulated outcome where ``check`` (−1 elsewhere).
+    """
+    xd = np.asarray(xd, dtype=np.float64)
+    _check_target_matches(target, arm, xd, settings)
+    x = as_float_array(x, "x").reshape(-1, 2)
+    n = arm.n
+    q0, owner = self_motion_samples_many(arm, x, settings.configs)
+    nominal = healthy_motion(arm, q0, xd, n_points=settings.points, law=settings.law)
+    valid = ~nominal.singular
+    configurations = np.bincount(owner, minlength=len(x))
+    q, owner = nominal.q[valid], owner[valid]
+    reach, check = _guarantees(target, q, settings.reachability)
+    converge = reach.copy()
+    outcome = np.full(reach.shape, -1, dtype=np.int64)
+    for i in range(n):
+        where = np.nonzero(check[..., i])
+        if where[0].size == 0:
+            continue
+        ok, codes = _brute_force(arm, q[where], xd, i, settings.law)
+        converge[where[0], where[1], i] = ok
+        outcome[where[0], where[1], i] = codes
+    return {
+        "q": q,
+        "owner": owner,
+        "n_samples": len(x),
+        "configurations": configurations,
+        "reach": reach,
+        "check": check,
+        "converge": converge,
+        "outcome": outcome,
+    }
+
+
+def _case_measures(flags: dict, reach, achieve, settings) -> dict[str, np.ndarray]:
+    """The six measures with ``reach`` for R and ``achieve`` for F (point flags, (M, k, n))."""
+    reach_cases = np.concatenate([reach.all(axis=-1, keepdims=True), reach], axis=-1)
+    conv_cases = np.concatenate([achieve.all(axis=-1, keepdims=True), achieve], axis=-1)
+    w = trajectory_weights(flags["q"], settings.length)
+    r_frac, r_full = configuration_fractions(reach_cases, w)
+    c_frac, c_full = configuration_fractions(conv_cases, w)
+    return measures_from_fractions(
+        flags["owner"],
+        flags["n_samples"],
+        r_frac,
+        r_full,
+        c_frac,
+        c_full,
+        convergence_base=settings.convergence_base,
+        empty_value=settings.empty_value,
+    )
+
+
+def _per_sample(flags: dict, point_mask) -> np.ndarray:
+    """Count, per sample and joint, the points where ``point_mask`` (M, k, n) holds."""
+    n = point_mask.shape[-1]
+    out = np.zeros((flags["n_samples"], n), dtype=np.int64)
+    np.add.at(out, flags["owner"], point_mask.sum(axis=1))
+    return out
+
+
 def evaluate_samples(
     arm: PlanarArm, xd, x, target: TargetAnalysis, settings: SweepSettings
 ) -> dict[str, np.ndarray]:
@@ -441,47 +509,12 @@ def evaluate_samples(
         ``"brute_force_failed"`` of shape ``(N, n)``: checks simulated per
         joint, and those that did not reach ``x_d``.
     """
-    xd = np.asarray(xd, dtype=np.float64)
-    _check_target_matches(target, arm, xd, settings)
-    x = as_float_array(x, "x").reshape(-1, 2)
-    n = arm.n
-    q0, owner = self_motion_samples_many(arm, x, settings.configs)
-    nominal = healthy_motion(arm, q0, xd, n_points=settings.points, law=settings.law)
-    valid = ~nominal.singular
-    configurations = np.bincount(owner, minlength=len(x))
-    q, owner = nominal.q[valid], owner[valid]
-    reach, check = _guarantees(target, q, settings.reachability)
-    converge = reach.copy()
-    brute = np.zeros((len(x), n), dtype=np.int64)
-    brute_failed = np.zeros((len(x), n), dtype=np.int64)
-    for i in range(n):
-        where = np.nonzero(check[..., i])
-        if where[0].size == 0:
-            continue
-        ok, _ = _brute_force(arm, q[where], xd, i, settings.law)
-        converge[where[0], where[1], i] = ok
-        np.add.at(brute[:, i], owner[where[0]], 1)
-        np.add.at(brute_failed[:, i], owner[where[0]], ~ok)
-    # Failure cases: an arbitrary joint (all must hold), then each joint.
-    reach_cases = np.concatenate([reach.all(axis=-1, keepdims=True), reach], axis=-1)
-    conv_cases = np.concatenate([converge.all(axis=-1, keepdims=True), converge], axis=-1)
-    w = trajectory_weights(q, settings.length)
-    r_frac, r_full = configuration_fractions(reach_cases, w)
-    c_frac, c_full = configuration_fractions(conv_cases, w)
-    out = measures_from_fractions(
-        owner,
-        len(x),
-        r_frac,
-        r_full,
-        c_frac,
-        c_full,
-        convergence_base=settings.convergence_base,
-        empty_value=settings.empty_value,
-    )
-    out["configurations"] = configurations
-    out["valid"] = np.bincount(owner, minlength=len(x))
-    out["brute_force"] = brute
-    out["brute_force_failed"] = brute_failed
+    flags = _procedure_flags(arm, xd, x, target, settings)
+    out = _case_measures(flags, flags["reach"], flags["converge"], settings)
+    out["configurations"] = flags["configurations"]
+    out["valid"] = np.bincount(flags["owner"], minlength=flags["n_samples"])
+    out["brute_force"] = _per_sample(flags, flags["check"])
+    out["brute_force_failed"] = _per_sample(flags, flags["check"] & ~flags["converge"])
     return out
 
 
@@ -807,8 +840,34 @@ def sweep(
     >>> bool(np.all(whole.measure("Favg") <= whole.measure("Ravg")))
     True
     """
-    from . import __version__
+    settings, xd, grid = _checked_inputs(
+        arm, xd, grid, settings, options, target, workers, scheduler, executor, chunk_size
+    )
+    parameters = _parameters(arm, xd, grid, settings, target)
+    return _run_chunks(
+        evaluate_samples,
+        arm,
+        xd,
+        grid,
+        settings,
+        target,
+        parameters,
+        prefix="sweep",
+        load=_result_from_file,
+        build=_sweep_result,
+        workers=workers,
+        scheduler=scheduler,
+        executor=executor,
+        chunk_size=chunk_size,
+        cache=cache,
+        progress=progress,
+    )
 
+
+def _checked_inputs(
+    arm, xd, grid, settings, options, target, workers, scheduler, executor, chunk_size
+):
+    """Validate the arguments shared by :func:`sweep` and the truth sweep."""
     if settings is None:
         settings = SweepSettings(**options)
     elif options:
@@ -832,19 +891,74 @@ def sweep(
         raise ValueError("choose one of workers > 1, scheduler and executor")
     if target is not None:
         _check_target_matches(target, arm, xd, settings)
+    return settings, xd, grid
 
-    parameters = _parameters(arm, xd, grid, settings, target)
+
+def _joined(parts: list[dict], field_name: str, n_samples: int) -> np.ndarray:
+    out = np.concatenate([part[field_name] for part in parts], axis=0)
+    if len(out) != n_samples:  # pragma: no cover - guarded by the chunk keys
+        raise RuntimeError(f"{field_name}: {len(out)} rows for {n_samples} samples")
+    return out
+
+
+def _sweep_result(arm, xd, grid, settings, parts, target, key, elapsed, parameters):
+    from . import __version__
+
+    cases = joint_labels(arm.n)
+    measures = {
+        m: {c: _joined(parts, m, len(grid))[:, j] for j, c in enumerate(cases)} for m in MEASURES
+    }
+    return SweepResult(
+        arm=arm,
+        xd=np.array(xd),
+        grid=grid,
+        settings=settings,
+        measures=measures,
+        **{name: _joined(parts, name, len(grid)) for name in _COUNTS},
+        target=target.to_dict(),
+        key=key,
+        elapsed=elapsed,
+        version=__version__,
+        parameters=parameters,
+    )
+
+
+def _run_chunks(
+    evaluate,
+    arm,
+    xd,
+    grid,
+    settings,
+    target,
+    parameters,
+    *,
+    prefix,
+    load,
+    build,
+    workers,
+    scheduler,
+    executor,
+    chunk_size,
+    cache,
+    progress,
+):
+    """Run ``evaluate(arm, xd, x, target, settings)`` over chunks of the grid, with the cache.
+
+    ``load(key, meta, arrays)`` rebuilds a result from its file and
+    ``build(arm, xd, grid, settings, parts, target, key, elapsed, parameters)``
+    from the chunks' outputs (in grid order); the result has ``save(path)``.
+    """
     name, key = _cache_keys(parameters)
     final = chunk_dir = None
     if cache is not None:
         cache = Path(cache)
         if cache.exists() and not cache.is_dir():
             raise ValueError(f"cache must be a directory, {cache} is a file")
-        final = cache / f"sweep-{name[:16]}.npz"
-        chunk_dir = cache / f"sweep-{name[:16]}.chunks"
+        final = cache / f"{prefix}-{name[:16]}.npz"
+        chunk_dir = cache / f"{prefix}-{name[:16]}.chunks"
         found = _store.load_if_current(final, key)
         if found is not None:
-            return _result_from_file(key, *found)
+            return load(key, *found)
 
     start = time.perf_counter()
     chunks = [np.arange(a, min(a + chunk_size, len(grid))) for a in range(0, len(grid), chunk_size)]
@@ -857,7 +971,7 @@ def sweep(
     if chunk_dir is not None:
         for k in range(len(chunks)):
             found = _store.load_if_current(_chunk_path(chunk_dir, k), chunk_key(k))
-            if found is not None and all(len(a) == len(chunks[k]) for a in found[1].values()):
+            if found is not None and _fits(found[1], len(chunks[k])):
                 parts[k] = found[1]
 
     def finished(k, part):
@@ -870,7 +984,7 @@ def sweep(
     bar = tqdm(
         total=len(chunks),
         initial=len(parts),
-        desc="sweep",
+        desc=prefix,
         unit="chunk",
         disable=not progress,
         file=sys.stderr,
@@ -884,11 +998,11 @@ def sweep(
             todo = [k for k in range(len(chunks)) if k not in parts]
             if ex is None:
                 for k in todo:
-                    finished(k, evaluate_samples(arm, xd, grid.x[chunks[k]], target, settings))
+                    finished(k, evaluate(arm, xd, grid.x[chunks[k]], target, settings))
                     bar.update()
             else:
                 futures = {
-                    ex.submit(evaluate_samples, arm, xd, grid.x[chunks[k]], target, settings): k
+                    ex.submit(evaluate, arm, xd, grid.x[chunks[k]], target, settings): k
                     for k in todo
                 }
                 try:
@@ -916,26 +1030,16 @@ def sweep(
     finally:
         bar.close()
 
-    def joined(field_name):
-        out = np.concatenate([parts[k][field_name] for k in range(len(chunks))], axis=0)
-        if len(out) != len(grid):  # pragma: no cover - guarded by the chunk keys
-            raise RuntimeError(f"{field_name}: {len(out)} rows for {len(grid)} samples")
-        return out
-
-    cases = joint_labels(arm.n)
-    measures = {m: {c: joined(m)[:, j] for j, c in enumerate(cases)} for m in MEASURES}
-    result = SweepResult(
-        arm=arm,
-        xd=np.array(xd),
-        grid=grid,
-        settings=settings,
-        measures=measures,
-        **{name: joined(name) for name in _COUNTS},
-        target=target.to_dict(),
-        key=key,
-        elapsed=time.perf_counter() - start,
-        version=__version__,
-        parameters=parameters,
+    result = build(
+        arm,
+        xd,
+        grid,
+        settings,
+        [parts[k] for k in range(len(chunks))],
+        target,
+        key,
+        time.perf_counter() - start,
+        parameters,
     )
     if final is not None:
         result.save(final)
@@ -944,3 +1048,8 @@ def sweep(
         with contextlib.suppress(OSError):
             chunk_dir.rmdir()
     return result
+
+
+def _fits(arrays: dict, n_samples: int) -> bool:
+    """A saved chunk has one row per sample in every per-sample array."""
+    return all(len(a) == n_samples for k, a in arrays.items() if not k.startswith("records_"))
