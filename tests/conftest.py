@@ -23,6 +23,10 @@ settings.load_profile("fttools")
 
 #: The paper's workspace example, x_d = [1.5, 1.5]^T (§V).
 PAPER_XD = np.array([1.5, 1.5])
+#: An arm and target whose sink range of joint 1 overlaps its reachable range,
+#: so that the brute-force step of §V has work to do (Chapter 6's arm).
+UNEQUAL_LINKS = [1.0, 0.7, 0.4]
+UNEQUAL_XD = np.array([0.735, 0.735])
 
 
 def random_spd(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -35,6 +39,22 @@ def random_spd(rng: np.random.Generator, n: int) -> np.ndarray:
 def unit_arm() -> PlanarArm:
     """The paper's 3-DOF planar arm with unit links."""
     return PlanarArm()
+
+
+@pytest.fixture(scope="session")
+def paper_target():
+    """The analysis of the paper's x_d (boxes and sink ranges), computed once."""
+    from fttools.workspace import analyse_target
+
+    return analyse_target(PlanarArm(), PAPER_XD)
+
+
+@pytest.fixture(scope="session")
+def unequal_target():
+    """The analysis of :data:`UNEQUAL_XD` for the arm with :data:`UNEQUAL_LINKS`."""
+    from fttools.workspace import analyse_target
+
+    return analyse_target(PlanarArm(UNEQUAL_LINKS), UNEQUAL_XD)
 
 
 @pytest.fixture

@@ -7,7 +7,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
-from conftest import PAPER_XD
+from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
 import fttools.workspace as ws
 from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError
@@ -19,27 +19,12 @@ from fttools.workspace import (
     SweepResult,
     SweepSettings,
     TargetAnalysis,
-    analyse_target,
     evaluate_samples,
     sweep,
     workspace_grid,
 )
 
-#: An arm and target whose sink range of joint 1 overlaps its reachable range,
-#: so that the brute-force step of §V has work to do.
-UNEQUAL_LINKS = [1.0, 0.7, 0.4]
-UNEQUAL_XD = np.array([0.735, 0.735])
 COARSE = SweepSettings(configs=4, points=11)
-
-
-@pytest.fixture(scope="module")
-def paper_target():
-    return analyse_target(PlanarArm(), PAPER_XD)
-
-
-@pytest.fixture(scope="module")
-def unequal_target():
-    return analyse_target(PlanarArm(UNEQUAL_LINKS), UNEQUAL_XD)
 
 
 @pytest.fixture(scope="module")

@@ -15,6 +15,7 @@ One module per idea of the paper:
 ``sinks``     sink and non-sink segments, the zero band, sink ranges (§IV-C, Fig. 3)
 ``workspace`` the workspace analysis of §V: grid, sweep, executors, result files
 ``measures``  the six measures R100, Ravg, Rsens, F100, Favg, Fsens (§V)
+``truth``     beyond the paper: every lock simulated, next to the guarantees
 ``reference`` a plain ``solve_ivp`` version of §V that the engine is checked against
 ``circle``    angles and unions of arcs on the circle
 ``plotting``  drawing arms, joint-space paths and workspace maps (Figs. 1–4)

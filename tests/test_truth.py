@@ -1,0 +1,178 @@
+"""The brute-force truth next to the guarantees (fttools.truth)."""
+
+import numpy as np
+import pytest
+from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
+
+from fttools import Outcome, PlanarArm, UnreachableTargetError, simulate_motion
+from fttools.measures import MEASURES
+from fttools.truth import (
+    COUNTS,
+    FALSE_CLAIM,
+    TRUTH_MEASURES,
+    TruthResult,
+    evaluate_truth,
+    truth_sweep,
+)
+from fttools.workspace import SweepSettings, evaluate_samples, sweep, workspace_grid
+
+SMALL = SweepSettings(configs=3, points=6, convergence_base="trajectory")
+
+
+@pytest.fixture(scope="module")
+def paper_truth(paper_target):
+    """Six samples of the unit arm's coarse grid, one of them with a known false claim."""
+    arm = PlanarArm()
+    grid = workspace_grid(arm, 26).subset([20, 100, 180, 260, 300, 420])
+    return truth_sweep(arm, PAPER_XD, grid=grid, settings=SMALL, target=paper_target)
+
+
+@pytest.fixture(scope="module")
+def unequal_truth(unequal_target):
+    arm = PlanarArm(UNEQUAL_LINKS)
+    grid = workspace_grid(arm, 20)
+    grid = grid.subset(np.linspace(0, len(grid) - 1, 6).astype(int))
+    return truth_sweep(arm, UNEQUAL_XD, grid=grid, settings=SMALL, target=unequal_target)
+
+
+@pytest.fixture(params=["paper", "unequal"])
+def truth(request, paper_truth, unequal_truth):
+    return {"paper": paper_truth, "unequal": unequal_truth}[request.param]
+
+
+class TestCounts:
+    def test_one_simulation_per_point_and_joint(self, truth):
+        expected = truth.counts["valid"] * SMALL.points
+        for j in range(truth.arm.n):
+            np.testing.assert_array_equal(truth.counts["points"][:, j], expected)
+        np.testing.assert_array_equal(truth.counts["outcomes"].sum(-1), truth.counts["points"])
+        np.testing.assert_array_equal(
+            truth.counts["outcomes"][..., Outcome.CORRECT], truth.counts["succeeded"]
+        )
+        assert truth.simulations == int(truth.counts["points"].sum())
+
+    def test_chain_of_flags(self, truth):
+        c = truth.counts
+        assert np.all(c["guaranteed"] <= c["reachable"])
+        # Success beyond reachability is a false unreachable; below the guarantee a false claim.
+        assert np.all(c["succeeded"] <= c["reachable"] + c["false_unreachable"])
+        assert np.all(c["guaranteed"] - c["false_claims"] <= c["succeeded"])
+
+    def test_records_match_counts(self, truth):
+        kinds = truth.records["kind"]
+        assert np.count_nonzero(kinds == FALSE_CLAIM) == truth.counts["false_claims"].sum()
+        assert np.count_nonzero(kinds != FALSE_CLAIM) == truth.counts["false_unreachable"].sum()
+
+
+class TestMeasures:
+    def test_whole_trajectory_base_orders_the_families(self, truth):
+        # With F relative to the whole trajectory, G ≤ F and T ≤ R, and F = T
+        # wherever the guarantee made no false claim (the procedure simulates the rest).
+        for case in truth.cases:
+            g, f = truth.measure("Gavg", case), truth.measure("Favg", case)
+            t, r = truth.measure("Tavg", case), truth.measure("Ravg", case)
+            assert np.all(g <= f + 1e-9) and np.all(f <= r + 1e-9)
+            if case != "any":
+                j = int(case) - 1
+                clean = truth.counts["false_claims"][:, j] == 0
+                clean &= truth.counts["false_unreachable"][:, j] == 0
+                np.testing.assert_allclose(t[clean], f[clean], rtol=0, atol=1e-9)
+                assert np.all(t[clean] <= r[clean] + 1e-9)
+
+    def test_guarantees_are_the_sweeps(self, truth, paper_target, unequal_target):
+        target = paper_target if truth.arm.links[1] == 1.0 else unequal_target
+        plain = evaluate_samples(truth.arm, truth.xd, truth.grid.x, target, SMALL)
+        for name in MEASURES:
+            for j, case in enumerate(truth.cases):
+                np.testing.assert_allclose(
+                    truth.measure(name, case), plain[name][:, j], rtol=0, atol=1e-12
+                )
+
+    def test_the_guarantee_alone_is_pessimistic_where_sinks_overlap(self, unequal_truth):
+        # Joint 1 of this arm has a sink range inside its reachable range.
+        gap = unequal_truth.measure("Tavg", 1) - unequal_truth.measure("Gavg", 1)
+        assert np.nanmax(gap) > 1.0
+
+    def test_unknown_measure_and_joint(self, paper_truth):
+        with pytest.raises(ValueError, match="unknown measure"):
+            paper_truth.measure("Xavg")
+        with pytest.raises(ValueError, match=r"joint number 1\.\.3"):
+            paper_truth.measure("Tavg", 4)
+        assert paper_truth.image("T100").shape == (26, 26)
+        assert set(paper_truth.measures) == set(TRUTH_MEASURES)
+
+
+class TestFindings:
+    def test_the_singular_false_claim(self, paper_truth):
+        rows = paper_truth.findings(FALSE_CLAIM)
+        assert any(r["joint"] == 3 and r["outcome"] == "singular" for r in rows)
+
+    def test_findings_reproduce(self, paper_truth):
+        rec = paper_truth.records
+        assert len(rec["joint"]) > 0
+        for k in range(len(rec["joint"])):
+            again = simulate_motion(
+                paper_truth.arm, rec["q"][k], PAPER_XD, failed=int(rec["joint"][k])
+            )
+            assert again.outcome == rec["outcome"][k]
+            np.testing.assert_allclose(again.q_final, rec["q_final"][k], rtol=0, atol=1e-9)
+
+    def test_findings_are_json_ready(self, paper_truth):
+        import json
+
+        rows = paper_truth.findings()
+        assert json.loads(json.dumps(rows)) == rows
+        assert {r["kind"] for r in rows} <= {"false claim", "false unreachable"}
+
+
+class TestFiles:
+    def test_save_load_and_cache(self, paper_truth, paper_target, tmp_path, monkeypatch):
+        path = paper_truth.save(tmp_path / "t.npz")
+        back = TruthResult.load(path)
+        assert back.key == paper_truth.key
+        for name in TRUTH_MEASURES:
+            np.testing.assert_array_equal(back.measure(name), paper_truth.measure(name))
+        for name in COUNTS:
+            np.testing.assert_array_equal(back.counts[name], paper_truth.counts[name])
+        for name, value in paper_truth.records.items():
+            np.testing.assert_array_equal(back.records[name], value)
+        assert back.settings.to_dict() == paper_truth.settings.to_dict()
+
+        cache = tmp_path / "cache"
+        first = truth_sweep(
+            back.arm, PAPER_XD, grid=back.grid, settings=SMALL, target=paper_target, cache=cache
+        )
+        assert first.key == paper_truth.key and len(list(cache.glob("truth-*.npz"))) == 1
+        monkeypatch.setattr("fttools.truth.evaluate_truth", None)  # a recomputation would fail
+        again = truth_sweep(
+            back.arm, PAPER_XD, grid=back.grid, settings=SMALL, target=paper_target, cache=cache
+        )
+        np.testing.assert_array_equal(again.measure("Tavg"), first.measure("Tavg"))
+
+    def test_a_truth_and_a_sweep_do_not_share_files(self, paper_truth, paper_target, tmp_path):
+        s = sweep(
+            paper_truth.arm,
+            PAPER_XD,
+            grid=paper_truth.grid,
+            settings=SMALL,
+            target=paper_target,
+            cache=tmp_path,
+        )
+        assert s.key != paper_truth.key
+        with pytest.raises(ValueError, match="not an fttools truth result"):
+            TruthResult.load(s.save(tmp_path / "s.npz"))
+
+
+def test_bad_input(paper_target):
+    arm = PlanarArm()
+    with pytest.raises(UnreachableTargetError, match="out of reach"):
+        truth_sweep(arm, [5.0, 0.0], grid=10)
+    with pytest.raises(ValueError, match="chunk_size"):
+        truth_sweep(arm, PAPER_XD, grid=10, chunk_size=0, target=paper_target)
+    with pytest.raises(ValueError, match="configs"):
+        truth_sweep(arm, PAPER_XD, grid=10, configs=0, target=paper_target)
+
+
+def test_evaluate_truth_on_one_sample(paper_target):
+    out = evaluate_truth(PlanarArm(), PAPER_XD, [[1.0, 1.0]], paper_target, SMALL)
+    assert out["Tavg"].shape == (1, 4) and out["points"].shape == (1, 3)
