@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
-from fttools import Outcome, PlanarArm, UnreachableTargetError, simulate_motion
+from fttools import (
+    JointNumberError,
+    Outcome,
+    PlanarArm,
+    UnreachableTargetError,
+    simulate_motion,
+)
 from fttools.measures import MEASURES
+from fttools.reference import reference_reaches
 from fttools.truth import (
     COUNTS,
     FALSE_CLAIM,
@@ -176,3 +183,34 @@ def test_bad_input(paper_target):
 def test_evaluate_truth_on_one_sample(paper_target):
     out = evaluate_truth(PlanarArm(), PAPER_XD, [[1.0, 1.0]], paper_target, SMALL)
     assert out["Tavg"].shape == (1, 4) and out["points"].shape == (1, 3)
+
+
+def test_findings_confirmed_by_an_independent_integrator(paper_truth):
+    rec = paper_truth.records
+    for k in np.flatnonzero(rec["kind"] == FALSE_CLAIM):
+        assert not reference_reaches(paper_truth.arm, rec["q"][k], PAPER_XD, int(rec["joint"][k]))
+
+
+def test_reference_reaches_checks_its_input():
+    arm = PlanarArm()
+    q = np.radians([0.0, 90.0, 45.0])
+    with pytest.raises(JointNumberError, match="out of range"):
+        reference_reaches(arm, q, PAPER_XD, 4)
+    with pytest.raises(ValueError, match="shape"):
+        reference_reaches(arm, q[:2], PAPER_XD, 1)
+    with pytest.raises(UnreachableTargetError):
+        reference_reaches(arm, q, [4.0, 0.0], 1)
+
+
+def test_difference_map(paper_truth):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fttools.plotting import plot_measure_difference
+
+    fig, ax = plt.subplots()
+    image = plot_measure_difference(paper_truth, "Tavg", "Gavg", 3, ax)
+    assert "joint 3" in ax.get_title() and image.get_clim()[0] == -image.get_clim()[1]
+    plt.close(fig)

@@ -23,6 +23,7 @@ __all__ = [
     "plot_box_3d",
     "plot_joint_path",
     "plot_joint_path_3d",
+    "plot_measure_difference",
     "plot_measure_map",
     "plot_task_path",
     "plot_workspace_measures",
@@ -292,6 +293,11 @@ def plot_joint_path_3d(q, ax, *, joints=(1, 2, 3), **line_kw):
 
 # ---------------------------------------------------------------- workspace maps (§V, Fig. 4)
 _MEASURE_TITLES = {
+    **{
+        f"{family}{suffix}": rf"$\mathcal{{{family}}}_{{{suffix}}}$"
+        for family in "GT"
+        for suffix in ("100", "avg", "sens")
+    },
     "R100": r"$\mathcal{R}_{100}$",
     "Ravg": r"$\mathcal{R}_{avg}$",
     "Rsens": r"$\mathcal{R}_{sens}$",
@@ -333,13 +339,71 @@ def plot_measure_map(
     -------
     matplotlib.image.AxesImage
     """
+    case = "arbitrary joint" if str(joint) == "any" else f"joint {joint}"
+    return _draw_map(
+        result,
+        result.image(name, joint),
+        f"{_MEASURE_TITLES.get(name, name)} ({case})",
+        ax,
+        colorbar,
+        undefined_color,
+        {"cmap": "gray", "vmin": 0.0, "vmax": 100.0, **imshow_kw},
+    )
+
+
+def plot_measure_difference(
+    result,
+    minuend: str,
+    subtrahend: str,
+    joint="any",
+    ax=None,
+    *,
+    limit: float | None = None,
+    colorbar=True,
+    undefined_color="#d9d9d9",
+    **imshow_kw,
+):
+    """Shade the workspace by the difference of two measures, in percentage points.
+
+    Parameters
+    ----------
+    result : fttools.workspace.SweepResult or fttools.truth.TruthResult
+    minuend, subtrahend : str
+        Measure names, e.g. ``"Tavg"`` and ``"Gavg"`` of a truth sweep.
+    joint : "any" or int
+    ax : matplotlib.axes.Axes, optional
+    limit : float, optional
+        Colour scale ``[−limit, limit]`` (default: the largest absolute
+        difference, at least 1).
+    colorbar : bool
+    undefined_color : color
+        Samples where either measure is undefined.
+    **imshow_kw
+        Passed to ``imshow`` (default: a diverging map, white = 0).
+
+    Returns
+    -------
+    matplotlib.image.AxesImage
+    """
+    values = result.image(minuend, joint) - result.image(subtrahend, joint)
+    if limit is None:
+        finite = np.abs(values[np.isfinite(values)])
+        limit = max(1.0, float(finite.max())) if finite.size else 1.0
+    case = "arbitrary joint" if str(joint) == "any" else f"joint {joint}"
+    title = (
+        f"{_MEASURE_TITLES.get(minuend, minuend)} − "
+        f"{_MEASURE_TITLES.get(subtrahend, subtrahend)} ({case})"
+    )
+    kw = {"cmap": "RdBu", "vmin": -limit, "vmax": limit, **imshow_kw}
+    return _draw_map(result, values, title, ax, colorbar, undefined_color, kw, label="pp")
+
+
+def _draw_map(result, values, title, ax, colorbar, undefined_color, kw, label="%"):
     ax = _axes(ax)
     grid = result.grid
     half = grid.spacing / 2
     extent = (-grid.extent - half, grid.extent + half, -grid.extent - half, grid.extent + half)
-    kw = {"cmap": "gray", "vmin": 0.0, "vmax": 100.0, "origin": "lower", "extent": extent}
-    kw.update(imshow_kw)
-    values = result.image(name, joint)
+    kw = {"origin": "lower", "extent": extent, **kw}
     image = ax.imshow(values, interpolation="nearest", **kw)
     sampled = np.isfinite(grid.image(np.zeros(len(grid))))
     undefined = sampled & np.isnan(values)
@@ -357,13 +421,12 @@ def plot_measure_map(
     for radius in {float(result.arm.reach), float(result.arm.inner_radius)} - {0.0}:
         ax.plot(radius * np.cos(theta), radius * np.sin(theta), color="0.5", lw=0.6)
     ax.plot(*result.xd, marker="*", color="tab:red", ms=9, ls="none", label=r"$\mathbf{x}_d$")
-    case = "arbitrary joint" if str(joint) == "any" else f"joint {joint}"
-    ax.set_title(f"{_MEASURE_TITLES.get(name, name)} ({case})")
+    ax.set_title(title)
     ax.set_aspect("equal")
     ax.set_xlabel("$x_1$")
     ax.set_ylabel("$x_2$")
     if colorbar:
-        ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="%")
+        ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label=label)
     return image
 
 

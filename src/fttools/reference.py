@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ._validation import as_float_array, joint_indices
 from .arm import PlanarArm
 from .inverse import singular_value_ratio
 from .measures import configuration_fractions, measures_from_fractions, trajectory_weights
@@ -22,7 +23,7 @@ from .motion import SINGULAR_RCOND
 from .selfmotion import self_motion_samples
 from .workspace import RANGE_TOL, SweepSettings, TargetAnalysis
 
-__all__ = ["reference_evaluate"]
+__all__ = ["reference_evaluate", "reference_reaches"]
 
 
 def _generalized_inverse(arm, q, W_inv):
@@ -96,6 +97,32 @@ def _reaches_target(arm, q, xd, joint_index, law, W_inv, t_end=1e6, method="LSOD
     if sol.t_events[2].size:
         return False
     return bool(np.linalg.norm(xd - arm.fkine(sol.y[:, -1])) <= 1e-4 * arm.reach)
+
+
+def reference_reaches(arm: PlanarArm, q, xd, joint: int, *, law=None) -> bool:
+    """Whether the arm with ``joint`` (from 1) locked at ``q`` comes to rest at ``x_d``.
+
+    One LSODA integration (:func:`scipy.integrate.solve_ivp`, ``rtol=1e-9``)
+    until the arm reaches ``x_d``, comes to rest or meets a singularity of
+    ``J`` (then ``False``): an integrator independent of
+    :func:`~fttools.motion.simulate_motion`, to confirm single outcomes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm
+    >>> reference_reaches(PlanarArm(), np.radians([0.0, 90.0, 45.0]), [1.5, 1.5], 3)
+    True
+    """
+    from .motion import _law
+
+    (index,) = joint_indices(joint, arm.n)
+    q = as_float_array(q, "q")
+    if q.shape != (arm.n,):
+        raise ValueError(f"q must be one configuration of shape ({arm.n},), got {q.shape}")
+    xd = arm.check_reachable(xd, "x_d")
+    law = _law(law)
+    return _reaches_target(arm, q, xd, index, law, law.weight_inverse(arm.n))
 
 
 def reference_evaluate(
