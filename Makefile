@@ -10,12 +10,13 @@ PIP    := $(BIN)/python -m pip --disable-pip-version-check
 
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: book test lint notebooks-clean browser browser-test clean distclean lock help
+.PHONY: book test truth lint notebooks-clean browser browser-test clean distclean lock help
 
 help:
 	@echo "make book   - execute every notebook, build the HTML book into book/_build/html and"
 	@echo "              check every page in headless Chromium (screenshots in book/_build/screenshots)"
 	@echo "make test   - ruff, the output-free notebook check, unit/property/doc tests and nbval"
+	@echo "make truth  - recompute Chapter 7's brute-force results in notebooks/data (about 30 min)"
 	@echo "make clean  - remove the book build and caches (keeps .venv; 'make distclean' removes it too)"
 	@echo "make lock   - regenerate requirements.lock from pyproject.toml in a scratch venv"
 
@@ -45,6 +46,10 @@ browser:
 
 test: $(STAMP) lint notebooks-clean
 	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+# The heavy part of Chapter 7, committed in notebooks/data; the chapter checks samples live.
+truth: $(STAMP)
+	$(BIN)/python tools/compute_truth.py --workers $(or $(WORKERS),2)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -1,0 +1,66 @@
+"""Compute the brute-force truth results that Chapter 7 reads (``make truth``).
+
+Every joint locked at every sample point of every nominal trajectory of every
+initial position, simulated to rest (:func:`fttools.truth.truth_sweep`), for
+the two arms of the book. The results are saved to ``notebooks/data/`` and
+committed, so the chapter executes in CI in seconds; the chapter recomputes
+a few samples live and checks them against the files. Finished chunks are
+kept in ``build/truth-cache/``, so an interrupted run resumes.
+
+Usage::
+
+    python tools/compute_truth.py [--workers 2] [--only unit|tapered]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from fttools import PlanarArm
+from fttools.truth import truth_sweep
+from fttools.workspace import SweepSettings
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "notebooks" / "data"
+CACHE = ROOT / "build" / "truth-cache"
+
+#: F, G and T as shares of the whole trajectory, so that every family compares with R.
+SETTINGS = SweepSettings(configs=12, points=21, convergence_base="trajectory")
+#: name → (links, x_d, grid size): the paper's arm and x_d, and Chapter 6's tapered arm.
+CASES = {
+    "unit": ([1.0, 1.0, 1.0], [1.5, 1.5], 26),
+    "tapered": ([1.0, 0.7, 0.4], [0.735, 0.735], 26),
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--only", choices=sorted(CASES))
+    args = parser.parse_args()
+    for name, (links, xd, size) in CASES.items():
+        if args.only and name != args.only:
+            continue
+        start = time.perf_counter()
+        result = truth_sweep(
+            PlanarArm(links),
+            xd,
+            grid=size,
+            settings=SETTINGS,
+            workers=args.workers,
+            cache=CACHE,
+            progress=True,
+        )
+        path = result.save(DATA / f"truth-{name}.npz")
+        print(
+            f"{name}: {result.simulations} simulations, {result.elapsed:.0f} s "
+            f"({time.perf_counter() - start:.0f} s with the cache), "
+            f"{int(result.counts['false_claims'].sum())} false claims, "
+            f"{int(result.counts['false_unreachable'].sum())} false unreachable -> {path}"
+        )
+
+
+if __name__ == "__main__":
+    main()
