@@ -8,6 +8,7 @@ chapters:
   - file: notebooks/04_sinks
   - file: notebooks/05_workspace
   - file: notebooks/06_other_arm
-  - file: notebooks/07_report
+  - file: notebooks/07_truth
+  - file: notebooks/08_report
   - file: reproduction_notes
   - file: bibliography

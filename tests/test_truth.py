@@ -214,3 +214,20 @@ def test_difference_map(paper_truth):
     image = plot_measure_difference(paper_truth, "Tavg", "Gavg", 3, ax)
     assert "joint 3" in ax.get_title() and image.get_clim()[0] == -image.get_clim()[1]
     plt.close(fig)
+
+
+def test_committed_results_match_the_compute_script():
+    """Chapter 7 reads notebooks/data; `make truth` must be what produced it."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("compute_truth", root / "tools/compute_truth.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    for name, (links, xd, size) in script.CASES.items():
+        result = TruthResult.load(root / "notebooks" / "data" / f"truth-{name}.npz")
+        assert result.arm.links.tolist() == links and result.xd.tolist() == xd
+        assert result.grid.size == size
+        np.testing.assert_array_equal(result.grid.x, workspace_grid(result.arm, size).x)
+        assert result.settings.to_dict() == script.SETTINGS.to_dict()
