@@ -3,7 +3,7 @@
 Every joint locked at every sample point of every nominal trajectory of every
 initial position, simulated to rest (:func:`fttools.truth.truth_sweep`), for
 the two arms of the book. The results are saved to ``notebooks/data/`` and
-committed, so the chapter executes in CI in seconds; the chapter recomputes
+committed, so the chapter executes in CI without recomputing them; it recomputes
 a few samples live and checks them against the files. Finished chunks are
 kept in ``build/truth-cache/``, so an interrupted run resumes.
 

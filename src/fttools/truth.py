@@ -62,7 +62,16 @@ from .workspace import (
     _run_chunks,
 )
 
-__all__ = ["FAMILIES", "TRUTH_MEASURES", "TruthResult", "evaluate_truth", "truth_sweep"]
+__all__ = [
+    "COUNTS",
+    "FALSE_CLAIM",
+    "FALSE_UNREACHABLE",
+    "FAMILIES",
+    "TRUTH_MEASURES",
+    "TruthResult",
+    "evaluate_truth",
+    "truth_sweep",
+]
 
 #: Measure families: reachability, guarantee alone, §V procedure, truth.
 FAMILIES = ("R", "G", "F", "T")
@@ -85,8 +94,14 @@ _COUNT_FIELDS = (*COUNTS, "configurations", "valid", "outcomes")
 _RECORDS = ("x", "q", "joint", "point", "kind", "outcome", "q_final")
 
 
-def _simulated_outcomes(arm, xd, flags, law) -> np.ndarray:
-    """Outcome of a lock of every joint at every point (reusing the procedure's checks)."""
+def _simulated_outcomes(arm, xd, flags, law) -> tuple[np.ndarray, np.ndarray]:
+    """Outcome of a lock of every joint at every point (reusing the procedure's checks).
+
+    Returns the outcomes (M, k, n) and the final configurations (M, k, n, n).
+    Where the procedure had already simulated, the final configuration is not
+    kept and stays the lock configuration: no finding can lie there (those
+    points are neither guaranteed nor unreachable).
+    """
     outcome = flags["outcome"].copy()
     q = flags["q"]
     q_final = np.repeat(q[..., None, :], arm.n, axis=-2)  # (M, k, n joints, n)
@@ -188,7 +203,8 @@ class TruthResult:
     target : dict
     key : str
     elapsed : float
-        Wall time of the computation, in seconds.
+        Wall time of the run that finished the computation, in seconds
+        (chunks reused from an interrupted run are not counted).
     version : str
     parameters : dict
     """
@@ -208,6 +224,7 @@ class TruthResult:
 
     @property
     def cases(self) -> tuple[str, ...]:
+        """The failure cases: ``"any"``, then ``"1"`` … ``"n"``."""
         return joint_labels(self.arm.n)
 
     @property
@@ -219,7 +236,19 @@ class TruthResult:
         return len(self.grid)
 
     def measure(self, name: str, joint="any") -> np.ndarray:
-        """One measure per sample for a failure of ``joint`` (from 1) or ``"any"`` joint."""
+        """One measure per sample for a failure of ``joint`` (from 1) or ``"any"`` joint.
+
+        Parameters
+        ----------
+        name : str
+            One of :data:`TRUTH_MEASURES`.
+        joint : "any" or int
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            In percent; NaN where undefined.
+        """
         if name not in TRUTH_MEASURES:
             raise ValueError(f"unknown measure {name!r}; choose from {', '.join(TRUTH_MEASURES)}")
         case = str(joint)
@@ -234,7 +263,17 @@ class TruthResult:
         return self.grid.image(self.measure(name, joint))
 
     def findings(self, kind: int | None = None) -> list[dict]:
-        """The findings as JSON-ready rows (joints from 1, angles in degrees)."""
+        """The findings as JSON-ready rows (joints from 1, angles in degrees).
+
+        Parameters
+        ----------
+        kind : int, optional
+            :data:`FALSE_CLAIM` or :data:`FALSE_UNREACHABLE`; default both.
+
+        Returns
+        -------
+        list of dict
+        """
         rows = []
         for k in range(len(self.records["joint"])):
             if kind is not None and self.records["kind"][k] != kind:

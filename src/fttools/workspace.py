@@ -895,6 +895,7 @@ def _checked_inputs(
 
 
 def _joined(parts: list[dict], field_name: str, n_samples: int) -> np.ndarray:
+    """One per-sample field of the chunks' outputs, concatenated in grid order."""
     out = np.concatenate([part[field_name] for part in parts], axis=0)
     if len(out) != n_samples:  # pragma: no cover - guarded by the chunk keys
         raise RuntimeError(f"{field_name}: {len(out)} rows for {n_samples} samples")
