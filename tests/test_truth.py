@@ -231,3 +231,41 @@ def test_committed_results_match_the_compute_script():
         assert result.grid.size == size
         np.testing.assert_array_equal(result.grid.x, workspace_grid(result.arm, size).x)
         assert result.settings.to_dict() == script.SETTINGS.to_dict()
+
+
+def test_an_interrupted_truth_sweep_resumes_with_its_findings(
+    paper_truth, paper_target, tmp_path, monkeypatch
+):
+    import fttools.truth as truth_module
+
+    real = truth_module.evaluate_truth
+    calls = []
+
+    def stops_on_the_second_chunk(*args):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args)
+
+    def run():
+        return truth_sweep(
+            PlanarArm(),
+            PAPER_XD,
+            grid=paper_truth.grid,
+            settings=SMALL,
+            target=paper_target,
+            chunk_size=3,
+            cache=tmp_path,
+        )
+
+    monkeypatch.setattr(truth_module, "evaluate_truth", stops_on_the_second_chunk)
+    with pytest.raises(KeyboardInterrupt):
+        run()
+    calls.clear()
+    monkeypatch.setattr(truth_module, "evaluate_truth", lambda *a: calls.append(1) or real(*a))
+    resumed = run()
+    assert len(calls) == 1  # only the unfinished chunk
+    for name, value in paper_truth.records.items():
+        np.testing.assert_array_equal(resumed.records[name], value)
+    for name in COUNTS:
+        np.testing.assert_array_equal(resumed.counts[name], paper_truth.counts[name])
