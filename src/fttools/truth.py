@@ -38,7 +38,6 @@ Goel, Maciejewski & Balakrishnan, §IV-C (sink ranges) and §V (procedure).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -47,7 +46,7 @@ import numpy as np
 from . import _store
 from .arm import PlanarArm
 from .measures import MEASURES, joint_labels
-from .motion import ControlLaw, Outcome, simulate_motion
+from .motion import Outcome, simulate_motion
 from .workspace import (
     PAPER_GRID_SIZE,
     SweepSettings,
@@ -55,7 +54,11 @@ from .workspace import (
     WorkspaceGrid,
     _case_measures,
     _checked_inputs,
+    _common_arrays,
+    _common_fields,
+    _common_meta,
     _joined,
+    _joined_measures,
     _parameters,
     _per_sample,
     _procedure_flags,
@@ -298,23 +301,11 @@ class TruthResult:
         """Save to a compressed ``.npz`` file (atomically), parameters and version inside."""
         path = Path(path)
         arrays = {
-            "x": self.grid.x,
-            "index": self.grid.index,
-            "measures": np.stack(
-                [np.stack([self.measures[m][c] for c in self.cases], -1) for m in TRUTH_MEASURES],
-                0,
-            ),
+            **_common_arrays(self, TRUTH_MEASURES),
             **self.counts,
             **{f"records_{k}": v for k, v in self.records.items()},
         }
-        meta = {
-            "kind": "fttools.truth",
-            "parameters": self.parameters,
-            "grid": {**self.grid.to_dict(), "excluded": self.grid.excluded},
-            "target": self.target,
-            "elapsed": self.elapsed,
-            "version": self.version,
-        }
+        meta = _common_meta(self, "fttools.truth")
         _store.save_arrays(path, self.key, arrays, meta)
         return path
 
@@ -327,60 +318,23 @@ class TruthResult:
         return _from_file(key, meta, arrays)
 
 
-def _settings_from(p: dict) -> SweepSettings:
-    s = json.loads(json.dumps(p["settings"]))
-    law = ControlLaw(**s.pop("law"))
-    empty = s.pop("empty_value")
-    return SweepSettings(**s, law=law, empty_value=float("nan") if empty is None else empty)
-
-
 def _from_file(key, meta, arrays) -> TruthResult:
-    p = meta["parameters"]
-    arm = PlanarArm(p["links"])
-    g = meta["grid"]
-    grid = WorkspaceGrid(
-        x=arrays["x"],
-        index=arrays["index"],
-        size=int(g["size"]),
-        spacing=float(g["spacing"]),
-        extent=float(g["extent"]),
-        excluded=int(g["excluded"]),
-    )
-    cases = joint_labels(arm.n)
-    measures = {
-        m: {c: arrays["measures"][k][:, j] for j, c in enumerate(cases)}
-        for k, m in enumerate(TRUTH_MEASURES)
-    }
     return TruthResult(
-        arm=arm,
-        xd=np.array(p["xd"]),
-        grid=grid,
-        settings=_settings_from(p),
-        measures=measures,
+        **_common_fields(key, meta, arrays, TRUTH_MEASURES),
         counts={k: arrays[k] for k in _COUNT_FIELDS},
         records={k: arrays[f"records_{k}"] for k in _RECORDS},
-        target=meta["target"],
-        key=key,
-        elapsed=float(meta["elapsed"]),
-        version=str(meta["version"]),
-        parameters=p,
     )
 
 
 def _build(arm, xd, grid, settings, parts, target, key, elapsed, parameters) -> TruthResult:
     from . import __version__
 
-    cases = joint_labels(arm.n)
-    measures = {
-        m: {c: _joined(parts, m, len(grid))[:, j] for j, c in enumerate(cases)}
-        for m in TRUTH_MEASURES
-    }
     return TruthResult(
         arm=arm,
         xd=np.array(xd),
         grid=grid,
         settings=settings,
-        measures=measures,
+        measures=_joined_measures(parts, TRUTH_MEASURES, arm.n, len(grid)),
         counts={k: _joined(parts, k, len(grid)) for k in _COUNT_FIELDS},
         records={
             k: np.concatenate([part[f"records_{k}"] for part in parts], axis=0) for k in _RECORDS

@@ -624,25 +624,12 @@ class SweepResult:
 
     # ----------------------------------------------------------------- files
     def _arrays(self) -> dict[str, np.ndarray]:
-        arrays = {
-            "x": self.grid.x,
-            "index": self.grid.index,
-            "measures": np.stack(
-                [np.stack([self.measures[m][c] for c in self.cases], -1) for m in MEASURES], 0
-            ),
-        }
+        arrays = _common_arrays(self, MEASURES)
         arrays.update({name: getattr(self, name) for name in _COUNTS})
         return arrays
 
     def _meta(self) -> dict:
-        return {
-            "kind": "fttools.sweep",
-            "parameters": self.parameters,
-            "grid": {**self.grid.to_dict(), "excluded": self.grid.excluded},
-            "target": self.target,
-            "elapsed": self.elapsed,
-            "version": self.version,
-        }
+        return _common_meta(self, "fttools.sweep")
 
     def save(self, path) -> Path:
         """Save to a compressed ``.npz`` file (atomically), parameters and version inside."""
@@ -659,7 +646,30 @@ class SweepResult:
         return _result_from_file(key, meta, arrays)
 
 
-def _result_from_file(key, meta, arrays) -> SweepResult:
+def _common_arrays(result, names) -> dict[str, np.ndarray]:
+    """The grid and the measures ``names`` (stacked) of a sweep-like result, for its file."""
+    return {
+        "x": result.grid.x,
+        "index": result.grid.index,
+        "measures": np.stack(
+            [np.stack([result.measures[m][c] for c in result.cases], -1) for m in names], 0
+        ),
+    }
+
+
+def _common_meta(result, kind: str) -> dict:
+    return {
+        "kind": kind,
+        "parameters": result.parameters,
+        "grid": {**result.grid.to_dict(), "excluded": result.grid.excluded},
+        "target": result.target,
+        "elapsed": result.elapsed,
+        "version": result.version,
+    }
+
+
+def _common_fields(key, meta, arrays, names) -> dict:
+    """Arm, x_d, grid, settings, measures ``names`` and bookkeeping from a result file."""
     p = json.loads(json.dumps(meta["parameters"]))  # a copy: the settings are popped below
     arm = PlanarArm(p["links"])
     law = ControlLaw(**p["settings"].pop("law"))
@@ -677,22 +687,33 @@ def _result_from_file(key, meta, arrays) -> SweepResult:
         excluded=int(g["excluded"]),
     )
     cases = joint_labels(arm.n)
-    measures = {
-        m: {c: arrays["measures"][k][:, j] for j, c in enumerate(cases)}
-        for k, m in enumerate(MEASURES)
+    return {
+        "arm": arm,
+        "xd": np.array(p["xd"]),
+        "grid": grid,
+        "settings": settings,
+        "measures": {
+            m: {c: arrays["measures"][k][:, j] for j, c in enumerate(cases)}
+            for k, m in enumerate(names)
+        },
+        "target": meta["target"],
+        "key": key,
+        "elapsed": float(meta["elapsed"]),
+        "version": str(meta["version"]),
+        "parameters": meta["parameters"],
     }
+
+
+def _joined_measures(parts, names, n_cases, n_samples) -> dict:
+    """Measures ``names`` per failure case from the chunks' outputs."""
+    cases = joint_labels(n_cases)
+    return {m: {c: _joined(parts, m, n_samples)[:, j] for j, c in enumerate(cases)} for m in names}
+
+
+def _result_from_file(key, meta, arrays) -> SweepResult:
     return SweepResult(
-        arm=arm,
-        xd=np.array(p["xd"]),
-        grid=grid,
-        settings=settings,
-        measures=measures,
+        **_common_fields(key, meta, arrays, MEASURES),
         **{name: arrays[name] for name in _COUNTS},
-        target=meta["target"],
-        key=key,
-        elapsed=float(meta["elapsed"]),
-        version=str(meta["version"]),
-        parameters=meta["parameters"],
     )
 
 
@@ -905,16 +926,12 @@ def _joined(parts: list[dict], field_name: str, n_samples: int) -> np.ndarray:
 def _sweep_result(arm, xd, grid, settings, parts, target, key, elapsed, parameters):
     from . import __version__
 
-    cases = joint_labels(arm.n)
-    measures = {
-        m: {c: _joined(parts, m, len(grid))[:, j] for j, c in enumerate(cases)} for m in MEASURES
-    }
     return SweepResult(
         arm=arm,
         xd=np.array(xd),
         grid=grid,
         settings=settings,
-        measures=measures,
+        measures=_joined_measures(parts, MEASURES, arm.n, len(grid)),
         **{name: _joined(parts, name, len(grid)) for name in _COUNTS},
         target=target.to_dict(),
         key=key,
