@@ -1,36 +1,45 @@
-"""Record the measures before the redesign (issue 12)."""
+"""Record the measures of the benchmark subsets before the redesign of issue 12.
+
+Run once, on the commit before the redesign, with
+``.venv/bin/python tests/data/record_before_redesign.py``; ``tests/test_redesign.py``
+checks that the engine still gives exactly these values.
+"""
+
 from pathlib import Path
 
 import numpy as np
-from fttools import PlanarArm
-from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, workspace_grid
-from fttools.truth import evaluate_truth
 
-out = {}
-cases = {
+from fttools import PlanarArm
+from fttools.truth import evaluate_truth
+from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, workspace_grid
+
+CASES = {
+    # benchmarks/sweep_benchmark.py: the paper's case and the brute-force case
     "paper": (PlanarArm(), [1.5, 1.5], 128, SweepSettings()),
     "tapered": (PlanarArm([1.0, 0.7, 0.4]), [0.735, 0.735], 4, SweepSettings(configs=8, points=21)),
 }
-for name, (arm, xd, n, settings) in cases.items():
-    target = analyse_target(arm, xd)
-    grid = workspace_grid(arm)
-    x = grid.x[np.linspace(0, len(grid) - 1, n).astype(int)]
-    res = evaluate_samples(arm, xd, x, target, settings)
-    for k, v in res.items():
-        out[f"sweep/{name}/{k}"] = v
-    out[f"sweep/{name}/x"] = x
-    # the truth on a few of the same samples, coarser
-    tx = x[:: max(1, n // 4)][:4]
-    tset = SweepSettings(configs=4, points=6)
-    tr = evaluate_truth(arm, xd, tx, target, tset)
-    for k, v in tr.items():
-        out[f"truth/{name}/{k}"] = v
-    out[f"truth/{name}/x"] = tx
-    for i, s in enumerate(target.sink_ranges):
-        out[f"target/{name}/sink_range/{i+1}"] = s.intervals
-        out[f"target/{name}/reachable/{i+1}"] = target.reachable[i].intervals
-np.savez_compressed(Path(__file__).with_name("before_redesign.npz"), **out)
-print(len(out), "arrays")
-for k in out:
-    if k.endswith("brute_force") or k.endswith("false_claims"):
-        print(k, out[k].sum())
+#: The truth on up to four of the same samples, coarser.
+TRUTH_SETTINGS = SweepSettings(configs=4, points=6)
+
+
+def main():
+    out = {}
+    for name, (arm, xd, n, settings) in CASES.items():
+        target = analyse_target(arm, xd)
+        grid = workspace_grid(arm)
+        x = grid.x[np.linspace(0, len(grid) - 1, n).astype(int)]
+        for k, v in evaluate_samples(arm, xd, x, target, settings).items():
+            out[f"sweep/{name}/{k}"] = v
+        out[f"sweep/{name}/x"] = x
+        tx = x[:: max(1, n // 4)][:4]
+        for k, v in evaluate_truth(arm, xd, tx, target, TRUTH_SETTINGS).items():
+            out[f"truth/{name}/{k}"] = v
+        out[f"truth/{name}/x"] = tx
+        for i, s in enumerate(target.sink_ranges):
+            out[f"target/{name}/sink_range/{i + 1}"] = s.intervals
+            out[f"target/{name}/reachable/{i + 1}"] = target.reachable[i].intervals
+    np.savez_compressed(Path(__file__).with_name("before_redesign.npz"), **out)
+
+
+if __name__ == "__main__":
+    main()
