@@ -1,8 +1,8 @@
-"""The batched Dormand–Prince integrators behind the simulations (fttools._ode)."""
+"""The batched Dormand–Prince integrators behind the simulations (fttools.ode)."""
 
 import numpy as np
 
-from fttools import _ode
+from fttools import ode
 
 
 def test_integrate_at_lands_on_the_output_times():
@@ -13,7 +13,7 @@ def test_integrate_at_lands_on_the_output_times():
     def rhs(y, rows):
         return rates[rows, None] * y, np.zeros(rows.size, dtype=bool)
 
-    Y, stop = _ode.integrate_at(rhs, np.ones((3, 1)), t_out, rtol=1e-10, atol=1e-12)
+    Y, stop = ode.integrate_at(rhs, np.ones((3, 1)), t_out, rtol=1e-10, atol=1e-12)
     exact = np.exp(rates[:, None] * t_out[None, :])[..., None]
     # Local error control at rtol 1e-10 over ~10 steps: 1e-8 relative is generous.
     np.testing.assert_allclose(Y, exact, rtol=1e-8, atol=0)
@@ -27,7 +27,7 @@ def test_integrate_at_stops_a_row_at_the_bad_set_and_repeats_its_last_output():
     def rhs(y, rows):
         return np.ones_like(y), (y[:, 0] > 0.55) & (rows == 0)
 
-    Y, stop = _ode.integrate_at(rhs, np.zeros((2, 1)), t_out, rtol=1e-8, atol=1e-10)
+    Y, stop = ode.integrate_at(rhs, np.zeros((2, 1)), t_out, rtol=1e-8, atol=1e-10)
     assert stop.tolist() == [6, -1]
     np.testing.assert_allclose(Y[0, :6, 0], t_out[:6], atol=1e-12)
     np.testing.assert_array_equal(Y[0, 6:, 0], Y[0, 5, 0])
@@ -38,6 +38,6 @@ def test_integrate_at_reports_a_bad_start_at_index_zero():
     def rhs(y, rows):
         return np.zeros_like(y), np.ones(rows.size, dtype=bool)
 
-    Y, stop = _ode.integrate_at(rhs, np.ones((1, 2)), np.linspace(0, 1, 3), rtol=1e-8, atol=1e-10)
+    Y, stop = ode.integrate_at(rhs, np.ones((1, 2)), np.linspace(0, 1, 3), rtol=1e-8, atol=1e-10)
     assert stop.tolist() == [0]
     np.testing.assert_array_equal(Y, 1.0)

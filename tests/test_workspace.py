@@ -407,8 +407,8 @@ class TestResultFiles:
         elif damage == "foreign":
             np.savez(path, data=np.arange(3))
         else:
-            _, meta, arrays = ws._store.read_arrays(path)
-            ws._store.save_arrays(path, "0" * 64, arrays, meta)
+            _, meta, arrays = ws.store.read_arrays(path)
+            ws.store.save_arrays(path, "0" * 64, arrays, meta)
         with pytest.warns(StaleResultWarning):
             again = run(monkeypatch)
         assert len(run.calls) == 6
@@ -470,15 +470,15 @@ class TestResultFiles:
 
     def test_a_failed_write_leaves_the_old_file(self, tmp_path, monkeypatch):
         path = tmp_path / "r.npz"
-        ws._store.save_arrays(path, "k1", {"a": np.arange(3)}, {})
+        ws.store.save_arrays(path, "k1", {"a": np.arange(3)}, {})
 
         def broken(*args, **kw):
             raise OSError("disk full")
 
         monkeypatch.setattr(np, "savez_compressed", broken)
         with pytest.raises(OSError, match="disk full"):
-            ws._store.save_arrays(path, "k2", {"a": np.arange(4)}, {})
-        key, _, arrays = ws._store.read_arrays(path)
+            ws.store.save_arrays(path, "k2", {"a": np.arange(4)}, {})
+        key, _, arrays = ws.store.read_arrays(path)
         assert key == "k1" and arrays["a"].tolist() == [0, 1, 2]
         assert list(tmp_path.iterdir()) == [path]
 
@@ -487,7 +487,7 @@ class TestResultFiles:
 
         umask = os.umask(0o022)
         try:
-            ws._store.save_arrays(tmp_path / "r.npz", "k", {"a": np.arange(2)}, {})
+            ws.store.save_arrays(tmp_path / "r.npz", "k", {"a": np.arange(2)}, {})
         finally:
             os.umask(umask)
         assert (tmp_path / "r.npz").stat().st_mode & 0o777 == 0o644

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import as_batch, as_float_array, joint_indices
 from .errors import SingularConfigurationError, UnreachableTargetError
 from .inverse import DEFAULT_RCOND, singular_value_ratio
+from .validation import as_batch, as_float_array, joint_indices
 
 __all__ = ["PlanarArm"]
 

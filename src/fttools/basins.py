@@ -16,13 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _ode
-from ._validation import joint_indices
+from . import ode
 from .arm import PlanarArm
 from .circle import wrap
 from .inverse import gram_inverse
 from .motion import ControlLaw, simulate_motion
 from .stability import StationaryPoint, stationary_points
+from .validation import joint_indices
 
 __all__ = ["BasinMap", "Separatrix", "basin_map", "boundary_distance", "separatrices"]
 
@@ -103,12 +103,12 @@ def separatrices(
     def check(q, f, rows):
         ratio = gram_inverse(arm.jacob(q), None)[1]
         moved = np.linalg.norm(q - y0[rows], axis=-1) > 1e3 * offset
-        code = np.where(moved & (np.linalg.norm(f, axis=-1) < 1e-8), 1, _ode.CONTINUE)
+        code = np.where(moved & (np.linalg.norm(f, axis=-1) < 1e-8), 1, ode.CONTINUE)
         wound = np.max(np.abs(q - y0[rows]), axis=-1) > 2 * np.pi * turns
         code = np.where(wound, 4, code)
         return np.where(ratio < 1e-4, 2, code), q
 
-    sol = _ode.integrate(
+    sol = ode.integrate(
         backward, y0, check, rtol=rtol, atol=1e-12, max_steps=max_steps, max_steps_status=3,
         record=True,
     )  # fmt: skip

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import as_float_array
 from .errors import SingularConfigurationError
+from .validation import as_float_array
 
 __all__ = [
     "DEFAULT_RCOND",

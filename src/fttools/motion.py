@@ -34,10 +34,10 @@ from enum import IntEnum
 
 import numpy as np
 
-from . import _ode
-from ._validation import as_batch, as_float_array, as_positive_scalar, joint_indices
+from . import ode
 from .arm import PlanarArm
 from .inverse import generalized_inverse, gram_inverse, validate_weight
+from .validation import as_batch, as_float_array, as_positive_scalar, joint_indices
 
 __all__ = [
     "ControlLaw",
@@ -508,7 +508,7 @@ def healthy_motion(
             G, _, bad = gram_inverse(arm.jacob(qq), W_inv, rcond=singular_rcond)
             return (G @ d[rows][:, :, None])[:, :, 0], bad
 
-    Q, singular_index = _ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
+    Q, singular_index = ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
     # One Gauss–Newton step squares the integration error's task-space part (~rtol).
     line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
     if arm.m == 2:
@@ -781,11 +781,11 @@ def simulate_motion(
 
     def check(q, f, rows):
         h, error, ratio = unit_gain_field(q, rows)
-        code = np.full(rows.size, _ode.CONTINUE, dtype=np.int64)
+        code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
         code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
         code = np.where(ratio < singular_rcond, Outcome.SINGULAR, code)
         q_out = q
-        near_rest = (code == _ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
+        near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
         if np.any(near_rest):
             idx = np.flatnonzero(near_rest)
             sub_rows = rows[idx]
@@ -803,7 +803,7 @@ def simulate_motion(
             q_out[idx] = q_star
         return code, q_out
 
-    sol = _ode.integrate(
+    sol = ode.integrate(
         rhs,
         y0,
         check,

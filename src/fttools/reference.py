@@ -15,12 +15,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ._validation import as_float_array, joint_indices
 from .arm import PlanarArm
 from .inverse import singular_value_ratio
 from .measures import configuration_fractions, measures_from_fractions, trajectory_weights
 from .motion import SINGULAR_RCOND
 from .selfmotion import self_motion_samples
+from .validation import as_float_array, joint_indices
 from .workspace import RANGE_TOL, SweepSettings, TargetAnalysis
 
 __all__ = ["reference_evaluate", "reference_reaches"]

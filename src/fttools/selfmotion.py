@@ -34,12 +34,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._containers import SequenceOf
-from ._validation import as_batch, joint_indices
 from .arm import PlanarArm
 from .circle import AngleSet, to_degrees, unique_on_torus, wrap
+from .containers import SequenceOf
 from .errors import SingularConfigurationError
 from .inverse import gram_inverse
+from .validation import as_batch, joint_indices
 
 __all__ = [
     "ManifoldBox",

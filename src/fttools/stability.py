@@ -26,11 +26,11 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ._validation import as_batch, as_float_array, joint_indices
 from .arm import PlanarArm
 from .inverse import gram_inverse
 from .motion import ControlLaw, _law, locked_mask
 from .stationary import RestPoint, require_diagonal_weight, rest_configurations
+from .validation import as_batch, as_float_array, joint_indices
 
 __all__ = [
     "Linearization",

@@ -33,11 +33,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import as_batch, as_float_array, joint_indices
 from .arm import PlanarArm
 from .circle import to_degrees, unique_on_torus, wrap
 from .inverse import gram_inverse, validate_weight
 from .motion import SINGULAR_RCOND, ControlLaw, locked_mask
+from .validation import as_batch, as_float_array, joint_indices
 
 __all__ = [
     "RestPoint",

@@ -35,14 +35,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._containers import SequenceOf
-from ._validation import as_batch, joint_indices
 from .arm import PlanarArm, cross3
 from .circle import wrap
+from .containers import SequenceOf
 from .inverse import gram_inverse
 from .motion import SINGULAR_RCOND
 from .selfmotion import CRITICAL_MARGIN, extremum_configurations, resample_polyline
 from .stationary import rest_configurations
+from .validation import as_batch, joint_indices
 
 __all__ = [
     "StationaryManifold",

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _store
+from . import store
 from .arm import PlanarArm
 from .measures import MEASURES, joint_labels
 from .motion import Outcome, simulate_motion
@@ -306,13 +306,13 @@ class TruthResult:
             **{f"records_{k}": v for k, v in self.records.items()},
         }
         meta = _common_meta(self, "fttools.truth")
-        _store.save_arrays(path, self.key, arrays, meta)
+        store.save_arrays(path, self.key, arrays, meta)
         return path
 
     @classmethod
     def load(cls, path) -> TruthResult:
         """Load a result saved by :meth:`save`; ``ValueError`` if the file is not one."""
-        key, meta, arrays = _store.read_arrays(Path(path))
+        key, meta, arrays = store.read_arrays(Path(path))
         if meta.get("kind") != "fttools.truth":
             raise ValueError(f"{path} is not an fttools truth result")
         return _from_file(key, meta, arrays)

@@ -50,9 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _store
-from ._store import StaleResultWarning
-from ._validation import as_float_array
+from . import store
 from .arm import PlanarArm
 from .circle import AngleSet
 from .measures import (
@@ -73,6 +71,8 @@ from .selfmotion import (
     self_motion_samples_many,
 )
 from .sinks import DEFAULT_ZERO_BAND, sink_analysis
+from .store import StaleResultWarning
+from .validation import as_float_array
 
 __all__ = [
     "PAPER_GRID_SIZE",
@@ -634,13 +634,13 @@ class SweepResult:
     def save(self, path) -> Path:
         """Save to a compressed ``.npz`` file (atomically), parameters and version inside."""
         path = Path(path)
-        _store.save_arrays(path, self.key, self._arrays(), self._meta())
+        store.save_arrays(path, self.key, self._arrays(), self._meta())
         return path
 
     @classmethod
     def load(cls, path) -> SweepResult:
         """Load a result saved by :meth:`save`; ``ValueError`` if the file is not one."""
-        key, meta, arrays = _store.read_arrays(Path(path))
+        key, meta, arrays = store.read_arrays(Path(path))
         if meta.get("kind") != "fttools.sweep":
             raise ValueError(f"{path} is not an fttools sweep result")
         return _result_from_file(key, meta, arrays)
@@ -726,11 +726,11 @@ def _parameters(arm, xd, grid, settings, target=None) -> dict:
         "xd": np.asarray(xd, dtype=np.float64).tolist(),
         "grid": {**grid.to_dict(), "samples": len(grid)},
         # Samples by value: a subset of a grid is another sweep.
-        "samples_digest": _store.parameters_key({"x": grid.x.tolist()}),
+        "samples_digest": store.parameters_key({"x": grid.x.tolist()}),
         "settings": settings.to_dict(),
         # A target passed in is part of the input (it is not recomputed); one computed
         # here follows from the other parameters.
-        "target_digest": None if target is None else _store.parameters_key(target.to_dict()),
+        "target_digest": None if target is None else store.parameters_key(target.to_dict()),
         "fttools": __version__,
     }
 
@@ -742,7 +742,7 @@ def _cache_keys(parameters: dict) -> tuple[str, str]:
     recognised as stale by its full key.
     """
     unversioned = {k: v for k, v in parameters.items() if k != "fttools"}
-    return _store.parameters_key(unversioned), _store.parameters_key(parameters)
+    return store.parameters_key(unversioned), store.parameters_key(parameters)
 
 
 # --------------------------------------------------------------------------- the driver
@@ -974,7 +974,7 @@ def _run_chunks(
             raise ValueError(f"cache must be a directory, {cache} is a file")
         final = cache / f"{prefix}-{name[:16]}.npz"
         chunk_dir = cache / f"{prefix}-{name[:16]}.chunks"
-        found = _store.load_if_current(final, key)
+        found = store.load_if_current(final, key)
         if found is not None:
             return load(key, *found)
 
@@ -988,14 +988,14 @@ def _run_chunks(
 
     if chunk_dir is not None:
         for k in range(len(chunks)):
-            found = _store.load_if_current(_chunk_path(chunk_dir, k), chunk_key(k))
+            found = store.load_if_current(_chunk_path(chunk_dir, k), chunk_key(k))
             if found is not None and _fits(found[1], len(chunks[k])):
                 parts[k] = found[1]
 
     def finished(k, part):
         parts[k] = part
         if chunk_dir is not None:
-            _store.save_arrays(_chunk_path(chunk_dir, k), chunk_key(k), part, {"chunk": k})
+            store.save_arrays(_chunk_path(chunk_dir, k), chunk_key(k), part, {"chunk": k})
 
     from tqdm import tqdm
 
