@@ -19,10 +19,12 @@ One module per idea of the paper:
 ``reference`` a plain ``solve_ivp`` version of §V that the engine is checked against
 ``circle``    angles and unions of arcs on the circle
 ``plotting``  drawing arms, joint-space paths and workspace maps (Figs. 1–4)
+``paper``     the paper's stated facts (x_d, the box bounds, the grid), typed once
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
+from . import paper
 from .arm import PlanarArm
 from .circle import AngleSet
 from .errors import JointNumberError, SingularConfigurationError, UnreachableTargetError
@@ -75,6 +77,7 @@ __all__ = [
     "commanded_task_velocity",
     "generalized_inverse",
     "healthy_motion",
+    "paper",
     "pinv",
     "self_motion_manifolds",
     "simulate_motion",
