@@ -36,10 +36,20 @@ import numpy as np
 
 from . import ode
 from .arm import PlanarArm
-from .inverse import generalized_inverse, gram_inverse, validate_weight
-from .validation import as_batch, as_float_array, as_positive_scalar, joint_indices
+from .field import (
+    SINGULAR_RCOND,
+    VelocityField,
+    finite_difference_jacobian,
+    is_attracting,
+    locked_mask,
+    newton_rest,
+)
+from .inverse import generalized_inverse
+from .law import ControlLaw, as_control_law
+from .validation import as_batch, as_int, as_positive_scalar
 
 __all__ = [
+    "SINGULAR_RCOND",
     "ControlLaw",
     "HealthyMotion",
     "MotionResult",
@@ -53,13 +63,6 @@ __all__ = [
     "simulate_motion",
 ]
 
-#: Integrations stop a trajectory as singular where ``σ_min/σ_max`` of ``J``
-#: drops below this. Closer to a singularity the pseudoinverse rates grow like
-#: ``1/σ_min`` and the motion becomes too stiff to follow (an arm drawn into a
-#: singular configuration chatters there), so it is reported, not integrated.
-#: A generic trajectory passes this close only with a tiny probability.
-SINGULAR_RCOND = 1e-4
-
 
 class Outcome(IntEnum):
     """How a simulated motion ended (the behaviours of paper §IV)."""
@@ -72,145 +75,6 @@ class Outcome(IntEnum):
     NOT_CONVERGED = 2
     #: Reached a singular configuration of ``J``, where ``G`` does not exist.
     SINGULAR = 3
-
-
-@dataclass(frozen=True, eq=False)
-class ControlLaw:
-    """The point-to-point control law of eqs. (5)–(6) and (10).
-
-    Parameters
-    ----------
-    gain : float, optional
-        The position error gain ``K_e > 0`` (default 1).
-    max_speed : float or None, optional
-        If given, the commanded end-effector speed is capped at this value:
-        ``ẋ_c = K_e e`` while ``K_e‖e‖ ≤ v_max``, else ``v_max e/‖e‖`` (the
-        paper adjusts ``K_e`` "to limit the commanded end-effector velocity").
-    weight : array_like or None, optional
-        Symmetric positive definite ``W`` of Theorem 1 (or its diagonal);
-        ``None`` is the pseudoinverse (``W = I``).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from fttools import ControlLaw
-    >>> law = ControlLaw(gain=2.0, max_speed=1.0)
-    >>> law.task_velocity(np.array([0.0, 0.0]), np.array([3.0, 4.0]))
-    array([0.6, 0.8])
-    >>> ControlLaw(gain=2.0).task_velocity(np.array([0.0, 0.0]), np.array([3.0, 4.0]))
-    array([6., 8.])
-    """
-
-    gain: float = 1.0
-    max_speed: float | None = None
-    weight: np.ndarray | None = field(default=None, repr=False)
-
-    def __post_init__(self):
-        object.__setattr__(self, "gain", as_positive_scalar(self.gain, "gain K_e"))
-        if self.max_speed is not None:
-            object.__setattr__(self, "max_speed", as_positive_scalar(self.max_speed, "max_speed"))
-        if self.weight is not None:
-            w = as_float_array(self.weight, "W")
-            if w.ndim not in (1, 2):
-                raise ValueError(
-                    "W must be an (n, n) symmetric positive definite matrix or the vector of "
-                    f"its n diagonal entries, got shape {w.shape}"
-                )
-            object.__setattr__(self, "weight", validate_weight(w, w.shape[0]))
-
-    def weight_inverse(self, n: int) -> np.ndarray | None:
-        """``W⁻¹`` for an ``n``-joint arm, or None for the pseudoinverse."""
-        if self.weight is None:
-            return None
-        if self.weight.shape != (n, n):
-            raise ValueError(f"W must be {n} x {n} for a {n}-joint arm, got {self.weight.shape}")
-        return np.linalg.inv(self.weight)
-
-    def speed_factor(self, distance) -> np.ndarray:
-        """The positive scalar ``σ`` with ``ẋ_c = σ (x_d − x)``, given ``‖x_d − x‖``."""
-        distance = np.asarray(distance, dtype=np.float64)
-        if self.max_speed is None:
-            return np.full(distance.shape, self.gain)
-        with np.errstate(divide="ignore"):
-            return np.minimum(self.gain, self.max_speed / distance)
-
-    def task_velocity(self, x, xd) -> np.ndarray:
-        """Commanded end-effector velocity ``ẋ_c`` (eq. 6), shape ``(..., m)``."""
-        x = as_float_array(x, "x")
-        xd = as_float_array(xd, "x_d")
-        if x.ndim == 0 or xd.ndim == 0 or x.shape[-1] != xd.shape[-1]:
-            raise ValueError(
-                f"x and x_d must be task positions of the same dimension, got shapes "
-                f"{x.shape} and {xd.shape}"
-            )
-        error = xd - x
-        sigma = self.speed_factor(np.linalg.norm(error, axis=-1))
-        return sigma[..., None] * error
-
-    def to_dict(self) -> dict:
-        return {
-            "gain": self.gain,
-            "max_speed": self.max_speed,
-            "weight": None if self.weight is None else self.weight.tolist(),
-        }
-
-
-def _law(law: ControlLaw | None) -> ControlLaw:
-    if law is None:
-        return ControlLaw()
-    if not isinstance(law, ControlLaw):
-        raise TypeError(f"law must be a ControlLaw, got {type(law).__name__}")
-    return law
-
-
-def locked_mask(failed, n: int, batch_shape: tuple[int, ...] = ()) -> np.ndarray:
-    """Boolean mask of locked joints, shape ``batch_shape + (n,)``.
-
-    Parameters
-    ----------
-    failed : int, sequence of int, or array of bool
-        Joint numbers (from 1, as in the paper), or a boolean mask of shape
-        ``(..., n)`` (True = locked) for a different set per configuration.
-    n : int
-        Number of joints.
-    batch_shape : tuple of int
-        Leading axes to broadcast to.
-
-    Examples
-    --------
-    >>> from fttools.motion import locked_mask
-    >>> locked_mask(2, 3)
-    array([False,  True, False])
-    >>> locked_mask([1, 3], 3, (2,)).tolist()
-    [[True, False, True], [True, False, True]]
-    """
-    arr = np.asarray(failed) if not isinstance(failed, (int, np.integer)) else None
-    if arr is not None and arr.dtype == bool:
-        if arr.ndim == 0 or arr.shape[-1] != n:
-            raise ValueError(f"a locked-joint mask must have shape (..., {n}), got {arr.shape}")
-        mask = arr
-    else:
-        try:
-            idx = joint_indices(failed, n)
-        except ValueError as exc:
-            if (
-                arr is not None
-                and arr.ndim >= 1
-                and arr.shape[-1] == n
-                and set(np.unique(arr).tolist()) <= {0, 1}
-            ):
-                raise type(exc)(
-                    f"{exc}; to give a mask per joint, pass a boolean array (dtype=bool)"
-                ) from None
-            raise
-        mask = np.zeros(n, dtype=bool)
-        mask[list(idx)] = True
-    try:
-        return np.broadcast_to(mask, (*tuple(batch_shape), n)).copy()
-    except ValueError:
-        raise ValueError(
-            f"locked-joint mask of shape {mask.shape} does not match the batch shape {batch_shape}"
-        ) from None
 
 
 def _broadcast_inputs(arm: PlanarArm, q, xd):
@@ -238,7 +102,7 @@ def commanded_task_velocity(x, xd, law: ControlLaw | None = None) -> np.ndarray:
     >>> commanded_task_velocity([1.0, 0.0], [1.5, 1.5], ControlLaw(gain=2.0))
     array([1., 3.])
     """
-    return _law(law).task_velocity(
+    return as_control_law(law).task_velocity(
         np.asarray(x, dtype=np.float64), np.asarray(xd, dtype=np.float64)
     )
 
@@ -261,7 +125,7 @@ def commanded_joint_velocity(arm: PlanarArm, q, xd, law: ControlLaw | None = Non
     >>> np.allclose(arm.jacob(q) @ qdot, np.array([1.5, 1.5]) - arm.fkine(q))
     True
     """
-    law = _law(law)
+    law = as_control_law(law)
     q, xd, _ = _broadcast_inputs(arm, q, xd)
     G = generalized_inverse(arm.jacob(q), law.weight)
     return (G @ law.task_velocity(arm.fkine(q), xd)[..., None])[..., 0]
@@ -361,7 +225,7 @@ class HealthyMotion:
         -------
         numpy.ndarray, shape (..., k)
         """
-        law = self.law if law is None else _law(law)
+        law = self.law if law is None else as_control_law(law)
         D = np.linalg.norm(self.xd - self.x[..., 0, :], axis=-1)[..., None]
         remaining = (1.0 - self.s) * D
         K = law.gain
@@ -377,51 +241,6 @@ class HealthyMotion:
                 t = np.where(remaining > r_c, capped, expo)
             t = np.where(D == 0.0, 0.0, t)
         return t
-
-
-def _planar_position_velocity(links, L, q, d, rcond):
-    """``G(q) d`` and the singular mask for planar arms with the position task, fast.
-
-    The hot loop of the sweep, written joint by joint on 1-D arrays (faster
-    than small trailing axes): the Jacobian's rows in closed form, no input
-    checks, the minimum-norm solution through the 2×2 Gram matrix, its
-    determinant by Cauchy–Binet (as :func:`~fttools.inverse.gram_inverse`, so
-    the singular test resolves ``σ_min/σ_max`` to round-off). ``q`` has shape
-    ``(N, n)``, ``d`` ``(N, 2)``; ``L`` is the Cholesky factor of ``W⁻¹`` or ``None``.
-    Returns ``(v, ratio, singular)`` like ``gram_inverse``: ``v = 0`` where singular.
-    """
-    n = q.shape[-1]
-    theta = np.cumsum(np.ascontiguousarray(np.moveaxis(q, -1, 0)), axis=0)
-    d0, d1 = np.ascontiguousarray(d[..., 0]), np.ascontiguousarray(d[..., 1])
-    a, b = [None] * n, [None] * n  # columns of the Jacobian's two rows
-    sa = sb = 0.0
-    for k in range(n - 1, -1, -1):
-        sa = sa - links[k] * np.sin(theta[k])
-        sb = sb + links[k] * np.cos(theta[k])
-        a[k], b[k] = sa, sb
-    if L is not None:
-        A, B = np.stack(a, axis=-1) @ L, np.stack(b, axis=-1) @ L
-        a, b = [A[..., k] for k in range(n)], [B[..., k] for k in range(n)]
-    aa = sum(x * x for x in a)
-    bb = sum(x * x for x in b)
-    ab = sum(x * y for x, y in zip(a, b, strict=True))
-    det = 0.0
-    for i in range(n - 1):
-        for j in range(i + 1, n):
-            minor = a[i] * b[j] - a[j] * b[i]
-            det = det + minor * minor
-    half_trace = 0.5 * (aa + bb)
-    lam_max = half_trace + np.sqrt(np.maximum(half_trace * half_trace - det, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(lam_max > 0, np.sqrt(det) / lam_max, 0.0)
-    bad = ratio < rcond
-    safe = np.where(bad, 1.0, det)
-    y0 = np.where(bad, 0.0, (bb * d0 - ab * d1) / safe)
-    y1 = np.where(bad, 0.0, (aa * d1 - ab * d0) / safe)
-    v = np.stack([x * y0 + y * y1 for x, y in zip(a, b, strict=True)], axis=-1)
-    if L is not None:
-        v = v @ L.T
-    return v, ratio, bad
 
 
 def healthy_motion(
@@ -482,13 +301,11 @@ def healthy_motion(
     >>> np.allclose(traj.x[:, -1], [1.5, 1.5])
     True
     """
-    law = _law(law)
-    if int(n_points) != n_points or n_points < 2:
-        raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
+    law = as_control_law(law)
+    n_points = as_int(n_points, "n_points", minimum=2)
     rtol = as_positive_scalar(rtol, "rtol")
     atol = as_positive_scalar(atol, "atol")
     q0, xd, batch = _broadcast_inputs(arm, q0, xd)
-    W_inv = law.weight_inverse(arm.n)
     N = int(np.prod(batch, dtype=np.int64))
     q = np.array(q0.reshape(N, arm.n))
     xdf = xd.reshape(N, arm.m)
@@ -496,28 +313,16 @@ def healthy_motion(
     d = xdf - x0
     s = np.linspace(0.0, 1.0, int(n_points))
 
-    if arm.m == 2:
-        L = None if W_inv is None else np.linalg.cholesky(W_inv)
+    field = VelocityField(arm, law, rcond=singular_rcond)
 
-        def velocity(qq, rows):
-            v, _, bad = _planar_position_velocity(arm.links, L, qq, d[rows], singular_rcond)
-            return v, bad
-    else:
-
-        def velocity(qq, rows):
-            G, _, bad = gram_inverse(arm.jacob(qq), W_inv, rcond=singular_rcond)
-            return (G @ d[rows][:, :, None])[:, :, 0], bad
+    def velocity(qq, rows):
+        v, _, bad = field.solve(qq, d[rows])
+        return v, bad
 
     Q, singular_index = ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
     # One Gauss–Newton step squares the integration error's task-space part (~rtol).
     line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
-    if arm.m == 2:
-        correction, _, bad = _planar_position_velocity(
-            arm.links, L, Q, line - arm.fkine(Q), singular_rcond
-        )
-    else:
-        G, _, bad = gram_inverse(arm.jacob(Q), W_inv, rcond=singular_rcond)
-        correction = (G @ (line - arm.fkine(Q))[..., None])[..., 0]
+    correction, _, bad = field.solve(Q, line - arm.fkine(Q))
     # Samples a singular trajectory did not reach repeat its last one: leave them be.
     unreached = (singular_index[:, None] >= 0) & (np.arange(s.size) >= singular_index[:, None])
     Q = np.where((bad | unreached)[..., None], Q, Q + correction)
@@ -626,44 +431,34 @@ class MotionResult:
         }
 
 
-def _rest_point(field, q, locked, *, tol, max_iter=10, step=1e-6, stability_tol=1e-7):
+#: Newton's method polishes a near-rest configuration with these finite-difference
+#: and least-squares settings; it counts as at rest only if it moved at most
+#: ``REST_MAX_MOVE`` rad and no eigenvalue of the healthy block of ``∂h/∂q`` has a
+#: real part above ``REST_STABILITY_TOL`` (passing slowly near a saddle is not rest).
+REST_NEWTON_STEPS = 10
+REST_FD_STEP = 1e-6
+REST_RCOND = 1e-10
+REST_MAX_MOVE = 1e-2
+REST_STABILITY_TOL = 1e-7
+
+
+def _rest_point(field, q, locked, rest_tol):
     """Polish near-rest configurations onto the equilibrium they approach.
 
-    Newton's method on the gain-free field ``h(q) = P G (x_d − f(q))`` in the
-    healthy joints, with a central-difference Jacobian (least squares, so
-    curves of equilibria — more than ``m`` healthy joints — are handled). A
-    configuration counts as at rest only if Newton converges close by and
-    the equilibrium attracts: no eigenvalue of ``∂h/∂q`` restricted to the
-    healthy joints has a positive real part. Passing slowly near a saddle is
-    not rest.
-
-    Returns the polished configurations and a mask of those that qualified.
+    Returns the polished configurations and a mask of those that qualified
+    (see the constants above): the residual of the gain-free field is at most
+    ``1e-3 · rest_tol``, the move is small and the equilibrium attracts.
     """
-    n = q.shape[-1]
+    tol = 1e-3 * rest_tol
     start = q.copy()
-    eye = np.eye(n)
-
-    def jacobian(qq):
-        cols = [
-            (field(qq + step * eye[k]) - field(qq - step * eye[k])) / (2 * step) for k in range(n)
-        ]
-        A = np.stack(cols, axis=-1)
-        return np.where(locked[:, None, :] | locked[:, :, None], 0.0, A)
-
-    for _ in range(max_iter):
-        hq = field(q)
-        if np.all(np.linalg.norm(hq, axis=-1) <= tol):
-            break
-        dq = -(np.linalg.pinv(jacobian(q), rcond=1e-10) @ hq[:, :, None])[:, :, 0]
-        q = q + np.where(locked, 0.0, dq)
-    A = jacobian(q)
-    # Locked joints contribute a zero row and column; give them a harmless −1 eigenvalue.
-    A = A - np.where(locked, 1.0, 0.0)[:, :, None] * eye
-    attracting = np.max(np.linalg.eigvals(A).real, axis=-1) <= stability_tol
+    q = newton_rest(
+        field, q, locked, tol=tol, max_iter=REST_NEWTON_STEPS, step=REST_FD_STEP, rcond=REST_RCOND
+    )
+    A = finite_difference_jacobian(field, q, locked, REST_FD_STEP)
     ok = (
         (np.linalg.norm(field(q), axis=-1) <= tol)
-        & (np.linalg.norm(q - start, axis=-1) <= 1e-2)
-        & attracting
+        & (np.linalg.norm(q - start, axis=-1) <= REST_MAX_MOVE)
+        & is_attracting(A, locked, tol=REST_STABILITY_TOL)
     )
     return q, ok
 
@@ -749,31 +544,24 @@ def simulate_motion(
     >>> float(np.degrees(res.q_final[2]))  # joint 3 stayed locked
     45.0
     """
-    law = _law(law)
+    law = as_control_law(law)
     q0, xd, batch = _broadcast_inputs(arm, q0, xd)
     locked = locked_mask(failed, arm.n, batch)
     if xtol is None:
         xtol = 1e-8 * arm.reach
     xtol = as_positive_scalar(xtol, "xtol")
     rest_tol = as_positive_scalar(rest_tol, "rest_tol")
-    if int(max_steps) != max_steps or max_steps < 1:
-        raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
-    W_inv = law.weight_inverse(arm.n)
+    max_steps = as_int(max_steps, "max_steps", minimum=1)
     N = int(np.prod(batch, dtype=np.int64))
     y0 = q0.reshape(N, arm.n)
     xdf = xd.reshape(N, arm.m)
     lockf = locked.reshape(N, arm.n)
 
-    L = None if W_inv is None else np.linalg.cholesky(W_inv)
+    field = VelocityField(arm, law, rcond=singular_rcond)
 
     def unit_gain_field(q, rows):
-        error = xdf[rows] - arm.fkine(q)
-        if arm.m == 2:
-            h, ratio, _ = _planar_position_velocity(arm.links, L, q, error, singular_rcond)
-        else:
-            G, ratio, _ = gram_inverse(arm.jacob(q), W_inv, rcond=singular_rcond)
-            h = (G @ error[:, :, None])[:, :, 0]
-        return np.where(lockf[rows], 0.0, h), error, ratio
+        h, error, ratio, _ = field.gain_free(q, xdf[rows], lockf[rows])
+        return h, error, ratio
 
     def rhs(q, rows):
         h, error, _ = unit_gain_field(q, rows)
@@ -790,10 +578,7 @@ def simulate_motion(
             idx = np.flatnonzero(near_rest)
             sub_rows = rows[idx]
             q_star, ok = _rest_point(
-                lambda qq: unit_gain_field(qq, sub_rows)[0],
-                q[idx],
-                lockf[sub_rows],
-                tol=1e-3 * rest_tol,
+                lambda qq: unit_gain_field(qq, sub_rows)[0], q[idx], lockf[sub_rows], rest_tol
             )
             at_target = np.linalg.norm(xdf[sub_rows] - arm.fkine(q_star), axis=-1) <= xtol
             code[idx] = np.where(
@@ -809,7 +594,7 @@ def simulate_motion(
         check,
         rtol=rtol,
         atol=atol,
-        max_steps=int(max_steps),
+        max_steps=max_steps,
         max_steps_status=int(Outcome.NOT_CONVERGED),
         record=record,
     )

@@ -16,9 +16,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .arm import PlanarArm
+from .field import SINGULAR_RCOND
 from .inverse import singular_value_ratio
 from .measures import configuration_fractions, measures_from_fractions, trajectory_weights
-from .motion import SINGULAR_RCOND
 from .selfmotion import self_motion_samples
 from .validation import as_float_array, joint_indices
 from .workspace import RANGE_TOL, SweepSettings, TargetAnalysis
@@ -114,14 +114,14 @@ def reference_reaches(arm: PlanarArm, q, xd, joint: int, *, law=None) -> bool:
     >>> reference_reaches(PlanarArm(), np.radians([0.0, 90.0, 45.0]), [1.5, 1.5], 3)
     True
     """
-    from .motion import _law
+    from .law import as_control_law
 
     (index,) = joint_indices(joint, arm.n)
     q = as_float_array(q, "q")
     if q.shape != (arm.n,):
         raise ValueError(f"q must be one configuration of shape ({arm.n},), got {q.shape}")
     xd = arm.check_reachable(xd, "x_d")
-    law = _law(law)
+    law = as_control_law(law)
     return _reaches_target(arm, q, xd, index, law, law.weight_inverse(arm.n))
 
 

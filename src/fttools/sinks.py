@@ -33,8 +33,9 @@ import numpy as np
 
 from .arm import PlanarArm
 from .circle import AngleSet
+from .field import SINGULAR_RCOND
 from .inverse import gram_inverse
-from .motion import SINGULAR_RCOND, ControlLaw
+from .law import ControlLaw
 from .stability import field_jacobian
 from .stationary import require_diagonal_weight
 from .stationary_manifolds import StationaryManifolds, _project, stationary_manifolds

@@ -27,8 +27,8 @@ import control
 import numpy as np
 
 from .arm import PlanarArm
-from .inverse import gram_inverse
-from .motion import ControlLaw, _law, locked_mask
+from .field import VelocityField, field_jacobian, locked_mask
+from .law import ControlLaw, as_control_law
 from .stationary import RestPoint, require_diagonal_weight, rest_configurations
 from .validation import as_batch, as_float_array, joint_indices
 
@@ -49,6 +49,9 @@ STABILITY_KINDS = ("sink", "saddle", "source", "degenerate")
 def velocity_field(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None) -> np.ndarray:
     """The failed arm's joint velocity ``g(q) = σ P G (x_d − f(q))``, shape ``(..., n)``.
 
+    Zero where ``J`` is singular (``σ_min/σ_max`` below
+    :data:`~fttools.field.SINGULAR_RCOND`, the rule of every integration).
+
     Examples
     --------
     >>> import numpy as np
@@ -58,70 +61,10 @@ def velocity_field(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None)
     >>> float(v[0])
     0.0
     """
-    law = _law(law)
     q = as_batch(q, arm.n, "q")
     xd = arm.check_reachable(xd, "x_d")
     mask = locked_mask(failed, arm.n, q.shape[:-1])
-    e = xd - arm.fkine(q)
-    G, _, _ = gram_inverse(arm.jacob(q), law.weight_inverse(arm.n), rcond=1e-14)
-    h = (G @ e[..., None])[..., 0]
-    sigma = law.speed_factor(np.linalg.norm(e, axis=-1))
-    return np.where(mask, 0.0, sigma[..., None] * h)
-
-
-def field_jacobian(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None) -> np.ndarray:
-    """Analytic ``J̄ = ∂g/∂q`` of the failed arm's velocity field (eq. 17), shape ``(..., n, n)``.
-
-    With ``B = W⁻¹Jᵀ``, ``A = J W⁻¹ Jᵀ`` and ``λ = A⁻¹ e``, ``G e = B λ`` and
-    ``∂(G e)/∂q_k = W⁻¹ H_kᵀ λ + B A⁻¹ (−j_k − (H_k W⁻¹ Jᵀ + J W⁻¹ H_kᵀ) λ)``,
-    ``H_k = ∂J/∂q_k``. Valid at any nonsingular configuration, not only at
-    rest points; the speed cap's gradient is included.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from fttools import PlanarArm
-    >>> from fttools.stability import field_jacobian
-    >>> field_jacobian(PlanarArm(), [0.1, 0.8, 0.3], [1.5, 1.5], failed=2).shape
-    (3, 3)
-    """
-    law = _law(law)
-    q = as_batch(q, arm.n, "q")
-    xd = arm.check_reachable(xd, "x_d")
-    mask = locked_mask(failed, arm.n, q.shape[:-1])
-    W_inv = law.weight_inverse(arm.n)
-    W_inv = np.eye(arm.n) if W_inv is None else W_inv
-    J = arm.jacob(q)
-    H = arm.jacob_derivative(q)  # (..., m, n, n), last axis k
-    JT = np.swapaxes(J, -1, -2)
-    B = W_inv @ JT
-    A = J @ B
-    if np.any(gram_inverse(J, W_inv)[2]):
-        raise ValueError("the linearisation is undefined at a singular configuration of J")
-    A_inv = np.linalg.inv(A)
-    e = xd - arm.fkine(q)
-    lam = (A_inv @ e[..., None])[..., 0]  # (..., m)
-    Hk = np.moveaxis(H, -1, -3)  # (..., k, m, n)
-    term1 = np.einsum("ij,...kaj,...a->...ik", W_inv, Hk, lam)
-    dA_lam = np.einsum("...kaj,...jb,...b->...ka", Hk, B, lam) + np.einsum(
-        "...aj,ji,...kbi,...b->...ka", J, W_inv, Hk, lam
-    )
-    rhs = -np.swapaxes(J, -1, -2) - dA_lam  # (..., k, m): −j_k − ∂A_k λ
-    term2 = np.einsum("...ia,...ab,...kb->...ik", B, A_inv, rhs)
-    Dh = term1 + term2
-    h = (B @ lam[..., None])[..., 0]
-    r = np.linalg.norm(e, axis=-1)
-    sigma = law.speed_factor(r)
-    Dh = np.where(mask[..., :, None], 0.0, Dh)
-    h = np.where(mask, 0.0, h)
-    Jbar = sigma[..., None, None] * Dh
-    if law.max_speed is not None:
-        capped = law.gain * r > law.max_speed
-        with np.errstate(divide="ignore", invalid="ignore"):
-            grad = law.max_speed * np.einsum("...a,...ak->...k", e, J) / r[..., None] ** 3
-        grad = np.where(capped[..., None], grad, 0.0)
-        Jbar = Jbar + h[..., :, None] * grad[..., None, :]
-    return Jbar
+    return VelocityField(arm, law)(q, xd, mask)
 
 
 def classify(eigenvalues, *, tol: float | None = None) -> str:
@@ -291,7 +234,7 @@ def failed_arm_system(
     (i,) = joint_indices(joint, arm.n)
     theta = float(as_float_array(angle, "failure angle"))
     xd = arm.check_reachable(xd, "x_d")
-    law = _law(law)
+    law = as_control_law(law)
     healthy = [k for k in range(arm.n) if k != i]
     labels = [f"q{k + 1}" for k in healthy]
 

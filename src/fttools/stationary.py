@@ -35,8 +35,9 @@ import numpy as np
 
 from .arm import PlanarArm
 from .circle import to_degrees, unique_on_torus, wrap
+from .field import SINGULAR_RCOND, VelocityField, locked_mask, newton_rest
 from .inverse import gram_inverse, validate_weight
-from .motion import SINGULAR_RCOND, ControlLaw, locked_mask
+from .law import ControlLaw
 from .validation import as_batch, as_float_array, joint_indices
 
 __all__ = [
@@ -418,8 +419,6 @@ def rest_configurations_numerical(
     numpy.ndarray, shape (k, n)
     """
     i, theta, xd = _check_failure(arm, xd, joint, angle)
-    law = ControlLaw() if law is None else law
-    W_inv = law.weight_inverse(arm.n)
     healthy = [k for k in range(arm.n) if k != i]
     axes = np.linspace(-np.pi, np.pi, grid, endpoint=False) + np.pi / grid
     mesh = np.stack(np.meshgrid(axes, axes, indexing="ij"), axis=-1).reshape(-1, 2)
@@ -427,26 +426,13 @@ def rest_configurations_numerical(
     q[:, i] = theta
     q[:, healthy] = mesh
     mask = locked_mask(joint, arm.n, (len(q),))
+    field = VelocityField(arm, law)
 
     def field_(qq):
-        G, _, _ = gram_inverse(arm.jacob(qq), W_inv, rcond=1e-12)
-        h = (G @ (xd - arm.fkine(qq))[..., None])[..., 0]
-        return np.where(mask[: len(qq)], 0.0, h)[:, healthy]
+        return field.gain_free(qq, xd, mask[: len(qq)])[0]
 
-    step = 1e-7
-    for _ in range(60):
-        h = field_(q)
-        cols = []
-        for k in healthy:
-            dq = np.zeros(arm.n)
-            dq[k] = step
-            cols.append((field_(q + dq) - field_(q - dq)) / (2 * step))
-        A = np.stack(cols, axis=-1)
-        delta = -(np.linalg.pinv(A, rcond=1e-12) @ h[..., None])[..., 0]
-        # Damped steps keep Newton from jumping across the torus.
-        norm = np.linalg.norm(delta, axis=-1, keepdims=True)
-        delta = np.where(norm > 0.5, delta * 0.5 / np.maximum(norm, 1e-300), delta)
-        q[:, healthy] += delta
+    # Damped steps (at most 0.5 rad) keep Newton from jumping across the torus.
+    q = newton_rest(field_, q, mask, tol=0.0, max_iter=60, step=1e-7, rcond=1e-12, max_move=0.5)
     ok = np.linalg.norm(field_(q), axis=-1) < 1e-10
-    ok &= gram_inverse(arm.jacob(q), W_inv)[1] >= SINGULAR_RCOND
+    ok &= ~field.solve(q, np.zeros((len(q), arm.m)))[2]
     return unique_on_torus(wrap(q[ok]), tol=1e-6)

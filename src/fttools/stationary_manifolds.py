@@ -38,8 +38,8 @@ import numpy as np
 from .arm import PlanarArm, cross3
 from .circle import wrap
 from .containers import SequenceOf
+from .field import SINGULAR_RCOND
 from .inverse import gram_inverse
-from .motion import SINGULAR_RCOND
 from .selfmotion import CRITICAL_MARGIN, extremum_configurations, resample_polyline
 from .stationary import rest_configurations
 from .validation import as_batch, joint_indices

@@ -1,4 +1,8 @@
-"""Input checks shared by the modules: shapes, finiteness, joint numbers."""
+"""Input checks shared by the modules: shapes, finiteness, joint numbers, counts, choices.
+
+Every check raises a ``ValueError`` (or a subclass) that names the argument and
+what it accepts, so bad input never turns into a silent wrong answer.
+"""
 
 from __future__ import annotations
 
@@ -61,3 +65,54 @@ def joint_indices(joints, n: int) -> tuple[int, ...]:
     if len(set(out)) != len(out):
         raise JointNumberError(f"joint numbers must be distinct, got {numbers!r}")
     return tuple(sorted(out))
+
+
+def as_int(value, name: str, minimum: int | None = None) -> int:
+    """An integer argument, checked: ``int`` or NumPy integer, never ``bool`` or ``3.0``.
+
+    One rule for every count the package takes (points, steps, configurations,
+    grid sizes, workers): a float is refused even when it is integral, so that
+    ``configs=2.5`` and ``configs=3.0`` fail alike instead of one being silently
+    truncated and the other accepted.
+
+    Examples
+    --------
+    >>> as_int(3, "points", minimum=2)
+    3
+    >>> as_int(3.0, "points")
+    Traceback (most recent call last):
+    ...
+    ValueError: points must be an integer, got 3.0
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        bound = "" if minimum is None else f" >= {minimum}"
+        raise ValueError(f"{name} must be an integer{bound}, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def as_choice(value, name: str, choices) -> str:
+    """One of ``choices``, else a ``ValueError`` that lists them.
+
+    Examples
+    --------
+    >>> as_choice("task", "length", ("task", "joint"))
+    'task'
+    >>> as_choice("arc", "length", ("task", "joint"))
+    Traceback (most recent call last):
+    ...
+    ValueError: length must be one of 'task', 'joint', got 'arc'
+    """
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return value
+
+
+def as_real(value, name: str) -> float:
+    """A real number (NaN allowed, never ``bool``), as a float."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if isinstance(value, np.complexfloating):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    return float(value)

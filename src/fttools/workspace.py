@@ -53,6 +53,7 @@ import numpy as np
 from . import store
 from .arm import PlanarArm
 from .circle import AngleSet
+from .law import as_control_law as _law
 from .measures import (
     CONVERGENCE_BASES,
     LENGTHS,
@@ -62,7 +63,7 @@ from .measures import (
     measures_from_fractions,
     trajectory_weights,
 )
-from .motion import ControlLaw, Outcome, _law, healthy_motion, simulate_motion
+from .motion import ControlLaw, Outcome, healthy_motion, simulate_motion
 from .selfmotion import (
     CRITICAL_MARGIN,
     ReachabilityBoxes,
