@@ -227,10 +227,11 @@ def test_committed_results_match_the_compute_script():
     spec.loader.exec_module(script)
     for name, (links, xd, size) in script.CASES.items():
         result = TruthResult.load(root / "notebooks" / "data" / f"truth-{name}.npz")
-        assert result.arm.links.tolist() == links and result.xd.tolist() == xd
+        assert result.arm.links.tolist() == np.asarray(links).tolist()
+        assert result.xd.tolist() == np.asarray(xd).tolist()
         assert result.grid.size == size
         np.testing.assert_array_equal(result.grid.x, workspace_grid(result.arm, size).x)
-        assert result.settings.to_dict() == script.SETTINGS.to_dict()
+        assert result.settings == script.SETTINGS
 
 
 def test_an_interrupted_truth_sweep_resumes_with_its_findings(

@@ -11,9 +11,11 @@ from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
 import fttools.workspace as ws
 from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError
+from fttools.chunked import cache_keys
 from fttools.measures import MEASURES
+from fttools.motion import healthy_motion
 from fttools.reference import reference_evaluate
-from fttools.selfmotion import self_motion_samples
+from fttools.selfmotion import bounding_boxes, self_motion_samples
 from fttools.workspace import (
     StaleResultWarning,
     SweepResult,
@@ -40,7 +42,7 @@ def fake_target(arm, xd, reachable, sinks=None):
     return TargetAnalysis(
         arm=arm,
         xd=np.asarray(xd, float),
-        boxes=ws.bounding_boxes(arm, xd),
+        boxes=bounding_boxes(arm, xd),
         reachable=tuple(reachable),
         sink_ranges=tuple(sinks),
         zero_band=0.02,
@@ -175,7 +177,7 @@ class TestHandCheckable:
         assert out["Ravg"][0, 2] == 0.0 and out["Ravg"][0, 0] == 0.0
         # Joint 3 by hand: the trapezoidal fraction of points with q3 in [0, π].
         q0 = np.concatenate(self_motion_samples(unit_arm, x[0], 6))
-        q = ws.healthy_motion(unit_arm, q0, PAPER_XD, n_points=21).q
+        q = healthy_motion(unit_arm, q0, PAPER_XD, n_points=21).q
         ok = half.contains(q[..., 2], ws.RANGE_TOL)
         w = np.r_[0.5, np.ones(19), 0.5] / 20
         np.testing.assert_allclose(out["Ravg"][0, 3], 100 * np.mean(ok @ w), atol=1e-9)
@@ -459,8 +461,8 @@ class TestResultFiles:
     def test_damaged_chunk_is_recomputed(
         self, run, monkeypatch, tmp_path, unit_arm, paper_subset, paper_target
     ):
-        params = ws._parameters(unit_arm, PAPER_XD, paper_subset, COARSE, paper_target)
-        name, _ = ws._cache_keys(params)
+        params = ws.grid_parameters(unit_arm, PAPER_XD, paper_subset, COARSE, paper_target)
+        name, _ = cache_keys(params)
         chunk = tmp_path / f"sweep-{name[:16]}.chunks" / "chunk-00001.npz"
         chunk.parent.mkdir()
         chunk.write_bytes(b"not a zip file")

@@ -20,6 +20,9 @@ from pathlib import Path
 import numpy as np
 
 FORMAT_VERSION = 1
+#: Arrays of a result named with this prefix hold rows of findings (any number of
+#: rows), not one row per sample.
+RECORDS_PREFIX = "records_"
 
 
 class StaleResultWarning(UserWarning):

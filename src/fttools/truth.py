@@ -38,32 +38,19 @@ Goel, Maciejewski & Balakrishnan, §IV-C (sink ranges) and §V (procedure).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import store
+from . import paper
 from .arm import PlanarArm
-from .measures import MEASURES, joint_labels
+from .grid import WorkspaceGrid
+from .measures import MEASURES
 from .motion import Outcome, simulate_motion
-from .workspace import (
-    PAPER_GRID_SIZE,
-    SweepSettings,
-    TargetAnalysis,
-    WorkspaceGrid,
-    _case_measures,
-    _checked_inputs,
-    _common_arrays,
-    _common_fields,
-    _common_meta,
-    _joined,
-    _joined_measures,
-    _parameters,
-    _per_sample,
-    _procedure_flags,
-    _run_chunks,
-)
+from .procedure import NOT_SIMULATED, PointFlags, SweepSettings, case_measures, procedure_flags
+from .results import GridResult
+from .target import TargetAnalysis
+from .workspace import analyse_grid
 
 __all__ = [
     "COUNTS",
@@ -93,11 +80,9 @@ COUNTS = (
 )
 #: Kinds of finding.
 FALSE_CLAIM, FALSE_UNREACHABLE = 0, 1
-_COUNT_FIELDS = (*COUNTS, "configurations", "valid", "outcomes")
-_RECORDS = ("x", "q", "joint", "point", "kind", "outcome", "q_final")
 
 
-def _simulated_outcomes(arm, xd, flags, law) -> tuple[np.ndarray, np.ndarray]:
+def _simulated_outcomes(arm, xd, flags: PointFlags, law) -> tuple[np.ndarray, np.ndarray]:
     """Outcome of a lock of every joint at every point (reusing the procedure's checks).
 
     Returns the outcomes (M, k, n) and the final configurations (M, k, n, n).
@@ -105,11 +90,11 @@ def _simulated_outcomes(arm, xd, flags, law) -> tuple[np.ndarray, np.ndarray]:
     kept and stays the lock configuration: no finding can lie there (those
     points are neither guaranteed nor unreachable).
     """
-    outcome = flags["outcome"].copy()
-    q = flags["q"]
+    outcome = flags.outcome.copy()
+    q = flags.q
     q_final = np.repeat(q[..., None, :], arm.n, axis=-2)  # (M, k, n joints, n)
     for i in range(arm.n):
-        where = np.nonzero(outcome[..., i] < 0)
+        where = np.nonzero(outcome[..., i] == NOT_SIMULATED)
         if where[0].size == 0:
             continue
         res = simulate_motion(arm, q[where], xd, failed=i + 1, law=law)
@@ -142,22 +127,21 @@ def evaluate_truth(
         shape ``(N, n, 4)``, simulated :class:`~fttools.motion.Outcome`
         counts; ``"records_*"``: one row per finding.
     """
-    flags = _procedure_flags(arm, xd, x, target, settings)
+    flags = procedure_flags(arm, xd, x, target, settings)
     outcome, q_final = _simulated_outcomes(arm, np.asarray(xd, float), flags, settings.law)
-    reach, check = flags["reach"], flags["check"]
+    reach, check = flags.reach, flags.check
     guaranteed = reach & ~check
     success = outcome == Outcome.CORRECT
     out = {}
-    for family, achieve in (("G", guaranteed), ("F", flags["converge"]), ("T", success)):
-        m = _case_measures(flags, reach, achieve, settings)
+    for family, achieve in (("G", guaranteed), ("F", flags.converge), ("T", success)):
+        m = case_measures(flags, reach, achieve, settings)
         if family == "G":
             out.update({name: m[name] for name in MEASURES[:3]})
         out.update({family + name[1:]: m[name] for name in MEASURES[3:]})
     false_claim = guaranteed & ~success
     false_unreachable = ~reach & success
-    n_samples = flags["n_samples"]
-    out["configurations"] = flags["configurations"]
-    out["valid"] = np.bincount(flags["owner"], minlength=n_samples)
+    out["configurations"] = flags.configurations
+    out["valid"] = flags.valid
     for name, mask in (
         ("points", np.ones_like(reach)),
         ("reachable", reach),
@@ -166,12 +150,12 @@ def evaluate_truth(
         ("false_claims", false_claim),
         ("false_unreachable", false_unreachable),
     ):
-        out[name] = _per_sample(flags, mask)
-    out["outcomes"] = np.stack([_per_sample(flags, outcome == code) for code in Outcome], axis=-1)
+        out[name] = flags.per_sample(mask)
+    out["outcomes"] = np.stack([flags.per_sample(outcome == code) for code in Outcome], axis=-1)
     traj, point, joint = np.nonzero(false_claim | false_unreachable)
     x = np.asarray(x, dtype=np.float64).reshape(-1, 2)
-    out["records_x"] = x[flags["owner"][traj]].reshape(-1, 2)
-    out["records_q"] = flags["q"][traj, point].reshape(-1, arm.n)
+    out["records_x"] = x[flags.owner[traj]].reshape(-1, 2)
+    out["records_q"] = flags.q[traj, point].reshape(-1, arm.n)
     out["records_joint"] = joint + 1
     out["records_point"] = point
     out["records_kind"] = np.where(false_claim[traj, point, joint], FALSE_CLAIM, FALSE_UNREACHABLE)
@@ -180,19 +164,14 @@ def evaluate_truth(
     return out
 
 
-@dataclass(frozen=True, eq=False)
-class TruthResult:
+class TruthResult(GridResult):
     """Guarantees and brute-force truth over the workspace for one ``x_d``.
+
+    A :class:`~fttools.results.GridResult` (``measure``, ``image``, ``means``,
+    ``summary``, ``save``, ``load``) with the measures :data:`TRUTH_MEASURES`.
 
     Attributes
     ----------
-    arm : PlanarArm
-    xd : numpy.ndarray, shape (2,)
-    grid : WorkspaceGrid
-    settings : SweepSettings
-    measures : dict
-        ``measures[name][case]``, shape ``(N,)``, for ``name`` in
-        :data:`TRUTH_MEASURES` and ``case`` in ``"any"``, ``"1"``, ….
     counts : dict
         Per-sample point counts (:data:`COUNTS`, shape ``(N, n)``),
         ``"configurations"`` and ``"valid"`` (shape ``(N,)``) and
@@ -203,67 +182,18 @@ class TruthResult:
         nominal trajectory, 0 at ``x``), ``kind`` (:data:`FALSE_CLAIM` or
         :data:`FALSE_UNREACHABLE`), ``outcome`` and ``q_final`` (where the
         failed arm stopped).
-    target : dict
-    key : str
-    elapsed : float
-        Wall time of the run that finished the computation, in seconds
-        (chunks reused from an interrupted run are not counted).
-    version : str
-    parameters : dict
+
+    The other attributes are those of :class:`~fttools.results.GridResult`.
     """
 
-    arm: PlanarArm
-    xd: np.ndarray
-    grid: WorkspaceGrid
-    settings: SweepSettings
-    measures: dict
-    counts: dict
-    records: dict
-    target: dict
-    key: str
-    elapsed: float
-    version: str
-    parameters: dict = field(default_factory=dict, repr=False)
-
-    @property
-    def cases(self) -> tuple[str, ...]:
-        """The failure cases: ``"any"``, then ``"1"`` … ``"n"``."""
-        return joint_labels(self.arm.n)
+    KIND = "fttools.truth"
+    MEASURE_NAMES = TRUTH_MEASURES
+    COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes")
 
     @property
     def simulations(self) -> int:
         """Failed-arm simulations behind the truth: one per point and joint."""
         return int(self.counts["points"].sum())
-
-    def __len__(self) -> int:
-        return len(self.grid)
-
-    def measure(self, name: str, joint="any") -> np.ndarray:
-        """One measure per sample for a failure of ``joint`` (from 1) or ``"any"`` joint.
-
-        Parameters
-        ----------
-        name : str
-            One of :data:`TRUTH_MEASURES`.
-        joint : "any" or int
-
-        Returns
-        -------
-        numpy.ndarray, shape (N,)
-            In percent; NaN where undefined.
-        """
-        if name not in TRUTH_MEASURES:
-            raise ValueError(f"unknown measure {name!r}; choose from {', '.join(TRUTH_MEASURES)}")
-        case = str(joint)
-        if case not in self.cases:
-            raise ValueError(
-                f"joint must be 'any' or a joint number 1..{self.arm.n}, got {joint!r}"
-            )
-        return self.measures[name][case]
-
-    def image(self, name: str, joint="any") -> np.ndarray:
-        """A measure as a ``size × size`` image over the grid (NaN off the samples)."""
-        return self.grid.image(self.measure(name, joint))
 
     def findings(self, kind: int | None = None) -> list[dict]:
         """The findings as JSON-ready rows (joints from 1, angles in degrees).
@@ -296,62 +226,19 @@ class TruthResult:
             )
         return rows
 
-    # ----------------------------------------------------------------- files
-    def save(self, path) -> Path:
-        """Save to a compressed ``.npz`` file (atomically), parameters and version inside."""
-        path = Path(path)
-        arrays = {
-            **_common_arrays(self, TRUTH_MEASURES),
-            **self.counts,
-            **{f"records_{k}": v for k, v in self.records.items()},
-        }
-        meta = _common_meta(self, "fttools.truth")
-        store.save_arrays(path, self.key, arrays, meta)
-        return path
-
-    @classmethod
-    def load(cls, path) -> TruthResult:
-        """Load a result saved by :meth:`save`; ``ValueError`` if the file is not one."""
-        key, meta, arrays = store.read_arrays(Path(path))
-        if meta.get("kind") != "fttools.truth":
-            raise ValueError(f"{path} is not an fttools truth result")
-        return _from_file(key, meta, arrays)
-
-
-def _from_file(key, meta, arrays) -> TruthResult:
-    return TruthResult(
-        **_common_fields(key, meta, arrays, TRUTH_MEASURES),
-        counts={k: arrays[k] for k in _COUNT_FIELDS},
-        records={k: arrays[f"records_{k}"] for k in _RECORDS},
-    )
-
-
-def _build(arm, xd, grid, settings, parts, target, key, elapsed, parameters) -> TruthResult:
-    from . import __version__
-
-    return TruthResult(
-        arm=arm,
-        xd=np.array(xd),
-        grid=grid,
-        settings=settings,
-        measures=_joined_measures(parts, TRUTH_MEASURES, arm.n, len(grid)),
-        counts={k: _joined(parts, k, len(grid)) for k in _COUNT_FIELDS},
-        records={
-            k: np.concatenate([part[f"records_{k}"] for part in parts], axis=0) for k in _RECORDS
-        },
-        target=target.to_dict(),
-        key=key,
-        elapsed=elapsed,
-        version=__version__,
-        parameters=parameters,
-    )
+    def to_dict(self) -> dict:
+        """JSON-ready: the sweep's layout, the point counts and the findings."""
+        out = super().to_dict()
+        out["counts"] = {k: np.asarray(v).tolist() for k, v in self.counts.items()}
+        out["findings"] = self.findings()
+        return out
 
 
 def truth_sweep(
     arm: PlanarArm,
     xd,
     *,
-    grid: int | WorkspaceGrid = PAPER_GRID_SIZE,
+    grid: int | WorkspaceGrid = paper.GRID_SIZE,
     settings: SweepSettings | None = None,
     target: TargetAnalysis | None = None,
     workers: int = 1,
@@ -406,25 +293,20 @@ def truth_sweep(
     >>> [(f["kind"], f["joint"], f["outcome"]) for f in truth.findings()]
     [('false claim', 3, 'singular')]
     """
-    settings, xd, grid = _checked_inputs(
-        arm, xd, grid, settings, options, target, workers, scheduler, executor, chunk_size
-    )
-    parameters = {**_parameters(arm, xd, grid, settings, target), "analysis": "truth"}
-    return _run_chunks(
+    return analyse_grid(
         evaluate_truth,
+        TruthResult,
         arm,
         xd,
-        grid,
-        settings,
-        target,
-        parameters,
-        prefix="truth",
-        load=_from_file,
-        build=_build,
+        grid=grid,
+        settings=settings,
+        target=target,
         workers=workers,
         scheduler=scheduler,
         executor=executor,
         chunk_size=chunk_size,
         cache=cache,
         progress=progress,
+        analysis="truth",
+        **options,
     )

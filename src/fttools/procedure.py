@@ -1,0 +1,353 @@
+"""The procedure of §V at the points of the nominal trajectories, and the six measures per case.
+
+For some initial positions (:func:`procedure_flags`):
+
+1. their self-motion manifolds, discretised into configurations
+   (:func:`~fttools.selfmotion.self_motion_samples_many`);
+2. from each, the nominal trajectory of the healthy arm to ``x_d``
+   (:func:`~fttools.motion.healthy_motion`), sampled evenly along the
+   task-space line;
+3. at every sample point and for every joint, the *reachability guarantee*:
+   a lock there leaves ``x_d`` reachable (:func:`point_guarantees`: the
+   joint's angle lies in the range of ``B_xd``);
+4. where the joint's angle also lies in its sink range, the brute-force check
+   of §V: the failed arm is simulated to rest from that point
+   (:func:`~fttools.motion.simulate_motion`, batched over all such points)
+   and the point keeps its *convergence guarantee* only if it reaches
+   ``x_d``; elsewhere reachability implies convergence (§IV-C).
+
+The result is a :class:`PointFlags`: per point and joint, typed arrays of what
+holds there. :func:`case_measures` turns any pair of point flags (one for R,
+one for F) into the six measures of :mod:`fttools.measures` per failure case
+(an arbitrary joint, then each joint). :class:`SweepSettings` holds the
+discretisation and the readings of the paper's definitions.
+
+References
+----------
+Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode, measures).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .arm import PlanarArm
+from .law import ControlLaw, as_control_law
+from .measures import (
+    CONVERGENCE_BASES,
+    LENGTHS,
+    configuration_fractions,
+    measures_from_fractions,
+    trajectory_weights,
+)
+from .motion import Outcome, healthy_motion, simulate_motion
+from .selfmotion import self_motion_samples_many
+from .sinks import DEFAULT_ZERO_BAND
+from .target import TargetAnalysis
+from .validation import as_choice, as_float_array, as_int, as_real
+
+__all__ = [
+    "NOT_SIMULATED",
+    "RANGE_TOL",
+    "REACHABILITY_TESTS",
+    "PointFlags",
+    "SweepSettings",
+    "case_measures",
+    "point_guarantees",
+    "procedure_flags",
+]
+
+#: The two readings of the reachability guarantee (see :class:`SweepSettings`).
+REACHABILITY_TESTS = ("joint", "box")
+#: Angles within this distance (radians) of a range count as inside: the
+#: nominal trajectory ends on x_d's own manifold, at its box's edge when a
+#: joint ends at an extreme, and round-off must not push it out.
+RANGE_TOL = 1e-9
+#: The outcome code of a point that was not simulated.
+NOT_SIMULATED = -1
+
+
+@dataclass(frozen=True, eq=False)
+class SweepSettings:
+    """The discretisation and the interpretations of a sweep (see :mod:`fttools.measures`).
+
+    Attributes
+    ----------
+    configs : int
+        Configurations per self-motion manifold of an initial position (default
+        48: doubling it changes no measure by one percentage point on average over
+        the paper's workspace; Chapter 5 measures it).
+    points : int
+        Sample points per nominal trajectory (default 51).
+    reachability : {"joint", "box"}
+        ``"joint"`` (default): a lock of joint ``i`` is guaranteed to leave
+        ``x_d`` reachable where ``qᵢ`` lies in the range of ``B_xd`` for joint
+        ``i`` — the exact condition. ``"box"``: the paper's pseudocode read
+        literally — only on ``T_in``, the portion of the trajectory inside
+        ``B_xd`` in all joints, for every joint. For a target with one
+        self-motion manifold both give the same arbitrary-joint measures.
+    length : {"task", "joint"}
+        How the percentage length of a trajectory is measured.
+    convergence_base : {"reachable", "trajectory"}
+        What the F measures are a percentage of: the reachable portion of the
+        trajectory (default) or the whole trajectory (then ``F ≤ R``).
+    empty_value : float
+        Measures of a sample without a valid configuration (default NaN).
+    zero_band : float
+        Zero band of the sink test (§IV-C).
+    law : ControlLaw
+        Gain, speed limit and weight. The guarantees do not depend on the
+        gain or the speed limit; the weight changes the paths.
+    """
+
+    configs: int = 48
+    points: int = 51
+    reachability: str = "joint"
+    length: str = "task"
+    convergence_base: str = "reachable"
+    empty_value: float = float("nan")
+    zero_band: float = DEFAULT_ZERO_BAND
+    law: ControlLaw = field(default_factory=ControlLaw)
+
+    def __post_init__(self):
+        object.__setattr__(self, "configs", as_int(self.configs, "configs", minimum=1))
+        object.__setattr__(self, "points", as_int(self.points, "points", minimum=2))
+        for name, allowed in (
+            ("reachability", REACHABILITY_TESTS),
+            ("length", LENGTHS),
+            ("convergence_base", CONVERGENCE_BASES),
+        ):
+            as_choice(getattr(self, name), name, allowed)
+        try:
+            empty = as_real(self.empty_value, "empty_value")
+        except ValueError:
+            raise ValueError(
+                f"empty_value must be a number or NaN, got {self.empty_value!r}"
+            ) from None
+        object.__setattr__(self, "empty_value", empty)
+        try:
+            band = as_real(self.zero_band, "zero_band")
+        except ValueError:
+            band = None
+        if band is None or not 0 <= band < 1:
+            raise ValueError(f"zero_band must be a number in [0, 1), got {self.zero_band!r}")
+        object.__setattr__(self, "zero_band", band)
+        object.__setattr__(self, "law", as_control_law(self.law))
+
+    def __eq__(self, other) -> bool:
+        # NaN (the default empty value) must equal itself for settings to compare by value.
+        if not isinstance(other, SweepSettings):
+            return NotImplemented
+        return self.to_dict() == other.to_dict() and self.law == other.law
+
+    def __hash__(self) -> int:
+        return hash(json.dumps(self.to_dict(), sort_keys=True))
+
+    def to_dict(self) -> dict:
+        return {
+            "configs": self.configs,
+            "points": self.points,
+            "reachability": self.reachability,
+            "length": self.length,
+            "convergence_base": self.convergence_base,
+            "empty_value": None if np.isnan(self.empty_value) else self.empty_value,
+            "zero_band": self.zero_band,
+            "law": self.law.to_dict(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SweepSettings:
+        """The settings of :meth:`to_dict` (``None`` as the empty value is NaN)."""
+        data = dict(data)
+        law = ControlLaw.from_dict(data.pop("law"))
+        empty = data.pop("empty_value")
+        return cls(**data, law=law, empty_value=float("nan") if empty is None else empty)
+
+
+def point_guarantees(target: TargetAnalysis, q, reachability: str = "joint"):
+    """Per point and joint: is ``x_d`` reachable after a lock there, and must it be simulated?
+
+    Steps 3–4 of §V for configurations ``q`` of shape ``(..., n)``: a lock of
+    joint ``i`` at ``q`` is *guaranteed reachable* where ``qᵢ`` lies in the
+    range of ``B_xd`` for joint ``i`` (``reachability="joint"``), or where ``q``
+    lies in ``B_xd`` in every joint (``"box"``, the pseudocode read literally);
+    it *needs the brute-force check* where it is reachable and ``qᵢ`` also lies
+    in joint ``i``'s sink range. Elsewhere reachability implies convergence
+    (§IV-C). Angles within :data:`RANGE_TOL` of a range count as inside.
+
+    Parameters
+    ----------
+    target : TargetAnalysis
+    q : array_like, shape (..., n)
+    reachability : {"joint", "box"}, optional
+
+    Returns
+    -------
+    reach, check : numpy.ndarray of bool, shape (..., n)
+        Column ``i − 1`` is joint ``i``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.procedure import point_guarantees
+    >>> from fttools.target import analyse_target
+    >>> target = analyse_target(PlanarArm(paper.LINKS), paper.XD)
+    >>> reach, check = point_guarantees(target, np.radians([[0.0, 90.0, 0.0], [150.0, 0.0, 0.0]]))
+    >>> reach.tolist(), bool(check.any())
+    ([[True, True, True], [False, True, True]], False)
+    """
+    as_choice(reachability, "reachability", REACHABILITY_TESTS)
+    n = target.arm.n
+    q = as_float_array(q, "q")
+    if reachability == "box":
+        inside = target.boxes.contains(q, RANGE_TOL)
+        reach = np.repeat(inside[..., None], n, axis=-1)
+    else:
+        reach = np.stack(
+            [target.reachable[i].contains(q[..., i], RANGE_TOL) for i in range(n)], axis=-1
+        )
+    in_sinks = np.stack(
+        [target.sink_ranges[i].contains(q[..., i], RANGE_TOL) for i in range(n)], axis=-1
+    )
+    return reach, reach & in_sinks
+
+
+def _brute_force(arm, q, xd, joint_index, law):
+    """True where the arm with ``joint_index`` locked at ``q`` comes to rest at ``x_d``."""
+    if len(q) == 0:
+        return np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int64)
+    locked = np.zeros(q.shape, dtype=bool)
+    locked[np.arange(len(q)), joint_index] = True
+    result = simulate_motion(arm, q, xd, failed=locked, law=law)
+    return result.outcome == Outcome.CORRECT, result.outcome
+
+
+@dataclass(frozen=True, eq=False)
+class PointFlags:
+    """Steps 1–4 of §V for some initial positions: what holds at every point and joint.
+
+    Attributes
+    ----------
+    q : numpy.ndarray, shape (M, k, n)
+        The singularity-free nominal trajectories (``k`` points each).
+    owner : numpy.ndarray of int, shape (M,)
+        The initial position (index into the ``N`` given) each trajectory starts from.
+    n_samples : int
+        ``N``, the initial positions.
+    configurations : numpy.ndarray of int, shape (N,)
+        Configurations per initial position (singular trajectories included).
+    reach, check, converge : numpy.ndarray of bool, shape (M, k, n)
+        Per point and joint (column ``i − 1`` is joint ``i``): reachability
+        guaranteed; in a sink range too, so simulated; the convergence
+        guarantee after the brute-force check.
+    outcome : numpy.ndarray of int, shape (M, k, n)
+        The simulated :class:`~fttools.motion.Outcome` where ``check``,
+        :data:`NOT_SIMULATED` elsewhere.
+    """
+
+    q: np.ndarray
+    owner: np.ndarray
+    n_samples: int
+    configurations: np.ndarray
+    reach: np.ndarray
+    check: np.ndarray
+    converge: np.ndarray
+    outcome: np.ndarray
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Singularity-free trajectories per initial position, shape ``(N,)``."""
+        return np.bincount(self.owner, minlength=self.n_samples)
+
+    def per_sample(self, mask) -> np.ndarray:
+        """Count, per initial position and joint, the points where ``mask`` (M, k, n) holds."""
+        n = mask.shape[-1]
+        out = np.zeros((self.n_samples, n), dtype=np.int64)
+        np.add.at(out, self.owner, mask.sum(axis=1))
+        return out
+
+
+def procedure_flags(arm: PlanarArm, xd, x, target: TargetAnalysis, settings) -> PointFlags:
+    """Steps 1–4 of §V for initial positions ``x`` (N, 2), all in one batch.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    xd : array_like, shape (2,)
+    x : array_like, shape (N, 2)
+    target : TargetAnalysis
+        From :func:`~fttools.target.analyse_target` for ``arm`` and ``xd``.
+    settings : SweepSettings
+
+    Returns
+    -------
+    PointFlags
+    """
+    xd = np.asarray(xd, dtype=np.float64)
+    target.check_matches(arm, xd, zero_band=settings.zero_band, law=settings.law)
+    x = as_float_array(x, "x").reshape(-1, 2)
+    n = arm.n
+    q0, owner = self_motion_samples_many(arm, x, settings.configs)
+    nominal = healthy_motion(arm, q0, xd, n_points=settings.points, law=settings.law)
+    valid = ~nominal.singular
+    configurations = np.bincount(owner, minlength=len(x))
+    q, owner = nominal.q[valid], owner[valid]
+    reach, check = point_guarantees(target, q, settings.reachability)
+    converge = reach.copy()
+    outcome = np.full(reach.shape, NOT_SIMULATED, dtype=np.int64)
+    for i in range(n):
+        where = np.nonzero(check[..., i])
+        if where[0].size == 0:
+            continue
+        ok, codes = _brute_force(arm, q[where], xd, i, settings.law)
+        converge[where[0], where[1], i] = ok
+        outcome[where[0], where[1], i] = codes
+    return PointFlags(
+        q=q,
+        owner=owner,
+        n_samples=len(x),
+        configurations=configurations,
+        reach=reach,
+        check=check,
+        converge=converge,
+        outcome=outcome,
+    )
+
+
+def case_measures(flags: PointFlags, reach, achieve, settings) -> dict[str, np.ndarray]:
+    """The six measures per initial position with ``reach`` for R and ``achieve`` for F.
+
+    Parameters
+    ----------
+    flags : PointFlags
+        The trajectories and their owners.
+    reach, achieve : numpy.ndarray of bool, shape (M, k, n)
+        Point flags: where ``x_d`` counts as reachable, and as achieved (e.g.
+        ``flags.reach`` and ``flags.converge`` for the measures of §V).
+    settings : SweepSettings
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        Each of :data:`~fttools.measures.MEASURES`, shape ``(N, n + 1)``:
+        columns an arbitrary joint, then joints 1 … n.
+    """
+    reach_cases = np.concatenate([reach.all(axis=-1, keepdims=True), reach], axis=-1)
+    conv_cases = np.concatenate([achieve.all(axis=-1, keepdims=True), achieve], axis=-1)
+    w = trajectory_weights(flags.q, settings.length)
+    r_frac, r_full = configuration_fractions(reach_cases, w)
+    c_frac, c_full = configuration_fractions(conv_cases, w)
+    return measures_from_fractions(
+        flags.owner,
+        flags.n_samples,
+        r_frac,
+        r_full,
+        c_frac,
+        c_full,
+        convergence_base=settings.convergence_base,
+        empty_value=settings.empty_value,
+    )
