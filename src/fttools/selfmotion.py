@@ -53,6 +53,8 @@ __all__ = [
     "project_to_target",
     "self_motion_manifolds",
     "self_motion_samples",
+    "self_motion_samples_many",
+    "two_link_ik",
 ]
 
 #: Targets closer than this (relative to the reach) to a critical radius are
@@ -150,8 +152,8 @@ def _torus_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- 3R closed forms
-def _two_link_ik(a: float, b: float, target: np.ndarray):
-    """Both solutions of a 2-link planar arm (lengths a, b) reaching ``target``.
+def two_link_ik(a: float, b: float, target: np.ndarray):
+    """Both solutions of a 2-link planar arm (lengths a, b) reaching ``target``, closed form.
 
     Returns absolute angle of the first link, relative angle of the second,
     each of shape ``(2, ...)``, and a validity mask of the same shape.
@@ -208,7 +210,7 @@ def inverse_kinematics_3r(arm: PlanarArm, x, q1) -> tuple[np.ndarray, np.ndarray
     q1 = np.atleast_1d(np.asarray(q1, dtype=np.float64))
     l1, l2, l3 = arm.links
     elbow = l1 * np.stack([np.cos(q1), np.sin(q1)], axis=-1)
-    t1, t2, valid = _two_link_ik(l2, l3, x - elbow)
+    t1, t2, valid = two_link_ik(l2, l3, x - elbow)
     q1b = np.broadcast_to(q1, t1.shape)
     q = np.stack([q1b, t1 - q1b, t2], axis=-1)
     return q, valid
@@ -231,7 +233,7 @@ def _extrema_3r(arm: PlanarArm, x: np.ndarray, joint_index: int) -> np.ndarray:
             L = l2 + l3 * np.cos(q3)
             if abs(L) < 1e-12:
                 continue
-            t1, t2, ok = _two_link_ik(l1, abs(L), x)
+            t1, t2, ok = two_link_ik(l1, abs(L), x)
             flip = np.pi if L < 0 else 0.0
             for k in range(2):
                 if ok[k]:
@@ -239,14 +241,14 @@ def _extrema_3r(arm: PlanarArm, x: np.ndarray, joint_index: int) -> np.ndarray:
     elif joint_index == 1:
         for phi3 in (phi_x, phi_x + np.pi):
             wrist = x - l3 * np.array([np.cos(phi3), np.sin(phi3)])
-            t1, t2, ok = _two_link_ik(l1, l2, wrist)
+            t1, t2, ok = two_link_ik(l1, l2, wrist)
             for k in range(2):
                 if ok[k]:
                     candidates.append([t1[k], t2[k], phi3 - t1[k] - t2[k]])
     else:
         for phi1 in (phi_x, phi_x + np.pi):
             elbow = l1 * np.array([np.cos(phi1), np.sin(phi1)])
-            t1, t2, ok = _two_link_ik(l2, l3, x - elbow)
+            t1, t2, ok = two_link_ik(l2, l3, x - elbow)
             for k in range(2):
                 if ok[k]:
                     candidates.append([phi1, t1[k] - phi1, t2[k]])

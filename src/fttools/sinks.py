@@ -38,7 +38,7 @@ from .inverse import gram_inverse
 from .law import ControlLaw
 from .stability import field_jacobian
 from .stationary import require_diagonal_weight
-from .stationary_manifolds import StationaryManifolds, _project, stationary_manifolds
+from .stationary_manifolds import StationaryManifolds, project_to_stationary, stationary_manifolds
 
 __all__ = [
     "DEFAULT_ZERO_BAND",
@@ -229,12 +229,12 @@ def _boundary_point(arm, xd, joint, law, a, b, a_is_sink: bool, iterations: int 
     lo, hi = 0.0, 1.0
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        p = _project(arm, a + mid * (b - a), xd, joint)
+        p = project_to_stationary(arm, a + mid * (b - a), xd, joint)
         if bool(classify_dense(arm, p[None], xd, joint, law)[0]) == a_is_sink:
             lo = mid
         else:
             hi = mid
-    return _project(arm, a + (lo if a_is_sink else hi) * (b - a), xd, joint)
+    return project_to_stationary(arm, a + (lo if a_is_sink else hi) * (b - a), xd, joint)
 
 
 def _segments(arm, xd, joint, law, index, manifold, sink) -> list[SinkSegment]:

@@ -266,7 +266,7 @@ def _erroneous_3r(arm: PlanarArm, xd: np.ndarray, i: int, theta: float) -> list[
 
 
 def _correct_3r(arm: PlanarArm, xd: np.ndarray, i: int, theta: float) -> list[np.ndarray]:
-    from .selfmotion import _two_link_ik, inverse_kinematics_3r
+    from .selfmotion import inverse_kinematics_3r, two_link_ik
 
     l1, l2, l3 = arm.links
     out = []
@@ -285,7 +285,7 @@ def _correct_3r(arm: PlanarArm, xd: np.ndarray, i: int, theta: float) -> list[np
         if r23 < 1e-12:
             return out
         gamma = float(np.arctan2(v[1], v[0]))
-        t1, t2, ok = _two_link_ik(l1, r23, xd)
+        t1, t2, ok = two_link_ik(l1, r23, xd)
         for k in range(2):
             if ok[k]:
                 out.append(np.array([t1[k], t2[k] - gamma, theta]))

@@ -49,6 +49,7 @@ __all__ = [
     "StationaryManifolds",
     "condition_gradients",
     "conditions",
+    "project_to_stationary",
     "stationary_manifolds",
 ]
 
@@ -100,7 +101,14 @@ def condition_gradients(arm: PlanarArm, q, xd, joint: int) -> np.ndarray:
     return np.stack([g1, g2], axis=-2)
 
 
-def _project(arm, q, xd, joint, iters=8, tol=1e-14):
+def project_to_stationary(arm: PlanarArm, q, xd, joint: int, iters: int = 8, tol: float = 1e-14):
+    """Newton's method onto the stationary conditions ``c = 0`` (eqs. 14, 16) of ``joint``.
+
+    Least-squares steps through the gradients of :func:`condition_gradients`
+    (the failed joint's angle is free), at most ``iters``, stopping once
+    ``max |c| <= tol``. ``q`` of shape ``(..., n)``; returns the projected
+    configurations.
+    """
     for _ in range(iters):
         c = conditions(arm, q, xd, joint)
         if np.max(np.abs(c), initial=0.0) <= tol:
@@ -187,7 +195,7 @@ def _trace_one_way(arm, xd, joint, start, direction, *, step, max_length, target
         q_mid = q + 0.5 * h * t
         t_mid, _ = _tangent(arm, q_mid, xd, joint)
         t_mid = t_mid if t_mid @ t >= 0 else -t_mid
-        q_new = _project(arm, q + h * t_mid, xd, joint, iters=3)
+        q_new = project_to_stationary(arm, q + h * t_mid, xd, joint, iters=3)
         t_new, _ = _tangent(arm, q_new, xd, joint)
         t_new = t_new if t_new @ t >= 0 else -t_new
         if np.arccos(np.clip(t_new @ t, -1, 1)) > 0.15 and h > 1e-6:
@@ -259,7 +267,7 @@ def _branch_seeds(arm, xd, joint, q_b, radius=2e-3, samples=720):
         ring = ring - (c2 / np.sum(g2 * g2, axis=-1))[:, None] * g2
     c1 = conditions(arm, ring, xd, joint)[:, 0]
     k = np.flatnonzero(np.sign(c1) != np.sign(np.roll(c1, -1)))
-    return _project(arm, ring[k], xd, joint)
+    return project_to_stationary(arm, ring[k], xd, joint)
 
 
 def _singular_surfaces(arm: PlanarArm, i: int, a: np.ndarray, b: np.ndarray):
@@ -308,7 +316,7 @@ def _surface_seeds(arm, xd, joint, grid):
     seeds = np.vstack(seeds)
     if len(seeds) == 0:
         return seeds.reshape(0, 3)
-    seeds = _project(arm, seeds, xd, joint)
+    seeds = project_to_stationary(arm, seeds, xd, joint)
     good = np.max(np.abs(conditions(arm, seeds, xd, joint)), axis=-1) < 1e-10
     return wrap(seeds[good])
 
@@ -438,7 +446,7 @@ def stationary_manifolds(
         ):
             closing = piece[0] + 2 * np.pi * piece_winding if piece_closed else None
             q, _ = resample_polyline(piece, n_points, closing=closing)
-            q = _project(arm, q, xd, joint)
+            q = project_to_stationary(arm, q, xd, joint)
             manifolds.append(
                 StationaryManifold(
                     joint=i + 1,
