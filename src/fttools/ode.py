@@ -2,11 +2,25 @@
 
 ``scipy.integrate.solve_ivp`` integrates one system at a time; the analyses
 here integrate thousands of independent trajectories, each stopping at its
-own time (when its arm comes to rest). This integrator advances all live
+own time (when its arm comes to rest). This module advances all live
 trajectories together with vectorised stages, keeps a step size and an
-error control per trajectory, and retires each one as soon as its stop test
-says so. The coefficients and the step-size control are those of
-Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4–5 (the same as scipy's RK45).
+error control per trajectory, and retires each one as soon as it is done.
+
+Two drivers share one step (:func:`dp_step`) and one step-size controller
+(:func:`step_factor`):
+
+* :func:`integrate` runs each row until a per-row stop test ``check`` returns
+  a status code (the failed-arm simulations of :mod:`fttools.motion` and the
+  separatrices of :mod:`fttools.basins`);
+* :func:`integrate_at` reports each row at given output times, landing on
+  them exactly, and stops a row whose right-hand side reports it ``bad``
+  (the healthy-arm straight-line motions of :mod:`fttools.motion`).
+
+The right-hand sides are autonomous (``y' = f(y)``, the analyses have no
+explicit time), so the stage nodes :data:`C` are never evaluated. The
+coefficients and the step-size control are those of Hairer, Nørsett & Wanner,
+*Solving Ordinary Differential Equations I*, §II.4–5, and the same as scipy's
+``RK45`` (``scipy/integrate/_ivp/rk.py``).
 """
 
 from __future__ import annotations
@@ -16,8 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
-_A = [
+# --- The Dormand–Prince 5(4) tableau (Hairer, Nørsett & Wanner, §II.5). ---
+
+#: Stage nodes ``c_i`` (row sums of :data:`A`). Unused by the autonomous stages,
+#: kept so that the tableau is complete and can be checked.
+C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+#: Stage coefficients ``a_ij``, row ``s`` for stage ``s`` (ragged, lower triangle).
+#: Python lists of floats, not an array: the stage sums multiply Python floats.
+A = [
     [],
     [1 / 5],
     [3 / 40, 9 / 40],
@@ -25,25 +45,135 @@ _A = [
     [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729],
     [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
 ]
-_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-# Difference between the 5th- and 4th-order weights (7 stages, FSAL).
-_E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+#: Weights ``b_i`` of the 5th-order solution (the propagated one: local extrapolation).
+B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+#: 5th- minus 4th-order weights over the 7 stages; the 7th stage is ``f`` at the new
+#: point, which is also the first stage of the next step (FSAL).
+E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
+# --- Step-size control (Hairer, Nørsett & Wanner, §II.4). ---
+
+#: Order of the embedded error estimator: the estimate is ``O(h^5)``.
+ERROR_ESTIMATOR_ORDER = 4
+#: ``err_norm`` scales like ``h^(order + 1)``, so ``h · err_norm^(-1/5)`` is the
+#: step that would have met the tolerance exactly.
+ERROR_EXPONENT = -1 / (ERROR_ESTIMATOR_ORDER + 1)
+#: Aim a little below that step, so that the next step is likely to be accepted.
+SAFETY = 0.9
+#: Never shrink by more than this per step: a single large error estimate (e.g.
+#: at a kink of the right-hand side) need not mean the step must collapse.
+MIN_FACTOR = 0.2
+#: Never grow by more than this per step (also the factor for a zero error
+#: estimate): the estimate is only asymptotic, a big jump could overshoot.
+MAX_FACTOR = 10.0
+#: :func:`integrate_at`: the factor after a step with a ``bad`` stage, whatever
+#: the error estimate (which is meaningless there): back off firmly.
+BAD_STAGE_FACTOR = 0.25
+#: :func:`integrate_at`: a step this short that still has a ``bad`` stage means the
+#: path itself has reached the bad set (not just a stage off the path): stop the row.
+MIN_BAD_STEP = 1e-10
+#: :func:`integrate_at`: a step this short makes no progress in double precision for
+#: output times of order 1 (the path parameter of ``healthy_motion`` runs over
+#: [0, 1]): stop the row rather than loop.
+MIN_STEP = 1e-14
+
+#: The status of a row that has not stopped (what ``check`` returns to go on).
 CONTINUE = -1
 
 
 @dataclass
 class BatchSolution:
-    y: np.ndarray  # final states, (N, d)
-    t: np.ndarray  # final times, (N,)
-    status: np.ndarray  # stop codes returned by `check`, or `max_steps_status`
-    steps: np.ndarray  # accepted steps per trajectory
-    paths: list[tuple[np.ndarray, np.ndarray]] | None  # per trajectory (t, y), if recorded
+    """The result of :func:`integrate`.
+
+    Attributes
+    ----------
+    y : numpy.ndarray, shape (N, d)
+        Final states (as refined by ``check`` for the rows it stopped).
+    t : numpy.ndarray, shape (N,)
+        Final times.
+    status : numpy.ndarray of int, shape (N,)
+        The stop codes returned by ``check``, or ``max_steps_status``.
+    steps : numpy.ndarray of int, shape (N,)
+        Accepted steps per row.
+    paths : list of (t, y) or None
+        Per row, the times ``(m,)`` and states ``(m, d)`` of the start and of every
+        accepted step, as integrated (``y`` holds the final state as ``check``
+        refined it), if ``record``; else ``None``.
+    """
+
+    y: np.ndarray
+    t: np.ndarray
+    status: np.ndarray
+    steps: np.ndarray
+    paths: list[tuple[np.ndarray, np.ndarray]] | None
 
 
-def _error_norm(err, y, y_new, rtol, atol):
+def error_norm(err, y, y_new, rtol, atol):
+    """RMS norm of the error estimate ``err`` over the components, per row.
+
+    Each component is scaled by ``atol + rtol · max(|y|, |y_new|)``, so that
+    ``error_norm <= 1`` means the step meets the tolerances.
+    """
     scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
     return np.sqrt(np.mean((err / scale) ** 2, axis=-1))
+
+
+def dp_step(rhs, y, f, h, rows, rtol, atol):
+    """One Dormand–Prince 5(4) step for a batch of rows, each with its own step.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(y, rows) -> (f, bad)``: derivatives ``(M, d)`` of the states ``y``
+        ``(M, d)`` of rows ``rows`` ``(M,)``, and per row whether the evaluation
+        is bad (boolean ``(M,)``, or a scalar such as ``False``).
+    y, f : numpy.ndarray, shape (M, d)
+        States at the start of the step and ``rhs`` there (the first stage).
+    h : numpy.ndarray, shape (M,)
+        Step lengths.
+    rows : numpy.ndarray of int, shape (M,)
+        Passed through to ``rhs``.
+    rtol, atol : float
+        Tolerances of the error norm.
+
+    Returns
+    -------
+    y_new, f_new : numpy.ndarray, shape (M, d)
+        5th-order solution after the step and ``rhs`` there (the next first stage).
+    err_norm : numpy.ndarray, shape (M,)
+        :func:`error_norm` of the embedded error estimate (``O(h^5)``).
+    bad : numpy.ndarray of bool, shape (M,)
+        Whether any of the six stages evaluated here was bad.
+    """
+    k = [f]
+    bad = np.zeros(y.shape[0], dtype=bool)
+    for s in range(1, len(A)):
+        # The stage sums skip no coefficient, the B and E sums skip the zeros: results
+        # recorded elsewhere depend on this exact order of floating-point operations.
+        dy = sum(a * ki for a, ki in zip(A[s], k, strict=False))
+        f_s, bad_s = rhs(y + h[:, None] * dy, rows)
+        k.append(f_s)
+        bad |= bad_s
+    y_new = y + h[:, None] * sum(b * ki for b, ki in zip(B, k, strict=False) if b != 0.0)
+    f_new, bad_new = rhs(y_new, rows)
+    bad |= bad_new
+    k.append(f_new)
+    err = h[:, None] * sum(e * ki for e, ki in zip(E, k, strict=False) if e != 0.0)
+    return y_new, f_new, error_norm(err, y, y_new, rtol, atol), bad
+
+
+def step_factor(err_norm, accept):
+    """The factor for the next step length, per row, from the error norm of this one.
+
+    ``SAFETY · err_norm^ERROR_EXPONENT`` clipped to ``[MIN_FACTOR, MAX_FACTOR]``
+    (``MAX_FACTOR`` for a zero error), and at most 1 where the step was rejected.
+    """
+    with np.errstate(divide="ignore"):
+        factor = np.where(err_norm == 0, MAX_FACTOR, SAFETY * err_norm**ERROR_EXPONENT)
+    factor = np.clip(factor, MIN_FACTOR, MAX_FACTOR)
+    # After a rejection do not grow the step (Hairer's safeguard): the estimate that
+    # just failed cannot be trusted to promise a longer step.
+    return np.where(accept, factor, np.minimum(factor, 1.0))
 
 
 def integrate(
@@ -59,13 +189,54 @@ def integrate(
 ) -> BatchSolution:
     """Integrate ``y' = rhs(y, rows)`` for every row of ``y0`` until ``check`` stops it.
 
-    ``rhs(y, rows)`` gets the states of the live rows and their indices into
-    ``y0`` (so per-row parameters can be looked up). ``check(y, f, rows)``
-    gets states and derivatives after each accepted step and returns, per row,
-    ``(codes, states)``: per row ``CONTINUE`` or a final status code, and the
-    states to report for the rows that stop (a check may refine them, e.g. by
-    polishing an equilibrium). A row that takes ``max_steps`` steps without
-    stopping gets ``max_steps_status``.
+    All rows start at ``t = 0``. Each row has its own adaptive step; ``check`` is
+    called at the start and after every accepted step, and a row stops as soon
+    as it returns a code other than :data:`CONTINUE`.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(y, rows) -> f``: derivatives ``(M, d)`` at the states ``y`` ``(M, d)``
+        of the live rows, whose indices into ``y0`` are ``rows`` ``(M,)`` (so that
+        per-row parameters can be looked up).
+    y0 : array_like, shape (N, d)
+        Initial states.
+    check : callable
+        ``check(y, f, rows) -> (codes, states)``: given states and derivatives,
+        per row :data:`CONTINUE` or a final status code, and the states to report
+        for the rows that stop (a check may refine them, e.g. by polishing an
+        equilibrium; rows that go on keep their integrated state).
+    rtol, atol : float
+        Relative and absolute tolerances of the local error (:func:`error_norm`).
+    max_steps : int
+        Budget of accepted steps per row.
+    max_steps_status : int
+        The status of a row that takes ``max_steps`` steps without stopping.
+    record : bool, optional
+        Keep every accepted step in :attr:`BatchSolution.paths`.
+
+    Returns
+    -------
+    BatchSolution
+
+    Examples
+    --------
+    ``y' = -y`` from ``y = 1`` and ``y = 4``, stopped once ``y <= 1/2``: at
+    ``t = ln 2`` and ``t = ln 8`` (to within a step).
+
+    >>> import numpy as np
+    >>> from fttools import ode
+    >>> def check(y, f, rows):
+    ...     return np.where(y[:, 0] <= 0.5, 7, ode.CONTINUE), y
+    >>> sol = ode.integrate(lambda y, rows: -y, [[1.0], [4.0]], check, rtol=1e-8,
+    ...                     atol=1e-10, max_steps=100, max_steps_status=-2, record=True)
+    >>> sol.status.tolist()
+    [7, 7]
+    >>> bool(np.all(sol.y[:, 0] <= 0.5)) and np.allclose(sol.y[:, 0], np.exp(-sol.t) * [1, 4])
+    True
+    >>> t1, y1 = sol.paths[1]
+    >>> bool(np.all(np.diff(t1) > 0) and t1[-1] == sol.t[1])
+    True
     """
     y0 = np.array(y0, dtype=np.float64)
     N, _ = y0.shape
@@ -76,6 +247,9 @@ def integrate(
     rec_rows: list[np.ndarray] = []
     rec_t: list[np.ndarray] = []
     rec_y: list[np.ndarray] = []
+
+    def staged(yy, r):
+        return rhs(yy, r), False
 
     rows = np.arange(N)
     f = rhs(y, rows)
@@ -94,21 +268,9 @@ def integrate(
     nsteps = np.zeros(rows.size, dtype=np.int64)
 
     while rows.size:
-        k = [fl]
-        for s in range(1, 6):
-            dy = sum(a * ki for a, ki in zip(_A[s], k, strict=False))
-            k.append(rhs(yl + h[:, None] * dy, rows))
-        y_new = yl + h[:, None] * sum(b * ki for b, ki in zip(_B, k, strict=False) if b != 0.0)
-        f_new = rhs(y_new, rows)
-        k.append(f_new)
-        err = h[:, None] * sum(e * ki for e, ki in zip(_E, k, strict=False) if e != 0.0)
-        err_norm = _error_norm(err, yl, y_new, rtol, atol)
+        y_new, f_new, err_norm, _ = dp_step(staged, yl, fl, h, rows, rtol, atol)
         accept = err_norm <= 1.0
-        with np.errstate(divide="ignore"):
-            factor = np.where(err_norm == 0, 10.0, 0.9 * err_norm ** (-0.2))
-        factor = np.clip(factor, 0.2, 10.0)
-        # After a rejection do not grow the step (Hairer's safeguard).
-        factor = np.where(accept, factor, np.minimum(factor, 1.0))
+        factor = step_factor(err_norm, accept)
 
         tl = np.where(accept, tl + h, tl)
         yl = np.where(accept[:, None], y_new, yl)
@@ -148,6 +310,7 @@ def integrate(
         all_rows = np.concatenate(rec_rows)
         all_t = np.concatenate(rec_t)
         all_y = np.concatenate(rec_y)
+        # A stable sort keeps each row's records in the order they were taken (in t).
         order = np.argsort(all_rows, kind="stable")
         counts = np.bincount(all_rows, minlength=N)
         splits = np.cumsum(counts)[:-1]
@@ -158,7 +321,12 @@ def integrate(
 
 
 def _initial_step(rhs, y, f, rows, rtol, atol):
-    """Hairer's starting step-size heuristic (Solving ODEs I, §II.4), per row."""
+    """Hairer's starting step-size heuristic (Solving ODEs I, §II.4), per row.
+
+    The numbers are Hairer's (and scipy's ``select_initial_step``): a first guess
+    with a relative change of 1 %, refined by a finite-difference estimate of
+    the second derivative.
+    """
     if y.shape[0] == 0:
         return np.zeros(0)
     scale = atol + rtol * np.abs(y)
@@ -184,19 +352,55 @@ def integrate_at(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Integrate ``y' = rhs(y, rows)`` for every row of ``y0`` and report ``y`` at ``t_out``.
 
-    The same Dormand–Prince pair and step control as :func:`integrate`; each
+    The same Dormand–Prince step and step control as :func:`integrate`; each
     row's step is shortened to land exactly on its next output time, so the
-    outputs are integrated values, not interpolants. ``rhs(y, rows)`` returns
-    ``(f, bad)``: a row for which any stage is ``bad`` (e.g. a singular
-    configuration) stops, and from the first output time it did not reach
-    on, its outputs repeat the last one it did reach.
+    outputs are integrated values, not interpolants. A row for which any stage
+    is ``bad`` (e.g. a singular configuration) retries with a shorter step
+    (:data:`BAD_STAGE_FACTOR`), since the bad stage may lie off the path; once
+    the step is below :data:`MIN_BAD_STEP` the path itself has met the bad set
+    and the row stops: from the first output time it did not reach on, its
+    outputs repeat the last one it did reach.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(y, rows) -> (f, bad)``: derivatives ``(M, d)`` at the states ``y``
+        ``(M, d)`` of rows ``rows`` ``(M,)`` (indices into ``y0``), and per row
+        whether ``y`` is bad (boolean ``(M,)``).
+    y0 : array_like, shape (N, d)
+        States at ``t_out[0]``.
+    t_out : array_like, shape (K,)
+        Increasing output times, ``K >= 2``; the first is the start.
+    rtol, atol : float
+        Relative and absolute tolerances of the local error (:func:`error_norm`).
+    max_steps : int, optional
+        A row that takes this many accepted steps stops like a bad one.
 
     Returns
     -------
-    Y : numpy.ndarray, shape (N, len(t_out), n)
+    Y : numpy.ndarray, shape (N, K, d)
+        The states at ``t_out``.
     stop_index : numpy.ndarray of int, shape (N,)
         Index of the first output time a row did not reach (0 if its start is
         bad), −1 if it reached all.
+
+    Examples
+    --------
+    ``y' = -y`` at uneven times; the second row is bad once ``y < 0.3``, i.e.
+    after ``t = ln(1/0.3) ≈ 1.2``, so it reaches ``t = 1`` but not ``t = 1.5``.
+
+    >>> import numpy as np
+    >>> from fttools import ode
+    >>> def rhs(y, rows):
+    ...     return -y, (rows == 1) & (y[:, 0] < 0.3)
+    >>> t_out = [0.0, 0.1, 1.0, 1.5, 3.0]
+    >>> Y, stop = ode.integrate_at(rhs, [[1.0], [1.0]], t_out, rtol=1e-9, atol=1e-12)
+    >>> stop.tolist()
+    [-1, 3]
+    >>> np.allclose(Y[0, :, 0], np.exp(-np.array(t_out)))
+    True
+    >>> Y[1, :, 0].round(4).tolist()
+    [1.0, 0.9048, 0.3679, 0.3679, 0.3679]
     """
     y0 = np.array(y0, dtype=np.float64)
     t_out = np.asarray(t_out, dtype=np.float64)
@@ -220,26 +424,12 @@ def integrate_at(
     nsteps = np.zeros(rows.size, dtype=np.int64)
     while rows.size:
         h_try = np.minimum(h, t_out[nxt] - tl)
-        kk = [fl]
-        failed = np.zeros(rows.size, dtype=bool)
-        for s in range(1, 6):
-            dy = sum(a * ki for a, ki in zip(_A[s], kk, strict=False))
-            f_s, b_s = rhs(yl + h_try[:, None] * dy, rows)
-            kk.append(f_s)
-            failed |= b_s
-        y_new = yl + h_try[:, None] * sum(b * ki for b, ki in zip(_B, kk, strict=False) if b != 0.0)
-        f_new, b_new = rhs(y_new, rows)
-        failed |= b_new
-        kk.append(f_new)
-        err = h_try[:, None] * sum(e * ki for e, ki in zip(_E, kk, strict=False) if e != 0.0)
-        err_norm = _error_norm(err, yl, y_new, rtol, atol)
+        y_new, f_new, err_norm, failed = dp_step(rhs, yl, fl, h_try, rows, rtol, atol)
         accept = (err_norm <= 1.0) & ~failed
-        with np.errstate(divide="ignore"):
-            factor = np.where(err_norm == 0, 10.0, 0.9 * err_norm ** (-0.2))
-        factor = np.clip(factor, 0.2, 10.0)
-        factor = np.where(accept, factor, np.minimum(factor, 1.0))
-        factor = np.where(failed, 0.25, factor)
+        factor = step_factor(err_norm, accept)
+        factor = np.where(failed, BAD_STAGE_FACTOR, factor)
         landed = accept & (h_try >= t_out[nxt] - tl)
+        # Landing sets t to the output time itself, not tl + h_try (which may round off).
         tl = np.where(landed, t_out[nxt], np.where(accept, tl + h_try, tl))
         yl = np.where(accept[:, None], y_new, yl)
         fl = np.where(accept[:, None], f_new, fl)
@@ -252,7 +442,7 @@ def integrate_at(
             nxt = nxt + landed
         # A bad stage may lie off the path, a step away from it: shrink the step until
         # the stages stay on the path, or the path itself has met the bad set.
-        stopped = (failed & (h_try < 1e-10)) | (nsteps >= max_steps) | (h_try < 1e-14)
+        stopped = (failed & (h_try < MIN_BAD_STEP)) | (nsteps >= max_steps) | (h_try < MIN_STEP)
         done = stopped | (nxt >= k)
         if np.any(stopped):
             si = np.flatnonzero(stopped & (nxt < k))
