@@ -50,7 +50,7 @@ class ControlLaw:
     gain: float = 1.0
     max_speed: float | None = None
     weight: np.ndarray | None = field(default=None, repr=False)
-    # Value equality: two laws are equal when they command the same motion
+    # Value equality: two laws are equal when their gain, cap and weight are equal
     # (gain, cap and weight entries), so settings that hold one compare by value.
 
     def __post_init__(self):

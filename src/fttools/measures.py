@@ -48,6 +48,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .validation import as_choice
+
 __all__ = [
     "CONVERGENCE_BASES",
     "LENGTHS",
@@ -67,11 +69,6 @@ CONVERGENCE_BASES = ("trajectory", "reachable")
 def joint_labels(n: int) -> tuple[str, ...]:
     """Labels of the failure cases: ``"any"`` (an arbitrary joint), then ``"1"`` … ``"n"``."""
     return ("any", *(str(j) for j in range(1, n + 1)))
-
-
-def _check_choice(value, allowed, name):
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
 
 
 def trajectory_weights(q, length: str = "task") -> np.ndarray:
@@ -96,7 +93,7 @@ def trajectory_weights(q, length: str = "task") -> np.ndarray:
     >>> trajectory_weights(np.zeros((5, 3))).tolist()
     [0.125, 0.25, 0.25, 0.25, 0.125]
     """
-    _check_choice(length, LENGTHS, "length")
+    as_choice(length, "length", LENGTHS)
     q = np.asarray(q, dtype=np.float64)
     k = q.shape[-2]
     if k < 2:
@@ -187,7 +184,7 @@ def measures_from_fractions(
     >>> [round(float(m[k][0, 0]), 3) for k in ("F100", "Favg", "Fsens")]
     [0.0, 25.0, 50.0]
     """
-    _check_choice(convergence_base, CONVERGENCE_BASES, "convergence_base")
+    as_choice(convergence_base, "convergence_base", CONVERGENCE_BASES)
     sample = np.asarray(sample, dtype=np.int64)
     rf = np.asarray(reach_fraction, dtype=np.float64)
     cf = np.asarray(conv_fraction, dtype=np.float64)

@@ -47,7 +47,7 @@ from .motion import Outcome, healthy_motion, simulate_motion
 from .selfmotion import self_motion_samples_many
 from .sinks import DEFAULT_ZERO_BAND
 from .target import TargetAnalysis
-from .validation import as_choice, as_float_array, as_int, as_real
+from .validation import as_choice, as_float_array, as_int, as_real, as_unit_fraction
 
 __all__ = [
     "NOT_SIMULATED",
@@ -128,12 +128,7 @@ class SweepSettings:
                 f"empty_value must be a number or NaN, got {self.empty_value!r}"
             ) from None
         object.__setattr__(self, "empty_value", empty)
-        try:
-            band = as_real(self.zero_band, "zero_band")
-        except ValueError:
-            band = None
-        if band is None or not 0 <= band < 1:
-            raise ValueError(f"zero_band must be a number in [0, 1), got {self.zero_band!r}")
+        band = as_unit_fraction(self.zero_band, "zero_band")
         object.__setattr__(self, "zero_band", band)
         object.__setattr__(self, "law", as_control_law(self.law))
 

@@ -39,7 +39,7 @@ from .circle import AngleSet, to_degrees, unique_on_torus, wrap
 from .containers import SequenceOf
 from .errors import SingularConfigurationError
 from .inverse import gram_inverse
-from .validation import as_batch, joint_indices
+from .validation import as_batch, as_int, joint_indices
 
 __all__ = [
     "ManifoldBox",
@@ -517,8 +517,7 @@ def self_motion_manifolds(
     (1, 2)
     """
     x = _check_target(arm, x)
-    if int(n_points) != n_points or n_points < 3:
-        raise ValueError(f"n_points must be an integer >= 3, got {n_points!r}")
+    n_points = as_int(n_points, "n_points", minimum=3)
     if not step > 0:
         raise ValueError(f"step must be positive, got {step!r}")
     rng = np.random.default_rng(0) if rng is None else rng
@@ -823,8 +822,7 @@ def self_motion_samples(
     if not _is_3r(arm):
         raise ValueError("self_motion_samples needs a planar 3R arm with the position task")
     x = _check_target(arm, x)
-    if int(n_per_manifold) != n_per_manifold or n_per_manifold < 1:
-        raise ValueError(f"n_per_manifold must be a positive integer, got {n_per_manifold!r}")
+    n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
     near = _samples_near(arm, x, n_per_manifold, resolution)
     return [project_to_target(arm, pts, x)[0] for pts in near]
 
@@ -905,8 +903,7 @@ def self_motion_samples_many(
     if not _is_3r(arm):
         raise ValueError("self_motion_samples needs a planar 3R arm with the position task")
     x = as_batch(x, 2, "x").reshape(-1, 2)
-    if int(n_per_manifold) != n_per_manifold or n_per_manifold < 1:
-        raise ValueError(f"n_per_manifold must be a positive integer, got {n_per_manifold!r}")
+    n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
     near, owner = [], []
     for k, xk in enumerate(x):
         pts = np.concatenate(_samples_near(arm, _check_target(arm, xk), n_per_manifold))

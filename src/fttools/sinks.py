@@ -39,6 +39,7 @@ from .law import ControlLaw
 from .stability import field_jacobian
 from .stationary import require_diagonal_weight
 from .stationary_manifolds import StationaryManifolds, project_to_stationary, stationary_manifolds
+from .validation import as_unit_fraction
 
 __all__ = [
     "DEFAULT_ZERO_BAND",
@@ -330,8 +331,7 @@ def sink_analysis(
     >>> {s.kind for s in result.segments} == {"sink", "non-sink"}
     True
     """
-    if not (isinstance(zero_band, (int, float)) and 0.0 <= zero_band < 1.0):
-        raise ValueError(f"zero_band must be a number in [0, 1), got {zero_band!r}")
+    zero_band = as_unit_fraction(zero_band, "zero_band")
     xd = arm.check_reachable(xd, "x_d")
     require_diagonal_weight(law)
     if manifolds is None:

@@ -116,3 +116,24 @@ def as_real(value, name: str) -> float:
     if isinstance(value, np.complexfloating):
         raise ValueError(f"{name} must be a real number, got {value!r}")
     return float(value)
+
+
+def as_unit_fraction(value, name: str) -> float:
+    """A number in ``[0, 1)`` (e.g. a zero band), as a float.
+
+    Examples
+    --------
+    >>> as_unit_fraction(0.02, "zero_band")
+    0.02
+    >>> as_unit_fraction(1.0, "zero_band")
+    Traceback (most recent call last):
+    ...
+    ValueError: zero_band must be a number in [0, 1), got 1.0
+    """
+    try:
+        x = as_real(value, name)
+    except ValueError:
+        x = None
+    if x is None or not 0.0 <= x < 1.0:
+        raise ValueError(f"{name} must be a number in [0, 1), got {value!r}")
+    return x
