@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 import fttools
-from fttools import PlanarArm
+from fttools import PlanarArm, paper
 from fttools.measures import MEASURES
 from fttools.reference import reference_evaluate
 from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, sweep, workspace_grid
@@ -96,7 +96,7 @@ def compare(label, arm, xd, n_samples, settings):
 
 def full_sweep(workers: int) -> dict:
     arm = PlanarArm()
-    result, wall = timed(sweep, arm, [1.5, 1.5], workers=workers)
+    result, wall = timed(sweep, arm, paper.XD, workers=workers)
     usage = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     return {
@@ -124,7 +124,7 @@ def main(argv=None):
 
     print(f"fttools {fttools.__version__}, Python {platform.python_version()}, {platform.node()}")
     rows = [
-        compare("paper (unit arm, x_d = [1.5, 1.5])", PlanarArm(), [1.5, 1.5], args.subset,
+        compare(f"paper (unit arm, x_d = {paper.XD.tolist()})", PlanarArm(), paper.XD, args.subset,
                 SweepSettings()),
         compare("brute force (links 1, 0.7, 0.4; x_d = [0.735, 0.735])",
                 PlanarArm([1.0, 0.7, 0.4]), [0.735, 0.735], args.brute_subset,
@@ -138,7 +138,7 @@ def main(argv=None):
     )
     full = json.loads(child.stdout.strip().splitlines()[-1])
     print(
-        f"full default sweep (2032 samples, {full['configurations']} configurations, "
+        f"full default sweep ({full['samples']} samples, {full['configurations']} configurations, "
         f"{full['brute_force_checks']} brute-force checks, {full['workers']} worker(s)): "
         f"{full['wall_s']:.1f} s wall, peak memory {full['peak_rss_mib']:.0f} MiB"
     )

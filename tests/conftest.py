@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from fttools import PlanarArm
+from fttools import PlanarArm, paper
 
 # Numerical property tests: no per-example deadline (timings vary on CI), a
 # fixed derandomised profile so a failure reproduces.
@@ -21,8 +21,9 @@ settings.register_profile(
 )
 settings.load_profile("fttools")
 
-#: The paper's workspace example, x_d = [1.5, 1.5]^T (§V).
-PAPER_XD = np.array([1.5, 1.5])
+#: The paper's workspace example (§V), re-exported for modules that import it from here;
+#: new code takes :data:`fttools.paper.XD` directly.
+PAPER_XD = paper.XD
 #: An arm and target whose sink range of joint 1 overlaps its reachable range,
 #: so that the brute-force step of §V has work to do (Chapter 6's arm).
 UNEQUAL_LINKS = [1.0, 0.7, 0.4]
@@ -46,7 +47,7 @@ def paper_target():
     """The analysis of the paper's x_d (boxes and sink ranges), computed once."""
     from fttools.workspace import analyse_target
 
-    return analyse_target(PlanarArm(), PAPER_XD)
+    return analyse_target(PlanarArm(), paper.XD)
 
 
 @pytest.fixture(scope="session")

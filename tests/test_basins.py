@@ -4,22 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PAPER_XD
 
-from fttools import PlanarArm, simulate_motion
+from fttools import PlanarArm, paper, simulate_motion
 from fttools.basins import basin_map, boundary_distance, separatrices
 from fttools.circle import wrap
 from fttools.stability import stationary_points
 
 ARM = PlanarArm()
-ANGLE = np.radians(45.0)  # Fig. 2: joint 2 locked at 45°
+JOINT = paper.FIG2_JOINT  # Fig. 2: joint 2 locked at 45°
+ANGLE = np.radians(paper.FIG2_ANGLE_DEG)
 
 
 @pytest.fixture(scope="module")
 def fig2():
-    points = stationary_points(ARM, PAPER_XD, 2, ANGLE)
-    curves = separatrices(ARM, PAPER_XD, 2, ANGLE, points=points)
-    bmap = basin_map(ARM, PAPER_XD, 2, ANGLE, grid=40, points=points)
+    points = stationary_points(ARM, paper.XD, JOINT, ANGLE)
+    curves = separatrices(ARM, paper.XD, JOINT, ANGLE, points=points)
+    bmap = basin_map(ARM, paper.XD, JOINT, ANGLE, grid=40, points=points)
     return points, curves, bmap
 
 
@@ -29,7 +29,7 @@ def test_separatrices_leave_the_saddles(fig2):
     for c in curves:
         assert points[c.saddle].stability == "saddle"
         assert np.linalg.norm(wrap(c.q[0] - points[c.saddle].q)) < 1e-5
-        np.testing.assert_allclose(c.q[:, 1], ANGLE)  # they stay in the slice
+        np.testing.assert_allclose(c.q[:, JOINT - 1], ANGLE)  # they stay in the slice
 
 
 def test_basins_are_those_of_the_two_solutions(fig2):
@@ -55,7 +55,7 @@ def test_start_in_a_basin_ends_at_its_solution(fig2):
     rng = np.random.default_rng(5)
     ii, jj = rng.integers(0, 40, 25), rng.integers(0, 40, 25)
     q0 = np.stack([bmap.axes[0][ii], np.full(25, ANGLE), bmap.axes[1][jj]], axis=-1)
-    res = simulate_motion(ARM, q0, PAPER_XD, failed=2)
+    res = simulate_motion(ARM, q0, paper.XD, failed=JOINT)
     for k in range(25):
         target = points[bmap.labels[ii[k], jj[k]]].q
         assert np.linalg.norm(wrap(res.q_final[k] - target)) < 1e-4

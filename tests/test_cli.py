@@ -9,7 +9,12 @@ import sys
 import numpy as np
 import pytest
 
+from fttools import paper
 from fttools.cli import main
+
+#: The paper's x_d (§V) and Fig. 1's target, as command-line arguments.
+XD_ARGS = [*map(str, paper.XD)]
+FIG1_XD_ARGS = [*map(str, paper.FIG1_XD)]
 
 
 def run(capsys, *argv):
@@ -34,19 +39,19 @@ def test_python_dash_m_runs_the_cli():
 
 def test_simulate_json(capsys):
     status, out, _ = run(
-        capsys, "simulate", "--q0", "0", "90", "45", "--xd", "1.5", "1.5", "--joint", "3", "--json"
+        capsys, "simulate", "--q0", "0", "90", "45", "--xd", *XD_ARGS, "--joint", "3", "--json"
     )
     assert status == 0
     doc = json.loads(out)
     assert doc["outcome"] == "correct"
     assert doc["failed_joints"] == [3]
     assert doc["q_final_deg"][2] == pytest.approx(45.0, abs=1e-12)
-    assert doc["x_final"] == pytest.approx([1.5, 1.5], abs=1e-7)
+    assert doc["x_final"] == pytest.approx(paper.XD.tolist(), abs=1e-7)
 
 
 def test_simulate_text_reports_erroneous_convergence(capsys):
     status, out, _ = run(
-        capsys, "simulate", "--q0", "-174.1", "112.8", "148.6", "--xd", "1.5", "1.5", "--joint", "1"
+        capsys, "simulate", "--q0", "-174.1", "112.8", "148.6", "--xd", *XD_ARGS, "--joint", "1"
     )
     assert status == 0
     assert "erroneous convergence" in out
@@ -73,12 +78,12 @@ def test_simulate_other_arm_and_gain(capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--q0", "0", "90", "45", "--xd", "1.5", "1.5", "--joint", "4"], "out of range 1..3"),
-        (["--q0", "0", "90", "--xd", "1.5", "1.5"], "needs 3 angles"),
+        (["--q0", "0", "90", "45", "--xd", *XD_ARGS, "--joint", "4"], "out of range 1..3"),
+        (["--q0", "0", "90", "--xd", *XD_ARGS], "needs 3 angles"),
         (["--q0", "0", "90", "45", "--xd", "3", "3"], "out of reach"),
         (["--q0", "0", "90", "45", "--xd", "1.5", "nan"], "NaN"),
-        (["--q0", "0", "90", "45", "--xd", "1.5", "1.5", "--gain", "0"], "gain"),
-        (["--q0", "0", "90", "45", "--xd", "1.5", "1.5", "--links", "1", "-1", "1"], "positive"),
+        (["--q0", "0", "90", "45", "--xd", *XD_ARGS, "--gain", "0"], "gain"),
+        (["--q0", "0", "90", "45", "--xd", *XD_ARGS, "--links", "1", "-1", "1"], "positive"),
     ],
 )
 def test_bad_input_one_line_exit_2(capsys, argv, message):
@@ -99,28 +104,28 @@ def test_usage_error_is_one_line(capsys):
 
 
 def test_box_json_contract(capsys):
-    status, out, _ = run(capsys, "box", "--xd", "1.5", "1.5", "--json")
+    status, out, _ = run(capsys, "box", "--xd", *XD_ARGS, "--json")
     assert status == 0
     doc = json.loads(out)
-    assert doc["xd"] == [1.5, 1.5] and doc["links"] == [1.0, 1.0, 1.0]
+    assert doc["xd"] == paper.XD.tolist() and doc["links"] == paper.LINKS.tolist()
     (manifold,) = doc["manifolds"]
     np.testing.assert_allclose(
-        manifold["bounds_deg"], [[-24.30, 114.30], [-111.80, 111.80], [-111.80, 111.80]], atol=0.005
+        manifold["bounds_deg"], paper.BOX_BOUNDS_DEG, rtol=0, atol=paper.BOX_BOUNDS_TOL_DEG
     )
 
 
 def test_box_two_manifolds_with_unconstrained_joint(capsys):
-    status, out, _ = run(capsys, "box", "--xd", "-0.65", "0.35", "--json")
+    status, out, _ = run(capsys, "box", "--xd", *FIG1_XD_ARGS, "--json")
     assert status == 0
     manifolds = json.loads(out)["manifolds"]
-    assert len(manifolds) == 2
+    assert len(manifolds) == paper.FIG1_MANIFOLDS
     for m in manifolds:
         assert m["bounds_deg"][0] == [-180.0, 180.0]
         assert all(-180 < v <= 180 for lo_hi in m["bounds_deg"][1:] for v in lo_hi)
 
 
 def test_box_text(capsys):
-    status, out, _ = run(capsys, "box", "--xd", "-0.65", "0.35")
+    status, out, _ = run(capsys, "box", "--xd", *FIG1_XD_ARGS)
     assert status == 0 and "unconstrained" in out and "manifold 2" in out
 
 
@@ -138,23 +143,23 @@ def test_box_bad_input(capsys, argv, message):
 
 
 def test_stationary_json_contract(capsys):
-    status, out, _ = run(
-        capsys, "stationary", "--xd", "1.5", "1.5", "--joint", "2", "--angle", "45", "--json"
-    )
+    fig2 = ["--joint", str(paper.FIG2_JOINT), "--angle", str(paper.FIG2_ANGLE_DEG)]
+    status, out, _ = run(capsys, "stationary", "--xd", *XD_ARGS, *fig2, "--json")
     assert status == 0
     doc = json.loads(out)
-    assert doc["joint"] == 2 and doc["angle_deg"] == 45.0 and doc["xd"] == [1.5, 1.5]
+    assert doc["joint"] == paper.FIG2_JOINT and doc["angle_deg"] == paper.FIG2_ANGLE_DEG
+    assert doc["xd"] == paper.XD.tolist()
     kinds = [(p["at_target"], p["stability"]) for p in doc["points"]]
     assert kinds == [(True, "sink"), (True, "sink"), (False, "saddle"), (False, "saddle")]
     for p in doc["points"]:
-        assert p["q_deg"][1] == pytest.approx(45.0)
+        assert p["q_deg"][paper.FIG2_JOINT - 1] == pytest.approx(paper.FIG2_ANGLE_DEG)
         assert len(p["x"]) == 2 and all(len(z) == 2 for z in p["eigenvalues"])
 
 
 def test_stationary_gain_scales_eigenvalues(capsys):
     docs = []
     for gain in ("1", "3"):
-        _, out, _ = run(capsys, "stationary", "--xd", "1.5", "1.5", "--joint", "1", "--angle",
+        _, out, _ = run(capsys, "stationary", "--xd", *XD_ARGS, "--joint", "1", "--angle",
                         "150", "--gain", gain, "--json")  # fmt: skip
         docs.append(json.loads(out))
     for a, b in zip(docs[0]["points"], docs[1]["points"], strict=True):
@@ -173,7 +178,7 @@ def test_stationary_gain_scales_eigenvalues(capsys):
     ],
 )
 def test_stationary_bad_input(capsys, argv, message):
-    xd = [] if "--xd" in argv else ["--xd", "1.5", "1.5"]
+    xd = [] if "--xd" in argv else ["--xd", *XD_ARGS]
     status, out, err = run(capsys, "stationary", *xd, *argv)
     assert status == 2 and out == "" and message in err and err.count("\n") == 1
 
@@ -182,14 +187,14 @@ def test_sinks_json_contract(capsys):
     from fttools import PlanarArm
     from fttools.stationary_manifolds import conditions
 
-    status, out, _ = run(capsys, "sinks", "--xd", "1.5", "1.5", "--joint", "3", "--json")
+    status, out, _ = run(capsys, "sinks", "--xd", *XD_ARGS, "--joint", "3", "--json")
     assert status == 0
     doc = json.loads(out)
-    assert doc["xd"] == [1.5, 1.5] and doc["joint"] == 3
+    assert doc["xd"] == paper.XD.tolist() and doc["joint"] == 3
     assert {s["kind"] for s in doc["segments"]} == {"sink", "non-sink"}
     for s in doc["segments"]:
         q = np.radians(np.array(s["q_deg"]))
-        np.testing.assert_allclose(conditions(PlanarArm(), q, [1.5, 1.5], 3), 0.0, atol=1e-8)
+        np.testing.assert_allclose(conditions(PlanarArm(), q, paper.XD, 3), 0.0, atol=1e-8)
     assert all(len(arc) == 2 for arc in doc["sink_range_deg"])
 
 
@@ -202,18 +207,18 @@ def test_sinks_json_contract(capsys):
     ],
 )
 def test_sinks_bad_input(capsys, argv, message):
-    xd = [] if "--xd" in argv else ["--xd", "1.5", "1.5"]
+    xd = [] if "--xd" in argv else ["--xd", *XD_ARGS]
     status, out, err = run(capsys, "sinks", *xd, *argv)
     assert status == 2 and out == "" and message in err and err.count("\n") == 1
 
 
 def test_sweep_json_contract_and_plot(capsys, tmp_path):
     out_json, out_png = tmp_path / "sweep.json", tmp_path / "fig4.png"
-    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "8", "--configs", "3", "--points", "7"]
+    argv = ["sweep", "--xd", *XD_ARGS, "--grid", "8", "--configs", "3", "--points", "7"]
     status, out, err = run(capsys, *argv, "--json", str(out_json), "--plot", str(out_png))
     assert status == 0, err
     doc = json.loads(out_json.read_text())
-    assert doc["xd"] == [1.5, 1.5]
+    assert doc["xd"] == paper.XD.tolist()
     assert doc["samples"] == len(doc["x"]) > 0
     assert set(doc["measures"]) == {"R100", "Ravg", "Rsens", "F100", "Favg", "Fsens"}
     for per_case in doc["measures"].values():
@@ -226,7 +231,7 @@ def test_sweep_json_contract_and_plot(capsys, tmp_path):
 
 
 def test_sweep_cache_reuses_the_result(capsys, tmp_path):
-    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "6", "--configs", "2", "--points", "5"]
+    argv = ["sweep", "--xd", *XD_ARGS, "--grid", "6", "--configs", "2", "--points", "5"]
     assert run(capsys, *argv, "--cache", str(tmp_path))[0] == 0
     saved = list(tmp_path.glob("sweep-*.npz"))
     assert len(saved) == 1
@@ -251,7 +256,7 @@ def test_sweep_cache_reuses_the_result(capsys, tmp_path):
     ],
 )
 def test_sweep_bad_input(capsys, argv, message):
-    xd = [] if "--xd" in argv else ["--xd", "1.5", "1.5"]
+    xd = [] if "--xd" in argv else ["--xd", *XD_ARGS]
     status, out, err = run(capsys, "sweep", *xd, *argv)
     assert status == 2 and out == "" and message in err and err.count("\n") == 1
 
@@ -261,10 +266,10 @@ def test_sweep_cli_equals_the_library(capsys, tmp_path):
     from fttools.workspace import SweepSettings, sweep
 
     out = tmp_path / "s.json"
-    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "7", "--configs", "3", "--points", "6"]
+    argv = ["sweep", "--xd", *XD_ARGS, "--grid", "7", "--configs", "3", "--points", "6"]
     assert run(capsys, *argv, "--workers", "2", "--json", str(out))[0] == 0
     doc = json.loads(out.read_text())
-    lib = sweep(PlanarArm(), [1.5, 1.5], grid=7, settings=SweepSettings(configs=3, points=6))
+    lib = sweep(PlanarArm(), paper.XD, grid=7, settings=SweepSettings(configs=3, points=6))
     assert doc["measures"] == json.loads(json.dumps(lib.to_dict()["measures"]))
     assert doc["settings"] == lib.settings.to_dict()
 
@@ -272,7 +277,7 @@ def test_sweep_cli_equals_the_library(capsys, tmp_path):
 def test_sweep_on_a_dask_scheduler(capsys, tmp_path):
     distributed = pytest.importorskip("distributed")
     out = tmp_path / "s.json"
-    argv = ["sweep", "--xd", "1.5", "1.5", "--grid", "6", "--configs", "2", "--points", "5"]
+    argv = ["sweep", "--xd", *XD_ARGS, "--grid", "6", "--configs", "2", "--points", "5"]
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PAPER_XD
 from scipy.integrate import solve_ivp
 
 from fttools import (
@@ -19,6 +18,7 @@ from fttools import (
     commanded_joint_velocity,
     commanded_task_velocity,
     healthy_motion,
+    paper,
     pinv,
     simulate_motion,
 )
@@ -87,32 +87,32 @@ class TestControlLaw:
     def test_weight_size_must_match_arm(self, unit_arm):
         with pytest.raises(ValueError, match=r"\(3, 3\)"):
             commanded_joint_velocity(
-                unit_arm, [0.1, 0.2, 0.3], PAPER_XD, ControlLaw(weight=np.eye(4))
+                unit_arm, [0.1, 0.2, 0.3], paper.XD, ControlLaw(weight=np.eye(4))
             )
 
 
 class TestVelocities:
     def test_commanded_joint_rates_realise_commanded_task_velocity(self, unit_arm, starts):
         law = ControlLaw(gain=2.0, weight=[1.0, 2.0, 3.0])
-        qdot = commanded_joint_velocity(unit_arm, starts, PAPER_XD, law)
-        xdot = law.task_velocity(unit_arm.fkine(starts), PAPER_XD)
+        qdot = commanded_joint_velocity(unit_arm, starts, paper.XD, law)
+        xdot = law.task_velocity(unit_arm.fkine(starts), paper.XD)
         np.testing.assert_allclose(
             (unit_arm.jacob(starts) @ qdot[..., None])[..., 0], xdot, atol=1e-12
         )
 
     @pytest.mark.parametrize("joint", [1, 2, 3])
     def test_eq3_and_eq7(self, unit_arm, starts, joint):
-        qc = commanded_joint_velocity(unit_arm, starts, PAPER_XD)
-        qa = actual_joint_velocity(unit_arm, starts, PAPER_XD, failed=joint)
+        qc = commanded_joint_velocity(unit_arm, starts, paper.XD)
+        qa = actual_joint_velocity(unit_arm, starts, paper.XD, failed=joint)
         np.testing.assert_array_equal(qa[:, joint - 1], 0.0)
         keep = [k for k in range(3) if k != joint - 1]
         np.testing.assert_array_equal(qa[:, keep], qc[:, keep])
-        xa = actual_task_velocity(unit_arm, starts, PAPER_XD, failed=joint)
+        xa = actual_task_velocity(unit_arm, starts, paper.XD, failed=joint)
         iJ = unit_arm.failed_jacob(starts, joint)
         np.testing.assert_allclose(xa, (iJ @ qc[..., None])[..., 0], atol=1e-13)
 
     def test_several_locked_joints(self, unit_arm, starts):
-        qa = actual_joint_velocity(unit_arm, starts, PAPER_XD, failed=[1, 3])
+        qa = actual_joint_velocity(unit_arm, starts, paper.XD, failed=[1, 3])
         np.testing.assert_array_equal(qa[:, [0, 2]], 0.0)
 
     def test_singular_configuration_raises(self, unit_arm):
@@ -133,9 +133,9 @@ class TestVelocities:
 
 class TestHealthyMotion:
     def test_follows_the_straight_line(self, unit_arm, starts):
-        traj = healthy_motion(unit_arm, starts, PAPER_XD, n_points=41)
+        traj = healthy_motion(unit_arm, starts, paper.XD, n_points=41)
         x0 = unit_arm.fkine(starts)
-        line = x0[:, None, :] + traj.s[None, :, None] * (PAPER_XD - x0)[:, None, :]
+        line = x0[:, None, :] + traj.s[None, :, None] * (paper.XD - x0)[:, None, :]
         np.testing.assert_allclose(traj.x, line, rtol=0, atol=1e-12)
         assert not traj.singular.any()
 
@@ -143,9 +143,9 @@ class TestHealthyMotion:
         # Dormand–Prince at rtol 1e-9 keeps the global error near 1e-9 rad on these
         # paths (measured ≤ 2e-9 over a random sample of the sweep's start
         # configurations); 1e-8 rad leaves room for accumulation over the path.
-        traj = healthy_motion(unit_arm, starts, PAPER_XD, n_points=101)
+        traj = healthy_motion(unit_arm, starts, paper.XD, n_points=101)
         for q0, q_path in zip(starts, traj.q, strict=True):
-            d = PAPER_XD - unit_arm.fkine(q0)
+            d = paper.XD - unit_arm.fkine(q0)
             ref = solve_ivp(
                 lambda _, q, d=d: pinv(unit_arm.jacob(q)) @ d,
                 (0.0, 1.0),
@@ -161,24 +161,24 @@ class TestHealthyMotion:
     def test_gain_and_speed_limit_only_rescale_time(self, unit_arm, starts, law):
         # The time-domain law (eq. 6) integrated by scipy passes through the same
         # configurations as the gain-free path, at the times HealthyMotion.time predicts.
-        traj = healthy_motion(unit_arm, starts, PAPER_XD, n_points=21)
+        traj = healthy_motion(unit_arm, starts, paper.XD, n_points=21)
         t = traj.time(law)
         for i, q0 in enumerate(starts):
             ts = t[i, :-1]
-            ref = reference_time_domain(unit_arm, q0, PAPER_XD, law, np.zeros(3, bool), ts, ts[-1])
+            ref = reference_time_domain(unit_arm, q0, paper.XD, law, np.zeros(3, bool), ts, ts[-1])
             np.testing.assert_allclose(ref.y.T, traj.q[i, :-1], rtol=0, atol=1e-7)
 
     def test_time_mapping(self, unit_arm, starts):
-        traj = healthy_motion(unit_arm, starts[0], PAPER_XD, n_points=5)
+        traj = healthy_motion(unit_arm, starts[0], paper.XD, n_points=5)
         np.testing.assert_allclose(
             traj.time(ControlLaw(gain=2.0))[:-1], -np.log1p(-traj.s[:-1]) / 2.0
         )
         assert np.isinf(traj.time()[-1])
 
     def test_weighted_inverse_changes_path_not_line(self, unit_arm, starts):
-        plain = healthy_motion(unit_arm, starts, PAPER_XD, n_points=21)
+        plain = healthy_motion(unit_arm, starts, paper.XD, n_points=21)
         weighted = healthy_motion(
-            unit_arm, starts, PAPER_XD, n_points=21, law=ControlLaw(weight=[1.0, 5.0, 5.0])
+            unit_arm, starts, paper.XD, n_points=21, law=ControlLaw(weight=[1.0, 5.0, 5.0])
         )
         np.testing.assert_allclose(weighted.x, plain.x, atol=1e-12)
         assert np.max(np.abs(weighted.q - plain.q)) > 0.03
@@ -207,29 +207,29 @@ class TestHealthyMotion:
     )
     def test_bad_discretisation(self, unit_arm, kw):
         with pytest.raises(ValueError):
-            healthy_motion(unit_arm, [0.1, 0.2, 0.3], PAPER_XD, **kw)
+            healthy_motion(unit_arm, [0.1, 0.2, 0.3], paper.XD, **kw)
 
 
 class TestSimulateMotion:
     def test_healthy_arm_reaches_target_where_the_path_ends(self, unit_arm, starts):
-        res = simulate_motion(unit_arm, starts, PAPER_XD)
+        res = simulate_motion(unit_arm, starts, paper.XD)
         assert (res.outcome == Outcome.CORRECT).all()
-        traj = healthy_motion(unit_arm, starts, PAPER_XD)
+        traj = healthy_motion(unit_arm, starts, paper.XD)
         # The time-domain run stops once within xtol = 3e-8 of x_d; G has norm ≈ 1 here.
         np.testing.assert_allclose(res.q_final, traj.q[:, -1], rtol=0, atol=1e-6)
 
     @pytest.mark.parametrize("joint", [1, 2, 3])
     def test_accuracy_against_tight_solve_ivp(self, unit_arm, starts, joint):
-        res = simulate_motion(unit_arm, starts, PAPER_XD, failed=joint, record=True)
+        res = simulate_motion(unit_arm, starts, paper.XD, failed=joint, record=True)
         locked = locked_mask(joint, 3)
         for i, q0 in enumerate(starts):
             t, q = res.path(i)
-            ref = reference_time_domain(unit_arm, q0, PAPER_XD, ControlLaw(), locked, t, t[-1])
+            ref = reference_time_domain(unit_arm, q0, paper.XD, ControlLaw(), locked, t, t[-1])
             # rtol=1e-8 per step, accumulated over a few hundred steps of a contracting flow.
             np.testing.assert_allclose(q, ref.y.T, rtol=0, atol=1e-5)
 
     def test_failed_joint_stays_locked(self, unit_arm, starts):
-        res = simulate_motion(unit_arm, starts, PAPER_XD, failed=2, record=True)
+        res = simulate_motion(unit_arm, starts, paper.XD, failed=2, record=True)
         np.testing.assert_array_equal(res.q_final[:, 1], starts[:, 1])
         for i in range(len(starts)):
             np.testing.assert_array_equal(res.path(i)[1][:, 1], starts[i, 1])
@@ -237,7 +237,7 @@ class TestSimulateMotion:
 
     def test_gain_and_speed_limit_do_not_change_outcomes(self, unit_arm, rng):
         q0 = rng.uniform(-np.pi, np.pi, (40, 3))
-        results = [simulate_motion(unit_arm, q0, PAPER_XD, failed=1, law=law) for law in LAWS]
+        results = [simulate_motion(unit_arm, q0, paper.XD, failed=1, law=law) for law in LAWS]
         base = results[1]
         assert len(set(base.outcome.tolist())) == 2  # both correct and erroneous cases present
         for res in results:
@@ -247,8 +247,8 @@ class TestSimulateMotion:
             np.testing.assert_allclose(res.q_final, base.q_final, rtol=0, atol=1e-5)
 
     def test_time_scales_inversely_with_gain(self, unit_arm, starts):
-        slow = simulate_motion(unit_arm, starts, PAPER_XD, failed=3, law=ControlLaw(gain=0.5))
-        fast = simulate_motion(unit_arm, starts, PAPER_XD, failed=3, law=ControlLaw(gain=5.0))
+        slow = simulate_motion(unit_arm, starts, paper.XD, failed=3, law=ControlLaw(gain=0.5))
+        fast = simulate_motion(unit_arm, starts, paper.XD, failed=3, law=ControlLaw(gain=5.0))
         # Stop times are those of the first accepted step past the stop test, so
         # they agree with the 10x ratio only to within a step or two.
         np.testing.assert_allclose(slow.time / fast.time, 10.0, rtol=0.1)
@@ -257,16 +257,16 @@ class TestSimulateMotion:
         # Joint 1 locked at -174°: the two healthy links cannot reach x_d and come
         # to rest stretched towards it (q3 = 0), the closest they can get.
         q0 = np.radians([-174.1, 112.8, 148.6])
-        res = simulate_motion(unit_arm, q0, PAPER_XD, failed=1)
+        res = simulate_motion(unit_arm, q0, paper.XD, failed=1)
         assert res.outcome == Outcome.ERRONEOUS
         assert float(res.distance) > 0.5
-        qdot = actual_joint_velocity(unit_arm, res.q_final, PAPER_XD, failed=1)
+        qdot = actual_joint_velocity(unit_arm, res.q_final, paper.XD, failed=1)
         np.testing.assert_allclose(qdot, 0.0, atol=1e-9)
         assert abs(np.sin(res.q_final[2])) < 1e-7
 
     def test_start_at_target_stops_immediately(self, unit_arm):
-        traj = healthy_motion(unit_arm, np.radians(STARTS_DEG[0]), PAPER_XD)
-        res = simulate_motion(unit_arm, traj.q[-1], PAPER_XD, failed=2)
+        traj = healthy_motion(unit_arm, np.radians(STARTS_DEG[0]), paper.XD)
+        res = simulate_motion(unit_arm, traj.q[-1], paper.XD, failed=2)
         assert res.outcome == Outcome.CORRECT
         assert res.steps == 0
 
@@ -276,15 +276,15 @@ class TestSimulateMotion:
         assert np.all(np.isfinite(res.q_final))
 
     def test_step_budget(self, unit_arm, starts):
-        res = simulate_motion(unit_arm, starts, PAPER_XD, failed=2, max_steps=3)
+        res = simulate_motion(unit_arm, starts, paper.XD, failed=2, max_steps=3)
         assert (res.outcome == Outcome.NOT_CONVERGED).all()
         assert (res.steps == 3).all()
 
     def test_per_configuration_masks(self, unit_arm, starts):
         mask = np.eye(3, dtype=bool)
-        res = simulate_motion(unit_arm, starts, PAPER_XD, failed=mask)
+        res = simulate_motion(unit_arm, starts, paper.XD, failed=mask)
         for i in range(3):
-            single = simulate_motion(unit_arm, starts[i], PAPER_XD, failed=i + 1)
+            single = simulate_motion(unit_arm, starts[i], paper.XD, failed=i + 1)
             np.testing.assert_allclose(res.q_final[i], single.q_final, atol=1e-12)
 
     def test_unreachable_target(self, unit_arm, starts):
@@ -293,10 +293,10 @@ class TestSimulateMotion:
 
     def test_bad_joint_number(self, unit_arm, starts):
         with pytest.raises(JointNumberError, match=r"out of range 1\.\.3"):
-            simulate_motion(unit_arm, starts, PAPER_XD, failed=4)
+            simulate_motion(unit_arm, starts, paper.XD, failed=4)
 
     def test_paths_require_recording(self, unit_arm, starts):
-        res = simulate_motion(unit_arm, starts, PAPER_XD, failed=1)
+        res = simulate_motion(unit_arm, starts, paper.XD, failed=1)
         with pytest.raises(ValueError, match="record=True"):
             res.path(0)
 
@@ -308,7 +308,7 @@ class TestSimulateMotion:
         np.testing.assert_allclose(res.x_final, [1.2, 1.1], atol=3e-8)
 
     def test_to_dict_uses_joint_numbers_and_degrees(self, unit_arm):
-        res = simulate_motion(unit_arm, np.radians([0.0, 90.0, 45.0]), PAPER_XD, failed=3)
+        res = simulate_motion(unit_arm, np.radians([0.0, 90.0, 45.0]), paper.XD, failed=3)
         d = res.to_dict()
         assert d["failed_joints"] == [3]
         assert d["q0_deg"] == pytest.approx([0.0, 90.0, 45.0])
@@ -321,7 +321,7 @@ def test_review_input_checks(unit_arm):
     with pytest.raises(ValueError, match=r"\(n, n\)"):
         ControlLaw(weight=2.0)
     with pytest.raises(JointNumberError, match="boolean array"):
-        simulate_motion(unit_arm, [0.1, 0.2, 0.3], PAPER_XD, failed=np.array([1, 0, 0]))
+        simulate_motion(unit_arm, [0.1, 0.2, 0.3], paper.XD, failed=np.array([1, 0, 0]))
     with pytest.raises(ValueError, match="NaN"):
         commanded_task_velocity([np.nan, 0.0], [1.0, 2.0])
     with pytest.raises(ValueError, match="same dimension"):

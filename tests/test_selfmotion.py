@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PAPER_XD
 from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
 
-from fttools import PlanarArm, SingularConfigurationError, UnreachableTargetError
+from fttools import PlanarArm, SingularConfigurationError, UnreachableTargetError, paper
 from fttools.circle import wrap
 from fttools.selfmotion import (
     bounding_boxes,
@@ -18,36 +17,34 @@ from fttools.selfmotion import (
     self_motion_manifolds,
 )
 
-#: The paper's bounds for x_d = [1.5, 1.5] (§V), degrees, joints 1-3.
-PAPER_BOUNDS_DEG = [[-24.30, 114.30], [-111.80, 111.80], [-111.80, 111.80]]
-FIG1_XD = np.array([-0.65, 0.35])
-
 
 @pytest.fixture(scope="module")
 def paper_motion():
-    return self_motion_manifolds(PlanarArm(), PAPER_XD)
+    return self_motion_manifolds(PlanarArm(), paper.XD)
 
 
 @pytest.fixture(scope="module")
 def fig1_motion():
-    return self_motion_manifolds(PlanarArm(), FIG1_XD)
+    return self_motion_manifolds(PlanarArm(), paper.FIG1_XD)
 
 
 def test_number_of_components(paper_motion, fig1_motion):
-    assert len(paper_motion) == 1
-    assert len(fig1_motion) == 2
+    assert len(paper_motion) == paper.XD_MANIFOLDS
+    assert len(fig1_motion) == paper.FIG1_MANIFOLDS
 
 
 def test_paper_box_to_two_decimals(paper_motion):
-    boxes = bounding_boxes(PlanarArm(), PAPER_XD, motion=paper_motion)
-    assert len(boxes) == 1
+    boxes = bounding_boxes(PlanarArm(), paper.XD, motion=paper_motion)
+    assert len(boxes) == paper.XD_MANIFOLDS
     # The paper prints two decimals: agreement within half a unit of the last digit.
-    np.testing.assert_allclose(boxes[0].bounds_deg(), PAPER_BOUNDS_DEG, rtol=0, atol=0.005)
+    np.testing.assert_allclose(
+        boxes[0].bounds_deg(), paper.BOX_BOUNDS_DEG, rtol=0, atol=paper.BOX_BOUNDS_TOL_DEG
+    )
 
 
 def test_points_lie_on_the_manifold(paper_motion, fig1_motion):
     arm = PlanarArm()
-    for motion, x in [(paper_motion, PAPER_XD), (fig1_motion, FIG1_XD)]:
+    for motion, x in [(paper_motion, paper.XD), (fig1_motion, paper.FIG1_XD)]:
         for m in motion:
             np.testing.assert_allclose(arm.fkine(m.q), np.broadcast_to(x, (len(m.q), 2)), atol=1e-9)
             np.testing.assert_allclose(arm.fkine(m.trace), np.broadcast_to(x, (len(m.trace), 2)),
@@ -73,7 +70,7 @@ def test_tracer_agrees_with_independent_inverse_kinematics(paper_motion, fig1_mo
     # For every q1 on a grid the analytic 2-link solutions lie on the traced curves,
     # and every traced point has q2, q3 equal to one of the analytic solutions at its q1.
     arm = PlanarArm()
-    for motion, x in [(paper_motion, PAPER_XD), (fig1_motion, FIG1_XD)]:
+    for motion, x in [(paper_motion, paper.XD), (fig1_motion, paper.FIG1_XD)]:
         trace = np.vstack([m.trace for m in motion])
         q_ik, ok = inverse_kinematics_3r(arm, x, np.linspace(-np.pi, np.pi, 73))
         for q in q_ik[ok]:
@@ -89,7 +86,7 @@ def test_tracer_agrees_with_independent_inverse_kinematics(paper_motion, fig1_mo
 
 def test_extremum_configurations_zero_the_null_component():
     arm = PlanarArm()
-    for x in (PAPER_XD, FIG1_XD, np.array([2.5, 0.5])):
+    for x in (paper.XD, paper.FIG1_XD, np.array([2.5, 0.5])):
         for joint in (1, 2, 3):
             q = extremum_configurations(arm, x, joint)
             np.testing.assert_allclose(arm.fkine(q), np.broadcast_to(x, (len(q), 2)), atol=1e-12)
@@ -98,7 +95,7 @@ def test_extremum_configurations_zero_the_null_component():
 
 def test_tracer_extrema_match_extremum_method(paper_motion, fig1_motion):
     arm = PlanarArm()
-    for motion, x in [(paper_motion, PAPER_XD), (fig1_motion, FIG1_XD)]:
+    for motion, x in [(paper_motion, paper.XD), (fig1_motion, paper.FIG1_XD)]:
         boxes = bounding_boxes(arm, x, motion=motion)
         for box, manifold in zip(boxes, motion, strict=True):
             for joint in (1, 2, 3):
@@ -108,7 +105,7 @@ def test_tracer_extrema_match_extremum_method(paper_motion, fig1_motion):
 
 
 def test_box_extrema_are_on_their_manifold(fig1_motion):
-    boxes = bounding_boxes(PlanarArm(), FIG1_XD, motion=fig1_motion)
+    boxes = bounding_boxes(PlanarArm(), paper.FIG1_XD, motion=fig1_motion)
     for k, box in enumerate(boxes):
         for joint in (2, 3):
             assert len(box.extrema[joint - 1]) == 2
@@ -116,7 +113,7 @@ def test_box_extrema_are_on_their_manifold(fig1_motion):
 
 
 def test_box_membership(paper_motion):
-    boxes = bounding_boxes(PlanarArm(), PAPER_XD, motion=paper_motion)
+    boxes = bounding_boxes(PlanarArm(), paper.XD, motion=paper_motion)
     assert boxes.contains(paper_motion[0].q).all()
     assert not boxes.contains(np.radians([150.0, 0.0, 0.0]))
     assert boxes.reachable_angles(1).contains(np.radians(100.0))
@@ -126,9 +123,9 @@ def test_box_membership(paper_motion):
 def test_reachability_guarantee_by_simulation_free_check():
     # Inside the joint-1 range, links 2-3 can reach x_d from the elbow; outside they cannot.
     arm = PlanarArm()
-    reach = bounding_boxes(arm, PAPER_XD).reachable_angles(1)
+    reach = bounding_boxes(arm, paper.XD).reachable_angles(1)
     q1 = np.linspace(-np.pi, np.pi, 721)
-    _, ok = inverse_kinematics_3r(arm, PAPER_XD, q1)
+    _, ok = inverse_kinematics_3r(arm, paper.XD, q1)
     np.testing.assert_array_equal(ok.any(axis=0), reach.contains(q1, tol=1e-12))
 
 
@@ -195,7 +192,7 @@ def test_bad_target(x):
 
 def test_bad_joint_number():
     with pytest.raises(ValueError, match="out of range"):
-        extremum_configurations(PlanarArm(), PAPER_XD, joint=0)
+        extremum_configurations(PlanarArm(), paper.XD, joint=0)
 
 
 @pytest.mark.parametrize("r, count", [(1 + 4e-4, 1), (1 + 1e-3, 1), (1 - 1e-3, 2), (1 - 4e-4, 2)])
@@ -259,8 +256,8 @@ def test_workspace_grid_has_the_papers_2032_samples():
     from fttools.workspace import workspace_grid
 
     grid = workspace_grid(PlanarArm())
-    assert len(grid) == 2032 and grid.excluded == 0
+    assert len(grid) == paper.GRID_SAMPLES and grid.excluded == 0
     assert np.all(np.linalg.norm(grid.x, axis=-1) < 3.0)
-    np.testing.assert_allclose(grid.spacing, 6 / 51)
+    np.testing.assert_allclose(grid.spacing, 6 / (paper.GRID_SIZE - 1))
     with pytest.raises(ValueError, match="size"):
         workspace_grid(PlanarArm(), size=1)

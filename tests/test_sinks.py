@@ -6,11 +6,10 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import PAPER_XD
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fttools import ControlLaw, PlanarArm, simulate_motion
+from fttools import ControlLaw, PlanarArm, paper, simulate_motion
 from fttools.circle import wrap
 from fttools.sinks import classify_dense, sink_analysis
 from fttools.stationary import rest_configurations
@@ -22,7 +21,7 @@ ARM = PlanarArm()
 @functools.cache
 def paper_analysis(joint: int):
     """Sink analysis for x_d = [1.5, 1.5], computed once per joint for the whole module."""
-    return sink_analysis(ARM, PAPER_XD, joint)
+    return sink_analysis(ARM, paper.XD, joint)
 
 
 @pytest.fixture(params=[1, 2, 3], ids=lambda j: f"joint{j}")
@@ -32,7 +31,7 @@ def analysis(request):
 
 def test_every_point_satisfies_the_stationary_conditions(analysis):
     for m in analysis.manifolds:
-        np.testing.assert_allclose(conditions(ARM, m.q, PAPER_XD, analysis.joint), 0.0, atol=1e-8)
+        np.testing.assert_allclose(conditions(ARM, m.q, paper.XD, analysis.joint), 0.0, atol=1e-8)
 
 
 @given(st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3), st.sampled_from([1, 2, 3]))
@@ -40,11 +39,11 @@ def test_condition_gradients_match_finite_differences(q, joint):
     q = np.array(q)
     h = 1e-6
     numerical = np.stack(
-        [(conditions(ARM, q + h * e, PAPER_XD, joint) - conditions(ARM, q - h * e, PAPER_XD, joint))
+        [(conditions(ARM, q + h * e, paper.XD, joint) - conditions(ARM, q - h * e, paper.XD, joint))
          / (2 * h) for e in np.eye(3)],
         axis=-1,
     )  # fmt: skip
-    np.testing.assert_allclose(condition_gradients(ARM, q, PAPER_XD, joint), numerical, atol=1e-7)
+    np.testing.assert_allclose(condition_gradients(ARM, q, paper.XD, joint), numerical, atol=1e-7)
 
 
 def test_traces_cover_every_rest_configuration_of_a_dense_angle_scan(analysis):
@@ -52,14 +51,14 @@ def test_traces_cover_every_rest_configuration_of_a_dense_angle_scan(analysis):
     traces = np.vstack([m.trace for m in analysis.manifolds] + [m.trace for m in
                        analysis.manifolds.singular_curves])  # fmt: skip
     for theta in np.linspace(-np.pi, np.pi, 360, endpoint=False) + 0.37 * np.pi / 360:
-        for p in rest_configurations(ARM, PAPER_XD, analysis.joint, theta):
+        for p in rest_configurations(ARM, paper.XD, analysis.joint, theta):
             if not p.at_target:
                 assert np.min(np.linalg.norm(wrap(traces - p.q), axis=-1)) < 0.011
 
 
 def test_efficient_partition_agrees_with_dense_eigenvalues(analysis):
     for m, c in zip(analysis.manifolds, analysis.classifications, strict=True):
-        np.testing.assert_array_equal(c.sink, classify_dense(ARM, m.q, PAPER_XD, analysis.joint))
+        np.testing.assert_array_equal(c.sink, classify_dense(ARM, m.q, paper.XD, analysis.joint))
         # The efficient test computes eigenvalues at far fewer points than it classifies,
         # except on curves that lie wholly in the zero band.
         if np.mean(c.in_band) < 0.5:
@@ -78,17 +77,17 @@ def test_zero_band_does_not_change_the_result_but_is_validated():
     # all such a point would inherit its neighbours' kind — the reason for the band.
     base = paper_analysis(3)
     for band in (0.005, 0.2):
-        other = sink_analysis(ARM, PAPER_XD, 3, zero_band=band, manifolds=base.manifolds)
+        other = sink_analysis(ARM, paper.XD, 3, zero_band=band, manifolds=base.manifolds)
         for a, b in zip(base.classifications, other.classifications, strict=True):
             np.testing.assert_array_equal(a.sink, b.sink)
     for bad in (-0.1, 1.0, np.nan, "wide"):
         with pytest.raises(ValueError, match="zero_band"):
-            sink_analysis(ARM, PAPER_XD, 3, zero_band=bad, manifolds=base.manifolds)
+            sink_analysis(ARM, paper.XD, 3, zero_band=bad, manifolds=base.manifolds)
 
 
 def test_gain_does_not_change_segments():
     base = paper_analysis(2)
-    fast = sink_analysis(ARM, PAPER_XD, 2, law=ControlLaw(gain=9.0), manifolds=base.manifolds)
+    fast = sink_analysis(ARM, paper.XD, 2, law=ControlLaw(gain=9.0), manifolds=base.manifolds)
     assert [s.kind for s in fast.segments] == [s.kind for s in base.segments]
 
 
@@ -104,7 +103,7 @@ def test_sink_ranges_lie_outside_the_reachability_box():
     # that reachability and correct convergence go together here).
     from fttools import bounding_boxes
 
-    boxes = bounding_boxes(ARM, PAPER_XD)
+    boxes = bounding_boxes(ARM, paper.XD)
     for joint in (1, 2, 3):
         sinks = paper_analysis(joint).sink_range
         assert (sinks & boxes.reachable_angles(joint)).measure < 1e-9
@@ -127,7 +126,7 @@ def test_simulations_stay_at_sinks_and_leave_non_sinks(analysis):
     for q, kind in picks:
         start = q.copy()
         start[healthy] += 1e-3 * rng.normal(size=2)
-        res = simulate_motion(ARM, start, PAPER_XD, failed=joint)
+        res = simulate_motion(ARM, start, paper.XD, failed=joint)
         moved = np.linalg.norm(wrap(res.q_final - q))
         if kind == "sink":
             assert moved < 1e-5
@@ -141,7 +140,7 @@ def test_unequal_links_and_bad_input():
     for m in curves:
         np.testing.assert_allclose(conditions(arm, m.q, [1.1, 1.2], 2), 0.0, atol=1e-8)
     with pytest.raises(ValueError, match="out of range"):
-        stationary_manifolds(ARM, PAPER_XD, 4)
+        stationary_manifolds(ARM, paper.XD, 4)
     with pytest.raises(ValueError, match="out of reach"):
         sink_analysis(ARM, [3.0, 3.0], 1)
 
@@ -155,7 +154,7 @@ def test_sink_ranges_are_exact_not_sampled():
     assert hi1 == pytest.approx(-lo2, abs=1e-6)  # the ends at ∓111.797°
     # The ends at ±180°, the degenerate angle of the equal-link arm, to 1e-3°.
     assert lo1 == pytest.approx(-hi2, abs=1e-3)
-    box = bounding_boxes(ARM, PAPER_XD)[0].bounds_deg()[0]
+    box = bounding_boxes(ARM, paper.XD)[0].bounds_deg()[0]
     ((start, end),) = paper_analysis(1).sink_range.to_degrees()
     assert start == pytest.approx(box[1], abs=1e-6) and end == pytest.approx(box[0], abs=1e-6)
 
@@ -180,7 +179,7 @@ def test_non_diagonal_weight_is_refused():
     W = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.3], [0.0, 0.3, 1.5]])
     with pytest.raises(ValueError, match="diagonal"):
         sink_analysis(
-            ARM, PAPER_XD, 1, law=ControlLaw(weight=W), manifolds=paper_analysis(1).manifolds
+            ARM, paper.XD, 1, law=ControlLaw(weight=W), manifolds=paper_analysis(1).manifolds
         )
 
 
@@ -192,10 +191,10 @@ def test_branch_search_finds_the_curve_on_a_small_circle():
 
     m = paper_analysis(3).manifolds[0]
     q_b = m.q[100]
-    seeds = _branch_seeds(ARM, PAPER_XD, 3, q_b)
+    seeds = _branch_seeds(ARM, paper.XD, 3, q_b)
     assert len(seeds) == 2
-    np.testing.assert_allclose(conditions(ARM, seeds, PAPER_XD, 3), 0.0, atol=1e-10)
-    t, _ = _tangent(ARM, q_b, PAPER_XD, 3)
+    np.testing.assert_allclose(conditions(ARM, seeds, paper.XD, 3), 0.0, atol=1e-10)
+    t, _ = _tangent(ARM, q_b, paper.XD, 3)
     directions = (seeds - q_b) / np.linalg.norm(seeds - q_b, axis=-1, keepdims=True)
     np.testing.assert_allclose(np.abs(directions @ t), 1.0, atol=1e-3)
     assert directions[0] @ directions[1] < -0.99
@@ -205,11 +204,11 @@ def test_curves_stop_at_the_targets_own_solutions():
     from fttools.selfmotion import extremum_configurations
 
     curves = paper_analysis(1).manifolds
-    extrema = extremum_configurations(ARM, PAPER_XD, 1)
+    extrema = extremum_configurations(ARM, paper.XD, 1)
     open_curves = [m for m in curves if not m.closed]
     assert open_curves
     for m in open_curves:
         assert m.ends == ("target", "target")
         for end in (m.q[0], m.q[-1]):
-            np.testing.assert_allclose(ARM.fkine(end), PAPER_XD, atol=1e-9)
+            np.testing.assert_allclose(ARM.fkine(end), paper.XD, atol=1e-9)
             assert np.min(np.linalg.norm(wrap(extrema - end), axis=-1)) < 1e-9

@@ -5,11 +5,10 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
-from conftest import PAPER_XD
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from fttools import ControlLaw, PlanarArm
+from fttools import ControlLaw, PlanarArm, paper
 from fttools.inverse import singular_value_ratio
 from fttools.stability import (
     classify,
@@ -21,6 +20,8 @@ from fttools.stability import (
 )
 
 ARM = PlanarArm()
+#: Fig. 2's setting: joint 2 locked at 45°.
+JOINT, ANGLE = paper.FIG2_JOINT, np.radians(paper.FIG2_ANGLE_DEG)
 LAWS = [
     ControlLaw(),
     ControlLaw(gain=3.0, weight=[1.0, 2.0, 3.0]),
@@ -37,12 +38,12 @@ def test_analytic_jacobian_matches_finite_differences(q, joint, law_index):
     q = np.array(q)
     assume(float(singular_value_ratio(ARM.jacob(q))) > 0.05)
     law = LAWS[law_index]
-    analytic = field_jacobian(ARM, q, PAPER_XD, joint, law)
+    analytic = field_jacobian(ARM, q, paper.XD, joint, law)
     h = 1e-6
     numerical = np.stack(
         [
-            (velocity_field(ARM, q + h * e, PAPER_XD, joint, law)
-             - velocity_field(ARM, q - h * e, PAPER_XD, joint, law)) / (2 * h)
+            (velocity_field(ARM, q + h * e, paper.XD, joint, law)
+             - velocity_field(ARM, q - h * e, paper.XD, joint, law)) / (2 * h)
             for e in np.eye(3)
         ],
         axis=-1,
@@ -52,39 +53,41 @@ def test_analytic_jacobian_matches_finite_differences(q, joint, law_index):
 
 
 def test_locked_joint_row_is_zero():
-    J = field_jacobian(ARM, [0.2, 0.9, -0.4], PAPER_XD, 2)
+    J = field_jacobian(ARM, [0.2, 0.9, -0.4], paper.XD, 2)
     np.testing.assert_array_equal(J[1], 0.0)
 
 
-@pytest.mark.parametrize("joint, angle_deg", [(2, 45.0), (1, 150.0), (3, -60.0), (2, 170.0)])
+@pytest.mark.parametrize(
+    "joint, angle_deg", [(JOINT, paper.FIG2_ANGLE_DEG), (1, 150.0), (3, -60.0), (2, 170.0)]
+)
 def test_classification_does_not_depend_on_the_gain(joint, angle_deg):
-    base = stationary_points(ARM, PAPER_XD, joint, np.radians(angle_deg))
+    base = stationary_points(ARM, paper.XD, joint, np.radians(angle_deg))
     for gain in (0.2, 7.0):
         scaled = stationary_points(
-            ARM, PAPER_XD, joint, np.radians(angle_deg), ControlLaw(gain=gain)
+            ARM, paper.XD, joint, np.radians(angle_deg), ControlLaw(gain=gain)
         )
         assert [p.stability for p in scaled] == [p.stability for p in base]
         for p, b in zip(scaled, base, strict=True):
             expected = gain * b.linearization.eigenvalues
             np.testing.assert_allclose(p.linearization.eigenvalues, expected, rtol=1e-9, atol=1e-12)
     capped = stationary_points(
-        ARM, PAPER_XD, joint, np.radians(angle_deg), ControlLaw(gain=4.0, max_speed=0.2)
+        ARM, paper.XD, joint, np.radians(angle_deg), ControlLaw(gain=4.0, max_speed=0.2)
     )
     assert [p.stability for p in capped] == [p.stability for p in base]
 
 
 def test_post_failure_solutions_are_sinks_with_the_predicted_rates():
     # At x_d, J̄_i = −(J⁺J) restricted to the healthy joints: eigenvalues −1 and −n_i².
-    for p in stationary_points(ARM, PAPER_XD, 2, np.radians(45.0)):
+    for p in stationary_points(ARM, paper.XD, JOINT, ANGLE):
         if p.at_target:
-            n2 = ARM.null_vector(p.q)[1]
+            n2 = ARM.null_vector(p.q)[JOINT - 1]
             np.testing.assert_allclose(sorted(p.linearization.eigenvalues.real), [-1.0, -(n2**2)],
                                        rtol=1e-9)  # fmt: skip
             assert p.stability == "sink"
 
 
 def test_fig2_stationary_configurations_are_saddles():
-    kinds = [p.stability for p in stationary_points(ARM, PAPER_XD, 2, np.radians(45.0))]
+    kinds = [p.stability for p in stationary_points(ARM, paper.XD, JOINT, ANGLE)]
     assert kinds == ["sink", "sink", "saddle", "saddle"]
 
 
@@ -96,9 +99,9 @@ def test_classify():
 
 
 def test_nlsys_matches_the_library():
-    sys = failed_arm_system(ARM, PAPER_XD, 2, np.radians(45.0), ControlLaw(gain=2.0))
+    sys = failed_arm_system(ARM, paper.XD, JOINT, ANGLE, ControlLaw(gain=2.0))
     assert sys.nstates == 2 and sys.ninputs == 0
-    for p in stationary_points(ARM, PAPER_XD, 2, np.radians(45.0), ControlLaw(gain=2.0)):
+    for p in stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(gain=2.0)):
         start = p.q[[0, 2]] + 1e-3
         op = control.find_operating_point(sys, start)
         np.testing.assert_allclose(op.states, p.q[[0, 2]], atol=1e-8)
@@ -109,22 +112,22 @@ def test_nlsys_matches_the_library():
 
 def test_linearize_rejects_a_batch():
     with pytest.raises(ValueError, match="one configuration"):
-        linearize(ARM, np.zeros((2, 3)) + 0.3, PAPER_XD, 1)
+        linearize(ARM, np.zeros((2, 3)) + 0.3, paper.XD, 1)
 
 
 def test_singular_configuration_rejected():
     with pytest.raises(ValueError, match="singular"):
-        field_jacobian(ARM, [0.3, 0.0, 0.0], PAPER_XD, 1)
+        field_jacobian(ARM, [0.3, 0.0, 0.0], paper.XD, 1)
 
 
 def test_weights_diagonal_accepted_full_refused():
-    pts = stationary_points(ARM, PAPER_XD, 2, np.radians(45.0), ControlLaw(weight=[1.0, 2.0, 3.0]))
+    pts = stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(weight=[1.0, 2.0, 3.0]))
     for p in pts:
-        v = velocity_field(ARM, p.q, PAPER_XD, 2, ControlLaw(weight=[1.0, 2.0, 3.0]))
+        v = velocity_field(ARM, p.q, paper.XD, JOINT, ControlLaw(weight=[1.0, 2.0, 3.0]))
         np.testing.assert_allclose(v, 0.0, atol=1e-9)
     W = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.3], [0.0, 0.3, 1.5]])
     with pytest.raises(ValueError, match="diagonal"):
-        stationary_points(ARM, PAPER_XD, 2, np.radians(45.0), ControlLaw(weight=W))
+        stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(weight=W))
 
 
 @pytest.mark.parametrize(

@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PAPER_XD, random_spd
+from conftest import random_spd
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from fttools import JointNumberError, PlanarArm, UnreachableTargetError, actual_joint_velocity
+from fttools import (
+    JointNumberError,
+    PlanarArm,
+    UnreachableTargetError,
+    actual_joint_velocity,
+    paper,
+)
 from fttools.circle import wrap
 from fttools.stationary import (
     rest_configurations,
@@ -104,7 +110,7 @@ def test_span_alone_does_not_imply_only_failed_commanded():
 
 @given(st.sampled_from([1, 2, 3]), st.floats(-np.pi, np.pi), st.sampled_from([0, 1, 2]))
 def test_rest_points_are_at_rest_and_satisfy_14_to_16(joint, angle, target):
-    xd = [PAPER_XD, np.array([-0.65, 0.35]), np.array([2.2, -1.0])][target]
+    xd = [paper.XD, paper.FIG1_XD, np.array([2.2, -1.0])][target]
     try:
         points = rest_configurations(ARM, xd, joint, angle)
     except ValueError as exc:  # a degenerate angle, where a whole curve is stationary
@@ -122,8 +128,9 @@ def test_rest_points_are_at_rest_and_satisfy_14_to_16(joint, angle, target):
 
 @pytest.mark.parametrize(
     "joint, angle_deg, xd",
-    [(2, 45.0, PAPER_XD), (1, 150.0, PAPER_XD), (3, -60.0, PAPER_XD), (2, 170.0, PAPER_XD),
-     (1, 10.0, [-0.65, 0.35]), (3, 100.0, [2.2, -1.0]), (2, -120.0, [0.4, 0.9])],
+    [(paper.FIG2_JOINT, paper.FIG2_ANGLE_DEG, paper.XD),  # Fig. 2's setting
+     (1, 150.0, paper.XD), (3, -60.0, paper.XD), (2, 170.0, paper.XD),
+     (1, 10.0, paper.FIG1_XD), (3, 100.0, [2.2, -1.0]), (2, -120.0, [0.4, 0.9])],
 )  # fmt: skip
 def test_closed_form_finds_exactly_what_brute_force_finds(joint, angle_deg, xd):
     points = rest_configurations(ARM, xd, joint, np.radians(angle_deg))
@@ -135,7 +142,7 @@ def test_closed_form_finds_exactly_what_brute_force_finds(joint, angle_deg, xd):
 
 
 def test_fig2_setting_has_two_solutions_and_two_stationary_configurations():
-    points = rest_configurations(ARM, PAPER_XD, 2, np.radians(45.0))
+    points = rest_configurations(ARM, paper.XD, paper.FIG2_JOINT, np.radians(paper.FIG2_ANGLE_DEG))
     assert [p.at_target for p in points] == [True, True, False, False]
 
 
@@ -155,7 +162,7 @@ def test_unequal_links():
     ],
 )
 def test_bad_input(kwargs, error, match):
-    xd = kwargs.pop("xd", PAPER_XD)
+    xd = kwargs.pop("xd", paper.XD)
     with pytest.raises(error, match=match):
         rest_configurations(ARM, xd, **kwargs)
 

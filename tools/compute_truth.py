@@ -18,7 +18,7 @@ import argparse
 import time
 from pathlib import Path
 
-from fttools import PlanarArm
+from fttools import PlanarArm, paper
 from fttools.truth import truth_sweep
 from fttools.workspace import SweepSettings
 
@@ -30,7 +30,7 @@ CACHE = ROOT / "build" / "truth-cache"
 SETTINGS = SweepSettings(configs=12, points=21, convergence_base="trajectory")
 #: name → (links, x_d, grid size): the paper's arm and x_d, and Chapter 6's tapered arm.
 CASES = {
-    "unit": ([1.0, 1.0, 1.0], [1.5, 1.5], 26),
+    "unit": (paper.LINKS, paper.XD, 26),
     "tapered": ([1.0, 0.7, 0.4], [0.735, 0.735], 26),
 }
 

@@ -14,15 +14,22 @@ import sys
 
 import numpy as np
 
-from . import __version__
+from . import __version__, paper
 from .arm import PlanarArm
 from .circle import to_degrees, to_radians
+from .measures import CONVERGENCE_BASES, LENGTHS, MEASURES
 from .motion import ControlLaw, Outcome, simulate_motion
+from .procedure import REACHABILITY_TESTS, SweepSettings
 from .selfmotion import bounding_boxes
 from .sinks import DEFAULT_ZERO_BAND, sink_analysis
 from .stability import stationary_points
 
 __all__ = ["main"]
+
+#: The defaults of every option come from the library's own defaults.
+_LAW = ControlLaw()
+_SETTINGS = SweepSettings()
+_PAPER_LINKS = paper.LINKS.tolist()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -39,7 +46,7 @@ def _common_options() -> argparse.ArgumentParser:
         "--links",
         nargs="+",
         type=float,
-        default=[1.0, 1.0, 1.0],
+        default=_PAPER_LINKS,
         metavar="L",
         help="link lengths of the planar arm (default: 1 1 1, the paper's arm)",
     )
@@ -172,8 +179,7 @@ def _cmd_sinks(args) -> int:
 def _cmd_sweep(args) -> int:
     from pathlib import Path
 
-    from .measures import MEASURES
-    from .workspace import SweepSettings, sweep
+    from .workspace import sweep
 
     arm = PlanarArm(args.links)
     settings = SweepSettings(
@@ -232,15 +238,9 @@ def _cmd_sweep(args) -> int:
     )
     print("mean over the workspace, % (NaN-free samples):")
     print("  case    " + "".join(f"{m:>8}" for m in MEASURES))
-
-    def mean(values):
-        finite = values[np.isfinite(values)]
-        return float(finite.mean()) if finite.size else float("nan")
-
-    for case in result.cases:
-        values = [mean(result.measure(m, case)) for m in MEASURES]
+    for case, means in result.means(MEASURES).items():
         label = "any" if case == "any" else f"joint {case}"
-        print(f"  {label:<8}" + "".join(f"{v:8.2f}" for v in values))
+        print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in MEASURES))
     full = np.mean(result.measure("R100") == 100.0) * 100
     print(f"initial positions with R100 = 100 % for an arbitrary joint: {full:.1f} %")
     for path, what in ((args.json, "measures"), (args.plot, "Fig. 4 panels")):
@@ -289,7 +289,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="I",
         help="locked joint number(s), from 1 (default: none, the healthy arm)",
     )
-    p.add_argument("--gain", type=float, default=1.0, metavar="K", help="gain K_e (default 1)")
+    p.add_argument(
+        "--gain",
+        type=float,
+        default=_LAW.gain,
+        metavar="K",
+        help=f"gain K_e (default {_LAW.gain:g})",
+    )
     p.add_argument(
         "--max-speed",
         type=float,
@@ -333,9 +339,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--gain",
         type=float,
-        default=1.0,
+        default=_LAW.gain,
         metavar="K",
-        help="gain K_e for the eigenvalues (default 1); it scales them, never their signs",
+        help=f"gain K_e for the eigenvalues (default {_LAW.gain:g}); it scales them, "
+        "never their signs",
     )
     p.set_defaults(func=_cmd_stationary)
 
@@ -380,43 +387,48 @@ def build_parser() -> argparse.ArgumentParser:
         "--links",
         nargs="+",
         type=float,
-        default=[1.0, 1.0, 1.0],
+        default=_PAPER_LINKS,
         metavar="L",
         help="link lengths of the planar 3R arm (default: 1 1 1, the paper's arm)",
     )
     p.add_argument(
         "--grid",
         type=int,
-        default=52,
+        default=paper.GRID_SIZE,
         metavar="N",
-        help="grid points per side of [-reach, reach]^2 (default 52: 2032 samples for 1 1 1)",
+        help=f"grid points per side of [-reach, reach]^2 (default {paper.GRID_SIZE}: "
+        f"the paper's {paper.GRID_SAMPLES} samples for 1 1 1)",
     )
     p.add_argument(
         "--configs",
         type=int,
-        default=48,
+        default=_SETTINGS.configs,
         metavar="N",
-        help="configurations per self-motion manifold (default 48)",
+        help=f"configurations per self-motion manifold (default {_SETTINGS.configs})",
     )
     p.add_argument(
-        "--points", type=int, default=51, metavar="N", help="points per trajectory (default 51)"
+        "--points",
+        type=int,
+        default=_SETTINGS.points,
+        metavar="N",
+        help=f"points per trajectory (default {_SETTINGS.points})",
     )
     p.add_argument(
         "--reachability",
-        choices=["joint", "box"],
-        default="joint",
+        choices=REACHABILITY_TESTS,
+        default=_SETTINGS.reachability,
         help="reachability test: each joint's range (default) or the whole box B_xd",
     )
     p.add_argument(
         "--length",
-        choices=["task", "joint"],
-        default="task",
+        choices=LENGTHS,
+        default=_SETTINGS.length,
         help="percentage length measured along the task-space line (default) or in joint space",
     )
     p.add_argument(
         "--convergence-base",
-        choices=["reachable", "trajectory"],
-        default="reachable",
+        choices=CONVERGENCE_BASES,
+        default=_SETTINGS.convergence_base,
         help="F measures as a percentage of the reachable portion of a trajectory (default) "
         "or of the whole trajectory",
     )

@@ -34,6 +34,7 @@ __all__ = [
     "GRID_SIZE",
     "LINKS",
     "XD",
+    "XD_MANIFOLDS",
 ]
 
 
@@ -48,6 +49,9 @@ LINKS = _fact([1.0, 1.0, 1.0])
 
 #: The desired position of the workspace example, ``x_d = [1.5 1.5]ᵀ`` (§V).
 XD = _fact([1.5, 1.5])
+#: :data:`XD` has one self-motion manifold: "the single self-motion manifold corresponding
+#: to x_d" (§V).
+XD_MANIFOLDS = 1
 
 #: The bounds of ``B_xd`` for :data:`XD`, degrees, rows joints 1–3 (§V).
 BOX_BOUNDS_DEG = _fact([[-24.30, 114.30], [-111.80, 111.80], [-111.80, 111.80]])
