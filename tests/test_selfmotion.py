@@ -129,18 +129,20 @@ def test_reachability_guarantee_by_simulation_free_check():
     np.testing.assert_array_equal(ok.any(axis=0), reach.contains(q1, tol=1e-12))
 
 
-@settings(max_examples=15)
-@given(
-    links=st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3),
-    radius_fraction=st.floats(0.02, 0.98),
-    angle=st.floats(-np.pi, np.pi),
-)
-def test_random_arms_and_targets_give_closed_curves(links, radius_fraction, angle):
-    arm = PlanarArm(links)
-    inner, outer = arm.inner_radius, arm.reach
-    r = inner + radius_fraction * (outer - inner)
+@st.composite
+def arms_and_targets(draw, shortest: float):
+    """A 3R arm (links from ``shortest`` to 1.5) and a target off its critical radii."""
+    arm = PlanarArm(draw(st.lists(st.floats(shortest, 1.5), min_size=3, max_size=3)))
+    fraction, angle = draw(st.floats(0.02, 0.98)), draw(st.floats(-np.pi, np.pi))
+    r = arm.inner_radius + fraction * (arm.reach - arm.inner_radius)
     assume(np.min(np.abs(critical_radii(arm) - r)) > 1e-3)
-    x = r * np.array([np.cos(angle), np.sin(angle)])
+    return arm, r * np.array([np.cos(angle), np.sin(angle)])
+
+
+@settings(max_examples=15)
+@given(arms_and_targets(shortest=0.3))
+def test_random_arms_and_targets_give_closed_curves(arm_and_target):
+    arm, x = arm_and_target
     motion = self_motion_manifolds(arm, x, n_points=120, n_random_seeds=8)
     assert 1 <= len(motion) <= 2
     boxes = bounding_boxes(arm, x, motion=motion)
@@ -226,18 +228,11 @@ def test_workspace_centre_has_constant_joints():
 
 
 @settings(max_examples=10, phases=[Phase.explicit, Phase.reuse, Phase.generate])
-@given(
-    links=st.lists(st.floats(0.4, 1.5), min_size=3, max_size=3),
-    radius_fraction=st.floats(0.02, 0.98),
-    angle=st.floats(-np.pi, np.pi),
-)
-def test_fast_samples_lie_on_the_traced_manifolds(links, radius_fraction, angle):
+@given(arms_and_targets(shortest=0.4))
+def test_fast_samples_lie_on_the_traced_manifolds(arm_and_target):
     from fttools.selfmotion import self_motion_samples
 
-    arm = PlanarArm(links)
-    r = arm.inner_radius + radius_fraction * (arm.reach - arm.inner_radius)
-    assume(np.min(np.abs(critical_radii(arm) - r)) > 1e-3)
-    x = r * np.array([np.cos(angle), np.sin(angle)])
+    arm, x = arm_and_target
     samples = self_motion_samples(arm, x, 12)
     motion = self_motion_manifolds(arm, x, n_points=60, n_random_seeds=4)
     assert len(samples) == len(motion)

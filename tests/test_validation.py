@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fttools import PlanarArm, healthy_motion, paper, simulate_motion
-from fttools.chunked import check_run_options, process_pool
+from fttools.chunked import RunOptions, process_pool
 from fttools.grid import workspace_grid
 from fttools.selfmotion import self_motion_manifolds, self_motion_samples
 from fttools.sinks import sink_analysis
@@ -59,9 +59,9 @@ SITES = {
     "workspace_grid size": lambda v: workspace_grid(PlanarArm(), v),
     "SweepSettings configs": lambda v: SweepSettings(configs=v),
     "SweepSettings points": lambda v: SweepSettings(points=v),
-    "workers": lambda v: check_run_options(v, None, None, 8),
-    "chunk_size": lambda v: check_run_options(1, None, None, v),
-    "process_pool": lambda v: process_pool(v).__enter__(),
+    "workers": lambda v: RunOptions(workers=v),
+    "chunk_size": lambda v: RunOptions(chunk_size=v),
+    "process_pool": process_pool,
 }
 
 

@@ -2,24 +2,40 @@
 
 A reproduction of Goel, Maciejewski & Balakrishnan, "Undetected Locked-Joint
 Failures in Kinematically Redundant Manipulators: A Workspace Analysis".
-One module per idea of the paper:
+One module per idea of the paper, in four layers (a module imports only its
+own layer and those below; ``tests/test_layering.py`` checks it):
 
-``arm``       kinematics, Jacobian, null vectors, post-failure Jacobian (eqs. 1–4)
-``inverse``   pseudoinverse and weighted generalized inverse (eq. 5, Theorem 1)
-``motion``    control law, locked-joint velocities, batched integration (eqs. 3, 5–7)
-``selfmotion`` self-motion manifolds, extremum equations, bounding boxes (§III, eqs. 8–9)
-``stationary`` Theorem 1 and the rest configurations of a failed arm (§IV-A, eqs. 10–16)
-``stability``  linearisation, sinks and saddles, a python-control system (§IV-B, eq. 17)
-``basins``    separatrices and brute-force basin maps (§IV-B, Fig. 2)
-``stationary_manifolds`` tracing the stationary manifolds of a failed joint (§IV-C)
-``sinks``     sink and non-sink segments, the zero band, sink ranges (§IV-C, Fig. 3)
-``workspace`` the workspace analysis of §V: grid, sweep, executors, result files
-``measures``  the six measures R100, Ravg, Rsens, F100, Favg, Fsens (§V)
-``truth``     beyond the paper: every lock simulated, next to the guarantees
-``reference`` a plain ``solve_ivp`` version of §V that the engine is checked against
-``circle``    angles and unions of arcs on the circle
-``plotting``  drawing arms, joint-space paths and workspace maps (Figs. 1–4)
-``paper``     the paper's stated facts (x_d, the box bounds, the grid), typed once
+core
+  ``arm``       kinematics, Jacobian, null vectors, post-failure Jacobian (eqs. 1–4)
+  ``inverse``   pseudoinverse and weighted generalized inverse (eq. 5, Theorem 1)
+  ``law``       the control law: gain, speed limit, weight W (eqs. 5–6, 10)
+  ``field``     the one velocity field σ P G (x_d − f(q)), its Jacobian, the Newton rest solver
+  ``ode``       batched Dormand–Prince integrators
+  ``circle``    angles and unions of arcs on the circle
+  ``paper``     the paper's stated facts (x_d, the box bounds, the grid), typed once
+  ``validation``, ``errors``, ``store``, ``containers``, ``report``  checks, exceptions,
+                keyed result files, sequence results, small tables
+theory
+  ``motion``    batched healthy and failed-arm simulation and its outcomes (eqs. 3, 5–7)
+  ``selfmotion`` self-motion manifolds, extremum equations, bounding boxes (§III, eqs. 8–9)
+  ``stationary`` Theorem 1 and the rest configurations of a failed arm (§IV-A, eqs. 10–16)
+  ``stability``  linearisation, sinks and saddles, a python-control system (§IV-B, eq. 17)
+  ``basins``    separatrices and brute-force basin maps (§IV-B, Fig. 2)
+  ``stationary_manifolds`` tracing the stationary manifolds of a failed joint (§IV-C)
+  ``sinks``     sink and non-sink segments, the zero band, sink ranges (§IV-C, Fig. 3)
+  ``measures``  the six measures R100, Ravg, Rsens, F100, Favg, Fsens (§V)
+analysis
+  ``grid``      the grid of initial positions over the workspace (§V)
+  ``target``    what §V computes once for x_d: the boxes B_xd and the sink ranges
+  ``procedure`` §V at every trajectory point: typed point flags, settings, measures per case
+  ``chunked``   the chunk driver: executors (processes, Dask), cache keys, resume
+  ``results``   one base for grid results: measures per case, summary, JSON, files
+  ``workspace`` the sweep of §V and its result (Fig. 4), and the driver of grid analyses
+  ``truth``     beyond the paper: every lock simulated, next to the guarantees
+  ``reference`` a plain ``solve_ivp`` version of §V that the engine is checked against
+top
+  ``plotting``  drawing arms, joint-space paths and workspace maps (Figs. 1–4)
+  ``cli``       the ``fttools`` command line
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -18,8 +18,9 @@ import contextlib
 import multiprocessing
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from concurrent.futures import BrokenExecutor, Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -29,8 +30,8 @@ from .validation import as_int
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
+    "RunOptions",
     "cache_keys",
-    "check_run_options",
     "executor_for",
     "process_pool",
     "run_chunks",
@@ -42,35 +43,76 @@ DEFAULT_CHUNK_SIZE = 128
 RECORDS_PREFIX = store.RECORDS_PREFIX
 
 
-def check_run_options(workers, scheduler, executor, chunk_size) -> None:
-    """``ValueError`` for bad ``workers`` or ``chunk_size``, or more than one place to run."""
-    workers = as_int(workers, "workers", minimum=1)
-    as_int(chunk_size, "chunk_size", minimum=1)
-    if sum(x is not None for x in (scheduler, executor)) + (workers > 1) > 1:
-        raise ValueError("choose one of workers > 1, scheduler and executor")
+@dataclass(frozen=True)
+class RunOptions:
+    """Where and how a chunked analysis runs; checked when made.
+
+    Attributes
+    ----------
+    workers : int
+        Local processes (default 1: this process).
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:8786``) to run on instead.
+    executor : concurrent.futures.Executor, optional
+        Any executor to run on instead (not shut down here).
+    chunk_size : int
+        Samples per task.
+    cache : str or Path, optional
+        Directory for the finished result and the chunks of an unfinished one.
+    progress : bool
+        A progress bar on stderr.
+
+    Examples
+    --------
+    >>> from fttools.chunked import RunOptions
+    >>> RunOptions(workers=2, scheduler="tcp://localhost:8786")
+    Traceback (most recent call last):
+    ...
+    ValueError: choose one of workers > 1, scheduler and executor
+    """
+
+    workers: int = 1
+    scheduler: str | None = None
+    executor: Executor | None = None
+    chunk_size: int = DEFAULT_CHUNK_SIZE
+    cache: str | Path | None = None
+    progress: bool = False
+
+    def __post_init__(self):
+        object.__setattr__(self, "workers", as_int(self.workers, "workers", minimum=1))
+        object.__setattr__(self, "chunk_size", as_int(self.chunk_size, "chunk_size", minimum=1))
+        places = sum(x is not None for x in (self.scheduler, self.executor)) + (self.workers > 1)
+        if places > 1:
+            raise ValueError("choose one of workers > 1, scheduler and executor")
+
+    @classmethod
+    def from_keywords(cls, keywords: dict) -> tuple[RunOptions, dict]:
+        """The run options among ``keywords``, and the other keywords."""
+        names = {f.name for f in fields(cls)}
+        mine = {k: v for k, v in keywords.items() if k in names}
+        return cls(**mine), {k: v for k, v in keywords.items() if k not in names}
 
 
-@contextlib.contextmanager
-def process_pool(workers: int) -> Iterator[Executor | None]:
+def process_pool(workers: int) -> ProcessPoolExecutor | None:
     """``workers`` local processes as an executor, or ``None`` (this process) for one.
 
     The processes are *spawned*: clean interpreters, never a fork of a process
-    with threads (Jupyter, BLAS). A script that uses this must guard its main
-    code with ``if __name__ == "__main__":`` (spawned workers import it).
+    with threads (Jupyter, BLAS). The caller shuts the pool down (``with pool:``
+    or ``pool.shutdown()``). A script that uses it must guard its main code with
+    ``if __name__ == "__main__":`` (spawned workers import it).
 
     Examples
     --------
     >>> from fttools.chunked import process_pool
-    >>> with process_pool(1) as pool:
-    ...     pool is None
+    >>> process_pool(1) is None
     True
+    >>> pool = process_pool(2)
+    >>> pool.shutdown()
     """
     workers = as_int(workers, "workers", minimum=1)
     if workers == 1:
-        yield None
-        return
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        yield pool
+        return None
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
 
 
 @contextlib.contextmanager
@@ -97,7 +139,11 @@ def executor_for(workers: int = 1, scheduler: str | None = None, executor: Execu
         with client:
             yield client.get_executor()
         return
-    with process_pool(workers) as pool:
+    pool = process_pool(workers)
+    if pool is None:
+        yield None
+        return
+    with pool:
         yield pool
 
 
@@ -147,12 +193,7 @@ def run_chunks(
     prepare: Callable[[Executor | None], tuple],
     finish: Callable[[dict[str, np.ndarray], tuple, str, float], object],
     load: Callable[[str, dict, dict[str, np.ndarray]], object],
-    workers: int = 1,
-    scheduler: str | None = None,
-    executor: Executor | None = None,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
-    cache: str | Path | None = None,
-    progress: bool = False,
+    run: RunOptions | None = None,
 ):
     """Evaluate ``evaluate(chunk, *context)`` on chunks of ``samples``, with the cache.
 
@@ -176,19 +217,16 @@ def run_chunks(
         the joined arrays; it must have ``save(path)``.
     load : callable
         ``load(key, meta, arrays) -> result``: a finished result from its file.
-    workers, scheduler, executor
-        Where to run (:func:`executor_for`).
-    chunk_size : int
-    cache : str or Path, optional
-        Directory for the finished result and the chunks of an unfinished one.
-    progress : bool
-        A progress bar on stderr.
+    run : RunOptions, optional
+        Where to run (:func:`executor_for`), the chunk size, the cache directory
+        and the progress bar; default: this process, no cache.
 
     Returns
     -------
     The result of ``finish`` (or of ``load`` for a saved result).
     """
-    check_run_options(workers, scheduler, executor, chunk_size)
+    run = RunOptions() if run is None else run
+    chunk_size, cache = run.chunk_size, run.cache
     name, key = cache_keys(parameters)
     final = chunk_dir = None
     if cache is not None:
@@ -228,11 +266,11 @@ def run_chunks(
         initial=len(parts),
         desc=prefix,
         unit="chunk",
-        disable=not progress,
+        disable=not run.progress,
         file=sys.stderr,
     )
     try:
-        with executor_for(int(workers), scheduler, executor) as ex:
+        with executor_for(run.workers, run.scheduler, run.executor) as ex:
             context = prepare(ex)
             todo = [k for k in range(len(chunks)) if k not in parts]
             if ex is None:

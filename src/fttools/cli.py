@@ -30,6 +30,30 @@ __all__ = ["main"]
 _LAW = ControlLaw()
 _SETTINGS = SweepSettings()
 _PAPER_LINKS = paper.LINKS.tolist()
+#: The sweep's settings as options: flag, field of SweepSettings, choices, help.
+_SETTING_OPTIONS = (
+    ("--configs", "configs", None, "configurations per self-motion manifold"),
+    ("--points", "points", None, "points per trajectory"),
+    (
+        "--reachability",
+        "reachability",
+        REACHABILITY_TESTS,
+        "reachability test: each joint's range (joint) or the whole box B_xd (box)",
+    ),
+    (
+        "--length",
+        "length",
+        LENGTHS,
+        "percentage length measured along the task-space line (task) or in joint space (joint)",
+    ),
+    (
+        "--convergence-base",
+        "convergence_base",
+        CONVERGENCE_BASES,
+        "F measures as a percentage of the reachable portion of a trajectory (reachable) "
+        "or of the whole trajectory (trajectory)",
+    ),
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,6 +90,13 @@ def _add_failed_joint(parser: argparse.ArgumentParser, text: str) -> None:
     parser.add_argument("--joint", type=int, required=True, metavar="I", help=text)
 
 
+def _print_json(document) -> int:
+    """Write ``document`` as JSON to stdout; the exit status of a finished command."""
+    json.dump(document, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+    return 0
+
+
 def _format_vector(values, fmt="{:8.3f}") -> str:
     return "[" + ", ".join(fmt.format(v) for v in values) + "]"
 
@@ -81,9 +112,7 @@ def _cmd_simulate(args) -> int:
         out = result.to_dict()
         out["outcome"] = Outcome(int(result.outcome)).name.lower()
         out["x0"] = arm.fkine(q0).tolist()
-        json.dump(out, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        return 0
+        return _print_json(out)
     locked = ", ".join(f"{j} at {args.q0[j - 1]:.2f}°" for j in args.joint) or "none"
     print(f"arm: {arm.n} links {arm.links.tolist()}; locked joints: {locked}")
     print(
@@ -111,9 +140,7 @@ def _cmd_box(args) -> int:
     arm = PlanarArm(args.links)
     boxes = bounding_boxes(arm, args.xd)
     if args.json:
-        json.dump(boxes.to_dict(), sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        return 0
+        return _print_json(boxes.to_dict())
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(boxes)} self-motion manifold(s);"
         " joint ranges in degrees (lo > hi wraps through 180)"
@@ -139,9 +166,7 @@ def _cmd_stationary(args) -> int:
             "gain": law.gain,
             "points": [p.to_dict() for p in points],
         }
-        json.dump(out, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        return 0
+        return _print_json(out)
     print(
         f"joint {args.joint} locked at {args.angle:g} deg, x_d = {args.xd}: "
         f"{len(points)} rest configuration(s) (eigenvalues of J_bar_i with K_e = {law.gain:g})"
@@ -160,9 +185,7 @@ def _cmd_sinks(args) -> int:
     arm = PlanarArm(args.links)
     result = sink_analysis(arm, args.xd, args.joint, zero_band=args.zero_band)
     if args.json:
-        json.dump(result.to_dict(), sys.stdout)
-        sys.stdout.write("\n")
-        return 0
+        return _print_json(result.to_dict())
     n_sink = sum(s.kind == "sink" for s in result.segments)
     print(
         f"joint {args.joint} failures, x_d = {args.xd}: {len(result.manifolds)} stationary "
@@ -182,13 +205,7 @@ def _cmd_sweep(args) -> int:
     from .workspace import sweep
 
     arm = PlanarArm(args.links)
-    settings = SweepSettings(
-        configs=args.configs,
-        points=args.points,
-        reachability=args.reachability,
-        length=args.length,
-        convergence_base=args.convergence_base,
-    )
+    settings = SweepSettings(**{name: getattr(args, name) for _, name, _, _ in _SETTING_OPTIONS})
     for option, path in (("--json", args.json), ("--plot", args.plot)):
         # Check the outputs before a long computation, not after it.
         if path is None:
@@ -399,39 +416,10 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"grid points per side of [-reach, reach]^2 (default {paper.GRID_SIZE}: "
         f"the paper's {paper.GRID_SAMPLES} samples for 1 1 1)",
     )
-    p.add_argument(
-        "--configs",
-        type=int,
-        default=_SETTINGS.configs,
-        metavar="N",
-        help=f"configurations per self-motion manifold (default {_SETTINGS.configs})",
-    )
-    p.add_argument(
-        "--points",
-        type=int,
-        default=_SETTINGS.points,
-        metavar="N",
-        help=f"points per trajectory (default {_SETTINGS.points})",
-    )
-    p.add_argument(
-        "--reachability",
-        choices=REACHABILITY_TESTS,
-        default=_SETTINGS.reachability,
-        help="reachability test: each joint's range (default) or the whole box B_xd",
-    )
-    p.add_argument(
-        "--length",
-        choices=LENGTHS,
-        default=_SETTINGS.length,
-        help="percentage length measured along the task-space line (default) or in joint space",
-    )
-    p.add_argument(
-        "--convergence-base",
-        choices=CONVERGENCE_BASES,
-        default=_SETTINGS.convergence_base,
-        help="F measures as a percentage of the reachable portion of a trajectory (default) "
-        "or of the whole trajectory",
-    )
+    for flag, name, choices, text in _SETTING_OPTIONS:
+        default = getattr(_SETTINGS, name)
+        kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
+        p.add_argument(flag, default=default, help=f"{text} (default {default})", **kind)
     p.add_argument(
         "--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)"
     )

@@ -194,10 +194,13 @@ def stationary_points(
 
     Examples
     --------
+    The paper's Fig. 2: joint 2 locked at 45°.
+
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.stability import stationary_points
-    >>> pts = stationary_points(PlanarArm(), [1.5, 1.5], joint=2, angle=np.radians(45))
+    >>> angle = np.radians(paper.FIG2_ANGLE_DEG)
+    >>> pts = stationary_points(PlanarArm(paper.LINKS), paper.XD, paper.FIG2_JOINT, angle)
     >>> [(p.at_target, p.stability) for p in pts]
     [(True, 'sink'), (True, 'sink'), (False, 'saddle'), (False, 'saddle')]
     """

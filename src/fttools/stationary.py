@@ -364,10 +364,15 @@ def rest_configurations(arm: PlanarArm, xd, joint: int, angle: float) -> tuple[R
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from fttools import PlanarArm
+    The rest points of the paper's Fig. 2 (joint 2 locked at 45°): two post-failure
+    solutions at ``x_d``, two erroneous stationary configurations.
+
+    >>> from math import radians
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.stationary import rest_configurations
-    >>> points = rest_configurations(PlanarArm(), [1.5, 1.5], joint=2, angle=np.radians(45))
+    >>> points = rest_configurations(
+    ...     PlanarArm(paper.LINKS), paper.XD, paper.FIG2_JOINT, radians(paper.FIG2_ANGLE_DEG)
+    ... )
     >>> [p.at_target for p in points]
     [True, True, False, False]
     """

@@ -38,12 +38,11 @@ Goel, Maciejewski & Balakrishnan, §IV-C (sink ranges) and §V (procedure).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from . import paper
 from .arm import PlanarArm
+from .chunked import RunOptions
 from .grid import WorkspaceGrid
 from .measures import MEASURES
 from .motion import Outcome, simulate_motion
@@ -57,6 +56,7 @@ __all__ = [
     "FALSE_CLAIM",
     "FALSE_UNREACHABLE",
     "FAMILIES",
+    "TRUTH_CHUNK_SIZE",
     "TRUTH_MEASURES",
     "TruthResult",
     "evaluate_truth",
@@ -78,6 +78,9 @@ COUNTS = (
     "false_claims",
     "false_unreachable",
 )
+#: Initial positions per task of a truth sweep: a chunk is already tens of
+#: thousands of simulations.
+TRUTH_CHUNK_SIZE = 32
 #: Kinds of finding.
 FALSE_CLAIM, FALSE_UNREACHABLE = 0, 1
 
@@ -108,15 +111,8 @@ def evaluate_truth(
 ) -> dict[str, np.ndarray]:
     """The guarantees and the truth for some initial positions, all in one batch.
 
-    Parameters
-    ----------
-    arm : PlanarArm
-    xd : array_like, shape (2,)
-    x : array_like, shape (N, 2)
-        Initial positions.
-    target : TargetAnalysis
-        From :func:`~fttools.workspace.analyse_target` for ``arm`` and ``xd``.
-    settings : SweepSettings
+    Takes the arguments of :func:`~fttools.workspace.evaluate_samples` (``x`` the
+    initial positions, shape ``(N, 2)``; ``target`` the analysis of ``x_d``).
 
     Returns
     -------
@@ -241,13 +237,8 @@ def truth_sweep(
     grid: int | WorkspaceGrid = paper.GRID_SIZE,
     settings: SweepSettings | None = None,
     target: TargetAnalysis | None = None,
-    workers: int = 1,
-    scheduler: str | None = None,
-    executor=None,
-    chunk_size: int = 32,
-    cache: str | Path | None = None,
-    progress: bool = False,
-    **options,
+    chunk_size: int = TRUTH_CHUNK_SIZE,
+    **keywords,
 ) -> TruthResult:
     """The guarantees of §V and the brute-force truth at every initial position of a grid.
 
@@ -259,11 +250,15 @@ def truth_sweep(
 
     Parameters
     ----------
-    arm, xd, grid, settings, target, workers, scheduler, executor, cache, progress, **options
+    arm, xd, grid, settings, target
         As for :func:`~fttools.workspace.sweep`.
     chunk_size : int, optional
-        Initial positions per task (default 32: a chunk is already tens of
-        thousands of simulations).
+        Initial positions per task (default :data:`TRUTH_CHUNK_SIZE`: a chunk is
+        already tens of thousands of simulations).
+    **keywords
+        ``workers``, ``scheduler``, ``executor``, ``cache``, ``progress`` and the
+        fields of :class:`~fttools.procedure.SweepSettings`, as for
+        :func:`~fttools.workspace.sweep`.
 
     Returns
     -------
@@ -293,6 +288,7 @@ def truth_sweep(
     >>> [(f["kind"], f["joint"], f["outcome"]) for f in truth.findings()]
     [('false claim', 3, 'singular')]
     """
+    run, options = RunOptions.from_keywords({"chunk_size": chunk_size, **keywords})
     return analyse_grid(
         evaluate_truth,
         TruthResult,
@@ -301,12 +297,7 @@ def truth_sweep(
         grid=grid,
         settings=settings,
         target=target,
-        workers=workers,
-        scheduler=scheduler,
-        executor=executor,
-        chunk_size=chunk_size,
-        cache=cache,
-        progress=progress,
+        run=run,
+        options=options,
         analysis="truth",
-        **options,
     )

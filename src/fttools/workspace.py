@@ -33,7 +33,7 @@ import numpy as np
 
 from . import paper, store
 from .arm import PlanarArm
-from .chunked import DEFAULT_CHUNK_SIZE, check_run_options, run_chunks
+from .chunked import DEFAULT_CHUNK_SIZE, RunOptions, run_chunks
 from .grid import WorkspaceGrid, workspace_grid
 from .procedure import RANGE_TOL, SweepSettings, case_measures, procedure_flags
 from .results import GridResult
@@ -231,13 +231,8 @@ def sweep(
         grid=grid,
         settings=settings,
         target=target,
-        workers=workers,
-        scheduler=scheduler,
-        executor=executor,
-        chunk_size=chunk_size,
-        cache=cache,
-        progress=progress,
-        **options,
+        run=RunOptions(workers, scheduler, executor, chunk_size, cache, progress),
+        options=options,
     )
 
 
@@ -277,27 +272,23 @@ def analyse_grid(
     arm: PlanarArm,
     xd,
     *,
-    grid: int | WorkspaceGrid = paper.GRID_SIZE,
-    settings: SweepSettings | None = None,
-    target: TargetAnalysis | None = None,
-    workers: int = 1,
-    scheduler: str | None = None,
-    executor: Executor | None = None,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
-    cache: str | Path | None = None,
-    progress: bool = False,
+    grid: int | WorkspaceGrid,
+    settings: SweepSettings | None,
+    target: TargetAnalysis | None,
+    run: RunOptions,
+    options: dict,
     analysis: str | None = None,
-    **options,
 ) -> GridResult:
     """Run ``evaluate(arm, xd, x, target, settings)`` over a grid and collect a ``result_type``.
 
     The driver of :func:`sweep` and :func:`~fttools.truth.truth_sweep`: checks the
-    inputs as :func:`sweep` documents them, keys the result by
-    :func:`grid_parameters` (with ``analysis`` naming the kind, ``None`` for the
-    sweep) and runs the chunks (:func:`~fttools.chunked.run_chunks`). ``evaluate``
-    must be a module-level function returning, per chunk, the measures of
-    ``result_type.MEASURE_NAMES`` (shape ``(N, n + 1)``), its counts and any
-    ``records_*``.
+    inputs as :func:`sweep` documents them (``options`` are fields of
+    :class:`~fttools.procedure.SweepSettings`, an alternative to ``settings``),
+    keys the result by :func:`grid_parameters` (with ``analysis`` naming the
+    kind, ``None`` for the sweep) and runs the chunks as ``run`` says
+    (:func:`~fttools.chunked.run_chunks`). ``evaluate`` must be a module-level
+    function returning, per chunk, the measures of ``result_type.MEASURE_NAMES``
+    (shape ``(N, n + 1)``), its counts and any ``records_*``.
     """
     if settings is None:
         settings = SweepSettings(**options)
@@ -315,7 +306,6 @@ def analyse_grid(
         grid = workspace_grid(arm, grid)
     if len(grid) == 0:
         raise ValueError("the grid has no samples")
-    check_run_options(workers, scheduler, executor, chunk_size)
     if target is not None:
         target.check_matches(arm, xd, zero_band=settings.zero_band, law=settings.law)
     parameters = grid_parameters(arm, xd, grid, settings, target, analysis)
@@ -354,10 +344,5 @@ def analyse_grid(
         prepare=prepare,
         finish=finish,
         load=result_type.from_file,
-        workers=workers,
-        scheduler=scheduler,
-        executor=executor,
-        chunk_size=chunk_size,
-        cache=cache,
-        progress=progress,
+        run=run,
     )
