@@ -40,10 +40,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import paper
 from .arm import PlanarArm
 from .chunked import RunOptions
-from .grid import WorkspaceGrid
 from .measures import MEASURES
 from .motion import Outcome, simulate_motion
 from .procedure import NOT_SIMULATED, PointFlags, SweepSettings, case_measures, procedure_flags
@@ -231,14 +229,7 @@ class TruthResult(GridResult):
 
 
 def truth_sweep(
-    arm: PlanarArm,
-    xd,
-    *,
-    grid: int | WorkspaceGrid = paper.GRID_SIZE,
-    settings: SweepSettings | None = None,
-    target: TargetAnalysis | None = None,
-    chunk_size: int = TRUTH_CHUNK_SIZE,
-    **keywords,
+    arm: PlanarArm, xd, *, chunk_size: int = TRUTH_CHUNK_SIZE, **keywords
 ) -> TruthResult:
     """The guarantees of §V and the brute-force truth at every initial position of a grid.
 
@@ -250,15 +241,15 @@ def truth_sweep(
 
     Parameters
     ----------
-    arm, xd, grid, settings, target
+    arm, xd
         As for :func:`~fttools.workspace.sweep`.
     chunk_size : int, optional
         Initial positions per task (default :data:`TRUTH_CHUNK_SIZE`: a chunk is
         already tens of thousands of simulations).
     **keywords
-        ``workers``, ``scheduler``, ``executor``, ``cache``, ``progress`` and the
-        fields of :class:`~fttools.procedure.SweepSettings`, as for
-        :func:`~fttools.workspace.sweep`.
+        ``grid``, ``settings``, ``target``, ``workers``, ``scheduler``,
+        ``executor``, ``cache``, ``progress`` and the fields of
+        :class:`~fttools.procedure.SweepSettings`, as for :func:`~fttools.workspace.sweep`.
 
     Returns
     -------
@@ -288,16 +279,5 @@ def truth_sweep(
     >>> [(f["kind"], f["joint"], f["outcome"]) for f in truth.findings()]
     [('false claim', 3, 'singular')]
     """
-    run, options = RunOptions.from_keywords({"chunk_size": chunk_size, **keywords})
-    return analyse_grid(
-        evaluate_truth,
-        TruthResult,
-        arm,
-        xd,
-        grid=grid,
-        settings=settings,
-        target=target,
-        run=run,
-        options=options,
-        analysis="truth",
-    )
+    run, rest = RunOptions.from_keywords({"chunk_size": chunk_size, **keywords})
+    return analyse_grid(evaluate_truth, TruthResult, arm, xd, analysis="truth", run=run, **rest)

@@ -228,11 +228,11 @@ def sweep(
         SweepResult,
         arm,
         xd,
+        run=RunOptions(workers, scheduler, executor, chunk_size, cache, progress),
         grid=grid,
         settings=settings,
         target=target,
-        run=RunOptions(workers, scheduler, executor, chunk_size, cache, progress),
-        options=options,
+        **options,
     )
 
 
@@ -272,17 +272,17 @@ def analyse_grid(
     arm: PlanarArm,
     xd,
     *,
-    grid: int | WorkspaceGrid,
-    settings: SweepSettings | None,
-    target: TargetAnalysis | None,
-    run: RunOptions,
-    options: dict,
     analysis: str | None = None,
+    run: RunOptions | None = None,
+    grid: int | WorkspaceGrid = paper.GRID_SIZE,
+    settings: SweepSettings | None = None,
+    target: TargetAnalysis | None = None,
+    **options,
 ) -> GridResult:
     """Run ``evaluate(arm, xd, x, target, settings)`` over a grid and collect a ``result_type``.
 
     The driver of :func:`sweep` and :func:`~fttools.truth.truth_sweep`: checks the
-    inputs as :func:`sweep` documents them (``options`` are fields of
+    inputs as :func:`sweep` documents them (``**options`` are fields of
     :class:`~fttools.procedure.SweepSettings`, an alternative to ``settings``),
     keys the result by :func:`grid_parameters` (with ``analysis`` naming the
     kind, ``None`` for the sweep) and runs the chunks as ``run`` says
@@ -290,6 +290,7 @@ def analyse_grid(
     function returning, per chunk, the measures of ``result_type.MEASURE_NAMES``
     (shape ``(N, n + 1)``), its counts and any ``records_*``.
     """
+    run = RunOptions() if run is None else run
     if settings is None:
         settings = SweepSettings(**options)
     elif options:
