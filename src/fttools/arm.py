@@ -287,8 +287,8 @@ class PlanarArm:
 
         Examples
         --------
-        >>> from fttools import PlanarArm
-        >>> PlanarArm().check_reachable([1.5, 1.5])
+        >>> from fttools import PlanarArm, paper
+        >>> PlanarArm().check_reachable(paper.XD)
         array([1.5, 1.5])
         >>> PlanarArm().check_reachable([3.0, 1.0])
         Traceback (most recent call last):

@@ -167,10 +167,10 @@ class VelocityField:
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.field import VelocityField
     >>> g = VelocityField(PlanarArm())
-    >>> v = g(np.array([0.1, 0.8, 0.3]), np.array([1.5, 1.5]), np.array([True, False, False]))
+    >>> v = g(np.array([0.1, 0.8, 0.3]), paper.XD, np.array([True, False, False]))
     >>> float(v[0])
     0.0
     """
@@ -225,9 +225,9 @@ def field_jacobian(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None)
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.field import field_jacobian
-    >>> field_jacobian(PlanarArm(), [0.1, 0.8, 0.3], [1.5, 1.5], failed=2).shape
+    >>> field_jacobian(PlanarArm(), [0.1, 0.8, 0.3], paper.XD, failed=2).shape
     (3, 3)
     """
     law = as_control_law(law)

@@ -98,8 +98,8 @@ def commanded_task_velocity(x, xd, law: ControlLaw | None = None) -> np.ndarray:
 
     Examples
     --------
-    >>> from fttools import commanded_task_velocity, ControlLaw
-    >>> commanded_task_velocity([1.0, 0.0], [1.5, 1.5], ControlLaw(gain=2.0))
+    >>> from fttools import ControlLaw, commanded_task_velocity, paper
+    >>> commanded_task_velocity([1.0, 0.0], paper.XD, ControlLaw(gain=2.0))
     array([1., 3.])
     """
     return as_control_law(law).task_velocity(
@@ -118,11 +118,11 @@ def commanded_joint_velocity(arm: PlanarArm, q, xd, law: ControlLaw | None = Non
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm, commanded_joint_velocity
+    >>> from fttools import PlanarArm, commanded_joint_velocity, paper
     >>> arm = PlanarArm()
     >>> q = np.array([0.2, 0.9, 0.6])
-    >>> qdot = commanded_joint_velocity(arm, q, [1.5, 1.5])
-    >>> np.allclose(arm.jacob(q) @ qdot, np.array([1.5, 1.5]) - arm.fkine(q))
+    >>> qdot = commanded_joint_velocity(arm, q, paper.XD)
+    >>> np.allclose(arm.jacob(q) @ qdot, paper.XD - arm.fkine(q))
     True
     """
     law = as_control_law(law)
@@ -148,8 +148,8 @@ def actual_joint_velocity(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm, actual_joint_velocity
-    >>> qa = actual_joint_velocity(PlanarArm(), [0.2, 0.9, 0.6], [1.5, 1.5], failed=2)
+    >>> from fttools import PlanarArm, actual_joint_velocity, paper
+    >>> qa = actual_joint_velocity(PlanarArm(), [0.2, 0.9, 0.6], paper.XD, failed=2)
     >>> float(qa[1])
     0.0
     """
@@ -166,8 +166,8 @@ def actual_task_velocity(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm, actual_task_velocity, commanded_joint_velocity
-    >>> arm, q, xd = PlanarArm(), np.array([0.2, 0.9, 0.6]), np.array([1.5, 1.5])
+    >>> from fttools import PlanarArm, actual_task_velocity, commanded_joint_velocity, paper
+    >>> arm, q, xd = PlanarArm(), np.array([0.2, 0.9, 0.6]), paper.XD
     >>> xa = actual_task_velocity(arm, q, xd, failed=2)
     >>> np.allclose(xa, arm.failed_jacob(q, 2) @ commanded_joint_velocity(arm, q, xd))
     True
@@ -293,12 +293,12 @@ def healthy_motion(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm, healthy_motion
+    >>> from fttools import PlanarArm, healthy_motion, paper
     >>> arm = PlanarArm()
-    >>> traj = healthy_motion(arm, [[0.0, 1.0, 1.0], [1.0, -1.0, -1.0]], [1.5, 1.5], n_points=11)
+    >>> traj = healthy_motion(arm, [[0.0, 1.0, 1.0], [1.0, -1.0, -1.0]], paper.XD, n_points=11)
     >>> traj.q.shape
     (2, 11, 3)
-    >>> np.allclose(traj.x[:, -1], [1.5, 1.5])
+    >>> np.allclose(traj.x[:, -1], paper.XD)
     True
     """
     law = as_control_law(law)
@@ -536,9 +536,9 @@ def simulate_motion(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm, simulate_motion
+    >>> from fttools import PlanarArm, paper, simulate_motion
     >>> arm = PlanarArm()
-    >>> res = simulate_motion(arm, np.radians([0.0, 90.0, 45.0]), [1.5, 1.5], failed=3)
+    >>> res = simulate_motion(arm, np.radians([0.0, 90.0, 45.0]), paper.XD, failed=3)
     >>> res.outcome.item() == 0, bool(res.distance < 1e-7)
     (True, True)
     >>> float(np.degrees(res.q_final[2]))  # joint 3 stayed locked

@@ -110,8 +110,8 @@ def reference_reaches(arm: PlanarArm, q, xd, joint: int, *, law=None) -> bool:
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
-    >>> reference_reaches(PlanarArm(), np.radians([0.0, 90.0, 45.0]), [1.5, 1.5], 3)
+    >>> from fttools import PlanarArm, paper
+    >>> reference_reaches(PlanarArm(), np.radians([0.0, 90.0, 45.0]), paper.XD, 3)
     True
     """
     from .law import as_control_law

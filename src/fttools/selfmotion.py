@@ -122,11 +122,11 @@ def project_to_target(arm: PlanarArm, q, x, *, tol: float = 1e-13, max_iter: int
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.selfmotion import project_to_target
     >>> arm = PlanarArm()
-    >>> q, ok = project_to_target(arm, [0.1, 0.5, 0.5], [1.5, 1.5])
-    >>> bool(ok), bool(np.allclose(arm.fkine(q), [1.5, 1.5], atol=1e-12))
+    >>> q, ok = project_to_target(arm, [0.1, 0.5, 0.5], paper.XD)
+    >>> bool(ok), bool(np.allclose(arm.fkine(q), paper.XD, atol=1e-12))
     (True, True)
     """
     q = np.array(as_batch(q, arm.n, "q"))
@@ -197,11 +197,11 @@ def inverse_kinematics_3r(arm: PlanarArm, x, q1) -> tuple[np.ndarray, np.ndarray
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.selfmotion import inverse_kinematics_3r
     >>> arm = PlanarArm()
-    >>> q, ok = inverse_kinematics_3r(arm, [1.5, 1.5], np.array([0.2]))
-    >>> bool(ok.all()), bool(np.allclose(arm.fkine(q[ok]), [1.5, 1.5]))
+    >>> q, ok = inverse_kinematics_3r(arm, paper.XD, np.array([0.2]))
+    >>> bool(ok.all()), bool(np.allclose(arm.fkine(q[ok]), paper.XD))
     (True, True)
     """
     if not _is_3r(arm):
@@ -510,10 +510,10 @@ def self_motion_manifolds(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.selfmotion import self_motion_manifolds
     >>> arm = PlanarArm()
-    >>> len(self_motion_manifolds(arm, [1.5, 1.5])), len(self_motion_manifolds(arm, [-0.65, 0.35]))
+    >>> len(self_motion_manifolds(arm, paper.XD)), len(self_motion_manifolds(arm, paper.FIG1_XD))
     (1, 2)
     """
     x = _check_target(arm, x)
@@ -591,9 +591,9 @@ def extremum_configurations(arm: PlanarArm, x, joint: int, *, motion: SelfMotion
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.selfmotion import extremum_configurations
-    >>> q = extremum_configurations(PlanarArm(), [1.5, 1.5], joint=1)
+    >>> q = extremum_configurations(PlanarArm(), paper.XD, joint=1)
     >>> np.degrees(np.sort(q[:, 0])).round(2).tolist()
     [-24.3, 114.3]
     """
@@ -732,9 +732,9 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
 
     Examples
     --------
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.selfmotion import bounding_boxes
-    >>> boxes = bounding_boxes(PlanarArm(), [1.5, 1.5])
+    >>> boxes = bounding_boxes(PlanarArm(), paper.XD)
     >>> [[round(v, 2) for v in b] for b in boxes[0].bounds_deg()]
     [[-24.3, 114.3], [-111.8, 111.8], [-111.8, 111.8]]
     """
@@ -810,13 +810,13 @@ def self_motion_samples(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.selfmotion import self_motion_samples
     >>> arm = PlanarArm()
-    >>> [s.shape for s in self_motion_samples(arm, [-0.65, 0.35], 8)]
+    >>> [s.shape for s in self_motion_samples(arm, paper.FIG1_XD, 8)]
     [(8, 3), (8, 3)]
-    >>> samples = self_motion_samples(arm, [1.5, 1.5], 8)
-    >>> bool(np.allclose(arm.fkine(samples[0]), [1.5, 1.5], atol=1e-12))
+    >>> samples = self_motion_samples(arm, paper.XD, 8)
+    >>> bool(np.allclose(arm.fkine(samples[0]), paper.XD, atol=1e-12))
     True
     """
     if not _is_3r(arm):
@@ -891,13 +891,13 @@ def self_motion_samples_many(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.selfmotion import self_motion_samples, self_motion_samples_many
     >>> arm = PlanarArm()
-    >>> q, owner = self_motion_samples_many(arm, [[-0.65, 0.35], [1.5, 1.5]], 8)
+    >>> q, owner = self_motion_samples_many(arm, [paper.FIG1_XD, paper.XD], 8)
     >>> np.bincount(owner).tolist()
     [16, 8]
-    >>> bool(np.allclose(q[16:], self_motion_samples(arm, [1.5, 1.5], 8)[0], atol=1e-12))
+    >>> bool(np.allclose(q[16:], self_motion_samples(arm, paper.XD, 8)[0], atol=1e-12))
     True
     """
     if not _is_3r(arm):

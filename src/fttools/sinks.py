@@ -325,9 +325,9 @@ def sink_analysis(
 
     Examples
     --------
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.sinks import sink_analysis
-    >>> result = sink_analysis(PlanarArm(), [1.5, 1.5], joint=1)
+    >>> result = sink_analysis(PlanarArm(), paper.XD, joint=1)
     >>> {s.kind for s in result.segments} == {"sink", "non-sink"}
     True
     """

@@ -55,9 +55,9 @@ def velocity_field(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None)
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.stability import velocity_field
-    >>> v = velocity_field(PlanarArm(), [0.1, 0.8, 0.3], [1.5, 1.5], failed=1)
+    >>> v = velocity_field(PlanarArm(), [0.1, 0.8, 0.3], paper.XD, failed=1)
     >>> float(v[0])
     0.0
     """
@@ -128,12 +128,12 @@ def linearize(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None) 
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.stationary import rest_configurations
     >>> from fttools.stability import linearize
     >>> arm = PlanarArm()
-    >>> p = rest_configurations(arm, [1.5, 1.5], joint=2, angle=np.radians(45))[0]
-    >>> linearize(arm, p.q, [1.5, 1.5], joint=2).stability
+    >>> p = rest_configurations(arm, paper.XD, joint=2, angle=np.radians(paper.FIG2_ANGLE_DEG))[0]
+    >>> linearize(arm, p.q, paper.XD, joint=2).stability
     'sink'
     """
     (i,) = joint_indices(joint, arm.n)
@@ -225,9 +225,10 @@ def failed_arm_system(
     --------
     >>> import numpy as np
     >>> import control
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.stability import failed_arm_system
-    >>> sys = failed_arm_system(PlanarArm(), [1.5, 1.5], joint=2, angle=np.radians(45))
+    >>> angle = np.radians(paper.FIG2_ANGLE_DEG)
+    >>> sys = failed_arm_system(PlanarArm(), paper.XD, joint=paper.FIG2_JOINT, angle=angle)
     >>> sys.state_labels
     ['q1', 'q3']
     >>> op = control.find_operating_point(sys, np.radians([-5.0, 66.0]))

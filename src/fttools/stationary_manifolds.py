@@ -365,9 +365,9 @@ def stationary_manifolds(
 
     Examples
     --------
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.stationary_manifolds import stationary_manifolds
-    >>> curves = stationary_manifolds(PlanarArm(), [1.5, 1.5], joint=1)
+    >>> curves = stationary_manifolds(PlanarArm(), paper.XD, joint=1)
     >>> len(curves) > 0
     True
     """

@@ -263,11 +263,11 @@ def truth_sweep(
     Examples
     --------
     >>> import numpy as np
-    >>> from fttools import PlanarArm
+    >>> from fttools import PlanarArm, paper
     >>> from fttools.workspace import workspace_grid
     >>> arm = PlanarArm()
     >>> grid = workspace_grid(arm, 26).subset([100, 300])
-    >>> truth = truth_sweep(arm, [1.5, 1.5], grid=grid, configs=3, points=5)
+    >>> truth = truth_sweep(arm, paper.XD, grid=grid, configs=3, points=5)
     >>> truth.simulations == int(truth.counts["valid"].sum()) * 5 * 3
     True
     >>> int(truth.counts["false_unreachable"].sum())
