@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
-from fttools import PlanarArm, paper, simulate_motion
+from fttools import PlanarArm, paper
 from fttools.basins import basin_map, boundary_distance, separatrices
 from fttools.circle import wrap
 from fttools.stability import stationary_points
@@ -50,12 +51,40 @@ def test_traced_boundaries_agree_with_brute_force(fig2):
     assert d.max() <= cell
 
 
+def _rest_by_lsoda(q0):
+    """Where the failed arm of Fig. 2 comes to rest, by scipy's LSODA on the plain law.
+
+    Independent of the map's integrator (fttools' batched Dormand–Prince) and of
+    its velocity field: ``q̇ = P J⁺ (x_d − f(q))`` written here with NumPy's pinv.
+    """
+    free = np.ones(3)
+    free[JOINT - 1] = 0.0
+
+    def f(_, q):
+        return free * (np.linalg.pinv(ARM.jacob(q)) @ (paper.XD - ARM.fkine(q)))
+
+    sol = solve_ivp(f, (0.0, 60.0), q0, method="LSODA", rtol=1e-10, atol=1e-12)
+    return sol.y[:, -1]
+
+
 def test_start_in_a_basin_ends_at_its_solution(fig2):
+    """Starts off the cell centres the map simulated, run by another integrator, end at the
+    rest point the map labels their cell with (cells next to a boundary left out)."""
     points, _, bmap = fig2
+    labels = bmap.labels
+    # Interior cells: all eight neighbours (on the torus) carry the same label.
+    same = np.ones_like(labels, dtype=bool)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            same &= np.roll(np.roll(labels, di, axis=0), dj, axis=1) == labels
     rng = np.random.default_rng(5)
-    ii, jj = rng.integers(0, 40, 25), rng.integers(0, 40, 25)
-    q0 = np.stack([bmap.axes[0][ii], np.full(25, ANGLE), bmap.axes[1][jj]], axis=-1)
-    res = simulate_motion(ARM, q0, paper.XD, failed=JOINT)
-    for k in range(25):
-        target = points[bmap.labels[ii[k], jj[k]]].q
-        assert np.linalg.norm(wrap(res.q_final[k] - target)) < 1e-4
+    ii, jj = np.nonzero(same & (labels >= 0))
+    pick = rng.choice(len(ii), 12, replace=False)
+    cell = 2 * np.pi / len(bmap.axes[0])
+    for k in pick:
+        offset = rng.uniform(-0.4, 0.4, 2) * cell  # inside the cell, not at its centre
+        q0 = np.array([bmap.axes[0][ii[k]] + offset[0], ANGLE, bmap.axes[1][jj[k]] + offset[1]])
+        q_rest = _rest_by_lsoda(q0)
+        # e^{-60} of the initial error is left at t = 60; 1e-4 rad is far above it and far
+        # below the distance between the two solutions (> 1 rad).
+        assert np.linalg.norm(wrap(q_rest - points[labels[ii[k], jj[k]]].q)) < 1e-4

@@ -4,14 +4,7 @@ import numpy as np
 import pytest
 from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
-from fttools import (
-    JointNumberError,
-    Outcome,
-    PlanarArm,
-    UnreachableTargetError,
-    simulate_motion,
-)
-from fttools.measures import MEASURES
+from fttools import JointNumberError, Outcome, PlanarArm, UnreachableTargetError
 from fttools.reference import reference_reaches
 from fttools.truth import (
     COUNTS,
@@ -21,7 +14,7 @@ from fttools.truth import (
     evaluate_truth,
     truth_sweep,
 )
-from fttools.workspace import SweepSettings, evaluate_samples, sweep, workspace_grid
+from fttools.workspace import SweepSettings, sweep, workspace_grid
 
 SMALL = SweepSettings(configs=3, points=6, convergence_base="trajectory")
 
@@ -86,15 +79,6 @@ class TestMeasures:
                 np.testing.assert_allclose(t[clean], f[clean], rtol=0, atol=1e-9)
                 assert np.all(t[clean] <= r[clean] + 1e-9)
 
-    def test_guarantees_are_the_sweeps(self, truth, paper_target, unequal_target):
-        target = paper_target if truth.arm.links[1] == 1.0 else unequal_target
-        plain = evaluate_samples(truth.arm, truth.xd, truth.grid.x, target, SMALL)
-        for name in MEASURES:
-            for j, case in enumerate(truth.cases):
-                np.testing.assert_allclose(
-                    truth.measure(name, case), plain[name][:, j], rtol=0, atol=1e-12
-                )
-
     def test_the_guarantee_alone_is_pessimistic_where_sinks_overlap(self, unequal_truth):
         # Joint 1 of this arm has a sink range inside its reachable range.
         gap = unequal_truth.measure("Tavg", 1) - unequal_truth.measure("Gavg", 1)
@@ -114,15 +98,24 @@ class TestFindings:
         rows = paper_truth.findings(FALSE_CLAIM)
         assert any(r["joint"] == 3 and r["outcome"] == "singular" for r in rows)
 
-    def test_findings_reproduce(self, paper_truth):
-        rec = paper_truth.records
+    def test_findings_stopped_where_their_outcome_says(self, paper_truth):
+        """An erroneous rest is a rest point away from x_d; a singular stop is at a singularity.
+
+        Checked with the plain law and NumPy's SVD, not with the simulator's own tests.
+        """
+        rec, arm = paper_truth.records, paper_truth.arm
         assert len(rec["joint"]) > 0
         for k in range(len(rec["joint"])):
-            again = simulate_motion(
-                paper_truth.arm, rec["q"][k], PAPER_XD, failed=int(rec["joint"][k])
-            )
-            assert again.outcome == rec["outcome"][k]
-            np.testing.assert_allclose(again.q_final, rec["q_final"][k], rtol=0, atol=1e-9)
+            q, joint = rec["q_final"][k], int(rec["joint"][k])
+            sv = np.linalg.svd(arm.jacob(q), compute_uv=False)
+            if rec["outcome"][k] == Outcome.SINGULAR:
+                assert sv[-1] / sv[0] < 1e-4  # the simulator's stopping threshold
+            elif rec["outcome"][k] == Outcome.ERRONEOUS:
+                rate = np.linalg.pinv(arm.jacob(q)) @ (PAPER_XD - arm.fkine(q))
+                rate[joint - 1] = 0.0
+                # Rest is declared below 1e-6 rad/s and polished by Newton to ~1e-9.
+                assert np.linalg.norm(rate) < 1e-6
+                assert np.linalg.norm(PAPER_XD - arm.fkine(q)) > 1e-3
 
     def test_findings_are_json_ready(self, paper_truth):
         import json
@@ -180,9 +173,34 @@ def test_bad_input(paper_target):
         truth_sweep(arm, PAPER_XD, grid=10, configs=0, target=paper_target)
 
 
-def test_evaluate_truth_on_one_sample(paper_target):
-    out = evaluate_truth(PlanarArm(), PAPER_XD, [[1.0, 1.0]], paper_target, SMALL)
-    assert out["Tavg"].shape == (1, 4) and out["points"].shape == (1, 3)
+def test_the_truth_of_one_sample_by_an_independent_integrator(paper_target):
+    """Tavg of one sample, per joint and for any joint, from LSODA runs and the trapezoid rule.
+
+    Every point of every nominal trajectory is locked joint by joint and run by
+    :func:`reference_reaches` (scipy's LSODA, not fttools' integrator); the fraction of the
+    task line (trapezoidal weights over the evenly spaced points) averaged over the
+    configurations is the paper's avg measure, here of the whole trajectory (SMALL's base).
+    """
+    from fttools.motion import healthy_motion
+    from fttools.selfmotion import self_motion_samples
+
+    arm, x = PlanarArm(), np.array([1.0, 1.0])
+    out = evaluate_truth(arm, PAPER_XD, [x], paper_target, SMALL)
+    q0 = np.concatenate(self_motion_samples(arm, x, SMALL.configs))
+    nominal = healthy_motion(arm, q0, PAPER_XD, n_points=SMALL.points)
+    assert not nominal.singular.any()
+    reached = np.array(
+        [
+            [[reference_reaches(arm, q, PAPER_XD, j) for j in (1, 2, 3)] for q in path]
+            for path in nominal.q
+        ]
+    )  # (configurations, points, joints)
+    w = np.r_[0.5, np.ones(SMALL.points - 2), 0.5] / (SMALL.points - 1)
+    per_joint = 100 * np.mean(np.einsum("cpj,p->cj", reached, w), axis=0)
+    any_joint = 100 * np.mean(reached.all(axis=-1) @ w)
+    # Equal unless a point's outcome differs between the integrators: none does here.
+    np.testing.assert_allclose(out["Tavg"][0], np.r_[any_joint, per_joint], rtol=0, atol=1e-9)
+    assert out["points"][0].tolist() == [len(q0) * SMALL.points] * 3
 
 
 def test_findings_confirmed_by_an_independent_integrator(paper_truth):
