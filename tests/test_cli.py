@@ -71,8 +71,22 @@ def test_simulate_other_arm_and_gain(capsys):
     )  # fmt: skip
     assert status == 0
     doc = json.loads(out)
-    assert doc["links"] == [1.2, 0.9, 0.6]
-    assert doc["control"]["gain"] == 5.0
+    assert doc["links"] == [1.2, 0.9, 0.6] and doc["control"]["gain"] == 5.0
+    # The physics, checked apart from the simulator: joint 3 stayed at 40°, the reported
+    # x_final is the forward kinematics of q_final, and an LSODA run of the plain law with
+    # gain 1 (gain and cap only rescale time) agrees on the outcome.
+    from fttools import PlanarArm
+    from fttools.reference import reference_reaches
+
+    q = np.radians(doc["q_final_deg"])
+    angles = np.cumsum(q)
+    x = [1.2 * np.cos(angles[0]) + 0.9 * np.cos(angles[1]) + 0.6 * np.cos(angles[2]),
+         1.2 * np.sin(angles[0]) + 0.9 * np.sin(angles[1]) + 0.6 * np.sin(angles[2])]  # fmt: skip
+    assert doc["q_final_deg"][2] == pytest.approx(40.0, abs=1e-12)
+    np.testing.assert_allclose(doc["x_final"], x, rtol=0, atol=1e-12)  # round-off of 3 terms
+    arm, q0 = PlanarArm([1.2, 0.9, 0.6]), np.radians([10.0, 70.0, 40.0])
+    assert doc["outcome"] == "correct" and reference_reaches(arm, q0, [1.2, 1.1], 3)
+    np.testing.assert_allclose(doc["x_final"], [1.2, 1.1], rtol=0, atol=1e-7)  # xtol 1e-8·reach
 
 
 @pytest.mark.parametrize(
@@ -195,7 +209,29 @@ def test_sinks_json_contract(capsys):
     for s in doc["segments"]:
         q = np.radians(np.array(s["q_deg"]))
         np.testing.assert_allclose(conditions(PlanarArm(), q, paper.XD, 3), 0.0, atol=1e-8)
-    assert all(len(arc) == 2 for arc in doc["sink_range_deg"])
+    # The sink range against the closed-form rest points and their eigenvalues (§IV-A/B),
+    # a computation apart from the traced manifolds: an erroneous sink at the middle of
+    # every arc, none at the middle of every gap between arcs.
+    from fttools.circle import AngleSet
+    from fttools.stability import stationary_points
+
+    arcs = np.radians(np.array(doc["sink_range_deg"]))
+    assert len(arcs) > 0
+    inside = AngleSet.from_arcs(arcs)  # arcs counter-clockwise from lo to hi
+    gaps = ~inside
+
+    def has_erroneous_sink(angle):
+        points = stationary_points(PlanarArm(), paper.XD, 3, angle)
+        return any(not p.at_target and p.stability == "sink" for p in points)
+
+    for lo, hi in inside.intervals:
+        assert has_erroneous_sink((lo + hi) / 2)
+    # Gaps of a micro-degree are the degenerate angles (q3 = 180°: a whole curve of rest
+    # points), which the tracer leaves out; every wider gap holds no erroneous sink.
+    wide = [(lo, hi) for lo, hi in gaps.intervals if hi - lo > 1e-4]
+    assert wide
+    for lo, hi in wide:
+        assert not has_erroneous_sink((lo + hi) / 2)
 
 
 @pytest.mark.parametrize(

@@ -13,7 +13,6 @@ import fttools.workspace as ws
 from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError
 from fttools.chunked import cache_keys
 from fttools.measures import MEASURES
-from fttools.motion import healthy_motion
 from fttools.reference import reference_evaluate
 from fttools.selfmotion import bounding_boxes, self_motion_samples
 from fttools.workspace import (
@@ -175,12 +174,22 @@ class TestHandCheckable:
         out = evaluate_samples(unit_arm, PAPER_XD, x, target, settings)
         assert out["R100"][0, 1] == 100.0 and out["Rsens"][0, 1] == 0.0
         assert out["Ravg"][0, 2] == 0.0 and out["Ravg"][0, 0] == 0.0
-        # Joint 3 by hand: the trapezoidal fraction of points with q3 in [0, π].
-        q0 = np.concatenate(self_motion_samples(unit_arm, x[0], 6))
-        q = healthy_motion(unit_arm, q0, PAPER_XD, n_points=21).q
-        ok = half.contains(q[..., 2], ws.RANGE_TOL)
+        # Joint 3 by hand: the trapezoidal fraction of points with q3 in [0, π], on
+        # trajectories integrated here by scipy's DOP853 on dq/ds = J⁺(q)(x_d − x_0) (not by
+        # the engine), from the configurations the engine starts from.
+        from scipy.integrate import solve_ivp
+
+        s = np.linspace(0.0, 1.0, 21)
+        ok = []
+        for q0 in np.concatenate(self_motion_samples(unit_arm, x[0], 6)):
+            d = PAPER_XD - unit_arm.fkine(q0)
+            path = solve_ivp(lambda _, q, d=d: np.linalg.pinv(unit_arm.jacob(q)) @ d, (0, 1), q0,
+                             method="DOP853", t_eval=s, rtol=1e-12, atol=1e-12).y.T  # fmt: skip
+            q3 = np.angle(np.exp(1j * path[:, 2]))
+            ok.append((q3 >= -1e-9) & (q3 <= np.pi + 1e-9))  # the arc [0, π], edges included
         w = np.r_[0.5, np.ones(19), 0.5] / 20
-        np.testing.assert_allclose(out["Ravg"][0, 3], 100 * np.mean(ok @ w), atol=1e-9)
+        # One point flipping would move Ravg by ≥ 100 · 0.5/20/6 ≈ 0.4 pp; round-off is ~1e-13.
+        np.testing.assert_allclose(out["Ravg"][0, 3], 100 * np.mean(np.array(ok) @ w), atol=1e-9)
         # No sinks anywhere: convergence equals reachability, with no simulation. Relative
         # to the reachable portion F is then 100 % (Fsens 0) wherever it is defined...
         assert out["brute_force"].sum() == 0
