@@ -93,7 +93,39 @@ def test_extremum_configurations_zero_the_null_component():
             np.testing.assert_allclose(arm.null_vector(q)[:, joint - 1], 0.0, atol=1e-12)
 
 
+def assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, n=100_001, smooth_tol=1e-8):
+    """The extremum method (eqs. 8-9) against brute force sharing none of its code.
+
+    Joint 1 swept over ``n`` angles, the wrist solved by closed-form 2-link inverse
+    kinematics at each: no sample lies outside the box's ranges (it is not too small) and
+    every end of a range is attained (it is not too large). A joint-1 end is a turning point
+    of q1, which the grid approaches only to within one step; joints 2 and 3 reach their
+    extrema smoothly in q1, so the grid finds them to ~1e-10 rad (measured; ``smooth_tol``
+    1e-8 allowed).
+    """
+    q1 = np.linspace(-np.pi, np.pi, n)
+    q, ok = inverse_kinematics_3r(arm, x, q1)
+    samples = wrap(q[ok])
+    for joint in (1, 2, 3):
+        reach = boxes.reachable_angles(joint)
+        v = samples[:, joint - 1]
+        assert reach.contains(v, tol=1e-12).all()  # round-off only
+        tol = 2 * np.pi / (n - 1) if joint == 1 else smooth_tol
+        for lo, hi in reach.intervals:
+            for end in (lo, hi):
+                if abs(abs(end) - np.pi) > 1e-12:  # ±π is where a range is cut, not an end
+                    assert np.min(np.abs(wrap(v - end))) <= tol, (joint, end)
+
+
+def test_boxes_match_dense_inverse_kinematics():
+    arm = PlanarArm()
+    for x in (paper.XD, paper.FIG1_XD, np.array([2.5, 0.5]), np.array([0.3, -0.2])):
+        assert_boxes_match_dense_inverse_kinematics(arm, x, bounding_boxes(arm, x))
+
+
 def test_tracer_extrema_match_extremum_method(paper_motion, fig1_motion):
+    # The tracer refines its own turning points; measured agreement ≤ 5e-13 rad (round-off
+    # of the refinement), allowed 1e-11.
     arm = PlanarArm()
     for motion, x in [(paper_motion, paper.XD), (fig1_motion, paper.FIG1_XD)]:
         boxes = bounding_boxes(arm, x, motion=motion)
@@ -101,7 +133,7 @@ def test_tracer_extrema_match_extremum_method(paper_motion, fig1_motion):
             for joint in (1, 2, 3):
                 ours = np.array(box.interval(joint).intervals)
                 tracer = np.array(manifold.joint_range(joint).intervals)
-                np.testing.assert_allclose(ours, tracer, rtol=0, atol=1e-6)
+                np.testing.assert_allclose(ours, tracer, rtol=0, atol=1e-11)
 
 
 def test_box_extrema_are_on_their_manifold(fig1_motion):
@@ -156,8 +188,9 @@ def test_random_arms_and_targets_give_closed_curves(arm_and_target):
                 np.array(box.interval(joint).intervals),
                 np.array(manifold.joint_range(joint).intervals),
                 rtol=0,
-                atol=1e-6,
+                atol=1e-11,  # measured ≤ 5e-13 over 40 random arms (round-off)
             )
+    assert_boxes_match_dense_inverse_kinematics(arm, x, boxes)
 
 
 def test_critical_radii():
@@ -210,8 +243,12 @@ def test_targets_near_a_critical_radius(r, count):
             np.testing.assert_allclose(
                 np.array(box.interval(joint).intervals),
                 np.array(manifold.joint_range(joint).intervals),
-                atol=1e-6,
+                rtol=0,
+                atol=1e-11,  # measured ≤ 5e-13 at these radii (round-off)
             )
+    # Next to the pinch q3(q1) bends sharply (curvature ~ 1/||x| − 1|): the grid misses the
+    # joint-3 extremum by up to 1.2e-7 rad (measured); 1e-6 allowed.
+    assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, smooth_tol=1e-6)
 
 
 def test_workspace_centre_has_constant_joints():
