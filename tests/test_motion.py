@@ -166,7 +166,8 @@ class TestHealthyMotion:
         for i, q0 in enumerate(starts):
             ts = t[i, :-1]
             ref = reference_time_domain(unit_arm, q0, paper.XD, law, np.zeros(3, bool), ts, ts[-1])
-            np.testing.assert_allclose(ref.y.T, traj.q[i, :-1], rtol=0, atol=1e-7)
+            # Measured 7.2e-11 (the two integrations' errors, rtol 1e-9 and 1e-12); 10× allowed.
+            np.testing.assert_allclose(ref.y.T, traj.q[i, :-1], rtol=0, atol=1e-9)
 
     def test_time_mapping(self, unit_arm, starts):
         traj = healthy_motion(unit_arm, starts[0], paper.XD, n_points=5)
@@ -215,7 +216,8 @@ class TestSimulateMotion:
         res = simulate_motion(unit_arm, starts, paper.XD)
         assert (res.outcome == Outcome.CORRECT).all()
         traj = healthy_motion(unit_arm, starts, paper.XD)
-        # The time-domain run stops once within xtol = 3e-8 of x_d; G has norm ≈ 1 here.
+        # The time-domain run stops once within xtol = 3e-8 of x_d, a few 1e-8 rad short of
+        # the end of the path (G's norm is a few here): measured 1.6e-7; 6× allowed.
         np.testing.assert_allclose(res.q_final, traj.q[:, -1], rtol=0, atol=1e-6)
 
     @pytest.mark.parametrize("joint", [1, 2, 3])
@@ -225,8 +227,9 @@ class TestSimulateMotion:
         for i, q0 in enumerate(starts):
             t, q = res.path(i)
             ref = reference_time_domain(unit_arm, q0, paper.XD, ControlLaw(), locked, t, t[-1])
-            # rtol=1e-8 per step, accumulated over a few hundred steps of a contracting flow.
-            np.testing.assert_allclose(q, ref.y.T, rtol=0, atol=1e-5)
+            # rtol=1e-8 per step over a few hundred steps of a contracting flow: measured
+            # 1.0e-8; 10× allowed.
+            np.testing.assert_allclose(q, ref.y.T, rtol=0, atol=1e-7)
 
     def test_failed_joint_stays_locked(self, unit_arm, starts):
         res = simulate_motion(unit_arm, starts, paper.XD, failed=2, record=True)
@@ -243,8 +246,9 @@ class TestSimulateMotion:
         for res in results:
             np.testing.assert_array_equal(res.outcome, base.outcome)
             # Polished rest points agree to Newton's tolerance; runs stopped at x_d
-            # (within xtol) differ by at most xtol/σ_min of the healthy sub-arm.
-            np.testing.assert_allclose(res.q_final, base.q_final, rtol=0, atol=1e-5)
+            # (within xtol) differ by at most xtol/σ_min of the healthy sub-arm: measured
+            # 1.8e-9; 50× allowed.
+            np.testing.assert_allclose(res.q_final, base.q_final, rtol=0, atol=1e-7)
 
     def test_time_scales_inversely_with_gain(self, unit_arm, starts):
         slow = simulate_motion(unit_arm, starts, paper.XD, failed=3, law=ControlLaw(gain=0.5))
