@@ -17,6 +17,7 @@ import http.server
 import os
 import shutil
 import threading
+from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote, urljoin, urlparse
 
@@ -99,6 +100,23 @@ VISIBLE_PROSE = """() => {
 }"""
 
 
+class _IdCollector(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids = set()
+
+    def handle_starttag(self, tag, attrs):
+        self.ids.update(v for k, v in attrs if k in ("id", "name") and v)
+
+
+@functools.cache
+def _ids_in(path: Path) -> frozenset[str]:
+    """The ids (and anchor names) an HTML file declares: targets of links into it."""
+    parser = _IdCollector()
+    parser.feed(path.read_text(encoding="utf-8", errors="replace"))
+    return frozenset(parser.ids)
+
+
 def test_every_page_is_listed():
     assert "index.html" in PAGES and len(PAGES) >= 6
     assert any(p.startswith("notebooks/") for p in PAGES)
@@ -176,8 +194,12 @@ def test_page(browser, server, page_name):
             target = target / "index.html"
         if not target.exists():
             dead.append(href)
-        elif url.fragment and href.split("#")[0] == here.split("#")[0] and url.fragment not in ids:
-            dead.append(href)
+        elif url.fragment:
+            same_page = href.split("#")[0] == here.split("#")[0]
+            # On this page the live DOM; on another page the ids its HTML file declares.
+            known = ids if same_page else _ids_in(target)
+            if unquote(url.fragment) not in known:
+                dead.append(href)
     assert not dead, f"{page_name}: internal links that do not resolve: {dead}"
 
     SHOTS.mkdir(parents=True, exist_ok=True)
