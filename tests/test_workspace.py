@@ -208,8 +208,11 @@ class TestHandCheckable:
         box_settings = SweepSettings(configs=4, points=11, reachability="box")
         box = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, box_settings)
         assert np.all(box["Ravg"] <= joint["Ravg"] + 1e-9)
-        # One manifold for x_d: the arbitrary-joint measures coincide.
-        np.testing.assert_allclose(box["Ravg"][:, 0], joint["Ravg"][:, 0], atol=1e-9)
+        # One manifold for x_d: B_xd is the product of the joint ranges, so "every joint in its
+        # range" is "inside the box" and all six arbitrary-joint measures coincide (the
+        # reproduction notes say so), bit for bit: the same point flags feed both.
+        for name in MEASURES:
+            np.testing.assert_array_equal(box[name][:, 0], joint[name][:, 0], err_msg=name)
 
 
 class TestAgainstReference:
