@@ -11,10 +11,42 @@ import pytest
 
 from fttools import paper
 from fttools.cli import main
+from fttools.sinks import DEFAULT_ZERO_BAND
 
 #: The paper's x_d (§V) and Fig. 1's target, as command-line arguments.
 XD_ARGS = [*map(str, paper.XD)]
 FIG1_XD_ARGS = [*map(str, paper.FIG1_XD)]
+
+
+@pytest.fixture(autouse=True)
+def analysed_once(monkeypatch, request):
+    """Each target of the sweep tests analysed once, not once per run (6.9 s each).
+
+    ``analyse_target`` is deterministic, so a memo keyed by everything it depends on (links,
+    x_d, zero band, weight W) returns what a recomputation would. The paper's target is the
+    session fixture's; any other is analysed by the first sweep test that asks for it.
+    """
+    if "sweep" not in request.node.name:
+        return
+    import fttools.workspace as ws
+
+    real = ws.analyse_target
+
+    def memo(arm, xd, *, law=None, zero_band=DEFAULT_ZERO_BAND, executor=None):
+        weight = None if law is None or law.weight is None else law.weight.tobytes()
+        key = (tuple(arm.links), tuple(np.asarray(xd, float)), float(zero_band), weight)
+        if key not in _ANALYSED:
+            _ANALYSED[key] = real(arm, xd, law=law, zero_band=zero_band, executor=executor)
+        return _ANALYSED[key]
+
+    paper_target = request.getfixturevalue("paper_target")
+    _ANALYSED.setdefault(
+        (tuple(paper_target.arm.links), tuple(paper.XD), DEFAULT_ZERO_BAND, None), paper_target
+    )
+    monkeypatch.setattr(ws, "analyse_target", memo)
+
+
+_ANALYSED: dict = {}
 
 
 def run(capsys, *argv):
