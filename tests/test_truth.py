@@ -31,7 +31,9 @@ def paper_truth(paper_target):
 def unequal_truth(unequal_target):
     arm = PlanarArm(UNEQUAL_LINKS)
     grid = workspace_grid(arm, 20)
-    grid = grid.subset(np.linspace(0, len(grid) - 1, 6).astype(int))
+    # The inner four of six evenly spread samples: they hold a false claim and the largest
+    # T − G gaps; the two outer ones add only slow creeping runs (~10 s each), no new case.
+    grid = grid.subset(np.linspace(0, len(grid) - 1, 6).astype(int)[1:5])
     return truth_sweep(arm, UNEQUAL_XD, grid=grid, settings=SMALL, target=unequal_target)
 
 
