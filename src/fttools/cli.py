@@ -90,9 +90,9 @@ def _add_failed_joint(parser: argparse.ArgumentParser, text: str) -> None:
     parser.add_argument("--joint", type=int, required=True, metavar="I", help=text)
 
 
-def _print_json(document) -> int:
+def _print_json(document, indent: int | None = 2) -> int:
     """Write ``document`` as JSON to stdout; the exit status of a finished command."""
-    json.dump(document, sys.stdout, indent=2)
+    json.dump(document, sys.stdout, indent=indent)
     sys.stdout.write("\n")
     return 0
 
@@ -185,7 +185,7 @@ def _cmd_sinks(args) -> int:
     arm = PlanarArm(args.links)
     result = sink_analysis(arm, args.xd, args.joint, zero_band=args.zero_band)
     if args.json:
-        return _print_json(result.to_dict())
+        return _print_json(result.to_dict(), indent=None)  # long point lists: compact
     n_sink = sum(s.kind == "sink" for s in result.segments)
     print(
         f"joint {args.joint} failures, x_d = {args.xd}: {len(result.manifolds)} stationary "
