@@ -4,7 +4,8 @@ One run measures
 
 (a) the plain reference (:func:`fttools.reference.reference_evaluate`: one
     ``scipy.integrate.solve_ivp`` call per nominal trajectory and per
-    brute-force failure, scalar range tests) and
+    brute-force failure, scalar range tests; fed the engine's start
+    configurations and analysis of x_d, so both evaluate the same points) and
 (b) the batched engine (:func:`fttools.workspace.evaluate_samples`)
 
 on the same subset of initial positions, checks that both give the same
@@ -42,6 +43,7 @@ import fttools
 from fttools import PlanarArm, paper
 from fttools.measures import MEASURES
 from fttools.reference import reference_evaluate
+from fttools.selfmotion import self_motion_samples
 from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, sweep, workspace_grid
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -64,7 +66,12 @@ def compare(label, arm, xd, n_samples, settings):
     grid = workspace_grid(arm)
     x = grid.x[np.linspace(0, len(grid) - 1, n_samples).astype(int)]
     fast, t_fast = timed(evaluate_samples, arm, xd, x, target, settings)
-    plain, t_plain = timed(reference_evaluate, arm, xd, x, target, settings)
+    # The engine's start configurations and target, so that "same measures" means exact
+    # agreement of the trajectories, range tests, brute force and measures.
+    starts = [np.vstack(self_motion_samples(arm, xi, settings.configs)) for xi in x]
+    plain, t_plain = timed(
+        reference_evaluate, arm, xd, x, settings, target=target, configurations=starts
+    )
     diff = largest_difference(fast, plain)
     row = {
         "case": label,

@@ -13,7 +13,6 @@ import fttools.workspace as ws
 from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError
 from fttools.chunked import cache_keys
 from fttools.measures import MEASURES
-from fttools.reference import reference_evaluate
 from fttools.selfmotion import bounding_boxes, self_motion_samples
 from fttools.workspace import (
     StaleResultWarning,
@@ -215,23 +214,8 @@ class TestHandCheckable:
             np.testing.assert_array_equal(box[name][:, 0], joint[name][:, 0], err_msg=name)
 
 
-class TestAgainstReference:
-    def test_paper_target(self, unit_arm, paper_target, paper_subset):
-        x = paper_subset.x[:4]
-        fast = evaluate_samples(unit_arm, PAPER_XD, x, paper_target, COARSE)
-        plain = reference_evaluate(unit_arm, PAPER_XD, x, paper_target, COARSE)
-        assert_same_measures(fast, plain)
-
-    def test_with_brute_force(self, unequal_target):
-        arm = PlanarArm(UNEQUAL_LINKS)
-        grid = workspace_grid(arm)
-        x = grid.x[[700, 1450]]
-        settings = SweepSettings(configs=3, points=7)
-        fast = evaluate_samples(arm, UNEQUAL_XD, x, unequal_target, settings)
-        assert fast["brute_force"][:, 0].sum() > 0
-        plain = reference_evaluate(arm, UNEQUAL_XD, x, unequal_target, settings)
-        assert_same_measures(fast, plain)
-
+class TestGainInvariance:
+    # The engine against the independent reference: tests/test_reference.py.
     def test_gain_and_speed_limit_do_not_change_the_measures(self, unequal_target):
         arm = PlanarArm(UNEQUAL_LINKS)
         x = workspace_grid(arm).x[[700, 1450]]
