@@ -32,7 +32,7 @@ analysis
   ``results``   one base for grid results: measures per case, summary, JSON, files
   ``workspace`` the sweep of §V and its result (Fig. 4), and the driver of grid analyses
   ``truth``     beyond the paper: every lock simulated, next to the guarantees
-  ``reference`` a plain ``solve_ivp`` version of §V that the engine is checked against
+  ``reference`` an independent §V sharing no engine code, that the engine is checked against
 top
   ``plotting``  drawing arms, joint-space paths and workspace maps (Figs. 1–4)
   ``cli``       the ``fttools`` command line
