@@ -10,7 +10,7 @@ import pytest
 from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
 import fttools.workspace as ws
-from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError
+from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError, paper
 from fttools.chunked import cache_keys
 from fttools.measures import MEASURES
 from fttools.selfmotion import bounding_boxes, self_motion_samples
@@ -134,9 +134,7 @@ class TestTarget:
     def test_paper_box_and_sink_ranges(self, paper_target):
         bounds = np.degrees([s.intervals[0] for s in paper_target.reachable])
         # The paper's bounds to its two decimals (0.005°).
-        np.testing.assert_allclose(
-            bounds, [[-24.30, 114.30], [-111.80, 111.80], [-111.80, 111.80]], atol=0.005
-        )
+        np.testing.assert_allclose(bounds, paper.BOX_BOUNDS_DEG, atol=paper.BOX_BOUNDS_TOL_DEG)
         for j in (1, 2, 3):
             assert paper_target.overlap(j).measure < 1e-9
 
