@@ -423,6 +423,14 @@ class TestResultFiles:
         assert len(run.calls) == 6 and again.version == "0.0.0-other"
         assert again.to_dict()["measures"] == first.to_dict()["measures"]
 
+    def test_a_result_of_other_code_is_recomputed(self, run, monkeypatch):
+        first = run(monkeypatch)
+        monkeypatch.setattr("fttools.store.code_digest", lambda: "0" * 64)  # the code changed
+        with pytest.warns(StaleResultWarning, match="or code"):
+            again = run(monkeypatch)
+        assert len(run.calls) == 6
+        assert again.parameters["code"] == "0" * 64 != first.parameters["code"]
+
     def test_resume_with_another_chunk_size(
         self, run, monkeypatch, unit_arm, paper_target, paper_subset, tmp_path
     ):

@@ -151,8 +151,9 @@ def cache_keys(parameters: dict) -> tuple[str, str]:
     """The key that names a result file (without the version) and the full key inside it.
 
     ``parameters`` holds everything that determines the result, the fttools
-    version under ``"fttools"``. A file left by another version is thus found
-    under the same name and recognised as stale by its full key.
+    version under ``"fttools"`` and the digest of its code under ``"code"``
+    (:func:`fttools.store.code_digest`). A file left by another version or other
+    code is thus found under the same name and recognised as stale by its full key.
 
     Examples
     --------
@@ -162,7 +163,7 @@ def cache_keys(parameters: dict) -> tuple[str, str]:
     >>> a[0] == b[0], a[1] == b[1]
     (True, False)
     """
-    unversioned = {k: v for k, v in parameters.items() if k != "fttools"}
+    unversioned = {k: v for k, v in parameters.items() if k not in ("fttools", "code")}
     return store.parameters_key(unversioned), store.parameters_key(parameters)
 
 

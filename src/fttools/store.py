@@ -2,13 +2,14 @@
 
 A sweep's results are saved as compressed NumPy archives. Each archive holds
 the key of the parameters that produced it (a SHA-256 of their canonical
-JSON, which includes the fttools version), so a file that is stale (other
-parameters or another version), foreign (not a sweep file) or corrupt
+JSON, which includes the fttools version and a digest of its source code), so a
+file that is stale (other parameters, version or code), foreign (not a sweep file) or corrupt
 (truncated, unreadable) is recognised and never silently reused.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -27,6 +28,21 @@ RECORDS_PREFIX = "records_"
 
 class StaleResultWarning(UserWarning):
     """A saved result did not match the request and is being recomputed."""
+
+
+@functools.cache
+def code_digest() -> str:
+    """SHA-256 of fttools' own source files: a result computed by other code is another result.
+
+    Part of every result's key, beside the version, so that a change to the code that
+    is not (yet) a new version is never served a result the old code computed.
+    """
+    digest = hashlib.sha256()
+    package = Path(__file__).resolve().parent
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def parameters_key(parameters: dict) -> str:
@@ -96,7 +112,7 @@ def load_if_current(path: Path, key: str) -> tuple[dict, dict[str, np.ndarray]] 
     else:
         if found == key:
             return meta, arrays
-        reason = f"{path} was computed with other parameters or another fttools version"
+        reason = f"{path} was computed with other parameters or another fttools version (or code)"
     warnings.warn(f"{reason}; recomputing it", StaleResultWarning, stacklevel=3)
     path.unlink(missing_ok=True)
     return None

@@ -241,8 +241,8 @@ def grid_parameters(arm, xd, grid, settings, target=None, analysis=None) -> dict
 
     The arm, ``x_d``, the grid and its samples (by value: a subset of a grid is
     another analysis), the settings, an analysis of ``x_d`` passed in (one
-    computed inside follows from the rest), the kind of analysis and the
-    fttools version.
+    computed inside follows from the rest), the kind of analysis, the fttools
+    version and a digest of its code (:func:`fttools.store.code_digest`).
     """
     from . import __version__
 
@@ -255,6 +255,7 @@ def grid_parameters(arm, xd, grid, settings, target=None, analysis=None) -> dict
         "settings": settings.to_dict(),
         "target_digest": None if target is None else store.parameters_key(target.to_dict()),
         "fttools": __version__,
+        "code": store.code_digest(),
     }
     if analysis is not None:
         parameters["analysis"] = analysis
