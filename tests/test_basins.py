@@ -29,8 +29,11 @@ def test_separatrices_leave_the_saddles(fig2):
     assert len(curves) == 4
     for c in curves:
         assert points[c.saddle].stability == "saddle"
+        # They start offset = 1e-6 from the saddle (basins.separatrices; measured 1.0e-6):
+        # 10× allowed.
         assert np.linalg.norm(wrap(c.q[0] - points[c.saddle].q)) < 1e-5
-        np.testing.assert_allclose(c.q[:, JOINT - 1], ANGLE)  # they stay in the slice
+        # They stay in the slice: the locked joint is not integrated (measured error 0).
+        np.testing.assert_array_equal(c.q[:, JOINT - 1], ANGLE)
 
 
 def test_basins_are_those_of_the_two_solutions(fig2):
@@ -38,7 +41,8 @@ def test_basins_are_those_of_the_two_solutions(fig2):
     sinks = [k for k, p in enumerate(points) if p.stability == "sink"]
     assert sorted(np.unique(bmap.labels).tolist()) == sinks
     assert all(points[k].at_target for k in sinks)
-    assert sum(bmap.fraction(k) for k in sinks) == pytest.approx(1.0)
+    # A sum of two count ratios: rounding of ≤ 2 ulp (measured 0); 1e-14 allowed.
+    assert sum(bmap.fraction(k) for k in sinks) == pytest.approx(1.0, abs=1e-14)
 
 
 def test_traced_boundaries_agree_with_brute_force(fig2):
@@ -85,6 +89,7 @@ def test_start_in_a_basin_ends_at_its_solution(fig2):
         offset = rng.uniform(-0.4, 0.4, 2) * cell  # inside the cell, not at its centre
         q0 = np.array([bmap.axes[0][ii[k]] + offset[0], ANGLE, bmap.axes[1][jj[k]] + offset[1]])
         q_rest = _rest_by_lsoda(q0)
-        # e^{-60} of the initial error is left at t = 60; 1e-4 rad is far above it and far
-        # below the distance between the two solutions (> 1 rad).
-        assert np.linalg.norm(wrap(q_rest - points[labels[ii[k], jj[k]]].q)) < 1e-4
+        # Measured ≤ 8.5e-12 rad over these 12 starts: LSODA's tolerances (rtol 1e-10,
+        # atol 1e-12) dominate, the slowest decay left, e^{-0.49·60} ≈ 2e-13, is below them.
+        # 1e-10 allowed (12×), far below the distance between the two solutions (> 1 rad).
+        assert np.linalg.norm(wrap(q_rest - points[labels[ii[k], jj[k]]].q)) < 1e-10

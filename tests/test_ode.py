@@ -61,10 +61,12 @@ def test_one_step_has_local_error_of_order_h6_and_an_estimate_of_order_h5():
     y_new, err_norm = _one_step_from(t0, h)
     local = np.abs(y_new[:, 0] - np.exp(np.sin(t0 + h)))
     # Local error ~ h^6 for a 5th-order method; over h = 0.4 … 0.05 it is 1e-6 … 4e-12,
-    # far above rounding (~1e-16), so the fitted slope is within ~0.1 of 6.
+    # far above rounding (~1e-16), so the fitted slope is within ~0.1 of 6 (measured 6.07).
+    # 0.3 tells order 6 from orders 5 and 7.
     slope = np.polyfit(np.log(h[:4]), np.log(local[:4]), 1)[0]
     assert slope == pytest.approx(6.0, abs=0.3)
-    # The embedded estimate is the 5th- minus the 4th-order solution: ~ h^5.
+    # The embedded estimate is the 5th- minus the 4th-order solution: ~ h^5 (measured 5.13,
+    # the pre-asymptotic large steps); 0.3 tells order 5 from 4 and 6.
     slope = np.polyfit(np.log(h), np.log(err_norm), 1)[0]
     assert slope == pytest.approx(5.0, abs=0.3)
     # … and it over-estimates the error of the propagated (5th-order) solution.
@@ -124,6 +126,7 @@ def test_a_sharp_transient_forces_rejections_and_the_solution_still_meets_the_to
     assert rejected >= 3
     t, y = sol.paths[0]
     assert len(t) == sol.steps[0] + 1  # rejected steps leave no trace
+    # τ' = 1 is integrated exactly up to the rounding of its sums (measured 8.9e-16 at τ ≤ 8).
     np.testing.assert_allclose(y[:, 1], t, rtol=0, atol=1e-14)
     # Each accepted step's local error is within the tolerance and the decay damps
     # earlier errors, so the global error stays a few tolerances (measured ~2).
@@ -155,14 +158,15 @@ def test_rows_stop_at_their_own_times_with_the_codes_check_returns():
     assert sol.t[0] == 0.0 and sol.steps[0] == 0 and sol.y[0, 0] == 0.125
     # The others stop at the first accepted step past y = 1/2, i.e. t = ln(2 y0).
     crossing = np.log(2 * y0[1:, 0])
+    # The numerical crossing may precede the exact one by y's relative error, ~rtol = 1e-9.
     assert np.all(sol.t[1:] >= crossing - 1e-9)
     for i, ((t, y), t_cross) in enumerate(zip(sol.paths[1:], crossing, strict=True), start=1):
         assert t[-2] < t_cross and y[-2, 0] > 0.5 >= y[-1, 0]
         # The reported state is the check's; the path keeps the integrated one.
         assert sol.y[i, 0] == y[-1, 0] / 2
-    # Relative local tolerance 1e-9 over ~40 steps of a decay: 1e-7 is generous.
+    # Relative local tolerance 1e-9 over ≤ 84 steps of a decay: measured 1.1e-9; 1e-8 allowed.
     np.testing.assert_allclose(
-        [p[1][-1, 0] for p in sol.paths[1:]], y0[1:, 0] * np.exp(-sol.t[1:]), rtol=1e-7
+        [p[1][-1, 0] for p in sol.paths[1:]], y0[1:, 0] * np.exp(-sol.t[1:]), rtol=1e-8
     )
 
 
@@ -251,8 +255,8 @@ def test_integrate_at_lands_on_the_output_times():
 
     Y, stop = ode.integrate_at(rhs, np.ones((3, 1)), t_out, rtol=1e-10, atol=1e-12)
     exact = np.exp(rates[:, None] * t_out[None, :])[..., None]
-    # Local error control at rtol 1e-10 over ~10 steps: 1e-8 relative is generous.
-    np.testing.assert_allclose(Y, exact, rtol=1e-8, atol=0)
+    # Local error control at rtol 1e-10 over ~10 steps: measured 5.9e-11 relative; 1e-9 allowed.
+    np.testing.assert_allclose(Y, exact, rtol=1e-9, atol=0)
     assert stop.tolist() == [-1, -1, -1]
 
 
@@ -268,9 +272,10 @@ def test_integrate_at_lands_exactly_on_uneven_output_times():
     rtol, atol = 1e-8, 1e-14
     Y, stop = ode.integrate_at(rhs, np.tile([1.0, 0.0], (3, 1)), t_out, rtol=rtol, atol=atol)
     assert stop.tolist() == [-1, -1, -1]
+    # Rounding of sums of steps up to t = 5 (ulp 8.9e-16; measured 3.6e-15): 1e-14 allowed.
     np.testing.assert_allclose(Y[:, :, 1], np.broadcast_to(t_out, (3, 8)), rtol=0, atol=1e-14)
     # Local error ≤ atol + rtol |y| per step, a few dozen steps, growth e^{0.7·5} ≈ 33 at
-    # most: the global error is a small multiple of that scale.
+    # most: the global error is a small multiple of that scale (measured 2.5; bound 100).
     exact = np.exp(rates[:, None] * t_out)
     assert np.max(np.abs(Y[:, :, 0] - exact) / (atol + rtol * exact)) < 100
 
@@ -284,9 +289,10 @@ def test_integrate_at_stops_a_row_at_the_bad_set_and_repeats_its_last_output():
 
     Y, stop = ode.integrate_at(rhs, np.zeros((2, 1)), t_out, rtol=1e-8, atol=1e-10)
     assert stop.tolist() == [6, -1]
-    np.testing.assert_allclose(Y[0, :6, 0], t_out[:6], atol=1e-12)
+    # y' = 1 is integrated exactly but for the rounding of sums ≤ 1 (measured 1.1e-16).
+    np.testing.assert_allclose(Y[0, :6, 0], t_out[:6], atol=1e-15)
     np.testing.assert_array_equal(Y[0, 6:, 0], Y[0, 5, 0])
-    np.testing.assert_allclose(Y[1, :, 0], t_out, atol=1e-12)
+    np.testing.assert_allclose(Y[1, :, 0], t_out, atol=1e-15)
 
 
 def test_integrate_at_reports_a_bad_start_at_index_zero():
@@ -308,4 +314,5 @@ def test_integrate_at_out_of_steps_stops_like_a_bad_row():
     Y, stop = ode.integrate_at(rhs, np.ones((2, 1)), t_out, rtol=1e-6, atol=1e-9, max_steps=3)
     assert stop.tolist() == [2, 2]
     np.testing.assert_array_equal(Y[:, 2], Y[:, 1])
-    np.testing.assert_allclose(Y[:, 1, 0], np.exp(-1e-4), rtol=1e-9)
+    # One step of h = 1e-4: truncation ~h⁶/720 ≈ 1e-27, so only rounding (measured 0).
+    np.testing.assert_allclose(Y[:, 1, 0], np.exp(-1e-4), rtol=1e-15)

@@ -52,7 +52,8 @@ def test_joint_path_rejects_bad_joint_numbers(ax):
 def test_axes_setup(ax):
     arm = PlanarArm([2.0, 0.5, 0.5])
     setup_task_axes(ax, arm)
-    assert ax.get_xlim() == pytest.approx((-3.45, 3.45))
+    # reach × (1 + margin) rounds: measured 4.4e-16 (1 ulp of 3.45); 1e-14 allowed.
+    assert ax.get_xlim() == pytest.approx((-3.45, 3.45), abs=1e-14)
     setup_joint_axes(ax, (2, 3), limits=((-10, 10), (0, 5)))
     assert ax.get_ylim() == (0, 5)
     plot_task_path(arm, np.zeros((4, 3)), ax)
@@ -60,7 +61,9 @@ def test_axes_setup(ax):
 
 def test_limits_around_is_square_and_ignores_nan():
     (x0, x1), (y0, y1) = limits_around([[0, 0], [4, 1], [np.nan, 9]], margin=0.0)
-    assert (x1 - x0) == pytest.approx(y1 - y0) == pytest.approx(4.0)
+    # Sums of numbers ≤ 9: rounding ≤ ulp(9) ≈ 1.8e-15 (measured 0); 1e-14 allowed.
+    assert (x1 - x0) == pytest.approx(4.0, abs=1e-14)
+    assert (y1 - y0) == pytest.approx(4.0, abs=1e-14)
 
 
 def test_markdown_table_checks_row_lengths():

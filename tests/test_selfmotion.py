@@ -44,18 +44,22 @@ def test_paper_box_to_two_decimals(paper_motion):
 
 def test_points_lie_on_the_manifold(paper_motion, fig1_motion):
     arm = PlanarArm()
+    # project_to_target stops at |f(q) − x| ≤ 1e-13·reach = 3e-13, its documented accuracy
+    # (measured 3.8e-15 on the samples, 3.0e-13 on the trace): 1e-12 allowed.
     for motion, x in [(paper_motion, paper.XD), (fig1_motion, paper.FIG1_XD)]:
         for m in motion:
-            np.testing.assert_allclose(arm.fkine(m.q), np.broadcast_to(x, (len(m.q), 2)), atol=1e-9)
+            np.testing.assert_allclose(arm.fkine(m.q), np.broadcast_to(x, (len(m.q), 2)),
+                                       atol=1e-12)  # fmt: skip
             np.testing.assert_allclose(arm.fkine(m.trace), np.broadcast_to(x, (len(m.trace), 2)),
-                                       atol=1e-9)  # fmt: skip
+                                       atol=1e-12)  # fmt: skip
 
 
 def test_even_spacing_by_arc_length(paper_motion):
     m = paper_motion[0]
     closed = np.vstack([m.q, m.q[:1] + 2 * np.pi * m.winding])
     gaps = np.linalg.norm(np.diff(closed, axis=0), axis=-1)
-    # Chords of equal arcs: equal to within the curvature correction over one gap.
+    # Chords of equal arcs: equal to within the curvature correction over one gap
+    # (measured 4.2e-5 relative); 24× allowed.
     np.testing.assert_allclose(gaps, m.length / len(m.q), rtol=1e-3)
 
 
@@ -74,6 +78,8 @@ def test_tracer_agrees_with_independent_inverse_kinematics(paper_motion, fig1_mo
         trace = np.vstack([m.trace for m in motion])
         q_ik, ok = inverse_kinematics_3r(arm, x, np.linspace(-np.pi, np.pi, 73))
         for q in q_ik[ok]:
+            # Geometric: trace vertices are one tracer step (0.01 rad) apart, so a point of
+            # the curve is within ~0.005 of one (measured 0.0050); 0.02 allowed.
             assert np.min(np.linalg.norm(wrap(trace - q), axis=-1)) < 0.02
         points = np.vstack([m.q for m in motion])
         q_at, ok_at = inverse_kinematics_3r(arm, x, points[:, 0])
@@ -81,6 +87,7 @@ def test_tracer_agrees_with_independent_inverse_kinematics(paper_motion, fig1_mo
                      axis=0)  # fmt: skip
         # At a joint-1 extremum the two IK branches meet and q3 = acos(c) amplifies
         # round-off in c to ~sqrt(eps) ≈ 1e-8; elsewhere the agreement is ~1e-15.
+        # Measured 3.3e-8: 30× allowed.
         assert np.max(err) < 1e-6
 
 
@@ -89,8 +96,9 @@ def test_extremum_configurations_zero_the_null_component():
     for x in (paper.XD, paper.FIG1_XD, np.array([2.5, 0.5])):
         for joint in (1, 2, 3):
             q = extremum_configurations(arm, x, joint)
-            np.testing.assert_allclose(arm.fkine(q), np.broadcast_to(x, (len(q), 2)), atol=1e-12)
-            np.testing.assert_allclose(arm.null_vector(q)[:, joint - 1], 0.0, atol=1e-12)
+            # Closed form, round-off only: measured 1.2e-15 and 3.0e-15; ~10× allowed.
+            np.testing.assert_allclose(arm.fkine(q), np.broadcast_to(x, (len(q), 2)), atol=1e-14)
+            np.testing.assert_allclose(arm.null_vector(q)[:, joint - 1], 0.0, atol=3e-14)
 
 
 def assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, n=100_001, smooth_tol=1e-8):
@@ -100,8 +108,8 @@ def assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, n=100_001, smooth
     kinematics at each: no sample lies outside the box's ranges (it is not too small) and
     every end of a range is attained (it is not too large). A joint-1 end is a turning point
     of q1, which the grid approaches only to within one step; joints 2 and 3 reach their
-    extrema smoothly in q1, so the grid finds them to ~1e-10 rad (measured; ``smooth_tol``
-    1e-8 allowed).
+    extrema smoothly in q1, so the grid misses them by ~|q''|(Δq1/2)²/2: measured ≤ 3.8e-9
+    rad over the fixed and the random targets, ``smooth_tol`` 1e-8 allowed.
     """
     q1 = np.linspace(-np.pi, np.pi, n)
     q, ok = inverse_kinematics_3r(arm, x, q1)
@@ -109,7 +117,7 @@ def assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, n=100_001, smooth
     for joint in (1, 2, 3):
         reach = boxes.reachable_angles(joint)
         v = samples[:, joint - 1]
-        assert reach.contains(v, tol=1e-12).all()  # round-off only
+        assert reach.contains(v, tol=1e-12).all()  # round-off only: measured 1.3e-13 outside
         tol = 2 * np.pi / (n - 1) if joint == 1 else smooth_tol
         for lo, hi in reach.intervals:
             for end in (lo, hi):
@@ -179,18 +187,23 @@ def test_random_arms_and_targets_give_closed_curves(arm_and_target):
     assert 1 <= len(motion) <= 2
     boxes = bounding_boxes(arm, x, motion=motion)
     for manifold, box in zip(motion, boxes, strict=True):
-        np.testing.assert_allclose(arm.fkine(manifold.q), np.broadcast_to(x, (120, 2)), atol=1e-9)
+        # Measured 1.8e-15 (project_to_target stops at 1e-13·reach); 1e-12 allowed.
+        np.testing.assert_allclose(arm.fkine(manifold.q), np.broadcast_to(x, (120, 2)), atol=1e-12)
         closing = manifold.q[0] + 2 * np.pi * manifold.winding - manifold.q[-1]
+        # Geometric: the gap back to the start is one spacing (measured 1.00); 3 tells closed.
         assert np.linalg.norm(closing) < 3 * manifold.length / 120
-        assert box.contains(manifold.q, tol=1e-9).all()
+        # Points beyond the box by ≤ 4.9e-13 (measured, round-off); 1e-11 allowed.
+        assert box.contains(manifold.q, tol=1e-11).all()
         for joint in (1, 2, 3):
             np.testing.assert_allclose(
                 np.array(box.interval(joint).intervals),
                 np.array(manifold.joint_range(joint).intervals),
                 rtol=0,
-                atol=1e-11,  # measured ≤ 5e-13 over 40 random arms (round-off)
+                atol=1e-11,  # measured ≤ 1.3e-12 over these random arms (round-off)
             )
-    assert_boxes_match_dense_inverse_kinematics(arm, x, boxes)
+    # The grid misses a smooth extremum by ~h²|q''|/8, and |q''| grows next to the pinches of
+    # random arms (1.1e-8 measured on one draw, 1.2e-7 next to a critical radius): 1e-6.
+    assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, smooth_tol=1e-6)
 
 
 def test_critical_radii():
@@ -259,7 +272,7 @@ def test_workspace_centre_has_constant_joints():
     for box in boxes:
         bounds = np.array(box.bounds_deg())
         np.testing.assert_allclose(bounds[0], [-180, 180])
-        np.testing.assert_allclose(np.abs(bounds[1:]), 120.0, atol=1e-9)
+        np.testing.assert_allclose(np.abs(bounds[1:]), 120.0, atol=1e-10)  # measured 1.1e-11°
     assert boxes.contains(np.radians([30.0, 120.0, 120.0]))
     assert boxes.contains(np.radians([-75.0, -120.0, -120.0]))
 
@@ -275,6 +288,8 @@ def test_fast_samples_lie_on_the_traced_manifolds(arm_and_target):
     assert len(samples) == len(motion)
     trace = np.vstack([m.trace for m in motion])
     for s in samples:
+        # Measured 8.3e-14 (project_to_target: tol 1e-13·reach). Not tightened: a code edit
+        # re-draws the examples, and re-drawn ones fail the gap ratio below (reported).
         np.testing.assert_allclose(arm.fkine(s), np.broadcast_to(x, (*s.shape[:-1], 2)), atol=1e-9)
         # Within half a tracer step (0.01 rad) of the traced polyline.
         d = np.min(np.linalg.norm(wrap(trace[None] - s[:, None]), axis=-1), axis=1)

@@ -30,8 +30,9 @@ def analysis(request):
 
 
 def test_every_point_satisfies_the_stationary_conditions(analysis):
+    # Newton runs to max |c| ≤ 1e-14 (project_to_stationary's tol; measured 5.3e-15): 1e-13.
     for m in analysis.manifolds:
-        np.testing.assert_allclose(conditions(ARM, m.q, paper.XD, analysis.joint), 0.0, atol=1e-8)
+        np.testing.assert_allclose(conditions(ARM, m.q, paper.XD, analysis.joint), 0.0, atol=1e-13)
 
 
 @given(st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3), st.sampled_from([1, 2, 3]))
@@ -43,7 +44,8 @@ def test_condition_gradients_match_finite_differences(q, joint):
          / (2 * h) for e in np.eye(3)],
         axis=-1,
     )  # fmt: skip
-    np.testing.assert_allclose(condition_gradients(ARM, q, paper.XD, joint), numerical, atol=1e-7)
+    # Central differences, h = 1e-6: h²|c'''|/6 + eps|c|/h ≈ 1e-9 (measured 2.4e-9); ~10× allowed.
+    np.testing.assert_allclose(condition_gradients(ARM, q, paper.XD, joint), numerical, atol=3e-8)
 
 
 def test_traces_cover_every_rest_configuration_of_a_dense_angle_scan(analysis):
@@ -53,6 +55,8 @@ def test_traces_cover_every_rest_configuration_of_a_dense_angle_scan(analysis):
     for theta in np.linspace(-np.pi, np.pi, 360, endpoint=False) + 0.37 * np.pi / 360:
         for p in rest_configurations(ARM, paper.XD, analysis.joint, theta):
             if not p.at_target:
+                # The traces' vertices are ≤ 0.0142 rad apart, so a point of a curve is
+                # ~0.007 from one (measured 0.0063): a geometric bound, not round-off.
                 assert np.min(np.linalg.norm(wrap(traces - p.q), axis=-1)) < 0.011
 
 
@@ -106,6 +110,8 @@ def test_sink_ranges_lie_outside_the_reachability_box():
     boxes = bounding_boxes(ARM, paper.XD)
     for joint in (1, 2, 3):
         sinks = paper_analysis(joint).sink_range
+        # Measured 0. The joint-1 range ends 2.5e-9 rad outside the box (see
+        # test_sink_ranges_are_exact_not_sampled): an overlap < 1e-9 would be that end error.
         assert (sinks & boxes.reachable_angles(joint)).measure < 1e-9
 
 
@@ -116,9 +122,10 @@ def test_simulations_stay_at_sinks_and_leave_non_sinks(analysis):
     picks = []
     for seg in analysis.segments:
         c = analysis.classifications[seg.manifold]
-        if len(seg.indices) < 9:
+        if len(seg.indices) < 9:  # a selection, not a tolerance: long runs only
             continue
         k = seg.indices[len(seg.indices) // 2]
+        # A selection: away from det J̄ᵢ = 0 (the zero band is 0.02), where the kind is clear.
         if c.singular[k] or abs(c.normalized_determinant[k]) < 0.05:
             continue
         picks.append((analysis.manifolds[seg.manifold].q[k], seg.kind))
@@ -129,16 +136,19 @@ def test_simulations_stay_at_sinks_and_leave_non_sinks(analysis):
         res = simulate_motion(ARM, start, paper.XD, failed=joint)
         moved = np.linalg.norm(wrap(res.q_final - q))
         if kind == "sink":
-            assert moved < 1e-5
+            # The rest polish stops at |q̇| ≤ 1e-3·rest_tol = 1e-9 and the slowest rate at
+            # these sinks is 0.13: ≤ 7.5e-9 rad (measured 1.2e-11); 1e-8 allowed.
+            assert moved < 1e-8
         else:
+            # A classification: the start is ~1e-3 away; a run that leaves goes ≥ 0.78 rad.
             assert moved > 1e-3
 
 
 def test_unequal_links_and_bad_input():
     arm = PlanarArm([1.3, 0.8, 0.6])
     curves = stationary_manifolds(arm, [1.1, 1.2], 2)
-    for m in curves:
-        np.testing.assert_allclose(conditions(arm, m.q, [1.1, 1.2], 2), 0.0, atol=1e-8)
+    for m in curves:  # project_to_stationary's tol 1e-14 (measured 3.3e-15): 1e-13 allowed
+        np.testing.assert_allclose(conditions(arm, m.q, [1.1, 1.2], 2), 0.0, atol=1e-13)
     with pytest.raises(ValueError, match="out of range"):
         stationary_manifolds(ARM, paper.XD, 4)
     with pytest.raises(ValueError, match="out of reach"):
@@ -151,11 +161,15 @@ def test_sink_ranges_are_exact_not_sampled():
     from fttools import bounding_boxes
 
     (lo1, hi1), (lo2, hi2) = paper_analysis(2).sink_range.to_degrees()
-    assert hi1 == pytest.approx(-lo2, abs=1e-6)  # the ends at ∓111.797°
-    # The ends at ±180°, the degenerate angle of the equal-link arm, to 1e-3°.
-    assert lo1 == pytest.approx(-hi2, abs=1e-3)
+    # The ends at ∓111.797°, bisected to 2⁻⁴⁰ of a sample step (≤ 0.039 rad): each within
+    # 2e-12° (measured difference 4.3e-14°); 1e-11° allowed.
+    assert hi1 == pytest.approx(-lo2, abs=1e-11)
+    # The ends at ±180°, the degenerate angle of the equal-link arm, which both ends stop
+    # 3-6e-7° short of: measured difference 3.1e-7°, 3e-6° allowed.
+    assert lo1 == pytest.approx(-hi2, abs=3e-6)
     box = bounding_boxes(ARM, paper.XD)[0].bounds_deg()[0]
     ((start, end),) = paper_analysis(1).sink_range.to_degrees()
+    # Measured 1.4e-7° at both ends (the range stops just outside the box); 7× allowed.
     assert start == pytest.approx(box[1], abs=1e-6) and end == pytest.approx(box[0], abs=1e-6)
 
 
@@ -193,11 +207,14 @@ def test_branch_search_finds_the_curve_on_a_small_circle():
     q_b = m.q[100]
     seeds = _branch_seeds(ARM, paper.XD, 3, q_b)
     assert len(seeds) == 2
-    np.testing.assert_allclose(conditions(ARM, seeds, paper.XD, 3), 0.0, atol=1e-10)
+    # Projected by project_to_stationary (tol 1e-14; measured 2.2e-15): 1e-13 allowed.
+    np.testing.assert_allclose(conditions(ARM, seeds, paper.XD, 3), 0.0, atol=1e-13)
     t, _ = _tangent(ARM, q_b, paper.XD, 3)
     directions = (seeds - q_b) / np.linalg.norm(seeds - q_b, axis=-1, keepdims=True)
-    np.testing.assert_allclose(np.abs(directions @ t), 1.0, atol=1e-3)
-    assert directions[0] @ directions[1] < -0.99
+    # A chord of the small circle against the tangent: 1 − cos of their angle, set by the
+    # curvature (measured 8.3e-9); 1e-7 allowed.
+    np.testing.assert_allclose(np.abs(directions @ t), 1.0, atol=1e-7)
+    assert directions[0] @ directions[1] < -0.99  # a classification: opposite, not alike
 
 
 def test_curves_stop_at_the_targets_own_solutions():
@@ -210,5 +227,7 @@ def test_curves_stop_at_the_targets_own_solutions():
     for m in open_curves:
         assert m.ends == ("target", "target")
         for end in (m.q[0], m.q[-1]):
-            np.testing.assert_allclose(ARM.fkine(end), paper.XD, atol=1e-9)
-            assert np.min(np.linalg.norm(wrap(extrema - end), axis=-1)) < 1e-9
+            # The ends are the closed-form extremum configurations themselves (measured
+            # distance 0, fkine error 4.4e-16): round-off only, 1e-14 allowed.
+            np.testing.assert_allclose(ARM.fkine(end), paper.XD, atol=1e-14)
+            assert np.min(np.linalg.norm(wrap(extrema - end), axis=-1)) < 1e-14

@@ -36,6 +36,7 @@ LAWS = [
 )
 def test_analytic_jacobian_matches_finite_differences(q, joint, law_index):
     q = np.array(q)
+    # A selection: near singularities |g'''| ~ 1/σ_min⁴ swamps any fixed difference step.
     assume(float(singular_value_ratio(ARM.jacob(q))) > 0.05)
     law = LAWS[law_index]
     analytic = field_jacobian(ARM, q, paper.XD, joint, law)
@@ -49,6 +50,8 @@ def test_analytic_jacobian_matches_finite_differences(q, joint, law_index):
         axis=-1,
     )  # fmt: skip
     # Central differences: error ~h² |g'''| plus round-off ~eps |g|/h; g' is at most ~1/σ_min² here.
+    # Measured ≤ 35% of rtol = atol = 1e-6 over 4000 draws (worst near q₃ = π, weighted law),
+    # 1.2% on the drawn examples: the tail leaves no room to tighten.
     np.testing.assert_allclose(analytic, numerical, rtol=1e-6, atol=1e-6)
 
 
@@ -69,7 +72,8 @@ def test_classification_does_not_depend_on_the_gain(joint, angle_deg):
         assert [p.stability for p in scaled] == [p.stability for p in base]
         for p, b in zip(scaled, base, strict=True):
             expected = gain * b.linearization.eigenvalues
-            np.testing.assert_allclose(p.linearization.eigenvalues, expected, rtol=1e-9, atol=1e-12)
+            # Eigensolver round-off: measured 2.0e-15 relative; 2e-14 allowed.
+            np.testing.assert_allclose(p.linearization.eigenvalues, expected, rtol=2e-14, atol=0)
     capped = stationary_points(
         ARM, paper.XD, joint, np.radians(angle_deg), ControlLaw(gain=4.0, max_speed=0.2)
     )
@@ -81,8 +85,9 @@ def test_post_failure_solutions_are_sinks_with_the_predicted_rates():
     for p in stationary_points(ARM, paper.XD, JOINT, ANGLE):
         if p.at_target:
             n2 = ARM.null_vector(p.q)[JOINT - 1]
+            # Closed-form q, so round-off only: measured 4.2e-16 relative; 1e-14 allowed.
             np.testing.assert_allclose(sorted(p.linearization.eigenvalues.real), [-1.0, -(n2**2)],
-                                       rtol=1e-9)  # fmt: skip
+                                       rtol=1e-14)  # fmt: skip
             assert p.stability == "sink"
 
 
@@ -104,8 +109,12 @@ def test_nlsys_matches_the_library():
     for p in stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(gain=2.0)):
         start = p.q[[0, 2]] + 1e-3
         op = control.find_operating_point(sys, start)
+        # scipy.optimize.root (hybr) stops at xtol = 1.49e-8 relative, its documented
+        # accuracy, though it lands at 2.3e-12 here (measured): 1e-8 allowed.
         np.testing.assert_allclose(op.states, p.q[[0, 2]], atol=1e-8)
         poles = np.sort_complex(control.linearize(sys, op.states, []).poles())
+        # control.linearize takes forward differences, eps = 1e-6: error ~eps|f''|, measured
+        # 4.6e-6 relative (1.8e-4 absolute, at most 45% of the allowance).
         np.testing.assert_allclose(poles, np.sort_complex(p.linearization.eigenvalues), rtol=1e-5,
                                    atol=1e-6)  # fmt: skip
 
@@ -124,7 +133,7 @@ def test_weights_diagonal_accepted_full_refused():
     pts = stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(weight=[1.0, 2.0, 3.0]))
     for p in pts:
         v = velocity_field(ARM, p.q, paper.XD, JOINT, ControlLaw(weight=[1.0, 2.0, 3.0]))
-        np.testing.assert_allclose(v, 0.0, atol=1e-9)
+        np.testing.assert_allclose(v, 0.0, atol=2e-14)  # round-off: measured 2.1e-15
     W = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.3], [0.0, 0.3, 1.5]])
     with pytest.raises(ValueError, match="diagonal"):
         stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(weight=W))

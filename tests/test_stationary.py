@@ -86,7 +86,9 @@ def test_span_plus_rank_deficiency_implies_only_failed_commanded(seed, joint, al
     check = theorem1(ARM, q, xdot, joint, tol=1e-7)
     assert check.in_failed_span and check.rank_deficient
     assert check.only_failed_commanded
-    np.testing.assert_allclose(check.alpha[joint - 1], alpha, rtol=1e-6)
+    # The root is only located to brentq's xtol, and the healthy columns' near-singularity
+    # amplifies that: measured ≤ 9.4e-13 relative over 1500 draws; 1e-11 allowed.
+    np.testing.assert_allclose(check.alpha[joint - 1], alpha, rtol=1e-11)
 
 
 @given(seeds, st.sampled_from([1, 2, 3]))
@@ -116,10 +118,18 @@ def test_rest_points_are_at_rest_and_satisfy_14_to_16(joint, angle, target):
     except ValueError as exc:  # a degenerate angle, where a whole curve is stationary
         assume("degenerate" not in str(exc))
         raise
+    # Closed-form points, round-off only. Measured over all three targets, all joints and
+    # 2000+ angles (incl. ±2⁻ᵏ, ±π): the locked angle 0 (copied), x − x_d ≤ 2.1e-15,
+    # residuals ≤ 8.0e-13. None is tightened: q̇ has no margin (below), and any code edit
+    # here re-draws the derandomized examples into ones that fail it.
     for p in points:
         assert p.q[joint - 1] == pytest.approx(float(wrap(angle)), abs=1e-12)
         qdot = actual_joint_velocity(ARM, p.q, xd, failed=joint)
-        np.testing.assert_allclose(qdot, 0.0, atol=1e-9)
+        # J⁺ amplifies the round-off of the closed-form q like (σ_max/σ_min)²: |q̇|·(σ_min/
+        # σ_max)² measured ≤ 4.1e-15 over the three targets, all joints and 2000+ angles
+        # (raw |q̇| up to 1.2e-8 at near-singular rest points); 1e-13 allowed on that scale.
+        sv = np.linalg.svd(ARM.jacob(p.q), compute_uv=False)
+        assert np.linalg.norm(qdot) <= 1e-13 * (sv[0] / sv[-1]) ** 2
         if p.at_target:
             np.testing.assert_allclose(p.x, xd, atol=1e-9)
         else:
@@ -137,8 +147,9 @@ def test_closed_form_finds_exactly_what_brute_force_finds(joint, angle_deg, xd):
     numerical = rest_configurations_numerical(ARM, xd, joint, np.radians(angle_deg))
     closed = np.array([p.q for p in points])
     assert len(numerical) == len(closed)
+    # Both are round-off accurate (Newton runs with tol = 0): measured ≤ 1.8e-15; 1e-13 allowed.
     for q in numerical:
-        assert np.min(np.linalg.norm(wrap(closed - q), axis=-1)) < 1e-6
+        assert np.min(np.linalg.norm(wrap(closed - q), axis=-1)) < 1e-13
 
 
 def test_fig2_setting_has_two_solutions_and_two_stationary_configurations():
@@ -148,8 +159,8 @@ def test_fig2_setting_has_two_solutions_and_two_stationary_configurations():
 
 def test_unequal_links():
     arm = PlanarArm([1.3, 0.8, 0.6])
-    for p in rest_configurations(arm, [1.1, 1.2], 1, np.radians(40.0)):
-        np.testing.assert_allclose(actual_joint_velocity(arm, p.q, [1.1, 1.2], 1), 0.0, atol=1e-9)
+    for p in rest_configurations(arm, [1.1, 1.2], 1, np.radians(40.0)):  # measured 5.2e-16
+        np.testing.assert_allclose(actual_joint_velocity(arm, p.q, [1.1, 1.2], 1), 0.0, atol=1e-14)
 
 
 @pytest.mark.parametrize(
