@@ -10,7 +10,7 @@ PIP    := $(BIN)/python -m pip --disable-pip-version-check
 
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: book test truth lint notebooks-clean browser browser-test clean distclean lock help
+.PHONY: book test truth lint notebooks-clean browser browser-test clean distclean lock help mutation
 
 help:
 	@echo "make book   - execute every notebook, build the HTML book into book/_build/html and"
@@ -19,6 +19,8 @@ help:
 	@echo "make truth  - recompute Chapter 7's brute-force results in notebooks/data (tens of minutes)"
 	@echo "make clean  - remove the book build and caches (keeps .venv; 'make distclean' removes it too)"
 	@echo "make lock   - regenerate requirements.lock from pyproject.toml in a scratch venv"
+	@echo "make mutation - mutation testing of the core modules with mutmut ([tool.mutmut] in"
+	@echo "              pyproject.toml; minutes; not part of 'make test'), kill rate per module"
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -50,6 +52,17 @@ test: $(STAMP) lint notebooks-clean
 # The heavy part of Chapter 7, committed in notebooks/data; the chapter checks samples live.
 truth: $(STAMP)
 	$(BIN)/python tools/compute_truth.py --workers $(or $(WORKERS),2)
+
+# Mutation testing (issue 13): a pinned mutmut, installed into .venv where missing; results are
+# cached in mutants/ (git-ignored), so a re-run only tests mutants of changed functions.
+# MUTANTS='fttools.field.*' limits the run; WORKERS sets the parallel children (default 2).
+MUTMUT_VERSION := 3.8.1
+
+mutation: $(STAMP)
+	@$(BIN)/python -c "import mutmut, sys; sys.exit(mutmut.__version__ != '$(MUTMUT_VERSION)')" \
+	  2>/dev/null || $(PIP) install --quiet "mutmut==$(MUTMUT_VERSION)"
+	MPLBACKEND=Agg $(BIN)/mutmut run --max-children $(or $(WORKERS),2) $(MUTANTS)
+	$(BIN)/python tools/mutation_report.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

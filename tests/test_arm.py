@@ -211,3 +211,125 @@ class TestBadInput:
 
 def test_singular_value_ratio_zero_when_stretched(unit_arm):
     assert float(singular_value_ratio(unit_arm.jacob([0.4, 0.0, 0.0]))) < 1e-15
+
+
+# ----------------------------------------------------------------------------- batches and edges
+class TestBatchesAndEdges:
+    def test_batched_joint_positions_and_pose(self, rng):
+        # Every configuration of a batch (here 4 × 5) as if evaluated alone; the batched
+        # products may sum in another order: a few ulps of entries ≤ 3 (atol 4e-15).
+        arm = PlanarArm([1.0, 0.8, 0.6, 0.5], task="pose")
+        q = rng.uniform(-np.pi, np.pi, (4, 5, 4))
+        pts, x, J = arm.joint_positions(q), arm.fkine(q), arm.jacob(q)
+        H, N = arm.jacob_derivative(q), arm.null_vector(q)
+        for idx in np.ndindex(4, 5):
+            for batched, single in (
+                (pts, arm.joint_positions(q[idx])),
+                (x, arm.fkine(q[idx])),
+                (J, arm.jacob(q[idx])),
+                (H, arm.jacob_derivative(q[idx])),
+                (N, arm.null_vector(q[idx])),
+            ):
+                np.testing.assert_allclose(batched[idx], single, rtol=0, atol=4e-15)
+        # The planar joint positions by hand: partial sums of l_k (cos φ_k, sin φ_k).
+        phi = np.cumsum(q[1, 2])
+        steps = arm.links[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+        np.testing.assert_allclose(pts[1, 2, 1:], np.cumsum(steps, axis=0), rtol=0, atol=1e-15)
+        assert x.shape == (4, 5, 3) and x[1, 2, 2] == pytest.approx(q[1, 2].sum(), abs=1e-15)
+
+    @pytest.mark.parametrize("task", ["position", "pose"])
+    def test_jacobian_derivative_matches_finite_differences(self, task, rng):
+        # Central differences of J (H is of the size of J): measured ≤ 2.6e-10, so 1e-8 (38×).
+        arm = PlanarArm([1.0, 0.7, 0.4, 0.9], task=task)
+        for q in rng.uniform(-np.pi, np.pi, (5, 4)):
+            h = FD_STEP
+            fd = [(arm.jacob(q + h * e) - arm.jacob(q - h * e)) / (2 * h) for e in np.eye(4)]
+            np.testing.assert_allclose(arm.jacob_derivative(q), np.stack(fd, -1), rtol=0, atol=1e-8)
+
+    def test_links_are_read_only_and_value_semantics(self):
+        arm = PlanarArm([1.0, 0.5])
+        assert not arm.links.flags.writeable
+        with pytest.raises(ValueError, match="read-only"):
+            arm.links[0] = 2.0
+        assert arm == PlanarArm([1.0, 0.5]) and hash(arm) == hash(PlanarArm([1.0, 0.5]))
+        assert arm != PlanarArm([1.0, 0.6]) and arm != PlanarArm([1.0, 0.5, 0.1])
+        assert PlanarArm([1, 1, 1]) != PlanarArm([1, 1, 1], task="pose") and arm != "arm"
+        assert arm.to_dict() == {"links": [1.0, 0.5], "task": "position"}
+        assert len({hash(PlanarArm([1.0, x])) for x in (0.5, 1.0, 2.0)}) > 1
+        assert PlanarArm(task="pose").to_dict()["task"] == "pose"
+
+    def test_reachability_margins(self):
+        arm = PlanarArm()  # reach 3, no hole: the margin is 1e-12 · 3
+        arm.check_reachable([3.0 - 1e-11, 0.0])
+        arm.check_reachable([0.0, 0.0])  # the base itself is reachable without a hole
+        with pytest.raises(UnreachableTargetError):
+            arm.check_reachable([3.0 - 1e-12, 0.0])
+        holed = PlanarArm([2.0, 0.5, 0.5])  # annulus 1 < r < 3
+        holed.check_reachable([1.0 + 1e-11, 0.0])
+        with pytest.raises(UnreachableTargetError, match="annulus 1 < r < 3"):
+            holed.check_reachable([1.0 + 2e-12, 0.0])
+
+    def test_reachability_of_a_pose_is_that_of_its_wrist(self):
+        # The wrist x − l₄ (cos φ, sin φ) must lie in the annulus of links 1–3: 0.5 < r < 3.5.
+        arm = PlanarArm([2.0, 1.0, 0.5, 0.4], task="pose")
+        arm.check_reachable([3.7, 0.0, 0.0])  # wrist at 3.3
+        arm.check_reachable([0.0, 3.7, np.pi / 2])  # the same, turned
+        arm.check_reachable([[1.0, 0.0, 0.0], [0.2, 0.0, np.pi], [0.0, 0.2, -np.pi / 2]])  # 0.6
+        for bad in ([3.7, 0.0, np.pi], [0.0, 3.7, 0.0], [0.8, 0.0, 0.0], [0.0, 0.8, np.pi / 2]):
+            with pytest.raises(UnreachableTargetError, match="out of reach"):
+                arm.check_reachable(bad)
+
+    def test_unreachable_messages_name_the_position(self, unit_arm):
+        with pytest.raises(UnreachableTargetError, match=r"^x_d = \[3.0, 1.0\] is out of reach"):
+            unit_arm.check_reachable([3.0, 1.0])
+        with pytest.raises(UnreachableTargetError, match=r"^goal = \[4.0, 0.0\] is out of reach"):
+            unit_arm.check_reachable([[1.0, 1.0], [4.0, 0.0]], "goal")
+        with pytest.raises(UnreachableTargetError, match=r"^x_d = \[0.0, 5.0\] is out of"):
+            unit_arm.check_reachable([[[1.0, 1.0], [1.0, 0.0]], [[0.0, 5.0], [0.5, 0.5]]])
+
+    def test_null_space_of_each_redundancy(self, rng):
+        arm3 = PlanarArm()
+        q = rng.uniform(-np.pi, np.pi, (6, 3))
+        np.testing.assert_array_equal(arm3.null_space(q), arm3.null_vector(q)[..., None])
+        # Redundancy 0: an empty basis of the right shape; 2: orthonormal, batched.
+        assert PlanarArm([1.0, 1.0]).null_space(np.zeros((4, 5, 2)) + 0.3).shape == (4, 5, 2, 0)
+        assert PlanarArm([1.0, 1.0]).null_space([0.3, 0.3]).shape == (2, 0)
+        arm4 = PlanarArm([1.0, 0.9, 0.8, 0.7])
+        q4 = rng.uniform(-np.pi, np.pi, (3, 2, 4))
+        basis = arm4.null_space(q4)
+        assert basis.shape == (3, 2, 4, 2)
+        np.testing.assert_allclose(arm4.jacob(q4) @ basis, 0.0, rtol=0, atol=1e-14)  # 3e-16
+        eye = np.swapaxes(basis, -1, -2) @ basis
+        np.testing.assert_allclose(eye, np.broadcast_to(np.eye(2), eye.shape), rtol=0, atol=1e-14)
+
+    def test_null_space_rcond_and_messages(self):
+        # Nearly stretched (σ_min/σ_max ≈ 1.6e-7): fine at the default rcond, not at 1e-3.
+        arm3, arm4 = PlanarArm(), PlanarArm([1.0, 1.0, 1.0, 1.0])
+        q3 = [0.3, 1e-6, 0.0]
+        assert np.isfinite(arm3.null_space(q3)).all()
+        with pytest.raises(SingularConfigurationError, match="at 1 configuration"):
+            arm3.null_space(q3, rcond=1e-3)
+        with pytest.raises(
+            SingularConfigurationError,
+            match=r"^J is rank deficient at 2 configuration\(s\); the null direction is undefined",
+        ):
+            arm3.null_vector([[0.3, 0.0, 0.0], [0.1, 0.2, 0.3], [0.2, 0.0, np.pi]])
+        with pytest.raises(SingularConfigurationError, match=r"^J is rank deficient at 1 config"):
+            arm4.null_space([[0.3, 0.0, 0.0, 0.0], [0.1, 0.2, 0.3, 0.4]])
+        assert np.isfinite(arm4.null_space([0.3, 1e-6, 0.0, 0.0])).all()
+        with pytest.raises(SingularConfigurationError):
+            arm4.null_space([0.3, 1e-6, 0.0, 0.0], rcond=1e-3)
+        with pytest.raises(
+            ValueError, match=r"^null_vector needs exactly one degree of redundancy"
+        ):
+            arm4.null_vector([0.1, 0.2, 0.3, 0.4])
+
+    def test_argument_names_in_messages(self, unit_arm):
+        with pytest.raises(ValueError, match=r"^links contains NaN"):
+            PlanarArm([1.0, np.nan])
+        with pytest.raises(ValueError, match=r"^q contains NaN"):
+            unit_arm.fkine([0.0, np.nan, 0.0])
+        with pytest.raises(ValueError, match=r"^q must have shape \(3,\)"):
+            unit_arm.jacob([0.0, 0.0])
+        with pytest.raises(ValueError, match=r"^x_d must have shape \(2,\)"):
+            unit_arm.check_reachable([1.0, 1.0, 1.0])

@@ -119,3 +119,106 @@ def test_validate_weight_accepts_diagonal():
 def test_bad_jacobian(J):
     with pytest.raises(ValueError):
         pinv(J)
+
+
+# ----------------------------------------------------------------------------- the singular ratio
+def inverse_sqrt(W):
+    """W^{-1/2} by the eigendecomposition (symmetric), a second way to weight J."""
+    lam, V = np.linalg.eigh(W)
+    return V @ np.diag(lam**-0.5) @ V.T
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_singular_value_ratio_matches_the_svd(rng, m):
+    # Measured ≤ 5.6e-15 relative: 1e-13 leaves an 18× margin.
+    J = rng.normal(size=(4, 3, m, 5))
+    s = np.linalg.svd(J, compute_uv=False)
+    ratio = singular_value_ratio(J)
+    assert ratio.shape == (4, 3) and ratio.dtype == np.float64
+    np.testing.assert_allclose(ratio, s[..., -1] / s[..., 0], rtol=1e-13, atol=0)
+    W = random_spd(rng, 5)
+    s = np.linalg.svd(J @ inverse_sqrt(W), compute_uv=False)
+    np.testing.assert_allclose(
+        singular_value_ratio(J, W), s[..., -1] / s[..., 0], rtol=1e-13, atol=0
+    )
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_ratio_is_scale_free(rng, m):
+    # J and 1e-3·J have the same σ_min/σ_max (up to round-off: measured ≤ 1e-15 relative).
+    J = rng.normal(size=(6, m, 4))
+    np.testing.assert_allclose(
+        singular_value_ratio(1e-3 * J), singular_value_ratio(J), rtol=1e-13, atol=0
+    )
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_ratio_of_a_zero_jacobian_is_zero(m):
+    ratio = singular_value_ratio(np.zeros((2, m, 4)))
+    assert ratio.dtype == np.float64 and ratio.tolist() == [0.0, 0.0]
+
+
+def test_square_jacobian_is_accepted():
+    # m = n: the two-link arm, for which G is J⁻¹.
+    J = PlanarArm([1.0, 0.5]).jacob([0.3, 0.9])
+    np.testing.assert_allclose(pinv(J), np.linalg.inv(J), rtol=0, atol=1e-14)  # measured 4.4e-16
+
+
+def test_pose_batch_with_a_singular_configuration(rng):
+    # A (5, 2) batch of 3 × 4 Jacobians, one row stretched: G is J⁺ where regular, 0 there.
+    arm = PlanarArm([1.0, 0.9, 0.8, 0.7], task="pose")
+    q = rng.uniform(-np.pi, np.pi, (5, 2, 4))
+    q[3, 1] = [0.3, 0.0, 0.0, 0.0]
+    J = arm.jacob(q)
+    G, _, singular = gram_inverse(J)
+    assert singular.tolist() == [[False, False]] * 3 + [[False, True]] + [[False, False]]
+    np.testing.assert_array_equal(G[3, 1], 0.0)
+    for idx in np.ndindex(5, 2):
+        if not singular[idx]:
+            # Some random rows are ill-conditioned (|G| up to 1e3): measured ≤ 2.6e-10.
+            np.testing.assert_allclose(G[idx], np.linalg.pinv(J[idx]), rtol=0, atol=1e-8)
+
+
+def test_rcond_is_passed_on(unit_arm):
+    # σ_min/σ_max ≈ 1.6e-7 here: regular at the default rcond = 1e-9, singular at 1e-3.
+    J = unit_arm.jacob([0.3, 1e-6, 0.0])
+    assert np.all(np.isfinite(pinv(J))) and np.all(np.isfinite(generalized_inverse(J, [1, 2, 3])))
+    for f in (lambda: pinv(J, rcond=1e-3), lambda: generalized_inverse(J, None, rcond=1e-3)):
+        with pytest.raises(SingularConfigurationError, match=r"rcond = 0\.001"):
+            f()
+
+
+def test_singular_message_of_one_jacobian(unit_arm):
+    with pytest.raises(
+        SingularConfigurationError,
+        match=r"^J is rank deficient at 1 configuration\(s\): sigma_min/sigma_max = ",
+    ):
+        pinv(unit_arm.jacob([0.2, 0.0, 0.0]))
+
+
+class TestWeightValidation:
+    def test_round_off_asymmetry_relative_to_the_scale_is_accepted(self):
+        # |W| ≈ 1e6: an asymmetry of 1e-7 is within 1e-12·|W|; of 1e-5 it is not.
+        W = 1e6 * np.eye(3)
+        W[0, 1] = 1e-7
+        np.testing.assert_array_equal(validate_weight(W, 3), W)
+        W[0, 1] = 1e-5
+        with pytest.raises(ValueError, match=r"^W must be symmetric$"):
+            validate_weight(W, 3)
+
+    def test_relative_asymmetry_beyond_round_off_is_refused(self):
+        # 1e-8 relative on an entry of 1 is far above round-off, far below numpy's defaults.
+        with pytest.raises(ValueError, match=r"^W must be symmetric$"):
+            validate_weight([[2.0, 1.0 + 1e-8, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 1.0]], 3)
+
+    def test_messages(self):
+        with pytest.raises(ValueError, match=r"^W must be positive definite$"):
+            validate_weight(np.diag([1.0, -1.0]), 2)
+        with pytest.raises(ValueError, match=r"^W contains NaN"):
+            validate_weight([np.nan, 1.0], 2)
+        with pytest.raises(ValueError, match=r"^J must have shape \(m, n\) or \(\.\.\., m, n\)"):
+            pinv(np.zeros(3))
+        with pytest.raises(ValueError, match=r"^J must have at most as many rows as columns"):
+            pinv(np.zeros((3, 2)))
+        with pytest.raises(ValueError, match=r"^J contains NaN"):
+            pinv([[np.nan, 0, 0], [0, 1, 0]])

@@ -116,3 +116,62 @@ class TestMeasures:
         for name in MEASURES:
             values = m[name][~np.isnan(m[name])]
             assert np.all((values >= 0) & (values <= 100 + 1e-12))
+
+
+class TestEdges:
+    def test_two_samples_and_messages(self):
+        np.testing.assert_allclose(trajectory_weights(np.zeros((2, 3))), [0.5, 0.5], atol=0)
+        with pytest.raises(ValueError, match=r"^length must be one of 'task', 'joint'"):
+            trajectory_weights(np.zeros((4, 3)), "time")
+        with pytest.raises(ValueError, match=r"^a trajectory needs at least 2 samples, got 1"):
+            trajectory_weights(np.zeros((1, 3)))
+        with pytest.raises(ValueError, match=r"^convergence_base must be one of"):
+            measures_from_fractions(
+                np.zeros(0, int), 1, np.zeros((0, 1)), np.zeros((0, 1), bool),
+                np.zeros((0, 1)), np.zeros((0, 1), bool), convergence_base="path",
+            )  # fmt: skip
+
+    def test_task_length_ignores_the_joint_path(self):
+        q = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 3.0]])
+        np.testing.assert_allclose(trajectory_weights(q), [0.25, 0.5, 0.25], rtol=0, atol=0)
+
+    def test_batches_of_trajectories(self):
+        # One moving and one still trajectory in a batch: each normalised on its own.
+        q = np.zeros((2, 3, 2))
+        q[0] = [[0.0, 0.0], [3.0, 4.0], [3.0, 16.0]]  # segments of length 5 and 12
+        w = trajectory_weights(q, "joint")
+        expected = [[5 / 34, 0.5, 12 / 34], [0.25, 0.5, 0.25]]
+        np.testing.assert_allclose(w, expected, rtol=0, atol=1e-15)  # a few ulps
+        w4 = trajectory_weights(np.zeros((2, 3, 4, 5)))
+        assert w4.shape == (2, 3, 4)
+        np.testing.assert_allclose(w4, np.broadcast_to([1 / 6, 1 / 3, 1 / 3, 1 / 6], w4.shape))
+
+    def test_full_guarantee_is_a_fraction_of_exactly_one(self):
+        # Eleven equal weights whose dot product with ones rounds to 1 + 1 ulp: the fraction
+        # of an all-True trajectory is still exactly 1.
+        w = np.full(11, 0.3)
+        w /= w.sum()
+        assert w @ np.ones(11) > 1.0
+        fraction, full = configuration_fractions(np.ones((11, 2), dtype=bool), w)
+        assert fraction.tolist() == [1.0, 1.0] and full.tolist() == [True, True]
+
+    def test_one_configuration_is_a_sample(self):
+        rf, rfull = np.array([[0.5]]), np.array([[False]])
+        m = measures_from_fractions(np.array([1]), 2, rf, rfull, rf, rfull)
+        assert np.isnan(m["Ravg"][0, 0]) and m["Ravg"][1, 0] == 50.0 and m["Favg"][1, 0] == 100.0
+
+    def test_f100_counts_only_fully_reachable_configurations(self):
+        # Configuration 1 "converges" all along without being fully reachable (inconsistent
+        # flags): relative to the reachable portion it does not count.
+        rf = np.array([[1.0], [0.5]])
+        rfull = np.array([[True], [False]])
+        cfull = np.array([[False], [True]])
+        m = measures_from_fractions(np.zeros(2, int), 1, rf, rfull, rf, cfull)
+        assert m["F100"][0, 0] == 0.0
+
+    def test_convergent_share_is_capped_at_the_reachable_length(self):
+        # More convergent than reachable length (inconsistent flags): the share is at most 1.
+        rf, cf = np.array([[0.5], [0.25]]), np.array([[0.75], [0.25]])
+        full = np.zeros((2, 1), dtype=bool)
+        m = measures_from_fractions(np.zeros(2, int), 1, rf, full, cf, full)
+        assert m["Favg"][0, 0] == 100.0 and m["Fsens"][0, 0] == 0.0
