@@ -62,6 +62,12 @@ def engine_configurations(arm, x, configs):
     return [np.vstack(self_motion_samples(arm, xi, configs)) for xi in x]
 
 
+def on_engine_inputs(arm, xd, x, target, settings):
+    """The reference fed the engine's start configurations and target (isolates the rest)."""
+    configurations = engine_configurations(arm, x, settings.configs)
+    return reference_evaluate(arm, xd, x, settings, target=target, configurations=configurations)
+
+
 def assert_agree(fast, plain, tol_pp):
     for name in COUNTS:
         np.testing.assert_array_equal(plain[name], fast[name], err_msg=name)
@@ -96,14 +102,7 @@ class TestWithTheEnginesInputs:
         x = spread(workspace_grid(arm), 8)
         settings = SweepSettings(configs=6, points=11)
         fast = evaluate_samples(arm, paper.XD, x, paper_target, settings)
-        plain = reference_evaluate(
-            arm,
-            paper.XD,
-            x,
-            settings,
-            target=paper_target,
-            configurations=engine_configurations(arm, x, settings.configs),
-        )
+        plain = on_engine_inputs(arm, paper.XD, x, paper_target, settings)
         assert plain["valid"].sum() > 0
         assert_agree(fast, plain, TASK_TOL_PP)
 
@@ -112,14 +111,7 @@ class TestWithTheEnginesInputs:
         x = workspace_grid(arm).x[[700, 1100, 1450]]
         settings = SweepSettings(configs=3, points=7)
         fast = evaluate_samples(arm, UNEQUAL_XD, x, unequal_target, settings)
-        plain = reference_evaluate(
-            arm,
-            UNEQUAL_XD,
-            x,
-            settings,
-            target=unequal_target,
-            configurations=engine_configurations(arm, x, settings.configs),
-        )
+        plain = on_engine_inputs(arm, UNEQUAL_XD, x, unequal_target, settings)
         assert plain["brute_force"].sum() > 0 and plain["brute_force_failed"].sum() > 0
         assert_agree(fast, plain, TASK_TOL_PP)
 
@@ -131,14 +123,7 @@ class TestWithTheEnginesInputs:
             configs=3, points=7, reachability="box", length="joint", convergence_base="trajectory"
         )
         fast = evaluate_samples(arm, UNEQUAL_XD, x, unequal_target, settings)
-        plain = reference_evaluate(
-            arm,
-            UNEQUAL_XD,
-            x,
-            settings,
-            target=unequal_target,
-            configurations=engine_configurations(arm, x, settings.configs),
-        )
+        plain = on_engine_inputs(arm, UNEQUAL_XD, x, unequal_target, settings)
         assert_agree(fast, plain, JOINT_TOL_PP)
         # F relative to the whole trajectory: F ≤ R.
         assert np.all(plain["Favg"] <= plain["Ravg"] + JOINT_TOL_PP)
