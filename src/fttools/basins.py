@@ -19,7 +19,7 @@ import numpy as np
 from . import ode
 from .arm import PlanarArm
 from .circle import wrap
-from .field import SINGULAR_RCOND, VelocityField
+from .field import VelocityField
 from .motion import ControlLaw, simulate_motion
 from .stability import StationaryPoint, stationary_points
 from .validation import joint_indices
@@ -101,12 +101,12 @@ def separatrices(
         return -field.gain_free(q, xd, mask)[0]
 
     def check(q, f, rows):
-        ratio = field.solve(q, np.zeros((len(q), arm.m)))[1]
+        ratio, _ = field.singular(q)
         moved = np.linalg.norm(q - y0[rows], axis=-1) > 1e3 * offset
         code = np.where(moved & (np.linalg.norm(f, axis=-1) < 1e-8), 1, ode.CONTINUE)
         wound = np.max(np.abs(q - y0[rows]), axis=-1) > 2 * np.pi * turns
         code = np.where(wound, 4, code)
-        return np.where(ratio < SINGULAR_RCOND, 2, code), q
+        return np.where(ratio < field.rcond, 2, code), q
 
     sol = ode.integrate(
         backward, y0, check, rtol=rtol, atol=1e-12, max_steps=max_steps, max_steps_status=3,

@@ -197,6 +197,11 @@ class VelocityField:
         G, ratio, bad = gram_inverse(self.arm.jacob(q), self.weight_inverse, rcond=self.rcond)
         return (G @ d[..., None])[..., 0], ratio, bad
 
+    def singular(self, q):
+        """``(ratio, singular)``: ``σ_min/σ_max`` of ``J`` (weighted) and the singular rule."""
+        _, ratio, bad = self.solve(q, np.zeros((*np.shape(q)[:-1], self.arm.m)))
+        return ratio, bad
+
     def gain_free(self, q, xd, locked):
         """``h = P G e`` with unit gain and no cap, ``e``, and the singular test.
 

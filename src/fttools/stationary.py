@@ -439,5 +439,5 @@ def rest_configurations_numerical(
     # Damped steps (at most 0.5 rad) keep Newton from jumping across the torus.
     q = newton_rest(field_, q, mask, tol=0.0, max_iter=60, step=1e-7, rcond=1e-12, max_move=0.5)
     ok = np.linalg.norm(field_(q), axis=-1) < 1e-10
-    ok &= ~field.solve(q, np.zeros((len(q), arm.m)))[2]
+    ok &= ~field.singular(q)[1]
     return unique_on_torus(wrap(q[ok]), tol=1e-6)
