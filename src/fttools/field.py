@@ -104,42 +104,71 @@ def planar_solve(links, L, q, d, rcond):
     """``G(q) d`` and the singular mask for planar arms with the position task, fast.
 
     The hot loop of the sweep, written joint by joint on 1-D arrays (faster
-    than small trailing axes): the Jacobian's rows in closed form, no input
-    checks, the minimum-norm solution through the 2×2 Gram matrix, its
-    determinant by Cauchy–Binet (as :func:`~fttools.inverse.gram_inverse`, so
-    the singular test resolves ``σ_min/σ_max`` to round-off). ``q`` has shape
-    ``(N, n)``, ``d`` ``(N, 2)``; ``L`` is the Cholesky factor of ``W⁻¹`` or ``None``.
+    than small trailing axes) with as few array operations as possible — the
+    six sines and cosines are most of its time: the Jacobian's rows in closed
+    form, no input checks, the minimum-norm solution through the 2×2 Gram
+    matrix, its determinant by Cauchy–Binet (as :func:`~fttools.inverse.gram_inverse`,
+    so the singular test resolves ``σ_min/σ_max`` to round-off). ``q`` has shape
+    ``(..., n)``, ``d`` ``(..., 2)``; ``L`` is the Cholesky factor of ``W⁻¹`` or ``None``.
     Returns ``(v, ratio, singular)`` like ``gram_inverse``: ``v = 0`` where singular.
     """
     n = q.shape[-1]
-    theta = np.cumsum(np.ascontiguousarray(np.moveaxis(q, -1, 0)), axis=0)
-    d0, d1 = np.ascontiguousarray(d[..., 0]), np.ascontiguousarray(d[..., 1])
+    theta = q[..., 0]
+    angles = [theta]
+    for k in range(1, n):
+        theta = theta + q[..., k]
+        angles.append(theta)
     a, b = [None] * n, [None] * n  # columns of the Jacobian's two rows
-    sa = sb = 0.0
     for k in range(n - 1, -1, -1):
-        sa = sa - links[k] * np.sin(theta[k])
-        sb = sb + links[k] * np.cos(theta[k])
+        sa = -links[k] * np.sin(angles[k])
+        sb = links[k] * np.cos(angles[k])
+        if k < n - 1:
+            sa += a[k + 1]
+            sb += b[k + 1]
         a[k], b[k] = sa, sb
     if L is not None:
+        # Columns of J L: the Gram matrix of J W⁻¹ Jᵀ = (J L)(J L)ᵀ, still 2×2.
         A, B = np.stack(a, axis=-1) @ L, np.stack(b, axis=-1) @ L
         a, b = [A[..., k] for k in range(n)], [B[..., k] for k in range(n)]
-    aa = sum(x * x for x in a)
-    bb = sum(x * x for x in b)
-    ab = sum(x * y for x, y in zip(a, b, strict=True))
-    det = 0.0
+    aa, bb, ab = a[0] * a[0], b[0] * b[0], a[0] * b[0]
+    for k in range(1, n):
+        aa += a[k] * a[k]
+        bb += b[k] * b[k]
+        ab += a[k] * b[k]
+    det = np.zeros_like(aa)
     for i in range(n - 1):
         for j in range(i + 1, n):
-            minor = a[i] * b[j] - a[j] * b[i]
-            det = det + minor * minor
+            minor = a[i] * b[j]
+            minor -= a[j] * b[i]
+            minor *= minor
+            det += minor
     half_trace = 0.5 * (aa + bb)
-    lam_max = half_trace + np.sqrt(np.maximum(half_trace * half_trace - det, 0.0))
+    lam_max = half_trace * half_trace
+    lam_max -= det
+    np.maximum(lam_max, 0.0, out=lam_max)
+    np.sqrt(lam_max, out=lam_max)
+    lam_max += half_trace
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(lam_max > 0, np.sqrt(det) / lam_max, 0.0)
+        ratio = np.sqrt(det) / lam_max
+    ratio[~(lam_max > 0)] = 0.0
     bad = ratio < rcond
-    safe = np.where(bad, 1.0, det)
-    y0 = np.where(bad, 0.0, (bb * d0 - ab * d1) / safe)
-    y1 = np.where(bad, 0.0, (aa * d1 - ab * d0) / safe)
-    v = np.stack([x * y0 + y * y1 for x, y in zip(a, b, strict=True)], axis=-1)
+    det[bad] = 1.0
+    d0, d1 = d[..., 0], d[..., 1]
+    y0 = bb * d0
+    y0 -= ab * d1
+    y0 /= det
+    y0[bad] = 0.0
+    y1 = aa * d1
+    y1 -= ab * d0
+    y1 /= det
+    y1[bad] = 0.0
+    # Column-major, like the states of fttools.ode: its stage sums then run over
+    # contiguous memory, and so do the columns read here.
+    v = np.empty(q.shape, order="F")
+    for k in range(n):
+        vk = a[k] * y0
+        vk += b[k] * y1
+        v[..., k] = vk
     if L is not None:
         v = v @ L.T
     return v, ratio, bad
