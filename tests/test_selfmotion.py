@@ -7,6 +7,7 @@ import pytest
 from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
 
+import fttools.selfmotion as sm
 from fttools import PlanarArm, SingularConfigurationError, UnreachableTargetError, paper
 from fttools.circle import wrap
 from fttools.selfmotion import (
@@ -308,3 +309,246 @@ def test_workspace_grid_has_the_papers_2032_samples():
     np.testing.assert_allclose(grid.spacing, 6 / (paper.GRID_SIZE - 1))
     with pytest.raises(ValueError, match="size"):
         workspace_grid(PlanarArm(), size=1)
+
+
+# --------------------------------------------------------------------------- batched fast sampler
+def _reference_samples_near(arm, x, n_points, resolution=sm.SAMPLING_RESOLUTION):
+    """The per-target sampler before it was batched (commit 2657b26), up to the projection.
+
+    Kept verbatim as the reference: the batched code must give the same bits.
+    """
+    l1, l2, l3 = arm.links
+    polylines = []
+    extrema = sm._extrema_3r(arm, x, 0)
+    if len(extrema) == 0:
+        q1 = np.linspace(-np.pi, np.pi, resolution, endpoint=False)
+        q, _ = inverse_kinematics_3r(arm, x, q1)
+        for branch in range(2):
+            poly = np.unwrap(q[branch], axis=0)
+            turns = np.round((2 * poly[-1] - poly[-2] - poly[0]) / (2 * np.pi))
+            polylines.append((poly, poly[0] + 2 * np.pi * turns))
+    else:
+        ends = np.sort(np.unique(np.round(wrap(extrema[:, 0]), 13)))
+        for a, b in zip(ends, np.roll(ends, -1), strict=True):
+            span = np.mod(b - a, 2 * np.pi) if len(ends) > 1 else 2 * np.pi
+            mid = a + 0.5 * span
+            r = np.linalg.norm(x - l1 * np.array([np.cos(mid), np.sin(mid)]))
+            if not (abs(l2 - l3) <= r <= l2 + l3):
+                continue
+            t = np.linspace(0.0, 1.0, resolution)
+            q1 = a + span * 0.5 * (1.0 - np.cos(np.pi * t))
+            q, _ = inverse_kinematics_3r(arm, x, q1)
+            up, down = np.unwrap(q[0], axis=0), np.unwrap(q[1], axis=0)
+            down = down + 2 * np.pi * np.round((up[-1] - down[-1]) / (2 * np.pi))
+            poly = np.vstack([up, down[::-1][1:-1]])
+            turns = np.round((down[0] - up[0]) / (2 * np.pi))
+            polylines.append((poly, up[0] + 2 * np.pi * turns))
+    return [sm.resample_polyline(p, n_points, closing=c)[0] for p, c in polylines]
+
+
+def _accepted(arm, x):
+    """The targets of ``x`` that the samplers accept (reachable, off the critical radii)."""
+    r = np.linalg.norm(x, axis=-1)
+    margin = sm.CRITICAL_MARGIN * arm.reach
+    ok = (r > arm.inner_radius + 1e-9 * arm.reach) & (r < arm.reach * (1 - 1e-9))
+    ok &= np.min(np.abs(critical_radii(arm)[None, :] - r[:, None]), axis=1) > 1.001 * margin
+    return x[ok]
+
+
+@st.composite
+def arms_and_target_batches(draw):
+    """A 3R arm, a coarse grid of its workspace, and targets just off each critical radius."""
+    from fttools.workspace import workspace_grid
+
+    arm = PlanarArm(draw(st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3)))
+    x = [workspace_grid(arm, draw(st.integers(3, 8))).x, np.zeros((1, 2))]
+    for rc in critical_radii(arm):
+        for side in (-1.0, 1.0):
+            r = rc + side * draw(st.floats(1.01, 100.0)) * sm.CRITICAL_MARGIN * arm.reach
+            angle = draw(st.floats(-np.pi, np.pi))
+            x.append(r * np.array([[np.cos(angle), np.sin(angle)]]))
+    x = _accepted(arm, np.concatenate(x))
+    assume(len(x) > 0)
+    return arm, x
+
+
+#: Arms with each structure of the joint-1 extrema: none or two per target (unit links),
+#: four (a tapered arm, a long first link with a hole), l₂ = l₃ (q₃ = π folds links 2–3
+#: to a point: no extremum there), a long last link.
+BATCH_ARMS = [
+    [1.0, 1.0, 1.0],
+    [1.0, 0.7, 0.4],
+    [0.5, 1.2, 0.9],
+    [2.0, 0.5, 0.3],
+    [1.0, 0.5, 0.5],
+    [0.3, 0.4, 2.0],
+]
+
+
+def _batch_of(links):
+    """A grid of the arm's workspace and targets at 1.001 to 10 margins off its critical radii."""
+    from fttools.workspace import workspace_grid
+
+    arm = PlanarArm(links)
+    angles = np.linspace(-np.pi, np.pi, 7)
+    offsets = np.array([1.001, 1.01, 10.0]) * sm.CRITICAL_MARGIN * arm.reach
+    radii = (critical_radii(arm)[:, None] + np.concatenate([offsets, -offsets])).ravel()
+    near = radii[:, None, None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    x = np.concatenate([workspace_grid(arm, 14).x, near.reshape(-1, 2), np.zeros((1, 2))])
+    return arm, _accepted(arm, x)
+
+
+class TestBatchedSampler:
+    """``self_motion_samples_many`` computes all targets at once; per target it is unchanged."""
+
+    N = 7  # samples per manifold: odd, so that samples fall between and on the nodes
+
+    @pytest.mark.parametrize("links", BATCH_ARMS)
+    def test_samples_are_the_per_target_references_bit_for_bit(self, links):
+        arm, x = _batch_of(links)
+        near, owner = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
+        expected = [np.concatenate(_reference_samples_near(arm, xk, self.N)) for xk in x]
+        np.testing.assert_array_equal(
+            owner, np.repeat(np.arange(len(x)), [len(e) for e in expected])
+        )
+        np.testing.assert_array_equal(near, np.concatenate(expected))
+
+    @settings(max_examples=20)
+    @given(arms_and_target_batches())
+    def test_batch_equals_the_per_target_sampler(self, arm_and_x):
+        arm, x = arm_and_x
+        q, owner = sm.self_motion_samples_many(arm, x, self.N)
+        per_target = [sm.self_motion_samples(arm, xk, self.N) for xk in x]
+        counts = [self.N * len(s) for s in per_target]
+        np.testing.assert_array_equal(owner, np.repeat(np.arange(len(x)), counts))
+        # One projection of the batch against one per manifold: each stops when all of its
+        # samples are within 1e-13·reach, so they differ by round-off amplified by 1/σ_min
+        # (measured ≤ 3.0e-12 on grids and next to critical radii); 1e-10 allowed.
+        expected = np.concatenate([np.concatenate(s) for s in per_target])
+        np.testing.assert_allclose(q, expected, rtol=0, atol=1e-10)
+        # Before the projection, batching changes no bit (blocks and groups are per row).
+        near, _ = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
+        alone = [
+            sm._samples_near_many(arm, xk[None], self.N, sm.SAMPLING_RESOLUTION)[0] for xk in x
+        ]
+        np.testing.assert_array_equal(near, np.concatenate(alone))
+        # And it is the reference's arithmetic.
+        reference = [np.concatenate(_reference_samples_near(arm, xk, self.N)) for xk in x]
+        np.testing.assert_array_equal(near, np.concatenate(reference))
+
+    def test_block_boundaries_change_nothing(self, monkeypatch):
+        arm, x = _batch_of([1.0, 0.7, 0.4])
+        near, owner = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
+        monkeypatch.setattr(sm, "_CURVES_PER_BLOCK", 6)
+        near_small, owner_small = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
+        np.testing.assert_array_equal(owner_small, owner)
+        np.testing.assert_array_equal(near_small, near)
+
+    def test_batched_inverse_kinematics_is_the_scalar_one(self, rng):
+        arm = PlanarArm([0.9, 1.1, 0.6])
+        x = rng.uniform(-1.5, 1.5, size=(5, 2))
+        q1 = rng.uniform(-4.0, 4.0, size=(5, 301))
+        branches = sm._ik_3r_branches(arm, x, q1, np.cos(q1), np.sin(q1))
+        for k in range(len(x)):
+            q, _ = inverse_kinematics_3r(arm, x[k], q1[k])
+            for b, (q2, q3) in enumerate(branches):
+                np.testing.assert_array_equal(q2[k], q[b, :, 1])
+                np.testing.assert_array_equal(q3[k], q[b, :, 2])
+
+    @pytest.mark.parametrize("links", BATCH_ARMS)
+    def test_batched_extremum_angles_are_the_scalar_ones(self, links):
+        arm, x = _batch_of(links)
+        ends, count = sm._q1_extremum_angles_many(arm, x)
+        for k, xk in enumerate(x):
+            extrema = sm._extrema_3r(arm, xk, 0)
+            expected = np.sort(np.unique(np.round(wrap(extrema[:, 0]), 13)))
+            assert count[k] == len(expected)
+            np.testing.assert_array_equal(ends[k, : count[k]], expected)
+            assert np.all(np.isinf(ends[k, count[k] :]))
+
+    def test_unwrap_is_numpys(self, rng):
+        steps = rng.normal(scale=2.0, size=(6, 200))
+        # Steps of exactly ±π and 2π: the ambiguous cases of np.unwrap.
+        steps[0, ::7], steps[1, ::5], steps[2, ::9] = np.pi, -np.pi, 2 * np.pi
+        steps[3] *= 1e-3  # a row without jumps
+        p = np.cumsum(steps, axis=1)
+        np.testing.assert_array_equal(sm._unwrap_rows(p), np.unwrap(p, axis=1))
+
+    @pytest.mark.parametrize("n_points", [1, 5, 48])
+    def test_resampling_is_resample_polyline(self, rng, n_points):
+        poly = np.cumsum(rng.normal(size=(4, 60, 3)), axis=1)
+        poly[1, 10:13] = poly[1, 10]  # zero-length segments
+        closing = poly[:, 0] + 2 * np.pi * rng.integers(-1, 2, size=(4, 3))
+        points = [np.concatenate([poly[..., j], closing[:, j : j + 1]], axis=1) for j in range(3)]
+        got = sm._resample_closed_rows(points, n_points)
+        for k in range(len(poly)):
+            expected, _ = sm.resample_polyline(poly[k], n_points, closing=closing[k])
+            np.testing.assert_array_equal(got[k], expected)
+
+    def test_a_single_extremum_angle_spans_the_whole_circle(self):
+        # Only at a critical radius do two extrema merge into one; the arc logic still holds.
+        arm = PlanarArm()
+        x = np.array([[1.2, 0.3]])
+        # Half a turn on, link 1 points at x: links 2 and 3 reach it from there.
+        ends = np.array([[np.arctan2(0.3, 1.2) - np.pi, np.inf, np.inf, np.inf]])
+        target, slot, start, span = sm._feasible_arcs(arm, x, ends, np.array([1]))
+        assert target.tolist() == [0] and slot.tolist() == [0]
+        assert start.tolist() == [ends[0, 0]] and span.tolist() == [2 * np.pi]
+
+    def test_infeasible_arcs_are_skipped(self):
+        # Two extremum angles bound two arcs of q1; links 2 and 3 reach x over one only.
+        arm = PlanarArm()
+        x = np.array([paper.XD])
+        ends, count = sm._q1_extremum_angles_many(arm, x)
+        assert count.tolist() == [2]
+        target, _, _, _ = sm._feasible_arcs(arm, x, ends, count)
+        assert len(target) == 1
+
+    def test_no_targets(self):
+        q, owner = sm.self_motion_samples_many(PlanarArm(), np.zeros((0, 2)), 4)
+        assert q.shape == (0, 3) and owner.shape == (0,)
+
+    @pytest.mark.parametrize(
+        "bad, error",
+        [
+            ([3.5, 0.0], UnreachableTargetError),
+            ([0.0, 3.0 * (1 - 1e-13)], UnreachableTargetError),
+            ([1.0, 0.0], SingularConfigurationError),
+            ([0.0, -1.0 - 0.5 * sm.CRITICAL_MARGIN * 3.0], SingularConfigurationError),
+        ],
+    )
+    def test_the_first_bad_target_raises_as_alone(self, bad, error):
+        arm = PlanarArm()
+        with pytest.raises(error) as alone:
+            sm.self_motion_samples(arm, bad, 4)
+        # Behind a good target, and ahead of a bad one of the other kind.
+        other = [1.0, 1e-9] if error is UnreachableTargetError else [4.0, 0.0]
+        with pytest.raises(error) as batch:
+            sm.self_motion_samples_many(arm, [paper.XD, bad, other], 4)
+        assert str(batch.value) == str(alone.value)
+
+    def test_a_target_just_beyond_the_margin_is_accepted(self):
+        arm = PlanarArm()
+        x = np.array([[0.0, 1.0 + 1.01 * sm.CRITICAL_MARGIN * arm.reach]])
+        q, owner = sm.self_motion_samples_many(arm, x, 4)
+        assert len(q) == 4 and owner.tolist() == [0] * 4
+
+    @pytest.mark.parametrize(
+        "links, task",
+        [([1.0, 1.0, 1.0, 1.0], "position"), ([1.0, 1.0], "position"), ([1.0, 1.0, 1.0], "pose")],
+    )
+    def test_other_arms_are_refused(self, links, task):
+        with pytest.raises(ValueError, match="needs a planar 3R arm with the position task"):
+            sm.self_motion_samples_many(PlanarArm(links, task=task), [[1.0, 1.0]], 4)
+
+    @pytest.mark.parametrize(
+        "x, n, match",
+        [
+            ([[1.0, 1.0, 1.0]], 4, "shape"),
+            ([[np.nan, 1.0]], 4, "x"),
+            ([[1.0, 1.0]], 0, "n_per_manifold"),
+        ],
+    )
+    def test_bad_input(self, x, n, match):
+        with pytest.raises(ValueError, match=match):
+            sm.self_motion_samples_many(PlanarArm(), x, n)

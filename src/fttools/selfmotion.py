@@ -771,8 +771,33 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
 
 
 # --------------------------------------------------------------------------- fast sampling (3R)
+#: Points of the dense polyline on each branch of a manifold (values of ``q₁``)
+#: that :func:`self_motion_samples` resamples by arc length.
+SAMPLING_RESOLUTION = 721
+#: Curves sampled together by the batched sampler: enough to amortise numpy's
+#: per-call cost, few enough that a block's temporaries (~0.7 MB each) stay in cache.
+_CURVES_PER_BLOCK = 64
+#: Joint-1 extrema of a 3R target: links 2 and 3 collinear (``q₃ ∈ {0, π}``),
+#: two solutions each (eqs. 8–9).
+_MAX_Q1_EXTREMA = 4
+#: Joint-1 extremum angles are compared rounded to this many decimals, so that
+#: round-off cannot split one end of an arc into two.
+_EXTREMUM_DECIMALS = 13
+#: As in :func:`_extrema_3r`: a folded pair of links shorter than this has no
+#: extremum; candidates farther than this (relative to the reach) from ``x`` are
+#: dropped; candidates closer than this on the torus are one configuration.
+_FOLDED_LINK = 1e-12
+_EXTREMUM_RESIDUAL = 1e-9
+_SAME_CONFIGURATION = 1e-9
+#: A batched decision this close (relative) to its threshold is taken again with
+#: the single-target arithmetic (the norm of one vector is a BLAS dot, which may
+#: fuse multiply-adds), so batching never changes a borderline outcome.
+_RECHECK_MARGIN = 1e-9
+_TWO_PI = 2.0 * np.pi
+
+
 def self_motion_samples(
-    arm: PlanarArm, x, n_per_manifold: int = 16, *, resolution: int = 721
+    arm: PlanarArm, x, n_per_manifold: int = 16, *, resolution: int = SAMPLING_RESOLUTION
 ) -> list[np.ndarray]:
     """Configurations evenly spaced by arc length on every self-motion manifold of ``x``.
 
@@ -785,7 +810,9 @@ def self_motion_samples(
     arc's ends — the joint-1 extremum configurations of eqs. (8)–(9), used as
     exact end points. A dense polyline (``q₁`` clustered towards the ends, where
     the other joints move fastest) is resampled by arc length and each sample
-    put back on ``f(q) = x`` by Gauss–Newton steps.
+    put back on ``f(q) = x`` by Gauss–Newton steps. The batched code of
+    :func:`self_motion_samples_many` with one target, so the two cannot drift
+    apart; only the projection runs per manifold here.
 
     Parameters
     ----------
@@ -823,51 +850,295 @@ def self_motion_samples(
         raise ValueError("self_motion_samples needs a planar 3R arm with the position task")
     x = _check_target(arm, x)
     n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
-    near = _samples_near(arm, x, n_per_manifold, resolution)
-    return [project_to_target(arm, pts, x)[0] for pts in near]
+    resolution = as_int(resolution, "resolution", minimum=2)
+    near, _ = _samples_near_many(arm, x[None, :], n_per_manifold, resolution)
+    manifolds = np.split(near, len(near) // n_per_manifold)
+    return [project_to_target(arm, pts, x)[0] for pts in manifolds]
 
 
-def _sampling_polylines(arm, x, resolution):
-    """Dense closed polylines of the manifolds of ``x``, with their closing points."""
+def _check_targets(arm: PlanarArm, x: np.ndarray) -> np.ndarray:
+    """:func:`_check_target` for targets ``(N, 2)``: raises for the first bad one, in order.
+
+    Only the targets near a threshold take the single-target check, which raises
+    the very error a loop over the targets would have raised first.
+    """
+    r = np.linalg.norm(x, axis=-1)
+    slack = _RECHECK_MARGIN * arm.reach
+    suspect = (r > arm.reach - slack) | ((arm.inner_radius > 0) & (r < arm.inner_radius + slack))
+    critical = np.abs(critical_radii(arm) - r[:, None]) < CRITICAL_MARGIN * arm.reach + slack
+    suspect |= np.any(critical, axis=-1)
+    for k in np.flatnonzero(suspect):
+        _check_target(arm, x[k])
+    return x
+
+
+def _q1_extremum_angles_many(arm: PlanarArm, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct angles of joint 1 at its extrema, for many targets of a planar 3R arm.
+
+    :func:`_extrema_3r` for joint 1, batched: at ``n_J(1) = 0`` links 2 and 3
+    are collinear and act as one link of length ``|l₂ ± l₃|``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (N, 2)
+
+    Returns
+    -------
+    ends : numpy.ndarray, shape (N, 4)
+        Per target, the distinct values of ``wrap(q₁)`` at the extrema, rounded to
+        ``_EXTREMUM_DECIMALS`` decimals, sorted and padded with ``inf``.
+    count : numpy.ndarray of int, shape (N,)
+        How many of them each target has.
+    """
     l1, l2, l3 = arm.links
-    polylines: list[tuple[np.ndarray, np.ndarray | None]] = []
-    extrema = _extrema_3r(arm, x, 0)
-    if len(extrema) == 0:
-        # Every q1 is feasible: two branches, each a closed curve winding once in q1.
-        q1 = np.linspace(-np.pi, np.pi, resolution, endpoint=False)
-        q, _ = inverse_kinematics_3r(arm, x, q1)
-        for branch in range(2):
-            poly = np.unwrap(q[branch], axis=0)
+    n = len(x)
+    candidates, valid = [], []
+    for q3 in (0.0, np.pi):
+        folded = l2 + l3 * np.cos(q3)
+        if abs(folded) < _FOLDED_LINK:
+            continue
+        t1, t2, ok = two_link_ik(l1, abs(folded), x)
+        flip = np.pi if folded < 0 else 0.0
+        for k in range(2):
+            candidates.append(np.stack([t1[k], t2[k] - flip, np.full(n, q3)], axis=-1))
+            valid.append(ok[k])
+    ends = np.full((n, _MAX_Q1_EXTREMA), np.inf)
+    if not candidates:
+        return ends, np.zeros(n, dtype=np.intp)
+    q = wrap(np.stack(candidates, axis=1))
+    keep = np.stack(valid, axis=1)
+    keep &= np.linalg.norm(arm.fkine(q) - x[:, None, :], axis=-1) <= _EXTREMUM_RESIDUAL * arm.reach
+    # unique_on_torus: a candidate stays unless it repeats an earlier one that stayed.
+    for i in range(1, q.shape[1]):
+        distance = np.linalg.norm(wrap(q[:, i : i + 1] - q[:, :i]), axis=-1)
+        keep[:, i] &= np.all((distance > _SAME_CONFIGURATION) | ~keep[:, :i], axis=-1)
+    angles = np.where(keep, np.round(wrap(q[..., 0]), _EXTREMUM_DECIMALS), np.inf)
+    angles = np.sort(angles, axis=-1)
+    # np.unique: equal rounded angles are one end (the mask is taken before the writes).
+    angles[:, 1:][angles[:, 1:] == angles[:, :-1]] = np.inf
+    ends[:, : angles.shape[1]] = np.sort(angles, axis=-1)
+    return ends, np.count_nonzero(np.isfinite(ends), axis=-1)
+
+
+def _ik_3r_branches(arm: PlanarArm, x: np.ndarray, q1, cos_q1, sin_q1):
+    """Joints 2 and 3 of both branches of :func:`inverse_kinematics_3r`, for many targets.
+
+    The arithmetic of :func:`two_link_ik`, term by term (the same bits), on one
+    array per coordinate and joint: no stacking, no reductions over short axes.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (B, 2)
+    q1, cos_q1, sin_q1 : numpy.ndarray, shape (B, k) or (k,)
+        Joint 1 and its cosine and sine (given, so that a shared ``q₁`` costs one of each).
+
+    Returns
+    -------
+    list of two tuples ``(q2, q3)`` of arrays of shape (B, k)
+        Elbow up and elbow down (the branches 0 and 1 of :func:`inverse_kinematics_3r`).
+    """
+    l1, a, b = arm.links
+    tx = x[:, :1] - l1 * cos_q1
+    ty = x[:, 1:] - l1 * sin_q1
+    c = (tx * tx + ty * ty - a * a - b * b) / (2 * a * b)
+    c = np.clip(c, -1.0, 1.0)
+    s = np.sqrt(1.0 - c * c)
+    direction = np.arctan2(ty, tx)
+    along = a + b * c
+    branches = []
+    for sign in (1.0, -1.0):
+        t1 = direction - np.arctan2(b * sign * s, along)
+        branches.append((t1 - q1, np.arctan2(sign * s, c)))
+    return branches
+
+
+def _unwrap_rows(p: np.ndarray) -> np.ndarray:
+    """``np.unwrap(p, axis=1)`` of a 2-D array, the same bits, correcting only the rows that jump.
+
+    Most rows have no step of ``π`` or more, and ``np.mod`` over every step is
+    the costly part of ``np.unwrap``; at the jumps the arithmetic is numpy's own.
+    """
+    step = np.diff(p, axis=1)
+    jump = np.abs(step) >= np.pi
+    out = np.empty(p.shape)
+    out[:, 0] = p[:, 0]
+    # np.unwrap adds the running correction to every later point, zero or not: + 0.0 too.
+    np.add(p[:, 1:], 0.0, out=out[:, 1:])
+    rows = np.flatnonzero(np.any(jump, axis=1))
+    if len(rows):
+        at = jump[rows]
+        big = step[rows][at]
+        wrapped = np.mod(big - (-np.pi), _TWO_PI) + (-np.pi)
+        # An ambiguous step of exactly π keeps its sign, as in np.unwrap.
+        wrapped[(wrapped == -np.pi) & (big > 0)] = np.pi
+        correction = np.zeros(at.shape)
+        correction[at] = wrapped - big
+        out[rows, 1:] = p[rows, 1:] + np.cumsum(correction, axis=1)
+    return out
+
+
+def _resample_closed_rows(points, n_points: int) -> np.ndarray:
+    """:func:`resample_polyline` of many closed polylines, all with the same number of points.
+
+    Parameters
+    ----------
+    points : sequence of 3 numpy.ndarray, each of shape (B, K + 1)
+        Joint by joint, the polylines' points followed by their closing points.
+    n_points : int
+
+    Returns
+    -------
+    numpy.ndarray, shape (B, n_points, 3)
+        The values of ``resample_polyline(poly, n_points, closing=c)[0]``, the same bits.
+    """
+    step = [np.diff(p, axis=1) for p in points]
+    # np.linalg.norm(..., axis=-1) adds the three squares from the left.
+    seg = np.sqrt((step[0] * step[0] + step[1] * step[1]) + step[2] * step[2])
+    n_rows, n_nodes = seg.shape[0], seg.shape[1] + 1
+    cum = np.empty((n_rows, n_nodes))
+    cum[:, 0] = 0.0
+    np.cumsum(seg, axis=1, out=cum[:, 1:])
+    length = cum[:, -1:]
+    # np.linspace(0, length, n_points, endpoint=False) computes i·(length/n) + 0.
+    at = np.arange(n_points, dtype=np.float64) * (length / n_points) + 0.0
+    # One search for all rows: row r is shifted by r·width, beyond every length. Rounding
+    # is monotone, so the shifted search can only overshoot (at ties), which the loop undoes.
+    width = 4.0 * max(float(length.max()), 1.0)
+    shift = np.arange(n_rows, dtype=np.float64)[:, None] * width
+    node = np.searchsorted((cum + shift).ravel(), (at + shift).ravel(), side="right")
+    node = node.reshape(n_rows, n_points) - 1 - np.arange(n_rows)[:, None] * n_nodes
+    rows = np.arange(n_rows)[:, None]
+    while np.any(over := cum[rows, node] > at):
+        node -= over
+    # np.interp: the node's own value on a node and at the end; else the chord through
+    # cum[node] ≤ at < cum[node + 1], whose slope is therefore finite.
+    last = n_nodes - 1
+    after = np.minimum(node + 1, last)
+    x0, x1 = cum[rows, node], cum[rows, after]
+    on_node = (x0 == at) | (node == last)
+    out = np.empty((n_rows, n_points, 3))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for j, p in enumerate(points):
+            y0, y1 = p[rows, node], p[rows, after]
+            slope = (y1 - y0) / (x1 - x0)
+            out[..., j] = np.where(on_node, y0, slope * (at - x0) + y0)
+    return out
+
+
+def _closed_branch_samples(arm: PlanarArm, x: np.ndarray, n_points: int, resolution: int):
+    """Samples of the two branches of targets whose every ``q₁`` is feasible, ``(B, 2, n, 3)``.
+
+    Each branch is a closed curve winding once in ``q₁``.
+    """
+    q1 = np.linspace(-np.pi, np.pi, resolution, endpoint=False)
+    out = np.empty((len(x), 2, n_points, 3))
+    for branch, joints in enumerate(_ik_3r_branches(arm, x, q1, np.cos(q1), np.sin(q1))):
+        points = []
+        for q in (q1[None, :], *joints):
+            poly = np.broadcast_to(_unwrap_rows(q), (len(x), resolution))
             # One turn in q1 may carry whole turns of other joints with it: continue the
             # curve one grid step past its end to see where it closes.
-            turns = np.round((2 * poly[-1] - poly[-2] - poly[0]) / (2 * np.pi))
-            polylines.append((poly, poly[0] + 2 * np.pi * turns))
-    else:
-        ends = np.sort(np.unique(np.round(wrap(extrema[:, 0]), 13)))
-        for a, b in zip(ends, np.roll(ends, -1), strict=True):
-            span = np.mod(b - a, 2 * np.pi) if len(ends) > 1 else 2 * np.pi
-            mid = a + 0.5 * span
-            elbow = l1 * np.array([np.cos(mid), np.sin(mid)])
-            r = np.linalg.norm(x - elbow)
-            if not (abs(l2 - l3) <= r <= l2 + l3):
-                continue  # an infeasible arc between two feasible ones
-            t = np.linspace(0.0, 1.0, resolution)
-            q1 = a + span * 0.5 * (1.0 - np.cos(np.pi * t))
-            q, _ = inverse_kinematics_3r(arm, x, q1)
-            up, down = np.unwrap(q[0], axis=0), np.unwrap(q[1], axis=0)
-            # The branches meet at both ends; align the second to the first there.
-            down = down + 2 * np.pi * np.round((up[-1] - down[-1]) / (2 * np.pi))
-            poly = np.vstack([up, down[::-1][1:-1]])
-            # Back at the first end the curve may have turned once in a joint (through q3 = π).
-            turns = np.round((down[0] - up[0]) / (2 * np.pi))
-            polylines.append((poly, up[0] + 2 * np.pi * turns))
-    return polylines
+            turns = np.round((2 * poly[:, -1] - poly[:, -2] - poly[:, 0]) / _TWO_PI)
+            p = np.empty((len(x), resolution + 1))
+            p[:, :-1] = poly
+            p[:, -1] = poly[:, 0] + _TWO_PI * turns
+            points.append(p)
+        out[:, branch] = _resample_closed_rows(points, n_points)
+    return out
 
 
-def _samples_near(arm, x, n_per_manifold, resolution=721):
-    """The samples of :func:`self_motion_samples` before their projection onto ``f(q) = x``."""
-    polylines = _sampling_polylines(arm, x, resolution)
-    return [resample_polyline(poly, int(n_per_manifold), closing=c)[0] for poly, c in polylines]
+def _feasible_arcs(arm: PlanarArm, x: np.ndarray, ends: np.ndarray, count: np.ndarray):
+    """The arcs of feasible ``q₁`` between consecutive joint-1 extremum angles.
+
+    Returns
+    -------
+    target, slot : numpy.ndarray of int, shape (A,)
+        The target of each arc and its number among the target's arcs (from its
+        smallest end angle on).
+    start, span : numpy.ndarray, shape (A,)
+        The arc ``[start, start + span]`` of ``q₁``.
+
+    Arcs whose midpoint links 2 and 3 cannot reach ``x`` from are left out (an
+    infeasible arc between two feasible ones).
+    """
+    l1, l2, l3 = arm.links
+    target, slot = np.nonzero(np.arange(_MAX_Q1_EXTREMA) < count[:, None])
+    m = count[target]
+    start = ends[target, slot]
+    stop = ends[target, (slot + 1) % m]
+    # A single extremum angle: the arc runs all the way round, back to it.
+    span = np.where(m > 1, np.mod(stop - start, _TWO_PI), _TWO_PI)
+    mid = start + 0.5 * span
+    rest = x[target] - l1 * np.stack([np.cos(mid), np.sin(mid)], axis=-1)
+    r = np.linalg.norm(rest, axis=-1)
+    low, high = abs(l2 - l3), l2 + l3
+    feasible = (low <= r) & (r <= high)
+    borderline = np.minimum(np.abs(r - low), np.abs(r - high)) <= _RECHECK_MARGIN * high
+    for k in np.flatnonzero(borderline):
+        feasible[k] = low <= np.linalg.norm(rest[k]) <= high
+    return target[feasible], slot[feasible], start[feasible], span[feasible]
+
+
+def _arc_samples(arm: PlanarArm, x, start, span, n_points: int, resolution: int) -> np.ndarray:
+    """Samples of the closed curve over each arc ``[start, start + span]`` of ``q₁``, ``(A, n, 3)``.
+
+    Elbow up from the arc's start to its end, elbow down back: the branches meet
+    at the ends, the joint-1 extremum configurations.
+    """
+    t = np.linspace(0.0, 1.0, resolution)
+    # q1 clustered towards the ends, where the other joints move fastest.
+    q1 = start[:, None] + (span * 0.5)[:, None] * (1.0 - np.cos(np.pi * t))
+    up, down = _ik_3r_branches(arm, x, q1, np.cos(q1), np.sin(q1))
+    joint1 = _unwrap_rows(q1)  # the same on both branches
+    pairs = [(joint1, joint1)]
+    pairs += [(_unwrap_rows(u), _unwrap_rows(d)) for u, d in zip(up, down, strict=True)]
+    points = []
+    for u, d in pairs:
+        # The branches meet at both ends; align the second to the first there.
+        d = d + _TWO_PI * np.round((u[:, -1:] - d[:, -1:]) / _TWO_PI)
+        p = np.empty((len(u), 2 * resolution - 1))
+        p[:, :resolution] = u
+        p[:, resolution:-1] = d[:, -2:0:-1]
+        # Back at the first end the curve may have turned once in a joint (through q3 = π).
+        p[:, -1] = u[:, 0] + _TWO_PI * np.round((d[:, 0] - u[:, 0]) / _TWO_PI)
+        points.append(p)
+    return _resample_closed_rows(points, n_points)
+
+
+def _samples_near_many(arm: PlanarArm, x: np.ndarray, n_points: int, resolution: int):
+    """The samples of :func:`self_motion_samples` for many targets, before their projection.
+
+    Targets fall in two groups by the structure of their manifolds: no joint-1
+    extremum (two closed branches winding in ``q₁``), or one closed curve per
+    feasible arc between consecutive extremum angles. Each group is computed in
+    blocks of curves with a common resolution; the samples are then put in the
+    order of a loop over the targets.
+
+    Returns
+    -------
+    near : numpy.ndarray, shape (M, 3)
+        Target by target, manifold by manifold, ``n_points`` rows each.
+    owner : numpy.ndarray of int, shape (M,)
+    """
+    ends, count = _q1_extremum_angles_many(arm, x)
+    pieces = []  # (target, manifold number within the target, samples)
+    closed = np.flatnonzero(count == 0)
+    for i in range(0, len(closed), _CURVES_PER_BLOCK // 2):
+        rows = closed[i : i + _CURVES_PER_BLOCK // 2]
+        samples = _closed_branch_samples(arm, x[rows], n_points, resolution)
+        pieces += [(rows, np.full(len(rows), b), samples[:, b]) for b in range(2)]
+    target, slot, start, span = _feasible_arcs(arm, x, ends, count)
+    for i in range(0, len(target), _CURVES_PER_BLOCK):
+        block = slice(i, i + _CURVES_PER_BLOCK)
+        samples = _arc_samples(
+            arm, x[target[block]], start[block], span[block], n_points, resolution
+        )
+        pieces.append((target[block], slot[block], samples))
+    if not pieces:
+        return np.zeros((0, 3)), np.zeros(0, dtype=np.intp)
+    target, slot, samples = (np.concatenate(parts) for parts in zip(*pieces, strict=True))
+    order = np.lexsort((slot, target))
+    return samples[order].reshape(-1, 3), np.repeat(target[order], n_points)
 
 
 def self_motion_samples_many(
@@ -875,11 +1146,21 @@ def self_motion_samples_many(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`self_motion_samples` for many targets, projected in one batch.
 
+    No loop over the targets: they are grouped by the structure of their
+    manifolds (no joint-1 extremum, or arcs of feasible ``q₁``) and the curves
+    of a group are computed, unwrapped and resampled together, in blocks. The
+    samples before the projection are those of :func:`self_motion_samples`,
+    bit for bit; the one projection of all of them stops when every sample has
+    converged, so they may differ from the per-manifold projections of
+    :func:`self_motion_samples` by round-off.
+
     Parameters
     ----------
     arm : PlanarArm
+        A planar 3R arm with the position task.
     x : array_like, shape (N, 2)
     n_per_manifold : int, optional
+        Configurations per manifold (default 16).
 
     Returns
     -------
@@ -887,6 +1168,12 @@ def self_motion_samples_many(
         The configurations of all targets, target by target, manifold by manifold.
     owner : numpy.ndarray of int, shape (M,)
         The target (row of ``x``) of each configuration.
+
+    Raises
+    ------
+    UnreachableTargetError, SingularConfigurationError
+        For the first target (in the order of ``x``) that
+        :func:`self_motion_samples` refuses, with its message.
 
     Examples
     --------
@@ -904,11 +1191,7 @@ def self_motion_samples_many(
         raise ValueError("self_motion_samples needs a planar 3R arm with the position task")
     x = as_batch(x, 2, "x").reshape(-1, 2)
     n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
-    near, owner = [], []
-    for k, xk in enumerate(x):
-        pts = np.concatenate(_samples_near(arm, _check_target(arm, xk), n_per_manifold))
-        near.append(pts)
-        owner.append(np.full(len(pts), k))
-    owner = np.concatenate(owner)
-    q, _ = project_to_target(arm, np.concatenate(near), x[owner])
+    x = _check_targets(arm, x)
+    near, owner = _samples_near_many(arm, x, n_per_manifold, SAMPLING_RESOLUTION)
+    q, _ = project_to_target(arm, near, x[owner])
     return q, owner
