@@ -43,10 +43,13 @@ from .validation import as_unit_fraction
 
 __all__ = [
     "DEFAULT_ZERO_BAND",
+    "DEGENERACY_TOL",
     "ManifoldClassification",
     "SinkAnalysis",
     "SinkSegment",
     "classify_dense",
+    "is_sink",
+    "restricted_jacobian",
     "sink_analysis",
 ]
 
@@ -142,13 +145,38 @@ class SinkAnalysis:
         }
 
 
-def _jbar_i(arm, q, xd, joint, law):
+def restricted_jacobian(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None):
+    """``J̄ᵢ``: the field Jacobian ``J̄`` (eq. 17) without the failed joint's row and column.
+
+    Shape ``(..., n − 1, n − 1)``; ``joint`` is numbered from 1. ``q`` must be
+    nonsingular (see :func:`~fttools.field.field_jacobian`).
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.sinks import restricted_jacobian
+    >>> restricted_jacobian(PlanarArm(), [0.1, 0.8, 0.3], paper.XD, joint=2).shape
+    (2, 2)
+    """
     keep = [k for k in range(arm.n) if k != joint - 1]
     Jbar = field_jacobian(arm, q, xd, joint, law)
     return Jbar[..., keep, :][..., :, keep]
 
 
-def _is_sink(eigenvalues: np.ndarray) -> np.ndarray:
+def is_sink(eigenvalues) -> np.ndarray:
+    """The sink rule of §IV-B: all eigenvalues of ``J̄ᵢ`` with negative real part.
+
+    Real parts within :data:`DEGENERACY_TOL` ``· max|λ|`` of zero make the point
+    degenerate, a non-sink. ``eigenvalues`` of shape ``(..., n − 1)``; returns a
+    boolean array of shape ``(...)``.
+
+    Examples
+    --------
+    >>> from fttools.sinks import is_sink
+    >>> is_sink([[-1.0, -0.5], [-1.0, 0.0], [-1.0 + 2j, -1.0 - 2j]]).tolist()
+    [True, False, True]
+    """
+    eigenvalues = np.asarray(eigenvalues)
     scale = np.max(np.abs(eigenvalues), axis=-1, keepdims=True)
     return np.all(eigenvalues.real < -DEGENERACY_TOL * scale, axis=-1)
 
@@ -160,7 +188,7 @@ def classify_dense(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = N
     out = np.zeros(len(q), dtype=bool)
     ok = ~singular
     if np.any(ok):
-        out[ok] = _is_sink(np.linalg.eigvals(_jbar_i(arm, q[ok], xd, joint, law)))
+        out[ok] = is_sink(np.linalg.eigvals(restricted_jacobian(arm, q[ok], xd, joint, law)))
     return out
 
 
@@ -180,7 +208,7 @@ def _classify_manifold(arm, q, xd, joint, law, zero_band):
     eig = np.full((k, 2), np.nan + 0j)
     ok = ~singular
     if np.any(ok):
-        Ji = _jbar_i(arm, q[ok], xd, joint, law)
+        Ji = restricted_jacobian(arm, q[ok], xd, joint, law)
         det[ok] = np.linalg.det(Ji)
         ndet[ok] = det[ok] / np.sum(Ji * Ji, axis=(-1, -2))
         trace[ok] = np.trace(Ji, axis1=-2, axis2=-1)
@@ -200,13 +228,13 @@ def _classify_manifold(arm, q, xd, joint, law, zero_band):
             continue
         if lab == 1:
             idx = np.arange(start, stop)
-            ev = np.linalg.eigvals(_jbar_i(arm, q[idx], xd, joint, law))
-            sink[idx] = _is_sink(ev)
+            ev = np.linalg.eigvals(restricted_jacobian(arm, q[idx], xd, joint, law))
+            sink[idx] = is_sink(ev)
             checks += len(idx)
         else:
             mid = (start + stop - 1) // 2
-            ev = np.linalg.eigvals(_jbar_i(arm, q[mid], xd, joint, law))
-            sink[start:stop] = bool(_is_sink(ev))
+            ev = np.linalg.eigvals(restricted_jacobian(arm, q[mid], xd, joint, law))
+            sink[start:stop] = bool(is_sink(ev))
             checks += 1
     return ManifoldClassification(
         determinant=det,
@@ -260,8 +288,8 @@ def _segments(arm, xd, joint, law, index, manifold, sink) -> list[SinkSegment]:
     out = []
     for a, b in _runs(flags):
         pts = cont[a:b]
-        is_sink = bool(flags[a])
-        if is_sink:
+        sink_run = bool(flags[a])
+        if sink_run:
             if a > 0:
                 pts = np.vstack(
                     [_boundary_point(arm, xd, joint, law, cont[a - 1], cont[a], False), pts]
@@ -279,7 +307,7 @@ def _segments(arm, xd, joint, law, index, manifold, sink) -> list[SinkSegment]:
                 )
         out.append(
             SinkSegment(
-                manifold=index, kind="sink" if is_sink else "non-sink", indices=order[a:b], q=pts
+                manifold=index, kind="sink" if sink_run else "non-sink", indices=order[a:b], q=pts
             )
         )
     return out

@@ -41,8 +41,11 @@ from .law import ControlLaw
 from .validation import as_batch, as_float_array, joint_indices
 
 __all__ = [
+    "SLOTS",
+    "ErroneousConfigurations",
     "RestPoint",
     "Theorem1Check",
+    "erroneous_configurations",
     "rest_configurations",
     "rest_configurations_numerical",
     "stationarity_residuals",
@@ -263,6 +266,194 @@ def _erroneous_3r(arm: PlanarArm, xd: np.ndarray, i: int, theta: float) -> list[
             for q1 in _trig_roots(a[0], a[1], -rho * np.cos(delta)):
                 out.append(np.array([q1, q2, theta]))
     return out
+
+
+#: Slots per lock angle of :func:`erroneous_configurations`: the two ways in which
+#: ``n_J(i) = 0`` puts three points of the 3R arm on a line with the end effector
+#: (two branches), times the two roots ``ψ = atan2(B, A) ± arccos(−C/R)`` of (14).
+SLOTS = 4
+
+# Below this (relative to the coefficients' scale) the scalar closed form treats a
+# quantity as zero (``_trig_roots``, ``_erroneous_3r``); the batched form uses the
+# same numbers so that both find the same configurations and the same degenerate angles.
+_ZERO = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class ErroneousConfigurations:
+    """Erroneous rest configurations of the 3R arm at many lock angles, in fixed slots.
+
+    Slot ``2 b + r`` holds branch ``b`` of ``n_J(i) = 0`` and root ``r`` (0: ``+``,
+    1: ``−`` sign of the ``arccos``) of eq. (14). Where a slot exists it moves
+    continuously with the lock angle; roots appear and disappear in pairs, at a
+    fold of the stationary curve in the lock angle (both roots of a branch then
+    coincide, and at a double root both slots hold the same configuration).
+
+    Attributes
+    ----------
+    joint : int
+        The locked joint, numbered from 1.
+    angles : numpy.ndarray, shape (...)
+        The lock angles (radians, as given).
+    q : numpy.ndarray, shape (..., 4, 3)
+        Configurations wrapped to ``(-π, π]``, the locked joint at its angle; NaN
+        where the slot does not exist.
+    exists : numpy.ndarray of bool, shape (..., 4)
+        Where eq. (14) has the slot's root. False at degenerate angles.
+    degenerate : numpy.ndarray of bool, shape (...)
+        Lock angles at which a whole curve of the slice is stationary (where
+        :func:`rest_configurations` raises); measure zero.
+    """
+
+    joint: int
+    angles: np.ndarray
+    q: np.ndarray
+    exists: np.ndarray
+    degenerate: np.ndarray
+
+
+def _trig_roots_batched(A, B, C):
+    """Both roots ``ψ±`` of ``A cos ψ + B sin ψ + C = 0`` per row, existence, degeneracy.
+
+    The rules of :func:`_trig_roots`, on arrays; a double root is kept twice.
+    """
+    R = np.hypot(A, B)
+    scale = np.maximum(np.maximum(R, np.abs(C)), 1.0)
+    flat = R <= _ZERO * scale
+    degenerate = flat & (np.abs(C) <= _ZERO * scale)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = -C / np.where(flat, 1.0, R)
+    exists = ~flat & (np.abs(c) <= 1.0 + _ZERO)
+    base = np.arctan2(B, A)
+    delta = np.arccos(np.clip(c, -1.0, 1.0))
+    return np.stack([base + delta, base - delta], axis=-1), exists, degenerate
+
+
+def _rot_batched(angle, v):
+    """Rotate the vector ``v (2,)`` by ``angle (K,)``: shape ``(K, 2)``."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], axis=-1)
+
+
+def erroneous_configurations(arm: PlanarArm, xd, joint: int, angles) -> ErroneousConfigurations:
+    """Erroneous rest configurations of the 3R arm at many lock angles at once (eqs. 14, 16).
+
+    The closed form of :func:`rest_configurations` (``n_J(i) = 0``: three points
+    of the arm on a line with the end effector, two branches; then eq. (14) as
+    ``A cos ψ + B sin ψ + C = 0``, two roots) evaluated for every angle in one
+    pass, with the configurations kept in :data:`SLOTS` fixed slots so that a
+    slot follows one stationary curve as the angle varies. Unlike
+    :func:`rest_configurations` nothing is filtered: configurations at ``x_d``
+    (where a stationary curve meets the target's own solutions) and near-singular
+    ones are included, and degenerate angles are flagged instead of raising.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        A planar 3R arm with the position task.
+    xd : array_like, shape (2,)
+    joint : int
+        The locked joint, numbered from 1.
+    angles : array_like, shape (...)
+        Its lock angles (radians).
+
+    Returns
+    -------
+    ErroneousConfigurations
+
+    Raises
+    ------
+    JointNumberError
+        If ``joint`` is not in 1..3.
+    UnreachableTargetError
+        If ``x_d`` is out of reach.
+    ValueError
+        For other arms, or NaN angles.
+
+    References
+    ----------
+    Goel, Maciejewski & Balakrishnan, §IV-A, eqs. (14)–(16).
+
+    Examples
+    --------
+    Fig. 2's setting (joint 2 locked at 45°) has two erroneous rest configurations,
+    the same two as :func:`rest_configurations` finds; at 100° and 170° there are four.
+
+    >>> import numpy as np
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.stationary import erroneous_configurations
+    >>> arm = PlanarArm(paper.LINKS)
+    >>> found = erroneous_configurations(arm, paper.XD, 2, np.radians([45.0, 100.0, 170.0]))
+    >>> found.q.shape, found.exists.sum(axis=-1).tolist()
+    ((3, 4, 3), [2, 4, 4])
+    >>> np.degrees(found.q[0][found.exists[0]]).round(2).tolist()
+    [[15.72, 45.0, 157.5], [-173.22, 45.0, 157.5]]
+    """
+    i, _, xd = _check_failure(arm, xd, joint, 0.0)
+    theta_in = as_float_array(angles, "failure angles")
+    theta = theta_in.reshape(-1)
+    K = theta.size
+    l1, l2, l3 = (float(v) for v in arm.links)
+    q = np.zeros((K, 2, 2, 3))
+    exists = np.zeros((K, 2, 2), dtype=bool)
+    degenerate = np.zeros(K, dtype=bool)
+    if i == 0:
+        c = l1 * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        for b, q3 in enumerate((0.0, np.pi)):
+            L = l2 + l3 * np.cos(q3)
+            if abs(L) < _ZERO:
+                # Links 2 and 3 fold onto each other: the end effector sits on joint 2 and
+                # (14) no longer involves q2 — either every q2 is stationary or none is.
+                degenerate |= np.abs(np.sum((xd - c) * c, axis=-1)) <= _ZERO
+                continue
+            a = L * (xd - 2 * c)
+            u, ok, deg = _trig_roots_batched(a[:, 0], a[:, 1], c @ xd - np.sum(c * c, -1) - L * L)
+            q[:, b, :, 0] = theta[:, None]
+            q[:, b, :, 1] = u - theta[:, None]
+            q[:, b, :, 2] = q3
+            exists[:, b] = ok[:, None]
+            degenerate |= deg
+    elif i == 1:
+        w = np.stack([l1 + l2 * np.cos(theta), l2 * np.sin(theta)], axis=-1)
+        r3 = np.hypot(w[:, 0], w[:, 1])
+        degenerate |= r3 < _ZERO  # joint 3 sits on the base: every q1 is alike
+        beta = np.arctan2(w[:, 1], w[:, 0])
+        for b, s in enumerate((1.0, -1.0)):
+            rho = r3 + s * l3
+            a = rho[:, None] * xd - l1 * _rot_batched(beta, xd)
+            psi, ok, deg = _trig_roots_batched(
+                a[:, 0], a[:, 1], rho * l1 * np.cos(beta) - rho * rho
+            )
+            q[:, b, :, 0] = psi - beta[:, None]
+            q[:, b, :, 1] = theta[:, None]
+            q[:, b, :, 2] = (beta - theta + (0.0 if s > 0 else np.pi))[:, None]
+            exists[:, b] = ok[:, None]
+            degenerate |= deg
+    else:
+        v = np.stack([l2 + l3 * np.cos(theta), l3 * np.sin(theta)], axis=-1)
+        r23 = np.hypot(v[:, 0], v[:, 1])
+        degenerate |= r23 < _ZERO  # the end effector sits on joint 2
+        gamma = np.arctan2(v[:, 1], v[:, 0])
+        for b, q2 in enumerate((-gamma, np.pi - gamma)):
+            delta = q2 + theta
+            rho = l1 + r23 * np.cos(q2 + gamma)
+            a = _rot_batched(-delta, xd)
+            q1, ok, deg = _trig_roots_batched(a[:, 0], a[:, 1], -rho * np.cos(delta))
+            q[:, b, :, 0] = q1
+            q[:, b, :, 1] = q2[:, None]
+            q[:, b, :, 2] = theta[:, None]
+            exists[:, b] = ok[:, None]
+            degenerate |= deg
+    exists &= ~degenerate[:, None, None]
+    q = np.where(exists[..., None], wrap(q), np.nan)
+    shape = theta_in.shape
+    return ErroneousConfigurations(
+        joint=i + 1,
+        angles=theta_in,
+        q=q.reshape(*shape, SLOTS, 3),
+        exists=exists.reshape(*shape, SLOTS),
+        degenerate=degenerate.reshape(shape),
+    )
 
 
 def _correct_3r(arm: PlanarArm, xd: np.ndarray, i: int, theta: float) -> list[np.ndarray]:

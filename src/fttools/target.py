@@ -5,7 +5,11 @@ For a desired position ``x_d`` the procedure of §V needs, once, the union
 the angles at which a lock leaves ``x_d`` reachable — and, for every joint, the
 range of angles at which its stationary manifolds carry erroneous sinks
 (§IV-C). :func:`analyse_target` computes both; every initial position of a
-sweep is then judged against them.
+sweep is then judged against them. The sink ranges come from the scan of the
+lock angle of :mod:`fttools.sink_scan` (closed-form rest configurations, ends
+bisected to 1e-9 rad); :func:`fttools.sinks.sink_analysis`, which traces the
+stationary manifolds, gives the same ranges (to its tracing accuracy) some 50
+times slower and stays for the segments of Fig. 3.
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ from .arm import PlanarArm
 from .circle import AngleSet
 from .law import ControlLaw, as_control_law
 from .selfmotion import ReachabilityBoxes, bounding_boxes
-from .sinks import DEFAULT_ZERO_BAND, sink_analysis
+from .sink_scan import scan_sink_range
+from .sinks import DEFAULT_ZERO_BAND
 
 __all__ = ["TargetAnalysis", "analyse_target"]
 
@@ -82,10 +87,6 @@ class TargetAnalysis:
         }
 
 
-def _sink_range(arm, xd, joint, law, zero_band):
-    return sink_analysis(arm, xd, joint, law=law, zero_band=zero_band).sink_range
-
-
 def analyse_target(
     arm: PlanarArm,
     xd,
@@ -104,7 +105,8 @@ def analyse_target(
     zero_band : float, optional
         Zero band of the sink test (§IV-C).
     executor : concurrent.futures.Executor, optional
-        Analyse the joints in parallel on it.
+        Accepted for compatibility and not used: the sink scan takes some 0.05 s
+        per joint, less than handing the joints to workers would cost.
 
     Returns
     -------
@@ -125,11 +127,7 @@ def analyse_target(
     law = as_control_law(law)
     boxes = bounding_boxes(arm, xd)
     joints = range(1, arm.n + 1)
-    if executor is None:
-        sinks = [_sink_range(arm, xd, j, law, zero_band) for j in joints]
-    else:
-        futures = [executor.submit(_sink_range, arm, xd, j, law, zero_band) for j in joints]
-        sinks = [f.result() for f in futures]
+    sinks = [scan_sink_range(arm, xd, j, law=law, zero_band=zero_band) for j in joints]
     return TargetAnalysis(
         arm=arm,
         xd=np.array(xd, dtype=np.float64),
