@@ -30,6 +30,7 @@ LAYERS = {
         "law",
         "field",
         "ode",
+        "compiled",
     },
     "theory": {
         "motion",
@@ -38,6 +39,7 @@ LAYERS = {
         "stationary_manifolds",
         "stability",
         "sinks",
+        "sink_scan",
         "basins",
         "measures",
     },

@@ -3,8 +3,19 @@
 ``tests/data/before_redesign.npz`` holds every output of the §V engine and of
 the truth on the benchmark subsets (``benchmarks/sweep_benchmark.py``: the
 paper's case and the brute-force case), recorded on the commit before the
-redesign by ``tests/data/record_before_redesign.py``. The comparison is exact:
-the same arithmetic in a new house must give the same bits.
+redesign by ``tests/data/record_before_redesign.py``. The comparison is exact
+for every measure, count and outcome: the same arithmetic in a new house must
+give the same bits. Since issue 14 two things are computed differently on
+purpose, and are compared to what the new method promises instead:
+
+* the healthy paths of the 3R arm come from the compiled kernel
+  (:mod:`fttools.compiled`): configurations the truth records, taken from
+  them, agree to round-off (:data:`CONFIGURATION_TOL`), the ends the failed
+  arms come to rest at to the rest test's residual (:data:`REST_TOL`);
+* the sink ranges come from a scan of the lock angle (:mod:`fttools.sink_scan`),
+  whose ends are bisected to :data:`~fttools.sink_scan.DEFAULT_TOL` where the
+  traced manifolds' were bisected along the curve: they agree to
+  :data:`SINK_END_TOL`.
 """
 
 from __future__ import annotations
@@ -25,6 +36,23 @@ CASES = {
 }
 TAPERED_SETTINGS = SweepSettings(configs=8, points=21)
 TRUTH_SETTINGS = SweepSettings(configs=4, points=6)
+#: The truth's recorded start configurations and positions, points of the nominal
+#: paths: the kernel's differ from the recorded ones in the last digits (measured
+#: 1.2e-15 rad) ...
+CONFIGURATION_TOL = 1e-13
+#: ... and the ends the failed arms come to rest at, polished by Newton's method to
+#: a residual of 1e-3·rest_tol = 1e-9 of the gain-free field, move with those last
+#: digits by up to that residual over the field's conditioning (measured 2.0e-10).
+REST_TOL = 1e-8
+#: Both sink-range methods locate an end to ~1e-9 rad (the scan by bisection in the
+#: lock angle, the trace along the curve, each from its own side of a target
+#: solution; measured 6.3e-10 between them here), except next to a degenerate lock
+#: angle (±180° for the unit arm: a whole curve stationary), where the trace stops
+#: up to 1.9e-8 rad short and the scan closes the range over the point. The bound of
+#: tests/test_sink_scan.py (TRACED_TOL).
+SINK_END_TOL = 1e-7
+CLOSE_KEYS = {"records_q": CONFIGURATION_TOL, "records_x": CONFIGURATION_TOL,
+              "records_q_final": REST_TOL}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +69,12 @@ def _assert_same(recorded, prefix, got):
     keys = sorted(k[len(prefix) :] for k in recorded if k.startswith(prefix) and k != prefix + "x")
     assert sorted(got) == keys
     for k in keys:
-        np.testing.assert_array_equal(got[k], recorded[prefix + k], err_msg=prefix + k)
+        if k in CLOSE_KEYS:
+            np.testing.assert_allclose(
+                got[k], recorded[prefix + k], rtol=0, atol=CLOSE_KEYS[k], err_msg=prefix + k
+            )
+        else:
+            np.testing.assert_array_equal(got[k], recorded[prefix + k], err_msg=prefix + k)
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -65,9 +98,9 @@ def test_truth_unchanged(name, recorded, request):
 def test_target_unchanged(name, recorded, request):
     target = _target(name, request)
     for i in range(target.arm.n):
-        np.testing.assert_array_equal(
-            target.sink_ranges[i].intervals, recorded[f"target/{name}/sink_range/{i + 1}"]
-        )
+        expected = recorded[f"target/{name}/sink_range/{i + 1}"]
+        got = np.array(target.sink_ranges[i].intervals, dtype=np.float64).reshape(expected.shape)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=SINK_END_TOL)
         np.testing.assert_array_equal(
             target.reachable[i].intervals, recorded[f"target/{name}/reachable/{i + 1}"]
         )

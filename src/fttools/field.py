@@ -39,6 +39,7 @@ __all__ = [
     "locked_mask",
     "newton_rest",
     "planar_solve",
+    "planar_solve_links",
 ]
 
 #: Where ``σ_min/σ_max`` of ``J`` drops below this the field is *singular*: it
@@ -104,13 +105,12 @@ def planar_solve(links, L, q, d, rcond):
     """``G(q) d`` and the singular mask for planar arms with the position task, fast.
 
     The hot loop of the sweep, written joint by joint on 1-D arrays (faster
-    than small trailing axes) with as few array operations as possible — the
-    six sines and cosines are most of its time: the Jacobian's rows in closed
-    form, no input checks, the minimum-norm solution through the 2×2 Gram
-    matrix, its determinant by Cauchy–Binet (as :func:`~fttools.inverse.gram_inverse`,
-    so the singular test resolves ``σ_min/σ_max`` to round-off). ``q`` has shape
-    ``(..., n)``, ``d`` ``(..., 2)``; ``L`` is the Cholesky factor of ``W⁻¹`` or ``None``.
-    Returns ``(v, ratio, singular)`` like ``gram_inverse``: ``v = 0`` where singular.
+    than small trailing axes) with as few array operations as possible: the
+    absolute link angles ``θ_k = q_1 + … + q_k``, their sines and cosines (most
+    of the time), then :func:`planar_solve_links`. No input checks. ``q`` has
+    shape ``(..., n)``, ``d`` ``(..., 2)``; ``L`` is the Cholesky factor of ``W⁻¹``
+    or ``None``. Returns ``(v, ratio, singular)`` like
+    :func:`~fttools.inverse.gram_inverse`: ``v = 0`` where singular.
     """
     n = q.shape[-1]
     theta = q[..., 0]
@@ -118,10 +118,26 @@ def planar_solve(links, L, q, d, rcond):
     for k in range(1, n):
         theta = theta + q[..., k]
         angles.append(theta)
+    cosines = [np.cos(t) for t in angles]
+    sines = [np.sin(t) for t in angles]
+    return planar_solve_links(links, L, cosines, sines, d, rcond)
+
+
+def planar_solve_links(links, L, cosines, sines, d, rcond, out=None):
+    """``G d`` from the cosines and sines of the absolute link angles: no trigonometry.
+
+    The rows of the planar Jacobian are ``−Σ_{j≥k} l_j sin θ_j`` and
+    ``Σ_{j≥k} l_j cos θ_j``; the minimum-norm solution goes through the 2×2 Gram
+    matrix, its determinant by Cauchy–Binet (as :func:`~fttools.inverse.gram_inverse`,
+    so the singular test resolves ``σ_min/σ_max`` to round-off). ``cosines`` and
+    ``sines`` are sequences of ``n`` arrays (or arrays whose first axis is the
+    link); ``out``, if given, receives ``v`` (shape ``(..., n)``).
+    """
+    n = len(cosines)
     a, b = [None] * n, [None] * n  # columns of the Jacobian's two rows
     for k in range(n - 1, -1, -1):
-        sa = -links[k] * np.sin(angles[k])
-        sb = links[k] * np.cos(angles[k])
+        sa = -links[k] * sines[k]
+        sb = links[k] * cosines[k]
         if k < n - 1:
             sa += a[k + 1]
             sb += b[k + 1]
@@ -164,13 +180,16 @@ def planar_solve(links, L, q, d, rcond):
     y1[bad] = 0.0
     # Column-major, like the states of fttools.ode: its stage sums then run over
     # contiguous memory, and so do the columns read here.
-    v = np.empty(q.shape, order="F")
+    v = np.empty((*np.shape(a[0]), n), order="F") if out is None or L is not None else out
     for k in range(n):
         vk = a[k] * y0
         vk += b[k] * y1
         v[..., k] = vk
     if L is not None:
         v = v @ L.T
+        if out is not None:
+            out[...] = v
+            v = out
     return v, ratio, bad
 
 

@@ -34,7 +34,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from . import ode
+from . import compiled, ode
 from .arm import PlanarArm
 from .field import (
     SINGULAR_RCOND,
@@ -314,18 +314,28 @@ def healthy_motion(
     s = np.linspace(0.0, 1.0, int(n_points))
 
     field = VelocityField(arm, law, rcond=singular_rcond)
+    if arm.m == 2 and arm.n == 3:
+        # The 3R arm of the paper and of every sweep: the compiled kernel, the same
+        # integration and correction (fttools.compiled).
+        Q, X, singular_index = compiled.planar_paths(
+            arm.links, field.cholesky, q, x0, d, s, rtol=rtol, atol=atol, rcond=singular_rcond
+        )
+    else:
 
-    def velocity(qq, rows):
-        v, _, bad = field.solve(qq, d[rows])
-        return v, bad
+        def velocity(qq, rows):
+            v, _, bad = field.solve(qq, d[rows])
+            return v, bad
 
-    Q, singular_index = ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
-    # One Gauss–Newton step squares the integration error's task-space part (~rtol).
-    line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
-    correction, _, bad = field.solve(Q, line - arm.fkine(Q))
-    # Samples a singular trajectory did not reach repeat its last one: leave them be.
-    unreached = (singular_index[:, None] >= 0) & (np.arange(s.size) >= singular_index[:, None])
-    Q = np.where((bad | unreached)[..., None], Q, Q + correction)
+        Q, singular_index = ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
+        # One Gauss–Newton step squares the integration error's task-space part (~rtol).
+        line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
+        correction, _, bad = field.solve(Q, line - arm.fkine(Q))
+        # Samples a singular trajectory did not reach repeat its last one reached.
+        reached = (singular_index[:, None] < 0) | (np.arange(s.size) < singular_index[:, None])
+        Q = np.where((reached & ~bad)[..., None], Q + correction, Q)
+        last = np.where(singular_index < 0, s.size, singular_index) - 1
+        Q = np.where(reached[..., None], Q, Q[np.arange(N), np.maximum(last, 0)][:, None, :])
+        X = arm.fkine(Q)
     Q = Q.reshape((*batch, n_points, arm.n))
     return HealthyMotion(
         arm=arm,
@@ -333,7 +343,7 @@ def healthy_motion(
         xd=np.array(xd),
         s=s,
         q=Q,
-        x=arm.fkine(Q),
+        x=X.reshape((*batch, n_points, arm.m)),
         singular_index=singular_index.reshape(batch),
     )
 

@@ -1,0 +1,147 @@
+"""The compiled healthy-path kernel (fttools.compiled) against the numpy engine and scipy.
+
+The kernel integrates an augmented state (``q`` and the cosines and sines of
+the absolute link angles) where the numpy engine integrates ``q``: the two are
+different discretisations of one ODE, so they agree to the integration error,
+not to round-off. Both are held to a tight DOP853 solution.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from fttools import PlanarArm, ode, paper
+from fttools.compiled import planar_paths
+from fttools.field import SINGULAR_RCOND, VelocityField
+from fttools.law import ControlLaw
+from fttools.selfmotion import self_motion_samples_many
+from fttools.workspace import workspace_grid
+
+RTOL, ATOL = 1e-9, 1e-11  # healthy_motion's defaults
+S = np.linspace(0.0, 1.0, 51)
+#: The largest error against DOP853 at rtol 1e-13 measured on 120 random start
+#: configurations of the paper's sweep was 1.4e-9 rad (the numpy engine: 9.3e-9);
+#: the bound leaves room for other draws and accumulation over the path.
+PATH_ERROR_BOUND = 1e-8
+
+
+def numpy_paths(arm, q0, d, law=None):
+    field = VelocityField(arm, law)
+    Y, stop = ode.integrate_at(
+        lambda q, rows: field.solve(q, d[rows])[::2], q0, S, rtol=RTOL, atol=ATOL
+    )
+    return Y, stop
+
+
+def kernel(arm, q0, xd, law=None):
+    law = law or ControlLaw()
+    field = VelocityField(arm, law)
+    x0 = arm.fkine(q0)
+    return planar_paths(
+        arm.links, field.cholesky, q0, x0, xd - x0, S, rtol=RTOL, atol=ATOL, rcond=SINGULAR_RCOND
+    )
+
+
+@pytest.fixture(scope="module")
+def sweep_starts():
+    """Start configurations of the paper's sweep, a spread of its grid."""
+    arm = PlanarArm()
+    grid = workspace_grid(arm)
+    x = grid.x[np.linspace(0, len(grid) - 1, 24).astype(int)]
+    q0, _ = self_motion_samples_many(arm, x, 8)
+    return q0
+
+
+def test_error_against_tight_dop853(sweep_starts):
+    arm = PlanarArm()
+    rng = np.random.default_rng(7)
+    q0 = sweep_starts[rng.choice(len(sweep_starts), 40, replace=False)]
+    Y, _, stop = kernel(arm, q0, paper.XD)
+    field = VelocityField(arm)
+    worst = 0.0
+    for i in np.flatnonzero(stop < 0):
+        d = paper.XD - arm.fkine(q0[i])
+        ref = solve_ivp(lambda _, q, d=d: field.solve(q, d)[0], (0.0, 1.0), q0[i],
+                        method="DOP853", rtol=1e-13, atol=1e-15, t_eval=S)  # fmt: skip
+        worst = max(worst, float(np.abs(Y[i] - ref.y.T).max()))
+    assert 0.0 < worst <= PATH_ERROR_BOUND
+
+
+def test_agrees_with_the_numpy_engine(sweep_starts):
+    arm = PlanarArm()
+    Y, _, stop = kernel(arm, sweep_starts, paper.XD)
+    d = paper.XD - arm.fkine(sweep_starts)
+    Y_np, stop_np = numpy_paths(arm, sweep_starts, d)
+    np.testing.assert_array_equal(stop, stop_np)
+    ok = stop < 0
+    # The numpy engine's own error reaches 2.3e-8 rad on one of these paths (the
+    # kernel's is 4.2e-10 there, both against DOP853 at rtol 1e-13): their sum, doubled.
+    np.testing.assert_allclose(Y[ok], Y_np[ok], rtol=0, atol=5e-8)
+
+
+def test_outputs_on_the_line_and_positions(sweep_starts):
+    arm = PlanarArm()
+    Y, X, stop = kernel(arm, sweep_starts, paper.XD)
+    x0 = arm.fkine(sweep_starts)
+    line = x0[:, None, :] + S[None, :, None] * (paper.XD - x0)[:, None, :]
+    ok = stop < 0
+    # One Gauss–Newton step from ~1e-10 off the line leaves round-off only.
+    np.testing.assert_allclose(X[ok], line[ok], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(X, arm.fkine(Y), rtol=0, atol=1e-14)
+
+
+@given(
+    links=st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3),
+    seed=st.integers(0, 2**32 - 1),
+    weighted=st.sampled_from(["none", "diagonal", "full"]),
+)
+def test_random_arms_and_weights_agree_with_numpy(links, seed, weighted):
+    arm = PlanarArm(links)
+    rng = np.random.default_rng(seed)
+    q0 = rng.uniform(-np.pi, np.pi, (6, 3))
+    xd = arm.fkine(rng.uniform(-np.pi, np.pi, 3))
+    A = rng.normal(size=(3, 3))
+    weight = {
+        "none": None,
+        "diagonal": np.diag(rng.uniform(0.5, 2.0, 3)),
+        "full": A @ A.T + 0.5 * np.eye(3),
+    }[weighted]
+    law = ControlLaw(weight=weight)
+    Y, _, stop = kernel(arm, q0, xd, law)
+    Y_np, stop_np = numpy_paths(arm, q0, xd - arm.fkine(q0), law)
+    # Random starts and targets meet singular configurations often: both engines stop
+    # those paths at the same sample (60 of 60 draws measured), and elsewhere agree
+    # to their integration errors (largest measured 8e-9; the bound as above).
+    np.testing.assert_array_equal(stop, stop_np)
+    both = stop < 0
+    np.testing.assert_allclose(Y[both], Y_np[both], rtol=0, atol=5e-8)
+
+
+def test_singular_start_and_repeats():
+    arm = PlanarArm()
+    q0 = np.array([[0.3, 0.0, 0.0], [0.3, 0.5, 0.5]])
+    Y, X, stop = kernel(arm, q0, np.array([1.0, 1.0]))
+    assert stop.tolist() == [0, -1]
+    np.testing.assert_array_equal(Y[0], np.repeat(q0[:1], S.size, axis=0))
+    np.testing.assert_array_equal(X[0], np.repeat(arm.fkine(q0[:1]), S.size, axis=0))
+
+
+def test_rows_are_independent(sweep_starts):
+    arm = PlanarArm()
+    Y, X, stop = kernel(arm, sweep_starts[:12], paper.XD)
+    for i in (0, 5, 11):
+        Yi, Xi, si = kernel(arm, sweep_starts[i : i + 1], paper.XD)
+        np.testing.assert_array_equal(Yi[0], Y[i])
+        np.testing.assert_array_equal(Xi[0], X[i])
+        assert si[0] == stop[i]
+
+
+def test_refuses_other_arms():
+    arm = PlanarArm([1.0, 1.0])
+    with pytest.raises(ValueError, match="three joints"):
+        planar_paths(arm.links, None, np.zeros((1, 2)), np.zeros((1, 2)), np.ones((1, 2)), S,
+                     rtol=RTOL, atol=ATOL, rcond=SINGULAR_RCOND)  # fmt: skip
