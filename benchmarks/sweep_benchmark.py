@@ -14,14 +14,21 @@ x_d = [1.5, 1.5], default discretisation) and for an arm whose target needs
 brute-force checks (links 1, 0.7, 0.4; x_d = [0.735, 0.735]). The analysis of
 x_d (boxes, sink ranges) is shared and timed on its own.
 
-It then runs the whole default sweep of the paper's case (2032 samples, every
-measure for every joint and an arbitrary joint, brute-force checks included)
-in a fresh process and prints its wall time and peak memory (maximum
-resident set size).
+It then times the whole default sweep of the paper's case (2032 samples, every
+measure for every joint and an arbitrary joint, brute-force checks included):
+
+* stage by stage, in one process, chunk by chunk as the sweep runs them — the
+  analysis of x_d, the sampling of the self-motion manifolds, the nominal
+  trajectories, the range tests, the brute-force checks and the measures
+  (the public functions :func:`fttools.procedure.procedure_flags` calls, in
+  its order);
+* as a user runs it, ``fttools sweep --xd 1.5 1.5`` in a fresh process (wall
+  time including start-up, imports and the analysis of x_d), on 1 and on 2
+  worker processes, with its peak memory (maximum resident set size).
 
 Usage::
 
-    .venv/bin/python benchmarks/sweep_benchmark.py [--subset 128] [--brute-subset 4] [--workers 1]
+    .venv/bin/python benchmarks/sweep_benchmark.py [--subset 128] [--brute-subset 4]
 
 Results are also written to ``benchmarks/results/sweep_benchmark.json``.
 """
@@ -41,10 +48,13 @@ import numpy as np
 
 import fttools
 from fttools import PlanarArm, paper
+from fttools.chunked import DEFAULT_CHUNK_SIZE
 from fttools.measures import MEASURES
+from fttools.motion import Outcome, healthy_motion, simulate_motion
+from fttools.procedure import NOT_SIMULATED, PointFlags, case_measures, point_guarantees
 from fttools.reference import reference_evaluate
-from fttools.selfmotion import self_motion_samples
-from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, sweep, workspace_grid
+from fttools.selfmotion import self_motion_samples, self_motion_samples_many
+from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, workspace_grid
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -101,19 +111,68 @@ def compare(label, arm, xd, n_samples, settings):
     return row
 
 
-def full_sweep(workers: int) -> dict:
-    arm = PlanarArm()
-    result, wall = timed(sweep, arm, paper.XD, workers=workers)
-    usage = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return {
-        "samples": len(result),
-        "configurations": int(result.configurations.sum()),
-        "brute_force_checks": int(result.brute_force.sum()),
-        "workers": workers,
-        "wall_s": wall,
-        "peak_rss_mib": max(usage, children) / 1024,
-    }
+def breakdown(arm, xd, settings, chunk_size=DEFAULT_CHUNK_SIZE) -> dict:
+    """Seconds per stage of the default sweep, chunk by chunk as :func:`sweep` runs it."""
+    seconds = dict.fromkeys(STAGES, 0.0)
+    last = [time.perf_counter()]
+
+    def lap(stage):
+        now = time.perf_counter()
+        seconds[stage] += now - last[0]
+        last[0] = now
+
+    target = analyse_target(arm, xd, law=settings.law, zero_band=settings.zero_band)
+    lap("target analysis")
+    grid = workspace_grid(arm)
+    for a in range(0, len(grid), chunk_size):
+        x = grid.x[a : a + chunk_size]
+        q0, owner = self_motion_samples_many(arm, x, settings.configs)
+        lap("sampling")
+        nominal = healthy_motion(arm, q0, xd, n_points=settings.points, law=settings.law)
+        valid = ~nominal.singular
+        q = nominal.q[valid]
+        lap("trajectories")
+        reach, check = point_guarantees(target, q, settings.reachability)
+        lap("range tests")
+        converge = reach.copy()
+        outcome = np.full(reach.shape, NOT_SIMULATED)
+        for i in range(arm.n):
+            where = np.nonzero(check[..., i])
+            if where[0].size:
+                locked = np.zeros((where[0].size, arm.n), dtype=bool)
+                locked[:, i] = True
+                result = simulate_motion(arm, q[where], xd, failed=locked, law=settings.law)
+                converge[where[0], where[1], i] = result.outcome == Outcome.CORRECT
+                outcome[where[0], where[1], i] = result.outcome
+        lap("brute force")
+        flags = PointFlags(
+            q=q,
+            owner=owner[valid],
+            n_samples=len(x),
+            configurations=np.bincount(owner, minlength=len(x)),
+            reach=reach,
+            check=check,
+            converge=converge,
+            outcome=outcome,
+        )
+        case_measures(flags, reach, converge, settings)
+        lap("measures")
+    return seconds
+
+
+#: The stages of procedure_flags and case_measures, in order.
+STAGES = ("target analysis", "sampling", "trajectories", "range tests", "brute force", "measures")
+
+
+def cli_sweep(workers: int) -> dict:
+    """``fttools sweep --xd 1.5 1.5`` in a fresh process: wall time and peak memory."""
+    command = [str(Path(sys.executable).with_name("fttools")), "sweep", "--xd",
+               *map(str, paper.XD), "--workers", str(workers), "--quiet"]  # fmt: skip
+    start = time.perf_counter()
+    subprocess.run(command, check=True, capture_output=True)
+    wall = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return {"workers": workers, "wall_s": wall, "peak_rss_mib": peak}
 
 
 def main(argv=None):
@@ -122,12 +181,7 @@ def main(argv=None):
     parser.add_argument(
         "--brute-subset", type=int, default=4, help="samples for the brute-force case"
     )
-    parser.add_argument("--workers", type=int, default=1, help="processes for the full sweep")
-    parser.add_argument("--full-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if args.full_only:
-        print(json.dumps(full_sweep(args.workers)))
-        return 0
 
     print(f"fttools {fttools.__version__}, Python {platform.python_version()}, {platform.node()}")
     rows = [
@@ -137,21 +191,23 @@ def main(argv=None):
                 PlanarArm([1.0, 0.7, 0.4]), [0.735, 0.735], args.brute_subset,
                 SweepSettings(configs=8, points=21)),
     ]  # fmt: skip
-    child = subprocess.run(
-        [sys.executable, __file__, "--full-only", "--workers", str(args.workers)],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    full = json.loads(child.stdout.strip().splitlines()[-1])
-    print(
-        f"full default sweep ({full['samples']} samples, {full['configurations']} configurations, "
-        f"{full['brute_force_checks']} brute-force checks, {full['workers']} worker(s)): "
-        f"{full['wall_s']:.1f} s wall, peak memory {full['peak_rss_mib']:.0f} MiB"
-    )
+    stages = breakdown(PlanarArm(), paper.XD, SweepSettings())
+    total = sum(stages.values())
+    print(f"default sweep of the paper's case, stage by stage (1 process): {total:.2f} s")
+    for name, sec in stages.items():
+        print(f"  {name:16s} {sec:7.2f} s  ({100 * sec / total:4.1f} %)")
+    runs = [cli_sweep(workers) for workers in (1, 2)]
+    for run in runs:
+        print(
+            f"fttools sweep --xd 1.5 1.5 --workers {run['workers']}: {run['wall_s']:.1f} s wall "
+            f"(start-up and analysis of x_d included), peak memory {run['peak_rss_mib']:.0f} MiB",
+            flush=True,
+        )
     RESULTS.mkdir(exist_ok=True)
     out = RESULTS / "sweep_benchmark.json"
-    out.write_text(json.dumps({"comparisons": rows, "full_sweep": full}, indent=2))
+    out.write_text(
+        json.dumps({"comparisons": rows, "stages_s": stages, "cli_sweep": runs}, indent=2)
+    )
     print(f"written to {out}")
     ok = all(r["largest_measure_difference_pct"] <= 1e-9 and r["same_counts"] for r in rows)
     return 0 if ok else 1

@@ -18,15 +18,16 @@ from fttools import PlanarArm, ode, paper
 from fttools.compiled import planar_paths
 from fttools.field import SINGULAR_RCOND, VelocityField
 from fttools.law import ControlLaw
+from fttools.motion import HEALTHY_ATOL, HEALTHY_RTOL
 from fttools.selfmotion import self_motion_samples_many
 from fttools.workspace import workspace_grid
 
-RTOL, ATOL = 1e-9, 1e-11  # healthy_motion's defaults
+RTOL, ATOL = HEALTHY_RTOL, HEALTHY_ATOL
 S = np.linspace(0.0, 1.0, 51)
-#: The largest error against DOP853 at rtol 1e-13 measured on 120 random start
-#: configurations of the paper's sweep was 1.4e-9 rad (the numpy engine: 9.3e-9);
-#: the bound leaves room for other draws and accumulation over the path.
-PATH_ERROR_BOUND = 1e-8
+#: The largest error against DOP853 at rtol 1e-13 measured on 500 random start
+#: configurations of the paper's sweep was 8.4e-10 rad (fttools.motion.HEALTHY_RTOL);
+#: on the 40 drawn here 3.6e-10.
+PATH_ERROR_BOUND = 1e-9
 
 
 def numpy_paths(arm, q0, d, law=None):
@@ -78,9 +79,10 @@ def test_agrees_with_the_numpy_engine(sweep_starts):
     Y_np, stop_np = numpy_paths(arm, sweep_starts, d)
     np.testing.assert_array_equal(stop, stop_np)
     ok = stop < 0
-    # The numpy engine's own error reaches 2.3e-8 rad on one of these paths (the
-    # kernel's is 4.2e-10 there, both against DOP853 at rtol 1e-13): their sum, doubled.
-    np.testing.assert_allclose(Y[ok], Y_np[ok], rtol=0, atol=5e-8)
+    # Two discretisations of one ODE at the same tolerances: they differ by their
+    # errors, the numpy engine's the larger (up to 2.3e-8 rad on one of these paths at
+    # rtol 1e-9, against the kernel's 4.2e-10); measured 3.4e-9 apart here.
+    np.testing.assert_allclose(Y[ok], Y_np[ok], rtol=0, atol=2e-8)
 
 
 def test_outputs_on_the_line_and_positions(sweep_starts):
@@ -115,10 +117,10 @@ def test_random_arms_and_weights_agree_with_numpy(links, seed, weighted):
     Y_np, stop_np = numpy_paths(arm, q0, xd - arm.fkine(q0), law)
     # Random starts and targets meet singular configurations often: both engines stop
     # those paths at the same sample (60 of 60 draws measured), and elsewhere agree
-    # to their integration errors (largest measured 8e-9; the bound as above).
+    # to their integration errors (the bound as above).
     np.testing.assert_array_equal(stop, stop_np)
     both = stop < 0
-    np.testing.assert_allclose(Y[both], Y_np[both], rtol=0, atol=5e-8)
+    np.testing.assert_allclose(Y[both], Y_np[both], rtol=0, atol=2e-8)
 
 
 def test_singular_start_and_repeats():

@@ -140,9 +140,9 @@ class TestHealthyMotion:
         assert not traj.singular.any()
 
     def test_accuracy_against_tight_solve_ivp(self, unit_arm, starts):
-        # Dormand–Prince at rtol 1e-9 keeps the global error near 1e-9 rad on these
-        # paths (measured ≤ 2e-9 over a random sample of the sweep's start
-        # configurations); 1e-8 rad leaves room for accumulation over the path.
+        # At HEALTHY_RTOL (1e-10) the paths from these starts are within 2.5e-12 rad of
+        # the reference (itself at rtol 1e-12); 1e-10 leaves room. The sweep-wide error
+        # bound, over random start configurations, is tested in tests/test_compiled.py.
         traj = healthy_motion(unit_arm, starts, paper.XD, n_points=101)
         for q0, q_path in zip(starts, traj.q, strict=True):
             d = paper.XD - unit_arm.fkine(q0)
@@ -155,7 +155,7 @@ class TestHealthyMotion:
                 atol=1e-12,
                 method="DOP853",
             )
-            np.testing.assert_allclose(q_path, ref.y.T, rtol=0, atol=1e-8)
+            np.testing.assert_allclose(q_path, ref.y.T, rtol=0, atol=1e-10)
 
     @pytest.mark.parametrize("law", LAWS, ids=["K=0.5", "K=1", "K=4", "K=3,vmax=0.25"])
     def test_gain_and_speed_limit_only_rescale_time(self, unit_arm, starts, law):

@@ -97,13 +97,14 @@ def _field(links, L, y, d, rcond, f, row):
     det = m01 * m01 + m02 * m02 + m12 * m12
     half_trace = 0.5 * (aa + bb)
     lam_max = half_trace + np.sqrt(max(half_trace * half_trace - det, 0.0))
-    ratio = np.sqrt(det) / lam_max if lam_max > 0.0 else 0.0
-    bad = ratio < rcond
+    # σ_min/σ_max = √det / λ_max < rcond, squared: no square root, no division.
+    bad = not (det >= rcond * rcond * lam_max * lam_max) or not (lam_max > 0.0)
     if bad:
         v0 = v1 = v2 = 0.0
     else:
-        y0 = (bb * d[0] - ab * d[1]) / det
-        y1 = (aa * d[1] - ab * d[0]) / det
+        inverse = 1.0 / det
+        y0 = (bb * d[0] - ab * d[1]) * inverse
+        y1 = (aa * d[1] - ab * d[0]) * inverse
         u0 = a0 * y0 + b0 * y1
         u1 = a1 * y0 + b1 * y1
         u2 = a2 * y0 + b2 * y1
@@ -222,16 +223,6 @@ def _path(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, Y):
             err[j] = h_try * comb[j]
         err_norm = _error_norm(err, y, y_new, rtol, atol)
         accept = err_norm <= 1.0 and not failed
-        # ode.step_factor, then ode.integrate_at's rule for a bad stage.
-        if err_norm == 0.0:
-            factor = _MAX_FACTOR
-        else:
-            factor = _SAFETY * err_norm**_ERROR_EXPONENT
-        factor = min(max(factor, _MIN_FACTOR), _MAX_FACTOR)
-        if not accept:
-            factor = min(factor, 1.0)
-        if failed:
-            factor = _BAD_STAGE_FACTOR
         landed = accept and h_try >= t_out[nxt] - t
         if landed:
             t = t_out[nxt]
@@ -242,7 +233,19 @@ def _path(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, Y):
                 y[j] = y_new[j]
                 K[0, j] = K[_STAGES, j]
             nsteps += 1
+        # A step shortened to land and accepted keeps h (as ode.integrate_at); else the
+        # factor of ode.step_factor, or ode.integrate_at's for a bad stage.
         if not (accept and h_try < h):
+            if failed:
+                factor = _BAD_STAGE_FACTOR
+            else:
+                if err_norm == 0.0:
+                    factor = _MAX_FACTOR
+                else:
+                    factor = _SAFETY * err_norm**_ERROR_EXPONENT
+                factor = min(max(factor, _MIN_FACTOR), _MAX_FACTOR)
+                if not accept:
+                    factor = min(factor, 1.0)
             h = h_try * factor
         if landed:
             for j in range(n):

@@ -49,6 +49,8 @@ from .law import ControlLaw, as_control_law
 from .validation import as_batch, as_int, as_positive_scalar
 
 __all__ = [
+    "HEALTHY_ATOL",
+    "HEALTHY_RTOL",
     "SINGULAR_RCOND",
     "ControlLaw",
     "HealthyMotion",
@@ -178,6 +180,15 @@ def actual_task_velocity(
 
 
 # --------------------------------------------------------------------------- healthy motion
+#: Local error tolerances of the nominal trajectories. With these the compiled
+#: kernel's paths stay within 1e-9 rad of a DOP853 solution at rtol 1e-13 (largest
+#: error 8.4e-10 over 500 random start configurations of the paper's sweep, 6.2e-9
+#: at rtol 1e-9, for 23 % fewer steps): below the range tests' tolerance, so a
+#: range decision is the same as for the exact path except within ~1e-9 rad of an end.
+HEALTHY_RTOL = 1e-10
+HEALTHY_ATOL = 1e-12
+
+
 @dataclass(frozen=True, eq=False)
 class HealthyMotion:
     """Nominal trajectories of the healthy arm, sampled evenly along the task-space line.
@@ -250,8 +261,8 @@ def healthy_motion(
     *,
     n_points: int = 101,
     law: ControlLaw | None = None,
-    rtol: float = 1e-9,
-    atol: float = 1e-11,
+    rtol: float = HEALTHY_RTOL,
+    atol: float = HEALTHY_ATOL,
     singular_rcond: float = SINGULAR_RCOND,
 ) -> HealthyMotion:
     """Healthy point-to-point trajectories from many start configurations at once.
@@ -277,7 +288,7 @@ def healthy_motion(
     law : ControlLaw, optional
         Its ``weight`` selects the generalized inverse; the default is the pseudoinverse.
     rtol, atol : float, optional
-        Integration tolerances on the joint angles (defaults 1e-9, 1e-11).
+        Integration tolerances (defaults :data:`HEALTHY_RTOL`, :data:`HEALTHY_ATOL`).
     singular_rcond : float, optional
         Threshold on ``σ_min/σ_max`` of ``J`` that marks a trajectory singular.
 
