@@ -215,17 +215,27 @@ class AngleSet:
         """:meth:`arcs` in degrees, starts in ``(-180, 180]`` where possible."""
         return [(float(np.degrees(lo)), float(np.degrees(hi))) for lo, hi in self.arcs()]
 
-    def contains(self, angle, tol: float = 0.0):
+    def contains(self, angle, tol: float = 0.0, *, wrapped: bool = False):
         """Whether angles (radians, any value, any shape) lie in the set, within ``tol``.
 
         Distances are measured on the circle, so ``tol`` reaches across ±π too.
+        ``wrapped=True`` says the angles are already in ``(-π, π]`` (:func:`wrap`),
+        which saves the reduction when several sets test the same angles.
         """
         a = np.asarray(angle, dtype=np.float64)
         out = np.zeros(np.shape(a), dtype=bool)
+        if not self._intervals:
+            return out
+        w = a if wrapped else wrap(a)
         for lo, hi in self._intervals:
-            # Offset of the angle from the piece's widened start, counter-clockwise.
-            offset = np.mod(a - (lo - tol), 2.0 * np.pi)
-            out |= offset <= (hi - lo) + 2.0 * tol + 1e-15
+            # The piece widened by tol (and a hair for round-off), then its images
+            # one turn down and up where it reaches past ±π.
+            start, stop = lo - tol, hi + tol + 1e-15
+            out |= (w >= start) & (w <= stop)
+            if start < -np.pi:
+                out |= w >= start + 2.0 * np.pi
+            if stop > np.pi:
+                out |= w <= stop - 2.0 * np.pi
         return out
 
     # ------------------------------------------------------------------ algebra

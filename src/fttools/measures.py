@@ -127,7 +127,10 @@ def configuration_fractions(flags, weights) -> tuple[np.ndarray, np.ndarray]:
     """
     flags = np.asarray(flags, dtype=bool)
     fraction = np.einsum("...k,...kc->...c", weights, flags.astype(np.float64))
-    return np.clip(fraction, 0.0, 1.0), flags.all(axis=-2)
+    # "All along" with the samples last: numpy reduces a contiguous axis many times
+    # faster than a strided one.
+    full = np.ascontiguousarray(np.moveaxis(flags, -2, -1)).all(axis=-1)
+    return np.clip(fraction, 0.0, 1.0), full
 
 
 def measures_from_fractions(

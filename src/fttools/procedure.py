@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .arm import PlanarArm
+from .circle import wrap
 from .law import ControlLaw, as_control_law
 from .measures import (
     CONVERGENCE_BASES,
@@ -202,13 +203,16 @@ def point_guarantees(target: TargetAnalysis, q, reachability: str = "joint"):
         inside = target.boxes.contains(q, RANGE_TOL)
         reach = np.repeat(inside[..., None], n, axis=-1)
     else:
-        reach = np.stack(
-            [target.reachable[i].contains(q[..., i], RANGE_TOL) for i in range(n)], axis=-1
+        reach = np.empty(q.shape, dtype=bool)
+    check = np.empty(q.shape, dtype=bool)
+    for i in range(n):
+        angle = wrap(q[..., i])  # once for both ranges of the joint
+        if reachability != "box":
+            reach[..., i] = target.reachable[i].contains(angle, RANGE_TOL, wrapped=True)
+        check[..., i] = reach[..., i] & target.sink_ranges[i].contains(
+            angle, RANGE_TOL, wrapped=True
         )
-    in_sinks = np.stack(
-        [target.sink_ranges[i].contains(q[..., i], RANGE_TOL) for i in range(n)], axis=-1
-    )
-    return reach, reach & in_sinks
+    return reach, check
 
 
 def _brute_force(arm, q, xd, joint_index, law):
@@ -313,6 +317,18 @@ def procedure_flags(arm: PlanarArm, xd, x, target: TargetAnalysis, settings) -> 
     )
 
 
+def _with_any_joint(flags) -> np.ndarray:
+    """``flags`` (M, k, n) with the arbitrary-joint case (all joints) in front: (M, k, n + 1)."""
+    out = np.empty((*flags.shape[:-1], flags.shape[-1] + 1), dtype=bool)
+    # Joint by joint: an AND over a short last axis is slow in numpy.
+    every = out[..., 0]
+    every[...] = flags[..., 0]
+    for i in range(1, flags.shape[-1]):
+        every &= flags[..., i]
+    out[..., 1:] = flags
+    return out
+
+
 def case_measures(flags: PointFlags, reach, achieve, settings) -> dict[str, np.ndarray]:
     """The six measures per initial position with ``reach`` for R and ``achieve`` for F.
 
@@ -331,8 +347,7 @@ def case_measures(flags: PointFlags, reach, achieve, settings) -> dict[str, np.n
         Each of :data:`~fttools.measures.MEASURES`, shape ``(N, n + 1)``:
         columns an arbitrary joint, then joints 1 … n.
     """
-    reach_cases = np.concatenate([reach.all(axis=-1, keepdims=True), reach], axis=-1)
-    conv_cases = np.concatenate([achieve.all(axis=-1, keepdims=True), achieve], axis=-1)
+    reach_cases, conv_cases = _with_any_joint(reach), _with_any_joint(achieve)
     w = trajectory_weights(flags.q, settings.length)
     r_frac, r_full = configuration_fractions(reach_cases, w)
     c_frac, c_full = configuration_fractions(conv_cases, w)
