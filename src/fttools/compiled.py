@@ -1,4 +1,4 @@
-"""Compiled kernel: the healthy paths of the 3R arm, one trajectory at a time (numba).
+"""Compiled kernel: the healthy paths of the 3R arm (numba).
 
 The nominal trajectories of §V — ``dq/ds = G(q) (x_d − x_0)`` from every start
 configuration of a sweep, reported at evenly spaced ``s`` (eqs. 5–6 along the
@@ -8,7 +8,9 @@ and cosines per evaluation are half of its time, every operation allocates,
 and the rows that need many steps (those that pass near a singular
 configuration) leave the batch small and the per-call overhead large.
 
-:func:`planar_paths` integrates each trajectory alone, compiled, with the same
+:func:`planar_paths` integrates the trajectories compiled, :data:`_LANES` side
+by side, each lane taking the next trajectory as soon as its own ends (so the
+rows that need many steps never leave the others waiting), with the same
 Dormand–Prince 5(4) tableau, error norm, initial step, step-size control,
 landing on the output times and handling of singular stages as
 :func:`fttools.ode.integrate_at` (all constants read from :mod:`fttools.ode`),
@@ -57,27 +59,34 @@ _MIN_BAD_STEP = float(ode.MIN_BAD_STEP)
 _MIN_STEP = float(ode.MIN_STEP)
 
 
+#: Trajectories integrated side by side in one compiled loop. One trajectory's
+#: stages form a long chain of dependent operations; several independent ones
+#: interleaved keep the processor's pipelines full (and the stage sums run over
+#: the lanes, which the compiler vectorises).
+_LANES = 8
+
+
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _field(links, L, y, d, rcond, f, row):
-    """The augmented field of a 3R arm at ``y = [q, cos θ, sin θ]`` into ``f[row]``.
+def _field_lane(links, L, Y, D, rcond, F, s, lane):
+    """The augmented field of a 3R arm for lane ``lane`` of ``Y`` into ``F[s, :, lane]``.
 
-    Returns True where ``J`` is singular.
-
-    ``f = [v, −ω sin θ, ω cos θ]`` with ``v = G d`` (zero if singular) and
-    ``ω_k = v_1 + … + v_k``, the rate of the absolute link angle ``θ_k``. ``v``
-    by the operations of :func:`fttools.field.planar_solve_links`, written out
-    for three joints (scalars stay in registers; loops over arrays were nine
-    times slower): Jacobian rows ``a, b`` in closed form, the columns of
-    ``J L`` (``L`` the Cholesky factor of ``W⁻¹``; the identity, exactly, for
-    the pseudoinverse), 2×2 Gram matrix, Cauchy–Binet determinant.
+    ``Y`` holds states ``[q, cos θ, sin θ]`` lane by lane (shape ``(9, lanes)``),
+    ``D`` the directions ``d``. The field is ``[v, −ω sin θ, ω cos θ]`` with
+    ``v = G d`` (zero where singular) and ``ω_k = v_1 + … + v_k``, the rate of
+    the absolute link angle ``θ_k``. ``v`` by the operations of
+    :func:`fttools.field.planar_solve_links`, written out for three joints
+    (scalars in registers; loops over small arrays were nine times slower):
+    Jacobian rows ``a, b`` in closed form, the columns of ``J L`` (``L`` the
+    Cholesky factor of ``W⁻¹``; the identity, exactly, for the pseudoinverse),
+    the 2×2 Gram matrix and its Cauchy–Binet determinant, and the singular rule
+    ``σ_min/σ_max = √det/λ_max < rcond`` squared. Returns True where singular.
     """
-    b2 = links[2] * y[5]
-    a2 = -links[2] * y[8]
-    a1 = -links[1] * y[7] + a2
-    b1 = links[1] * y[4] + b2
-    a0 = -links[0] * y[6] + a1
-    b0 = links[0] * y[3] + b1
-    # Columns of J L (L lower triangular).
+    b2 = links[2] * Y[5, lane]
+    a2 = -links[2] * Y[8, lane]
+    a1 = -links[1] * Y[7, lane] + a2
+    b1 = links[1] * Y[4, lane] + b2
+    a0 = -links[0] * Y[6, lane] + a1
+    b0 = links[0] * Y[3, lane] + b1
     a0, a1, a2 = (
         a0 * L[0, 0] + a1 * L[1, 0] + a2 * L[2, 0],
         a1 * L[1, 1] + a2 * L[2, 1],
@@ -97,168 +106,210 @@ def _field(links, L, y, d, rcond, f, row):
     det = m01 * m01 + m02 * m02 + m12 * m12
     half_trace = 0.5 * (aa + bb)
     lam_max = half_trace + np.sqrt(max(half_trace * half_trace - det, 0.0))
-    # σ_min/σ_max = √det / λ_max < rcond, squared: no square root, no division.
     bad = not (det >= rcond * rcond * lam_max * lam_max) or not (lam_max > 0.0)
-    if bad:
-        v0 = v1 = v2 = 0.0
-    else:
-        inverse = 1.0 / det
-        y0 = (bb * d[0] - ab * d[1]) * inverse
-        y1 = (aa * d[1] - ab * d[0]) * inverse
-        u0 = a0 * y0 + b0 * y1
-        u1 = a1 * y0 + b1 * y1
-        u2 = a2 * y0 + b2 * y1
-        v0 = L[0, 0] * u0
-        v1 = L[1, 0] * u0 + L[1, 1] * u1
-        v2 = L[2, 0] * u0 + L[2, 1] * u1 + L[2, 2] * u2
-    f[row, 0] = v0
-    f[row, 1] = v1
-    f[row, 2] = v2
+    inverse = 0.0 if bad else 1.0 / det
+    y0 = (bb * D[0, lane] - ab * D[1, lane]) * inverse
+    y1 = (aa * D[1, lane] - ab * D[0, lane]) * inverse
+    u0 = a0 * y0 + b0 * y1
+    u1 = a1 * y0 + b1 * y1
+    u2 = a2 * y0 + b2 * y1
+    v0 = L[0, 0] * u0
+    v1 = L[1, 0] * u0 + L[1, 1] * u1
+    v2 = L[2, 0] * u0 + L[2, 1] * u1 + L[2, 2] * u2
+    F[s, 0, lane] = v0
+    F[s, 1, lane] = v1
+    F[s, 2, lane] = v2
     omega = v0
-    f[row, 3] = -omega * y[6]
-    f[row, 6] = omega * y[3]
+    F[s, 3, lane] = -omega * Y[6, lane]
+    F[s, 6, lane] = omega * Y[3, lane]
     omega += v1
-    f[row, 4] = -omega * y[7]
-    f[row, 7] = omega * y[4]
+    F[s, 4, lane] = -omega * Y[7, lane]
+    F[s, 7, lane] = omega * Y[4, lane]
     omega += v2
-    f[row, 5] = -omega * y[8]
-    f[row, 8] = omega * y[5]
+    F[s, 5, lane] = -omega * Y[8, lane]
+    F[s, 8, lane] = omega * Y[5, lane]
     return bad
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _error_norm(err, y, y_new, rtol, atol):
-    total = 0.0
-    for k in range(_DIM):
-        scale = atol + rtol * max(abs(y[k]), abs(y_new[k]))
-        total += (err[k] / scale) ** 2
-    return np.sqrt(total / _DIM)
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _synchronise(y, n):
-    """Set the cosines and sines in ``y = [q, cos θ, sin θ]`` from ``q`` itself."""
-    theta = 0.0
-    for k in range(n):
-        theta += y[k]
-        y[n + k] = np.cos(theta)
-        y[2 * n + k] = np.sin(theta)
-
-
 @numba.njit(cache=True, error_model="numpy")
-def _path(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, Y):
-    """One trajectory of :func:`planar_paths`; returns its stop index (−1: reached all)."""
-    n = _JOINTS
-    dim = _DIM
-    k_out = t_out.shape[0]
-    K = np.empty((_STAGES + 1, dim))
-    y = np.empty(dim)
-    y_new = np.empty(dim)
-    stage = np.empty(dim)
-    err = np.empty(dim)
-    comb = np.empty(dim)
-    f1 = np.empty((1, dim))
-    for j in range(n):
-        y[j] = q0[j]
-        Y[0, j] = q0[j]
-    _synchronise(y, n)
-    if _field(links, L, y, d, rcond, K, 0):
-        for i in range(1, k_out):
-            for j in range(n):
-                Y[i, j] = y[j]
-        return 0
+def _lane_start(links, L, q0, d, t_out, rtol, atol, rcond, r, lane, Y, D, K, work, out):
+    """Put trajectory ``r`` into ``lane``: its state, first stage and first step.
+
+    Returns the first step length, or −1 if its start is singular (then its
+    outputs are filled in and the lane stays free).
+    """
+    theta = 0.0
+    for k in range(_JOINTS):
+        Y[k, lane] = q0[r, k]
+        theta += q0[r, k]
+        Y[_JOINTS + k, lane] = np.cos(theta)
+        Y[2 * _JOINTS + k, lane] = np.sin(theta)
+        out[r, 0, k] = q0[r, k]
+    D[0, lane] = d[r, 0]
+    D[1, lane] = d[r, 1]
+    if _field_lane(links, L, Y, D, rcond, K, 0, lane):
+        for i in range(1, t_out.shape[0]):
+            for k in range(_JOINTS):
+                out[r, i, k] = q0[r, k]
+        return -1.0
     # Hairer's starting step, as ode._initial_step.
     d0 = 0.0
     d1 = 0.0
-    for j in range(dim):
-        scale = atol + rtol * abs(y[j])
-        d0 += (y[j] / scale) ** 2
-        d1 += (K[0, j] / scale) ** 2
-    d0 = np.sqrt(d0 / dim)
-    d1 = np.sqrt(d1 / dim)
+    for j in range(_DIM):
+        scale = atol + rtol * abs(Y[j, lane])
+        d0 += (Y[j, lane] / scale) ** 2
+        d1 += (K[0, j, lane] / scale) ** 2
+    d0 = np.sqrt(d0 / _DIM)
+    d1 = np.sqrt(d1 / _DIM)
     h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / max(d1, 1e-300)
-    for j in range(dim):
-        stage[j] = y[j] + h0 * K[0, j]
-    _field(links, L, stage, d, rcond, f1, 0)
+    for j in range(_DIM):
+        work[j, lane] = Y[j, lane] + h0 * K[0, j, lane]
+    _field_lane(links, L, work, D, rcond, K, _STAGES, lane)
     d2 = 0.0
-    for j in range(dim):
-        scale = atol + rtol * abs(y[j])
-        d2 += ((f1[0, j] - K[0, j]) / scale) ** 2
-    d2 = np.sqrt(d2 / dim) / h0
+    for j in range(_DIM):
+        scale = atol + rtol * abs(Y[j, lane])
+        d2 += ((K[_STAGES, j, lane] - K[0, j, lane]) / scale) ** 2
+    d2 = np.sqrt(d2 / _DIM) / h0
     dmax = max(d1, d2)
     h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** 0.2
-    h = min(100 * h0, h1)
-    h = min(h, t_out[1] - t_out[0])
-    t = t_out[0]
-    nxt = 1
-    nsteps = 0
-    while True:
-        h_try = min(h, t_out[nxt] - t)
-        failed = False
-        # Stage sums term by term in the order of the tableau, as fttools.ode adds
-        # them; the inner loops run over the state, which the compiler vectorises.
+    return min(min(100 * h0, h1), t_out[1] - t_out[0])
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
+            Y, D, K, work, out, stop, row, h, t, nxt, nsteps):  # fmt: skip
+    """Give ``lane`` the next trajectory from ``following`` on; returns the new ``following``.
+
+    Trajectories with a singular start are finished on the way; with none
+    left the lane goes idle (``row[lane] = −1``).
+    """
+    while following < q0.shape[0]:
+        r = following
+        following += 1
+        h0 = _lane_start(links, L, q0, d, t_out, rtol, atol, rcond, r, lane, Y, D, K, work, out)
+        if h0 < 0.0:
+            stop[r] = 0
+            continue
+        row[lane] = r
+        h[lane] = h0
+        t[lane] = t_out[0]
+        nxt[lane] = 1
+        nsteps[lane] = 0
+        return following
+    row[lane] = -1
+    return following
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, out, stop):
+    """Every trajectory of :func:`planar_paths`, :data:`_LANES` at a time, refilled as they end."""
+    W = _LANES
+    k_out = t_out.shape[0]
+    Y = np.zeros((_DIM, W))
+    Y[3, :] = 1.0  # a harmless state for an idle lane
+    D = np.zeros((2, W))
+    K = np.zeros((_STAGES + 1, _DIM, W))
+    stage = np.zeros((_DIM, W))
+    y_new = np.zeros((_DIM, W))
+    comb = np.zeros((_DIM, W))
+    row = np.full(W, -1)
+    h = np.zeros(W)
+    h_try = np.zeros(W)
+    t = np.zeros(W)
+    nxt = np.ones(W, dtype=np.int64)
+    nsteps = np.zeros(W, dtype=np.int64)
+    failed = np.zeros(W, dtype=np.bool_)
+    following = 0
+    for lane in range(W):
+        following = _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
+                            Y, D, K, stage, out, stop, row, h, t, nxt, nsteps)  # fmt: skip
+    live = 0
+    for lane in range(W):
+        live += row[lane] >= 0
+    while live > 0:
+        for lane in range(W):
+            h_try[lane] = min(h[lane], t_out[nxt[lane]] - t[lane]) if row[lane] >= 0 else 0.0
+            failed[lane] = False
         for s in range(1, _STAGES):
-            for j in range(dim):
-                comb[j] = _A[s, 0] * K[0, j]
-            for i in range(1, s):
-                for j in range(dim):
-                    comb[j] += _A[s, i] * K[i, j]
-            for j in range(dim):
-                stage[j] = y[j] + h_try * comb[j]
-            failed |= _field(links, L, stage, d, rcond, K, s)
-        for j in range(dim):
-            comb[j] = _B[_B_TERMS[0]] * K[_B_TERMS[0], j]
-        for i in _B_TERMS[1:]:
-            for j in range(dim):
-                comb[j] += _B[i] * K[i, j]
-        for j in range(dim):
-            y_new[j] = y[j] + h_try * comb[j]
-        failed |= _field(links, L, y_new, d, rcond, K, _STAGES)
-        for j in range(dim):
-            comb[j] = _E[_E_TERMS[0]] * K[_E_TERMS[0], j]
-        for i in _E_TERMS[1:]:
-            for j in range(dim):
-                comb[j] += _E[i] * K[i, j]
-        for j in range(dim):
-            err[j] = h_try * comb[j]
-        err_norm = _error_norm(err, y, y_new, rtol, atol)
-        accept = err_norm <= 1.0 and not failed
-        landed = accept and h_try >= t_out[nxt] - t
-        if landed:
-            t = t_out[nxt]
-        elif accept:
-            t = t + h_try
-        if accept:
-            for j in range(dim):
-                y[j] = y_new[j]
-                K[0, j] = K[_STAGES, j]
-            nsteps += 1
-        # A step shortened to land and accepted keeps h (as ode.integrate_at); else the
-        # factor of ode.step_factor, or ode.integrate_at's for a bad stage.
-        if not (accept and h_try < h):
-            if failed:
-                factor = _BAD_STAGE_FACTOR
-            else:
-                if err_norm == 0.0:
-                    factor = _MAX_FACTOR
+            for j in range(_DIM):
+                for lane in range(W):
+                    comb[j, lane] = _A[s, 0] * K[0, j, lane]
+                for i in range(1, s):
+                    for lane in range(W):
+                        comb[j, lane] += _A[s, i] * K[i, j, lane]
+                for lane in range(W):
+                    stage[j, lane] = Y[j, lane] + h_try[lane] * comb[j, lane]
+            for lane in range(W):
+                failed[lane] |= _field_lane(links, L, stage, D, rcond, K, s, lane)
+        for j in range(_DIM):
+            for lane in range(W):
+                comb[j, lane] = _B[_B_TERMS[0]] * K[_B_TERMS[0], j, lane]
+            for i in _B_TERMS[1:]:
+                for lane in range(W):
+                    comb[j, lane] += _B[i] * K[i, j, lane]
+            for lane in range(W):
+                y_new[j, lane] = Y[j, lane] + h_try[lane] * comb[j, lane]
+        for lane in range(W):
+            failed[lane] |= _field_lane(links, L, y_new, D, rcond, K, _STAGES, lane)
+        for j in range(_DIM):
+            for lane in range(W):
+                comb[j, lane] = _E[_E_TERMS[0]] * K[_E_TERMS[0], j, lane]
+            for i in _E_TERMS[1:]:
+                for lane in range(W):
+                    comb[j, lane] += _E[i] * K[i, j, lane]
+        for lane in range(W):
+            r = row[lane]
+            if r < 0:
+                continue
+            total = 0.0
+            for j in range(_DIM):
+                scale = atol + rtol * max(abs(Y[j, lane]), abs(y_new[j, lane]))
+                total += (h_try[lane] * comb[j, lane] / scale) ** 2
+            err_norm = np.sqrt(total / _DIM)
+            accept = err_norm <= 1.0 and not failed[lane]
+            landed = accept and h_try[lane] >= t_out[nxt[lane]] - t[lane]
+            if landed:
+                t[lane] = t_out[nxt[lane]]
+            elif accept:
+                t[lane] = t[lane] + h_try[lane]
+            if accept:
+                for j in range(_DIM):
+                    Y[j, lane] = y_new[j, lane]
+                    K[0, j, lane] = K[_STAGES, j, lane]
+                nsteps[lane] += 1
+            if not (accept and h_try[lane] < h[lane]):
+                if failed[lane]:
+                    factor = _BAD_STAGE_FACTOR
                 else:
-                    factor = _SAFETY * err_norm**_ERROR_EXPONENT
-                factor = min(max(factor, _MIN_FACTOR), _MAX_FACTOR)
-                if not accept:
-                    factor = min(factor, 1.0)
-            h = h_try * factor
-        if landed:
-            for j in range(n):
-                Y[nxt, j] = y[j]
-            nxt += 1
-        stopped = (failed and h_try < _MIN_BAD_STEP) or nsteps >= max_steps or h_try < _MIN_STEP
-        if stopped and nxt < k_out:
-            for i in range(nxt, k_out):
-                for j in range(n):
-                    Y[i, j] = Y[nxt - 1, j]
-            return nxt
-        if stopped or nxt >= k_out:
-            return -1
+                    if err_norm == 0.0:
+                        factor = _MAX_FACTOR
+                    else:
+                        factor = _SAFETY * err_norm**_ERROR_EXPONENT
+                    factor = min(max(factor, _MIN_FACTOR), _MAX_FACTOR)
+                    if not accept:
+                        factor = min(factor, 1.0)
+                h[lane] = h_try[lane] * factor
+            if landed:
+                for k in range(_JOINTS):
+                    out[r, nxt[lane], k] = Y[k, lane]
+                nxt[lane] += 1
+            stopped = (
+                (failed[lane] and h_try[lane] < _MIN_BAD_STEP)
+                or nsteps[lane] >= max_steps
+                or h_try[lane] < _MIN_STEP
+            )
+            if not (stopped or nxt[lane] >= k_out):
+                continue
+            if stopped and nxt[lane] < k_out:
+                stop[r] = nxt[lane]
+                for i in range(nxt[lane], k_out):
+                    for k in range(_JOINTS):
+                        out[r, i, k] = out[r, nxt[lane] - 1, k]
+            else:
+                stop[r] = -1
+            following = _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
+                                Y, D, K, stage, out, stop, row, h, t, nxt, nsteps)  # fmt: skip
+            live -= row[lane] < 0
 
 
 #: Below this size the correction's change of an absolute angle is rotated in by
@@ -284,44 +335,42 @@ def _correct(links, L, q, line, rcond, y, f, e, x):
     """One Gauss–Newton step of ``q`` onto ``f(q) = line`` in place, and ``x = f(q)`` after it.
 
     The step is ``G (line − f(q))`` with the inverse of the field (the minimum-norm
-    one: no self-motion), skipped where ``J`` is singular. ``y``, ``f`` and ``e``
-    are scratch.
+    one: no self-motion), skipped where ``J`` is singular. ``y`` (9, 1), ``f``
+    (1, 9, 1) and ``e`` (2, 1) are scratch in the lane layout of :func:`_field_lane`.
     """
     theta = 0.0
     for k in range(_JOINTS):
         theta += q[k]
-        y[_JOINTS + k] = np.cos(theta)
-        y[2 * _JOINTS + k] = np.sin(theta)
-    ex = line[0]
-    ey = line[1]
+        y[_JOINTS + k, 0] = np.cos(theta)
+        y[2 * _JOINTS + k, 0] = np.sin(theta)
+    e[0, 0] = line[0]
+    e[1, 0] = line[1]
     for k in range(_JOINTS):
-        ex -= links[k] * y[_JOINTS + k]
-        ey -= links[k] * y[2 * _JOINTS + k]
-    e[0] = ex
-    e[1] = ey
-    if not _field(links, L, y, e, rcond, f, 0):
+        e[0, 0] -= links[k] * y[_JOINTS + k, 0]
+        e[1, 0] -= links[k] * y[2 * _JOINTS + k, 0]
+    if not _field_lane(links, L, y, e, rcond, f, 0, 0):
         delta = 0.0
         for k in range(_JOINTS):
-            q[k] += f[0, k]
-            delta += f[0, k]
-            c, s = _rotate(y[_JOINTS + k], y[2 * _JOINTS + k], delta)
-            y[_JOINTS + k] = c
-            y[2 * _JOINTS + k] = s
+            q[k] += f[0, k, 0]
+            delta += f[0, k, 0]
+            c, s = _rotate(y[_JOINTS + k, 0], y[2 * _JOINTS + k, 0], delta)
+            y[_JOINTS + k, 0] = c
+            y[2 * _JOINTS + k, 0] = s
     x[0] = 0.0
     x[1] = 0.0
     for k in range(_JOINTS):
-        x[0] += links[k] * y[_JOINTS + k]
-        x[1] += links[k] * y[2 * _JOINTS + k]
+        x[0] += links[k] * y[_JOINTS + k, 0]
+        x[1] += links[k] * y[2 * _JOINTS + k, 0]
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _paths(links, L, q0, x0, d, t_out, rtol, atol, rcond, max_steps, Y, X, stop):
-    y = np.empty(_DIM)
-    f = np.empty((1, _DIM))
+    _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, Y, stop)
+    y = np.empty((_DIM, 1))
+    f = np.empty((1, _DIM, 1))
     line = np.empty(2)
-    e = np.empty(2)
+    e = np.empty((2, 1))
     for r in range(q0.shape[0]):
-        stop[r] = _path(links, L, q0[r], d[r], t_out, rtol, atol, rcond, max_steps, Y[r])
         reached = t_out.shape[0] if stop[r] < 0 else stop[r]
         for i in range(t_out.shape[0]):
             if reached == 0:  # a singular start: the path is its start

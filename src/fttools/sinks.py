@@ -33,10 +33,9 @@ import numpy as np
 
 from .arm import PlanarArm
 from .circle import AngleSet
-from .field import SINGULAR_RCOND
+from .field import SINGULAR_RCOND, field_jacobian
 from .inverse import gram_inverse
 from .law import ControlLaw
-from .stability import field_jacobian
 from .stationary import require_diagonal_weight
 from .stationary_manifolds import StationaryManifolds, project_to_stationary, stationary_manifolds
 from .validation import as_unit_fraction

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from .arm import PlanarArm
@@ -247,6 +246,10 @@ def failed_arm_system(
         q[i] = theta
         q[healthy] = x
         return velocity_field(arm, q, xd, joint, law)[healthy]
+
+    # python-control (and the scipy.signal and matplotlib it loads) costs about a
+    # second to import: only where the system is built, not for every sweep.
+    import control
 
     return control.nlsys(
         update,
