@@ -17,10 +17,15 @@ help:
 	@echo "              check every page in headless Chromium (screenshots in book/_build/screenshots)"
 	@echo "make test   - ruff, the output-free notebook check, unit/property/doc tests and nbval"
 	@echo "make truth  - recompute Chapter 7's brute-force results in notebooks/data (tens of minutes)"
-	@echo "make clean  - remove the book build and caches (keeps .venv; 'make distclean' removes it too)"
+	@echo "make clean  - remove the book build and caches, the result cache build/fttools-cache among them"
+	@echo "              (keeps .venv; 'make distclean' removes it too)"
 	@echo "make lock   - regenerate requirements.lock from pyproject.toml in a scratch venv"
 	@echo "make mutation - mutation testing of the core modules with mutmut ([tool.mutmut] in"
 	@echo "              pyproject.toml; minutes; not part of 'make test'), kill rate per module"
+	@echo ""
+	@echo "The chapters' sweeps are cached in build/fttools-cache (shared by every chapter, by nbval"
+	@echo "and by the book build; a result is reused only for the same parameters and fttools code)."
+	@echo "FTTOOLS_CACHE=DIR uses another directory (absolute path), FTTOOLS_CACHE= none at all."
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -72,7 +77,7 @@ notebooks-clean: $(STAMP)
 	$(BIN)/python tools/check_notebooks.py notebooks
 
 clean:
-	rm -rf book/_build .pytest_cache .ruff_cache .hypothesis
+	rm -rf book/_build build/fttools-cache .pytest_cache .ruff_cache .hypothesis
 	find . -name __pycache__ -type d -not -path "./$(VENV)/*" -exec rm -rf {} +
 
 distclean: clean

@@ -45,6 +45,58 @@ def code_digest() -> str:
     return digest.hexdigest()
 
 
+def default_cache_dir(start: str | Path | None = None) -> Path | None:
+    """The result cache that scripts and notebooks of one project share, or ``None`` for none.
+
+    Pass it as ``cache=`` to :func:`fttools.workspace.sweep` or
+    :func:`fttools.truth.truth_sweep`: a result asked for again with the same
+    parameters and the same fttools code (its key, see
+    :func:`code_digest`) is then loaded instead of recomputed, whichever
+    notebook or run computed it first.
+
+    Parameters
+    ----------
+    start : str or Path, optional
+        Where to look for the project (default: the working directory, which
+        for a notebook is its own folder).
+
+    Returns
+    -------
+    Path or None
+        The environment variable ``FTTOOLS_CACHE`` if it is set: that path
+        (relative to the working directory if relative; an empty value means
+        no cache, ``None``). Else ``build/fttools-cache`` in the project root,
+        the nearest directory at or above ``start`` with a ``pyproject.toml``
+        (the same for every notebook of a project, however it was started).
+        Else, outside any project, ``None``. The directory is not created here;
+        a sweep creates it when it saves its first result.
+
+    Examples
+    --------
+    A notebook in ``notebooks/`` of a project finds ``build/fttools-cache`` at its root:
+
+    >>> import os, tempfile
+    >>> from pathlib import Path
+    >>> from fttools.store import default_cache_dir
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     root = Path(tmp).resolve()
+    ...     (root / "pyproject.toml").touch()
+    ...     (root / "notebooks").mkdir()
+    ...     found = default_cache_dir(root / "notebooks")
+    ...     "FTTOOLS_CACHE" in os.environ or found == root / "build" / "fttools-cache"
+    True
+    """
+    value = os.environ.get("FTTOOLS_CACHE")
+    if value is not None:
+        return Path(value).expanduser().absolute() if value else None
+    here = Path.cwd() if start is None else Path(start)
+    here = here.resolve()
+    for directory in (here, *here.parents):
+        if (directory / "pyproject.toml").is_file():
+            return directory / "build" / "fttools-cache"
+    return None
+
+
 def parameters_key(parameters: dict) -> str:
     """SHA-256 of the canonical JSON of ``parameters``."""
     text = json.dumps({"format": FORMAT_VERSION, **parameters}, sort_keys=True, allow_nan=True)
