@@ -323,3 +323,16 @@ def test_bad_input_of_the_closed_form(args, error, match):
         erroneous_configurations(*args)
     with pytest.raises(error, match=match):
         sink_exists(*args)
+
+
+def test_a_target_at_the_base_is_refused_as_by_the_traced_manifolds():
+    # Neither method is validated there (the traces wander without closing): the sweep's
+    # analysis of x_d refuses it with the traced manifolds' message.
+    from fttools.target import analyse_target
+
+    for call in (
+        lambda: scan_sink_range(PlanarArm(), [0.0, 0.0], 1),
+        lambda: analyse_target(PlanarArm(), [1e-6, 0.0]),
+    ):
+        with pytest.raises(ValueError, match="base of the arm"):
+            call()

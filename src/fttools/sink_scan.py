@@ -63,6 +63,7 @@ from .inverse import gram_inverse
 from .law import ControlLaw, as_control_law
 from .sinks import DEFAULT_ZERO_BAND, is_sink, restricted_jacobian
 from .stationary import SLOTS, erroneous_configurations, require_diagonal_weight
+from .stationary_manifolds import require_off_base
 from .validation import as_float_array, as_int, as_positive_scalar, as_unit_fraction
 
 __all__ = [
@@ -354,7 +355,7 @@ def _validated(arm, xd, joint, law, zero_band, samples, tol):
     require_diagonal_weight(law)
     # Checks the joint number and x_d, with the package's errors and messages.
     erroneous_configurations(arm, xd, joint, np.zeros(0))
-    return arm.check_reachable(xd, "x_d"), law, zero_band, samples, tol
+    return require_off_base(arm, xd), law, zero_band, samples, tol
 
 
 def sink_exists(arm: PlanarArm, xd, joint: int, angles, *, law: ControlLaw | None = None):

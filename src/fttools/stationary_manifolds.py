@@ -50,6 +50,7 @@ __all__ = [
     "condition_gradients",
     "conditions",
     "project_to_stationary",
+    "require_off_base",
     "stationary_manifolds",
 ]
 
@@ -116,6 +117,22 @@ def project_to_stationary(arm: PlanarArm, q, xd, joint: int, iters: int = 8, tol
         M = condition_gradients(arm, q, xd, joint)
         q = q - (np.linalg.pinv(M, rcond=1e-12) @ c[..., None])[..., 0]
     return q
+
+
+def require_off_base(arm: PlanarArm, xd) -> np.ndarray:
+    """``x_d`` as an array, or a ``ValueError`` if it is (within ``CRITICAL_MARGIN``) at the base.
+
+    At the base the target constrains no direction of joint 1: the traces of
+    (14) and (16) wander without closing, and neither the traced manifolds nor
+    the scan of :mod:`fttools.sink_scan` is validated there.
+    """
+    xd = arm.check_reachable(xd, "x_d")
+    if np.linalg.norm(xd) < CRITICAL_MARGIN * arm.reach:
+        raise ValueError(
+            f"x_d = {xd.tolist()} is at the base of the arm, where the stationary manifolds "
+            "are degenerate; choose a target away from the base"
+        )
+    return xd
 
 
 def _tangent(arm, q, xd, joint):
@@ -372,14 +389,7 @@ def stationary_manifolds(
     True
     """
     (i,) = joint_indices(joint, arm.n)
-    xd = arm.check_reachable(xd, "x_d")
-    if np.linalg.norm(xd) < CRITICAL_MARGIN * arm.reach:
-        # At the base the target constrains no direction of joint 1, and the traces
-        # of (14) and (16) wander without closing.
-        raise ValueError(
-            f"x_d = {xd.tolist()} is at the base of the arm, where the stationary manifolds "
-            "are degenerate; choose a target away from the base"
-        )
+    xd = require_off_base(arm, xd)
     seeds = []
     for theta in np.linspace(-np.pi, np.pi, int(n_angles), endpoint=False) + np.pi / n_angles:
         try:
