@@ -18,15 +18,24 @@ from fttools.selfmotion import (
     self_motion_manifolds,
 )
 
+#: Both ways of finding the manifolds: the tracer (the reference) and the closed form of
+#: the 3R arm (the default there); every test of the fixtures below runs with each.
+METHODS = ["trace", "closed_form"]
+
+
+@pytest.fixture(scope="module", params=METHODS)
+def method(request):
+    return request.param
+
 
 @pytest.fixture(scope="module")
-def paper_motion():
-    return self_motion_manifolds(PlanarArm(), paper.XD)
+def paper_motion(method):
+    return self_motion_manifolds(PlanarArm(), paper.XD, method=method)
 
 
 @pytest.fixture(scope="module")
-def fig1_motion():
-    return self_motion_manifolds(PlanarArm(), paper.FIG1_XD)
+def fig1_motion(method):
+    return self_motion_manifolds(PlanarArm(), paper.FIG1_XD, method=method)
 
 
 def test_number_of_components(paper_motion, fig1_motion):
@@ -126,10 +135,12 @@ def assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, n=100_001, smooth
                     assert np.min(np.abs(wrap(v - end))) <= tol, (joint, end)
 
 
-def test_boxes_match_dense_inverse_kinematics():
+@pytest.mark.parametrize("method", METHODS)
+def test_boxes_match_dense_inverse_kinematics(method):
     arm = PlanarArm()
     for x in (paper.XD, paper.FIG1_XD, np.array([2.5, 0.5]), np.array([0.3, -0.2])):
-        assert_boxes_match_dense_inverse_kinematics(arm, x, bounding_boxes(arm, x))
+        boxes = bounding_boxes(arm, x, method=method)
+        assert_boxes_match_dense_inverse_kinematics(arm, x, boxes)
 
 
 def test_tracer_extrema_match_extremum_method(paper_motion, fig1_motion):
@@ -184,7 +195,7 @@ def arms_and_targets(draw, shortest: float):
 @given(arms_and_targets(shortest=0.3))
 def test_random_arms_and_targets_give_closed_curves(arm_and_target):
     arm, x = arm_and_target
-    motion = self_motion_manifolds(arm, x, n_points=120, n_random_seeds=8)
+    motion = self_motion_manifolds(arm, x, n_points=120, n_random_seeds=8, method="trace")
     assert 1 <= len(motion) <= 2
     boxes = bounding_boxes(arm, x, motion=motion)
     for manifold, box in zip(motion, boxes, strict=True):
@@ -244,12 +255,13 @@ def test_bad_joint_number():
         extremum_configurations(PlanarArm(), paper.XD, joint=0)
 
 
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("r, count", [(1 + 4e-4, 1), (1 + 1e-3, 1), (1 - 1e-3, 2), (1 - 4e-4, 2)])
-def test_targets_near_a_critical_radius(r, count):
+def test_targets_near_a_critical_radius(r, count, method):
     # Close to |x| = 1 the manifolds pinch; the tracer must not jump across the neck.
     arm = PlanarArm()
     x = r * np.array([np.cos(0.7), np.sin(0.7)])
-    motion = self_motion_manifolds(arm, x)
+    motion = self_motion_manifolds(arm, x, method=method)
     assert len(motion) == count
     boxes = bounding_boxes(arm, x, motion=motion)
     for box, manifold in zip(boxes, motion, strict=True):
@@ -265,10 +277,11 @@ def test_targets_near_a_critical_radius(r, count):
     assert_boxes_match_dense_inverse_kinematics(arm, x, boxes, smooth_tol=1e-6)
 
 
-def test_workspace_centre_has_constant_joints():
+@pytest.mark.parametrize("method", METHODS)
+def test_workspace_centre_has_constant_joints(method):
     # At x = 0 the unit arm folds into an equilateral triangle: q2 = q3 = ±120°, q1 free.
     arm = PlanarArm()
-    boxes = bounding_boxes(arm, [0.0, 0.0])
+    boxes = bounding_boxes(arm, [0.0, 0.0], method=method)
     assert len(boxes) == 2
     for box in boxes:
         bounds = np.array(box.bounds_deg())
@@ -285,7 +298,7 @@ def test_fast_samples_lie_on_the_traced_manifolds(arm_and_target):
 
     arm, x = arm_and_target
     samples = self_motion_samples(arm, x, 12)
-    motion = self_motion_manifolds(arm, x, n_points=60, n_random_seeds=4)
+    motion = self_motion_manifolds(arm, x, n_points=60, n_random_seeds=4, method="trace")
     assert len(samples) == len(motion)
     trace = np.vstack([m.trace for m in motion])
     for s in samples:

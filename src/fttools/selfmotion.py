@@ -10,12 +10,15 @@ the manifold's *bounding box* (Lewis & Maciejewski [12]).
 
 Two independent ways to get the ranges:
 
-* :func:`self_motion_manifolds` traces every connected component by moving
-  along the null vector of ``J`` (RK4 in arc length) with a Gauss–Newton
-  correction back onto ``f(q) = x``, until the curve closes on the torus. It
-  refines the points where a null-vector component changes sign by
+* :func:`self_motion_manifolds` with ``method="trace"`` traces every connected
+  component by moving along the null vector of ``J`` (RK4 in arc length) with a
+  Gauss–Newton correction back onto ``f(q) = x``, until the curve closes on the
+  torus. It refines the points where a null-vector component changes sign by
   bisection along the curve, so its minima and maxima are exact, not merely
-  the best of the samples.
+  the best of the samples. For the planar 3R arm the same manifolds have a
+  closed form (inverse kinematics of links 2–3 for each ``q₁``), which
+  :func:`self_motion_manifolds` uses by default there; the tracer is its
+  reference.
 * :func:`bounding_boxes` follows the paper: at an extremum of joint ``i`` the
   manifold is tangent to the hyperplane ``qᵢ = const``, so the ``i``-th
   component of the null vector vanishes (eqs. 8–9). For the planar 3R arm
@@ -39,7 +42,7 @@ from .circle import AngleSet, to_degrees, unique_on_torus, wrap
 from .containers import SequenceOf
 from .errors import SingularConfigurationError
 from .inverse import gram_inverse
-from .validation import as_batch, as_int, joint_indices
+from .validation import as_batch, as_choice, as_int, joint_indices
 
 __all__ = [
     "ManifoldBox",
@@ -106,11 +109,88 @@ def _check_target(arm: PlanarArm, x) -> np.ndarray:
     return x
 
 
+#: ``σ_min/σ_max`` of ``J`` below which :func:`project_to_target` takes no step: the row
+#: stays where it is and is reported unconverged (the ``rcond`` it always used).
+_PROJECTION_RCOND = 1e-12
+
+
+def _position_residual_and_step(links: np.ndarray, q: list[np.ndarray], x: np.ndarray):
+    """``x − f(q)`` and the Gauss–Newton step ``J⁺(x − f(q))`` of a planar arm, position task.
+
+    One sine and cosine per joint give both ``f`` and ``J`` (column ``i`` of ``J`` is
+    ``ẑ × (x − pᵢ)``: the tail sums of the link vectors beyond joint ``i``), and the
+    2×2 Gram matrix is inverted in closed form, its determinant by Cauchy–Binet (the
+    sum of the squared 2×2 minors of ``J``) as in :func:`fttools.inverse.gram_inverse`.
+
+    Parameters
+    ----------
+    links : numpy.ndarray, shape (n,)
+    q : list of n numpy.ndarray, each of shape (A,)
+        The joints, one array each (contiguous columns: no strided reductions).
+    x : numpy.ndarray, shape (2, A)
+
+    Returns
+    -------
+    error : numpy.ndarray, shape (A,)
+        ``‖x − f(q)‖``.
+    step : list of n numpy.ndarray, each of shape (A,)
+    singular : numpy.ndarray of bool, shape (A,)
+        ``σ_min/σ_max < _PROJECTION_RCOND``: no step is defined (``step`` is then meaningless).
+    """
+    n = len(q)
+    phi = q[0]
+    tail_x, tail_y = [], []
+    for k in range(n):
+        if k:
+            phi = phi + q[k]
+        tail_x.append(links[k] * np.cos(phi))
+        tail_y.append(links[k] * np.sin(phi))
+    for k in range(n - 2, -1, -1):
+        tail_x[k] = tail_x[k] + tail_x[k + 1]
+        tail_y[k] = tail_y[k] + tail_y[k + 1]
+    # J = [[-tail_y], [tail_x]]; f(q) = (tail_x[0], tail_y[0]).
+    ex = x[0] - tail_x[0]
+    ey = x[1] - tail_y[0]
+    error = np.sqrt(ex * ex + ey * ey)
+    a = sum(t * t for t in tail_y)
+    d = sum(t * t for t in tail_x)
+    b = -sum(ty * tx for ty, tx in zip(tail_y, tail_x, strict=True))
+    det = sum(
+        (tail_y[j] * tail_x[i] - tail_y[i] * tail_x[j]) ** 2
+        for i in range(n)
+        for j in range(i + 1, n)
+    )
+    half_trace = 0.5 * (a + d)
+    lam_max = half_trace + np.sqrt(np.maximum(half_trace * half_trace - det, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(lam_max > 0, np.sqrt(det) / lam_max, 0.0)
+        w0 = (d * ex - b * ey) / det
+        w1 = (a * ey - b * ex) / det
+        step = [tail_x[k] * w1 - tail_y[k] * w0 for k in range(n)]
+    return error, step, ratio < _PROJECTION_RCOND
+
+
+def _generic_residual_and_step(arm: PlanarArm, q: list[np.ndarray], x: np.ndarray):
+    """:func:`_position_residual_and_step` for any task: ``fkine``, ``jacob``, ``gram_inverse``."""
+    qr = np.stack(q, axis=-1)
+    error = x.T - arm.fkine(qr)
+    G, ratio, _ = gram_inverse(arm.jacob(qr), None, rcond=_PROJECTION_RCOND)
+    step = (G @ error[..., None])[..., 0]
+    return np.linalg.norm(error, axis=-1), list(step.T), ratio < _PROJECTION_RCOND
+
+
 def project_to_target(arm: PlanarArm, q, x, *, tol: float = 1e-13, max_iter: int = 30):
     """Move configurations onto ``f(q) = x`` by Gauss–Newton steps ``q ← q + J⁺(x − f(q))``.
 
     The minimum-norm correction is orthogonal to the null space, so a point
-    near a self-motion manifold moves straight onto it without sliding along it.
+    near a self-motion manifold moves straight onto it without sliding along it
+    (§III: the projection that puts samples on a self-motion manifold).
+
+    The batch stops when every configuration has ``‖x − f(q)‖ ≤ tol × reach``
+    or after ``max_iter`` steps; a singular configuration
+    (``σ_min/σ_max < 1e-12``) takes no step. For a position task ``f``, ``J``
+    and the 2×2 solve of ``J⁺`` are in closed form from one sine and cosine per
+    joint and step, elementwise over the batch.
 
     Returns
     -------
@@ -129,16 +209,37 @@ def project_to_target(arm: PlanarArm, q, x, *, tol: float = 1e-13, max_iter: int
     >>> bool(ok), bool(np.allclose(arm.fkine(q), paper.XD, atol=1e-12))
     (True, True)
     """
-    q = np.array(as_batch(q, arm.n, "q"))
+    q = as_batch(q, arm.n, "q")
     x = np.asarray(x, dtype=np.float64)
-    for _ in range(max_iter):
-        error = x - arm.fkine(q)
-        if np.all(np.linalg.norm(error, axis=-1) <= tol * arm.reach):
+    shape = np.broadcast_shapes(q.shape[:-1], x.shape[:-1])
+    # Joint-major copies: each joint and coordinate one contiguous array.
+    q_out = np.array(np.broadcast_to(q, (*shape, arm.n)).reshape(-1, arm.n).T)
+    x_all = np.broadcast_to(x, (*shape, arm.m)).reshape(-1, arm.m).T
+    if arm.m == 2:
+        links = arm.links
+
+        def residual_and_step(qa, xa):
+            return _position_residual_and_step(links, qa, xa)
+    else:
+
+        def residual_and_step(qa, xa):
+            return _generic_residual_and_step(arm, qa, xa)
+
+    qa, limit = list(q_out), tol * arm.reach
+    for iteration in range(max_iter + 1):
+        error, step, singular = residual_and_step(qa, x_all)
+        converged = error <= limit
+        # One test for the whole batch, as always: a row that converged early takes the
+        # others' last steps too. Stopping it alone would move it by up to tol·reach/σ_min
+        # (1.7e-12 rad on the paper's sweep) for a few per cent of the time.
+        if iteration == max_iter or np.all(converged):
             break
-        G, _, _ = gram_inverse(arm.jacob(q), None, rcond=1e-12)
-        q = q + (G @ error[..., None])[..., 0]
-    converged = np.linalg.norm(x - arm.fkine(q), axis=-1) <= tol * arm.reach
-    return q, converged
+        if np.any(singular):
+            # No step where J⁺ is undefined: the row stays put, unconverged.
+            step = [np.where(singular, 0.0, sk) for sk in step]
+        qa = [qk + sk for qk, sk in zip(qa, step, strict=True)]
+    q_out = np.stack(qa, axis=-1)
+    return q_out.reshape(*shape, arm.n), converged.reshape(shape)[()]
 
 
 def _unit_null(arm: PlanarArm, q: np.ndarray) -> np.ndarray:
@@ -278,11 +379,17 @@ class SelfMotionManifold:
         Full turns each joint makes once around the curve; a joint that winds
         is unconstrained on this manifold.
     trace : numpy.ndarray, shape (K, n)
-        The tracer's raw polyline (finer than ``q``), kept for membership tests.
+        The dense polyline the manifold was found as (finer than ``q``), kept for
+        membership tests: the tracer's steps, or the closed form's
+        inverse-kinematics polyline (chords ≤ :data:`CLOSED_FORM_CHORD`, the
+        extremum configurations among its vertices). Continuous angles, from the
+        same start as ``q``.
     turning_points : tuple of numpy.ndarray
         For each joint (index 0 is joint 1), the configurations where its
-        null-vector component changes sign along the curve, refined by
-        bisection: the tracer's local minima and maxima of that joint.
+        null-vector component changes sign along the curve: the local minima and
+        maxima of that joint. The tracer's are refined by bisection (it may miss
+        one at its starting point); the closed form's are the solutions of
+        eqs. (8)–(9) on this manifold, all of them.
     """
 
     arm: PlanarArm
@@ -456,6 +563,10 @@ def _seeds(arm, x, rng, n_random):
     return np.vstack([s for s in seeds if len(s)])
 
 
+#: The ways of :func:`self_motion_manifolds`.
+_MANIFOLD_METHODS = ("auto", "closed_form", "trace")
+
+
 def self_motion_manifolds(
     arm: PlanarArm,
     x,
@@ -465,14 +576,32 @@ def self_motion_manifolds(
     n_random_seeds: int = 32,
     rng: np.random.Generator | None = None,
     max_length: float = 500.0,
+    method: str = "auto",
 ) -> SelfMotion:
-    """Trace every connected self-motion manifold of the position ``x``.
+    """Every connected self-motion manifold of the position ``x`` (§III, Fig. 1).
 
-    Seeds — for the planar 3R arm the closed-form extremum configurations of
-    joint 1 and the inverse-kinematics solutions at ``q₁ = 0``, which meet every
-    component; for any arm also random configurations projected onto
-    ``f(q) = x`` — are traced one component at a time; seeds that lie on a traced
-    component are skipped.
+    Two ways, with the same manifolds in the same order:
+
+    * ``"trace"`` (any arm with one degree of redundancy): seeds — for the planar
+      3R arm the closed-form extremum configurations of joint 1 and the
+      inverse-kinematics solutions at ``q₁ = 0``, which meet every component; for
+      any arm also random configurations projected onto ``f(q) = x`` — are
+      traced one component at a time along the null vector; seeds that lie on a
+      traced component are skipped.
+    * ``"closed_form"`` (the planar 3R arm): with ``q₁`` given, links 2 and 3
+      reach ``x`` in two ways. Without joint-1 extrema the two branches are
+      closed curves winding once in ``q₁``; otherwise each feasible arc of ``q₁``
+      carries one closed curve, whose ends are the joint-1 extremum
+      configurations of eqs. (8)–(9). Each curve starts at the seed the tracer
+      would start it from and runs the tracer's way (along the null vector
+      there), so order, starting point, direction and windings are the tracer's.
+      Its ``trace`` is the inverse-kinematics polyline, with chords of at most
+      :data:`CLOSED_FORM_CHORD` and the extremum configurations of every joint
+      (eqs. 8–9) among its vertices; those are its ``turning_points``, all of
+      them (the tracer's may miss the one it started from).
+
+    ``"auto"`` (the default) takes the closed form where it applies, some
+    hundred times faster than the tracer; the tracer stays as its reference.
 
     Parameters
     ----------
@@ -490,6 +619,9 @@ def self_motion_manifolds(
         Source of the random seeds (default: a fixed seed, so results repeat).
     max_length : float, optional
         A curve longer than this is an error (it did not close).
+    method : {"auto", "closed_form", "trace"}, optional
+        How to find the manifolds (see above); ``step``, ``n_random_seeds``,
+        ``rng`` and ``max_length`` concern the tracer only.
 
     Returns
     -------
@@ -502,6 +634,9 @@ def self_motion_manifolds(
     SingularConfigurationError
         If a manifold of ``x`` passes through a singular configuration (``|x|``
         is a critical radius, see :func:`critical_radii`).
+    ValueError
+        If ``method`` is none of the above, or the arm is not a planar arm with
+        one degree of redundancy.
 
     References
     ----------
@@ -515,11 +650,20 @@ def self_motion_manifolds(
     >>> arm = PlanarArm()
     >>> len(self_motion_manifolds(arm, paper.XD)), len(self_motion_manifolds(arm, paper.FIG1_XD))
     (1, 2)
+    >>> traced = self_motion_manifolds(arm, paper.FIG1_XD, method="trace")
+    >>> [m.winding.tolist() for m in traced]
+    [[1, 0, 0], [-1, 0, 0]]
+    >>> [m.winding.tolist() for m in self_motion_manifolds(arm, paper.FIG1_XD)]
+    [[1, 0, 0], [-1, 0, 0]]
     """
+    method = as_choice(method, "method", _MANIFOLD_METHODS)
     x = _check_target(arm, x)
     n_points = as_int(n_points, "n_points", minimum=3)
     if not step > 0:
         raise ValueError(f"step must be positive, got {step!r}")
+    # _check_target admits the planar 3R arm only, for which the closed form holds.
+    if method != "trace":
+        return _closed_form_manifolds(arm, x, n_points)
     rng = np.random.default_rng(0) if rng is None else rng
     # Near a critical radius the manifolds pinch to a neck ~sqrt(distance) wide.
     gap = float(np.min(np.abs(critical_radii(arm) - np.linalg.norm(x)))) / arm.reach
@@ -573,6 +717,156 @@ def _finish_manifold(arm, x, poly, winding, n_points):
         trace=poly,
         turning_points=_turning_points(arm, x, poly, winding),
     )
+
+
+# --------------------------------------------------------------------------- closed form (3R)
+#: Largest chord, in joint space (radians), of the polyline that stands for a
+#: closed-form manifold (its ``trace``): half the tracer's default step, so that
+#: :meth:`SelfMotion.which` and :meth:`SelfMotionManifold.attains` see the curve at
+#: least as finely as on a traced one.
+CLOSED_FORM_CHORD = 0.005
+#: Points per branch of the first polyline, before its chords are subdivided.
+_CLOSED_FORM_START = 129
+#: Subdivision passes: a pass splits every chord longer than ``CLOSED_FORM_CHORD`` evenly
+#: in the curve's parameter; next to a pinch (a target just off a critical radius) the
+#: curve bends within one chord and a second or third pass finishes it.
+_CLOSED_FORM_PASSES = 8
+
+
+def _branch_vertices(arm: PlanarArm, x: np.ndarray, q1: np.ndarray, branch: int) -> np.ndarray:
+    """The configurations ``(k, 3)`` of one inverse-kinematics branch at the angles ``q1``."""
+    q2, q3 = _ik_3r_branches(arm, x[None, :], q1[None, :], np.cos(q1), np.sin(q1))[branch]
+    return np.stack([q1, q2[0], q3[0]], axis=-1)
+
+
+def _branch_angles(arm, x, q1_of, branch: int, inserts: np.ndarray) -> np.ndarray:
+    """Values of ``q₁`` along one branch of a curve, for chords of at most ``CLOSED_FORM_CHORD``.
+
+    ``q1_of`` maps the curve's parameter ``u ∈ [0, 1]`` to ``q₁`` (increasing); the
+    chords are subdivided evenly in ``u``, in which the curve is smooth even at the
+    ends of an arc (where ``q₁`` turns and the other joints move as ``√(q₁ − a)``).
+    ``inserts`` are added as they are: the ``q₁`` of extremum configurations (eqs. 8–9),
+    so that they are vertices of the polyline.
+    """
+    u = np.linspace(0.0, 1.0, _CLOSED_FORM_START)
+    for _ in range(_CLOSED_FORM_PASSES):
+        q = _branch_vertices(arm, x, q1_of(u), branch)
+        chord = np.linalg.norm(wrap(np.diff(q, axis=0)), axis=-1)
+        pieces = np.ceil(chord / CLOSED_FORM_CHORD).astype(np.intp)
+        if np.all(pieces <= 1):
+            break
+        pieces = np.maximum(pieces, 1)
+        segment = np.repeat(np.arange(len(chord)), pieces)
+        part = np.arange(len(segment)) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+        du = np.diff(u)[segment]
+        u = np.concatenate([u[segment] + du * (part / pieces[segment]), u[-1:]])
+    return np.unique(np.concatenate([q1_of(u), inserts]))
+
+
+def _closed_form_cycles(arm: PlanarArm, x: np.ndarray, extrema: list[np.ndarray]):
+    """The self-motion curves of ``x`` as cycles of vertices, in the tracer's order (§III).
+
+    With ``q₁`` given, links 2 and 3 reach ``x`` in two ways. Without joint-1
+    extrema each branch is a closed curve that winds once in ``q₁``, seeded (as the
+    tracer is) at ``q₁ = 0``; otherwise each feasible arc of ``q₁`` carries one
+    closed curve, up one branch and back along the other, between the joint-1
+    extremum configurations at its ends, and is seeded at the first of them in the
+    order of :func:`_extrema_3r`. The curves come in the order of their seeds,
+    which is the tracer's.
+
+    Returns
+    -------
+    list of (numpy.ndarray, numpy.ndarray)
+        Per curve, its seed ``(3,)`` and its vertices ``(k, 3)`` in cyclic order
+        (angles not unwrapped), the seed first.
+    """
+    q1_extrema = extrema[0]
+    # The q1 of the other joints' extrema, made vertices of whichever branch they are on.
+    others = np.concatenate([extrema[1][:, 0], extrema[2][:, 0]])
+    ends, count = _q1_extremum_angles_many(arm, x[None, :])
+    cycles = []
+    if count[0] == 0:
+        seeds, _ = inverse_kinematics_3r(arm, x, np.array([0.0]))
+        inserts = np.mod(others, _TWO_PI)
+        for branch in range(2):
+            q1 = _branch_angles(arm, x, lambda u: _TWO_PI * u, branch, inserts)
+            vertices = _branch_vertices(arm, x, q1[q1 < _TWO_PI], branch)
+            vertices[0] = seeds[branch, 0]
+            cycles.append((seeds[branch, 0], vertices))
+        return cycles
+    _, _, start, span = _feasible_arcs(arm, x[None, :], ends, count)
+    angles = np.round(wrap(q1_extrema[:, 0]), _EXTREMUM_DECIMALS)
+    arcs = []
+    for a, s in zip(start, span, strict=True):
+        first = int(np.argmin(np.abs(wrap(angles - a))))
+        last = int(np.argmin(np.abs(wrap(angles - (a + s)))))
+        rel = np.mod(others - a, _TWO_PI)
+        inserts = a + rel[(rel > 0) & (rel < s)]
+
+        def q1_of(u, a=a, s=s):
+            return a + (0.5 * s) * (1.0 - np.cos(np.pi * u))
+
+        branches = []
+        for branch in range(2):
+            q1 = _branch_angles(arm, x, q1_of, branch, inserts)
+            branches.append(_branch_vertices(arm, x, q1[(q1 > a) & (q1 < a + s)], branch))
+        up, down = branches
+        # Up one branch from the first end to the last, back along the other: the ends
+        # are the exact joint-1 extremum configurations, where the branches meet.
+        cycle = np.vstack([q1_extrema[first], up, q1_extrema[last], down[::-1]])
+        if last < first:
+            cycle = np.roll(cycle, -(len(up) + 1), axis=0)
+        arcs.append((min(first, last), q1_extrema[min(first, last)], cycle))
+    arcs.sort(key=lambda arc: arc[0])
+    return [(seed, cycle) for _, seed, cycle in arcs]
+
+
+def _closed_form_manifolds(arm: PlanarArm, x: np.ndarray, n_points: int) -> SelfMotion:
+    """:func:`self_motion_manifolds` of a planar 3R arm in closed form (§III, eqs. 8–9).
+
+    Each curve of :func:`_closed_form_cycles` starts at its seed and runs along
+    the null vector there, as the tracer's does; it is unwrapped into continuous
+    angles (which gives its winding), the extremum configurations of every joint
+    are put on it exactly (they are vertices already, up to round-off) and become
+    its turning points, and ``n_points`` configurations evenly spaced by arc length
+    are projected onto ``f(q) = x``.
+    """
+    extrema = [_extrema_3r(arm, x, i) for i in range(arm.n)]
+    curves = []
+    for seed, cycle in _closed_form_cycles(arm, x, extrema):
+        # The tracer's direction: the raw null vector at the seed.
+        forward = np.dot(arm.null_vector(seed, normalize=False), wrap(cycle[1] - cycle[0]))
+        if forward < 0:
+            cycle = np.vstack([cycle[:1], cycle[:0:-1]])
+        curves.append(np.unwrap(cycle, axis=0))
+    turning: list[list[list[np.ndarray]]] = [[[] for _ in range(arm.n)] for _ in curves]
+    # Joint 1 last: its extrema are the exact ends of the arcs and must stay so.
+    for i in (1, 2, 0):
+        for e in extrema[i]:
+            distance = [_torus_distance(poly, e) for poly in curves]
+            k = int(np.argmin([np.min(d) for d in distance]))
+            j = int(np.argmin(distance[k]))
+            on_curve = e + _TWO_PI * np.round((curves[k][j] - e) / _TWO_PI)
+            curves[k][j] = on_curve
+            turning[k][i].append(on_curve)
+    manifolds = []
+    for poly, points in zip(curves, turning, strict=True):
+        # As the tracer counts turns: from the last vertex back to the first.
+        winding = np.round((poly[-1] - poly[0] + wrap(poly[0] - poly[-1])) / _TWO_PI).astype(int)
+        q, length = resample_polyline(poly, n_points, closing=poly[0] + _TWO_PI * winding)
+        q, _ = project_to_target(arm, q, x)
+        manifolds.append(
+            SelfMotionManifold(
+                arm=arm,
+                x=x,
+                q=q,
+                length=length,
+                winding=winding,
+                trace=poly,
+                turning_points=tuple(np.array(p).reshape(-1, arm.n) for p in points),
+            )
+        )
+    return SelfMotion(arm=arm, x=x, manifolds=tuple(manifolds))
 
 
 # --------------------------------------------------------------------------- boxes (eqs. 8–9)
@@ -718,9 +1012,12 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
     arm : PlanarArm
     x : array_like, shape (2,)
     motion : SelfMotion, optional
-        Already traced manifolds of ``x``; traced here when omitted.
+        The manifolds of ``x`` (:func:`self_motion_manifolds`); found here when
+        omitted, in closed form for the planar 3R arm. They only decide which
+        extrema and which segments belong to which box, so the bounds are those
+        of the extremum equations either way.
     **trace_options
-        Passed to :func:`self_motion_manifolds`.
+        Passed to :func:`self_motion_manifolds` (e.g. ``method="trace"``).
 
     Returns
     -------
