@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -366,3 +369,62 @@ def test_sweep_summary_with_an_undefined_measure(capsys):
     assert status == 0 and err == ""
     any_row = next(line for line in out.splitlines() if line.strip().startswith("any"))
     assert "nan" in any_row
+
+
+# --------------------------------------------------------------------------- as a shell runs it
+FTTOOLS = [sys.executable, "-m", "fttools"]
+TINY_SWEEP = ["sweep", "--xd", *XD_ARGS, "--grid", "6", "--configs", "2", "--points", "5"]
+
+
+def test_a_closed_pipe_ends_the_command_silently():
+    # `fttools box ... --json | head -1` with head gone before anything is written: the
+    # read end is closed first, so the very first write meets a broken pipe.
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run(
+            [*FTTOOLS, "box", "--xd", *XD_ARGS, "--json"],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=120,
+        )
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 0 and proc.stderr == ""
+
+
+def test_ctrl_c_prints_one_line_with_the_resume_hint(tmp_path):
+    cache = tmp_path / "cache"
+    proc = subprocess.Popen(
+        [*FTTOOLS, "sweep", "--xd", *XD_ARGS, "--cache", str(cache), "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # Interrupt once the sweep is under way: its first chunk has been saved.
+    deadline = time.monotonic() + 120
+    while not any(cache.glob("*")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.count("\n") == 1 and "interrupted" in err and str(cache) in err
+    assert "Traceback" not in err and out == ""
+
+
+@pytest.mark.parametrize(
+    "option, path",
+    [("--json", "/proc/fttools-x.json"), ("--plot", "/proc/fttools-x.png"), ("--cache", "/proc/c")],
+)
+def test_unwritable_outputs_are_refused_before_computing(capsys, option, path):
+    status, out, err = run(capsys, *TINY_SWEEP, option, path)
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert f"{option} {path}" in err and "cannot write" in err
+
+
+def test_a_late_write_failure_keeps_the_summary(capsys):
+    # /dev/full opens but every write fails (ENOSPC): the summary is printed first.
+    status, out, err = run(capsys, *TINY_SWEEP, "--json", "/dev/full")
+    assert status == 2 and "mean over the workspace" in out
+    assert err.count("\n") == 1 and "--json /dev/full: writing failed" in err

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 import numpy as np
@@ -95,6 +96,45 @@ def _print_json(document, indent: int | None = 2) -> int:
     json.dump(document, sys.stdout, indent=indent)
     sys.stdout.write("\n")
     return 0
+
+
+def _check_writable_file(option: str, path) -> None:
+    """``ValueError`` naming ``option`` unless ``path`` can be written (checked by opening it)."""
+    if path.is_dir():
+        raise ValueError(f"{option} {path} is a directory; give a file name")
+    if not path.parent.is_dir():
+        raise ValueError(f"{option} {path}: the directory {path.parent} does not exist")
+    existed = path.exists()
+    try:
+        with open(path, "ab"):  # append: an existing file keeps its contents until written
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: cannot write there ({exc.strerror})") from None
+    if not existed:
+        path.unlink()
+
+
+def _check_writable_directory(option: str, path) -> None:
+    """``ValueError`` naming ``option`` unless files can be created in directory ``path``."""
+    import tempfile
+
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{option} {path} is not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: cannot write there ({exc.strerror})") from None
+
+
+def _write_output(option: str, path, write, mode: str) -> None:
+    """Write an output file; a failure (e.g. a full disk) names the option."""
+    try:
+        with open(path, mode) as fh:
+            write(fh)
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: writing failed ({exc.strerror})") from None
 
 
 def _format_vector(values, fmt="{:8.3f}") -> str:
@@ -206,15 +246,12 @@ def _cmd_sweep(args) -> int:
 
     arm = PlanarArm(args.links)
     settings = SweepSettings(**{name: getattr(args, name) for _, name, _, _ in _SETTING_OPTIONS})
+    # Check the outputs before a long computation, not after it.
     for option, path in (("--json", args.json), ("--plot", args.plot)):
-        # Check the outputs before a long computation, not after it.
-        if path is None:
-            continue
-        path = Path(path)
-        if path.is_dir():
-            raise ValueError(f"{option} {path} is a directory; give a file name")
-        if not path.parent.is_dir():
-            raise ValueError(f"{option} {path}: the directory {path.parent} does not exist")
+        if path is not None:
+            _check_writable_file(option, Path(path))
+    if args.cache is not None:
+        _check_writable_directory("--cache", Path(args.cache))
     if args.plot is not None:
         import matplotlib
 
@@ -239,14 +276,6 @@ def _cmd_sweep(args) -> int:
         cache=args.cache,
         progress=not args.quiet and sys.stderr.isatty(),
     )
-    if args.json is not None:
-        with open(args.json, "w") as fh:
-            json.dump(result.to_dict(), fh)
-    if args.plot is not None:
-        from .plotting import plot_workspace_measures
-
-        fig = plot_workspace_measures(result)
-        fig.savefig(args.plot, dpi=120)
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
         f"(grid {result.grid.size} x {result.grid.size}), "
@@ -260,9 +289,16 @@ def _cmd_sweep(args) -> int:
         print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in MEASURES))
     full = np.mean(result.measure("R100") == 100.0) * 100
     print(f"initial positions with R100 = 100 % for an arbitrary joint: {full:.1f} %")
-    for path, what in ((args.json, "measures"), (args.plot, "Fig. 4 panels")):
-        if path is not None:
-            print(f"{what} written to {path}")
+    # Written after the summary: a file that fails late (a full disk) loses nothing printed.
+    if args.json is not None:
+        _write_output("--json", args.json, lambda fh: json.dump(result.to_dict(), fh), "w")
+        print(f"measures written to {args.json}")
+    if args.plot is not None:
+        from .plotting import plot_workspace_measures
+
+        fig = plot_workspace_measures(result)
+        _write_output("--plot", args.plot, lambda fh: fig.savefig(fh, dpi=120, format=suffix), "wb")
+        print(f"Fig. 4 panels written to {args.plot}")
     return 0
 
 
@@ -442,19 +478,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
+INTERRUPTED = 130
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
+    except BrokenPipeError:
+        # Output piped into e.g. `head`, which closed early: what was asked for has been
+        # read. Point stdout at /dev/null so that flushing it at exit cannot fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        cache = getattr(args, "cache", None)
+        hint = (
+            f"; run the same command again to resume from the chunks saved in {cache}"
+            if cache
+            else ""
+        )
+        print(f"fttools {args.command}: interrupted{hint}", file=sys.stderr)
+        return INTERRUPTED
     except (ValueError, OSError) as exc:
         # OSError: a file that cannot be written, a cluster that cannot be reached.
         print(f"fttools {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # output piped into e.g. `head`, which closed early
-        sys.stderr.close()
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
