@@ -428,3 +428,14 @@ def test_a_late_write_failure_keeps_the_summary(capsys):
     status, out, err = run(capsys, *TINY_SWEEP, "--json", "/dev/full")
     assert status == 2 and "mean over the workspace" in out
     assert err.count("\n") == 1 and "--json /dev/full: writing failed" in err
+
+
+@pytest.mark.parametrize("content", [b"garbage", b"\x93NUMPY\x01\x00v\x00{'descr': '|O'}"])
+def test_a_foreign_file_in_the_cache_is_one_warning_line(capsys, tmp_path, content):
+    assert run(capsys, *TINY_SWEEP, "--cache", str(tmp_path))[0] == 0
+    (saved,) = tmp_path.glob("sweep-*.npz")
+    saved.write_bytes(content)
+    status, out, err = run(capsys, *TINY_SWEEP, "--cache", str(tmp_path))
+    assert status == 0 and "mean over the workspace" in out
+    assert err.count("\n") == 1 and err.startswith("fttools sweep: warning: ")
+    assert "recomputing" in err and "allow_pickle" not in err

@@ -12,6 +12,7 @@ import argparse
 import json
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -486,8 +487,16 @@ def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+
+    def one_line(message, category, *_):
+        # A warning (e.g. a stale result in --cache, recomputed) as one line, without
+        # the source path and line that Python's default format adds.
+        print(f"fttools {args.command}: warning: {message}", file=sys.stderr)
+
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line
+            return args.func(args)
     except BrokenPipeError:
         # Output piped into e.g. `head`, which closed early: what was asked for has been
         # read. Point stdout at /dev/null so that flushing it at exit cannot fail again.

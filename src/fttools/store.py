@@ -135,7 +135,8 @@ def read_arrays(path: Path) -> tuple[str, dict, dict[str, np.ndarray]]:
             files = set(data.files)
             contents = {k: data[k] for k in files}
     except (OSError, EOFError, ValueError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"{path} is unreadable or corrupt: {exc}") from exc
+        # Not numpy's own message: for a foreign file it advises loading it unsafely.
+        raise ValueError(f"{path} is unreadable or corrupt (not a result file)") from exc
     if not {"__key__", "__meta__"} <= files:
         raise ValueError(f"{path} is not an fttools result file (no key inside)")
     try:
