@@ -439,3 +439,14 @@ def test_a_foreign_file_in_the_cache_is_one_warning_line(capsys, tmp_path, conte
     assert status == 0 and "mean over the workspace" in out
     assert err.count("\n") == 1 and err.startswith("fttools sweep: warning: ")
     assert "recomputing" in err and "allow_pickle" not in err
+
+
+@pytest.mark.parametrize("value", ["-inf", "-Infinity", "-nan"])
+def test_negative_non_finite_values_reach_the_value_checks(capsys, value):
+    status, out, err = run(capsys, "box", "--xd", "1", value)
+    assert status == 2 and out == "" and err.count("\n") == 1 and "NaN or infinite" in err
+
+
+def test_negative_numbers_in_exponent_form_are_values(capsys):
+    status, out, _ = run(capsys, "box", "--xd", "1.5", "-1.5e-0")
+    assert status == 0 and "x_d = [1.5, -1.5]" in out

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import warnings
 
@@ -58,8 +59,20 @@ _SETTING_OPTIONS = (
 )
 
 
+#: What counts as a negative number among the arguments: argparse's own rule knows
+#: only ``-1`` and ``-0.5``, so ``--xd 1 -inf`` or ``-1e-3`` read as an unknown option
+#: instead of reaching the value checks (which give the NaN/inf message).
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE
+)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error in one line (and exits 2)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
