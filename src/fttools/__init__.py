@@ -66,6 +66,23 @@ from .selfmotion import (
     self_motion_manifolds,
 )
 
+#: Submodules available as attributes of the package without importing them first
+#: (``ft.plotting.plot_workspace_measures``): each is imported on first use, so that
+#: ``import fttools`` stays light (no matplotlib, no python-control).
+_LAZY_SUBMODULES = frozenset(
+    {"basins", "cli", "compiled", "plotting", "reference", "sink_scan", "sinks", "stability",
+     "stationary", "stationary_manifolds", "target", "truth", "workspace"}
+)  # fmt: skip
+
+
+def __getattr__(name):
+    if name in _LAZY_SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 try:
     __version__ = version("fttools")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
