@@ -402,9 +402,11 @@ def test_ctrl_c_prints_one_line_with_the_resume_hint(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    # Interrupt once the sweep is under way: its first chunk has been saved.
-    deadline = time.monotonic() + 120
-    while not any(cache.glob("*")) and proc.poll() is None and time.monotonic() < deadline:
+    # Interrupt once the sweep is under way: its first chunk has been saved (so the kernel
+    # is compiled: in a fresh clone numba compiles it first, and a signal in LLVM's code
+    # is not the Ctrl-C this test is about).
+    deadline = time.monotonic() + 300
+    while not any(cache.glob("*.chunks/*")) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
