@@ -401,6 +401,9 @@ def test_ctrl_c_prints_one_line_with_the_resume_hint(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # As from a terminal: a shell starts background jobs (CI's, perhaps this test run)
+        # with SIGINT ignored, and a child inherits that; Python then never sees Ctrl-C.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     # Interrupt once the sweep is under way: its first chunk has been saved (so the kernel
     # is compiled: in a fresh clone numba compiles it first, and a signal in LLVM's code
