@@ -200,6 +200,18 @@ def _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
     return following
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _weighted_sum(weights, terms, K, out):
+    """``out = Σ weights[i] K[i]`` over ``terms`` (the nonzero weights), in their order."""
+    first = terms[0]
+    for j in range(out.shape[0]):
+        for lane in range(out.shape[1]):
+            out[j, lane] = weights[first] * K[first, j, lane]
+        for i in terms[1:]:
+            for lane in range(out.shape[1]):
+                out[j, lane] += weights[i] * K[i, j, lane]
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, out, stop):
     """Every trajectory of :func:`planar_paths`, :data:`_LANES` at a time, refilled as they end."""
@@ -241,22 +253,13 @@ def _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, out, 
                     stage[j, lane] = Y[j, lane] + h_try[lane] * comb[j, lane]
             for lane in range(W):
                 failed[lane] |= _field_lane(links, L, stage, D, rcond, K, s, lane)
+        _weighted_sum(_B, _B_TERMS, K, comb)
         for j in range(_DIM):
-            for lane in range(W):
-                comb[j, lane] = _B[_B_TERMS[0]] * K[_B_TERMS[0], j, lane]
-            for i in _B_TERMS[1:]:
-                for lane in range(W):
-                    comb[j, lane] += _B[i] * K[i, j, lane]
             for lane in range(W):
                 y_new[j, lane] = Y[j, lane] + h_try[lane] * comb[j, lane]
         for lane in range(W):
             failed[lane] |= _field_lane(links, L, y_new, D, rcond, K, _STAGES, lane)
-        for j in range(_DIM):
-            for lane in range(W):
-                comb[j, lane] = _E[_E_TERMS[0]] * K[_E_TERMS[0], j, lane]
-            for i in _E_TERMS[1:]:
-                for lane in range(W):
-                    comb[j, lane] += _E[i] * K[i, j, lane]
+        _weighted_sum(_E, _E_TERMS, K, comb)
         for lane in range(W):
             r = row[lane]
             if r < 0:

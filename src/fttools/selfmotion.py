@@ -705,9 +705,15 @@ def resample_polyline(poly: np.ndarray, n_points: int, *, closing=None):
     return pts, length
 
 
-def _finish_manifold(arm, x, poly, winding, n_points):
+def _finish_manifold(arm, x, poly, winding, n_points, turning_points=None):
+    """The manifold of a closed polyline: evenly spaced points, put back on ``f(q) = x``.
+
+    ``turning_points`` (per joint) are found along the polyline unless given.
+    """
     q, length = resample_polyline(poly, n_points, closing=poly[0] + 2 * np.pi * winding)
     q, _ = project_to_target(arm, q, x)
+    if turning_points is None:
+        turning_points = _turning_points(arm, x, poly, winding)
     return SelfMotionManifold(
         arm=arm,
         x=x,
@@ -715,7 +721,7 @@ def _finish_manifold(arm, x, poly, winding, n_points):
         length=length,
         winding=winding,
         trace=poly,
-        turning_points=_turning_points(arm, x, poly, winding),
+        turning_points=turning_points,
     )
 
 
@@ -853,19 +859,8 @@ def _closed_form_manifolds(arm: PlanarArm, x: np.ndarray, n_points: int) -> Self
     for poly, points in zip(curves, turning, strict=True):
         # As the tracer counts turns: from the last vertex back to the first.
         winding = np.round((poly[-1] - poly[0] + wrap(poly[0] - poly[-1])) / _TWO_PI).astype(int)
-        q, length = resample_polyline(poly, n_points, closing=poly[0] + _TWO_PI * winding)
-        q, _ = project_to_target(arm, q, x)
-        manifolds.append(
-            SelfMotionManifold(
-                arm=arm,
-                x=x,
-                q=q,
-                length=length,
-                winding=winding,
-                trace=poly,
-                turning_points=tuple(np.array(p).reshape(-1, arm.n) for p in points),
-            )
-        )
+        points = tuple(np.array(p).reshape(-1, arm.n) for p in points)
+        manifolds.append(_finish_manifold(arm, x, poly, winding, n_points, points))
     return SelfMotion(arm=arm, x=x, manifolds=tuple(manifolds))
 
 
