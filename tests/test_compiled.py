@@ -14,7 +14,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from fttools import PlanarArm, ode, paper
+from fttools import PlanarArm, dop853, ode, paper
 from fttools.compiled import planar_paths
 from fttools.field import SINGULAR_RCOND, VelocityField
 from fttools.law import ControlLaw
@@ -24,10 +24,23 @@ from fttools.workspace import workspace_grid
 
 RTOL, ATOL = HEALTHY_RTOL, HEALTHY_ATOL
 S = np.linspace(0.0, 1.0, 51)
-#: The largest error against DOP853 at rtol 1e-13 measured on 500 random start
-#: configurations of the paper's sweep was 8.4e-10 rad (fttools.motion.HEALTHY_RTOL);
-#: on the 40 drawn here 3.6e-10.
+#: The largest error against DOP853 at rtol 1e-13 measured on 500 start
+#: configurations of the paper's sweep was 3.3e-10 rad (fttools.motion.HEALTHY_RTOL).
 PATH_ERROR_BOUND = 1e-9
+
+
+def test_tableau_is_scipys():
+    """fttools.dop853 is scipy's DOP853 tableau, digit for digit, and consistent."""
+    from scipy.integrate._ivp import dop853_coefficients as scipy_dop853
+
+    for name in ("A", "B", "C", "D", "E3", "E5"):
+        np.testing.assert_array_equal(getattr(dop853, name), getattr(scipy_dop853, name), name)
+    assert dop853.N_STAGES == scipy_dop853.N_STAGES
+    assert dop853.N_STAGES_EXTENDED == scipy_dop853.N_STAGES_EXTENDED
+    assert dop853.INTERPOLATOR_POWER == scipy_dop853.INTERPOLATOR_POWER
+    # Row sums of A are the nodes; the weights of the 8th-order solution sum to 1.
+    np.testing.assert_allclose(dop853.A.sum(axis=1), dop853.C, rtol=0, atol=1e-14)
+    assert abs(dop853.B.sum() - 1.0) < 1e-14
 
 
 def numpy_paths(arm, q0, d, law=None):

@@ -30,6 +30,7 @@ LAYERS = {
         "law",
         "field",
         "ode",
+        "dop853",
         "compiled",
     },
     "theory": {

@@ -10,18 +10,25 @@ configuration) leave the batch small and the per-call overhead large.
 
 :func:`planar_paths` integrates the trajectories compiled, :data:`_LANES` side
 by side, each lane taking the next trajectory as soon as its own ends (so the
-rows that need many steps never leave the others waiting), with the same
-Dormand–Prince 5(4) tableau, error norm, initial step, step-size control,
-landing on the output times and handling of singular stages as
-:func:`fttools.ode.integrate_at` (all constants read from :mod:`fttools.ode`),
-on an augmented state without trigonometry: besides ``q`` it carries the
-cosines and sines of the absolute link angles ``θ_k = q_1 + … + q_k``, which
-move by ``d(cos θ_k)/ds = −ω_k sin θ_k`` and ``d(sin θ_k)/ds = ω_k cos θ_k``
+rows that need many steps never leave the others waiting). The method is
+DOP853 (:mod:`fttools.dop853`: order 8, its combined 5th/3rd-order error norm,
+and its 7th-order dense output for the samples inside a step): at the
+sweep's tolerances it takes about a quarter of the steps of the
+Dormand–Prince 5(4) pair, and the dense output reaches the 51 samples of a
+path without landing on them (landing had cost 40 % of the 5(4) kernel's
+steps; the 4th-order dense output of that pair is too coarse for 1e-9 rad).
+Step-size control, initial step and the handling of singular stages are
+those of :func:`fttools.ode.integrate_at` (constants read from
+:mod:`fttools.ode`), with DOP853's exponent ``−1/8``. The state is augmented,
+without trigonometry: besides ``q`` it carries the cosines and sines of the
+absolute link angles ``θ_k = q_1 + … + q_k``, which move by
+``d(cos θ_k)/ds = −ω_k sin θ_k`` and ``d(sin θ_k)/ds = ω_k cos θ_k``
 (``ω_k = q̇_1 + … + q̇_k``), so that the Jacobian costs products and sums only.
 The exact solution keeps them equal to ``cos`` and ``sin`` of ``q``; all nine
 components are in the error control, so the integrated ones stay within the
 integration error of each other. The tests bound the error of the paths
-against a tight DOP853 solution and compare them with the numpy engine.
+against a tight scipy DOP853 solution and compare them with the numpy
+Dormand–Prince 5(4) engine, which shares no code with this one.
 
 The kernel is compiled on first use and cached on disk by numba.
 """
@@ -31,32 +38,47 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from . import ode
+from . import dop853, ode
 
 __all__ = ["planar_paths"]
 
-#: The ragged tableau of :mod:`fttools.ode` as a square array (zeros above the
-#: diagonal), as the compiled code needs it.
-_A = np.zeros((len(ode.A), len(ode.A)))
-for _s, _row in enumerate(ode.A):
-    _A[_s, : len(_row)] = _row
-_B = np.asarray(ode.B, dtype=np.float64)
-_E = np.asarray(ode.E, dtype=np.float64)
-#: The nonzero weights, in order: fttools.ode skips the zeros in these two sums.
+_A = np.ascontiguousarray(dop853.A, dtype=np.float64)
+_B = np.ascontiguousarray(dop853.B, dtype=np.float64)
+_E3 = np.ascontiguousarray(dop853.E3, dtype=np.float64)
+_E5 = np.ascontiguousarray(dop853.E5, dtype=np.float64)
+_D = np.ascontiguousarray(dop853.D, dtype=np.float64)
+_STAGES = dop853.N_STAGES
+_EXTENDED = dop853.N_STAGES_EXTENDED
+
+
+def _terms(weights):
+    """The nonzero weights of each row, as indices padded with −1 (the sums skip the zeros)."""
+    weights = np.atleast_2d(weights)
+    terms = np.full(weights.shape, -1, dtype=np.int64)
+    for row, w in enumerate(weights):
+        nonzero = np.flatnonzero(w)
+        terms[row, : nonzero.size] = nonzero
+    return terms
+
+
+_A_TERMS = _terms(_A)
 _B_TERMS = np.flatnonzero(_B)
-_E_TERMS = np.flatnonzero(_E)
-_STAGES = len(ode.A)
+#: E3 and E5 weigh the same stages (the evaluation at the new point is in neither).
+_E_TERMS = np.flatnonzero(np.abs(_E3) + np.abs(_E5))
+_D_TERMS = np.flatnonzero(np.abs(_D).sum(axis=0))
 #: The kernel is written out for the 3R arm: three joint angles, plus the cosines
 #: and sines of the three absolute link angles in the state.
 _JOINTS = 3
 _DIM = 3 * _JOINTS
 _SAFETY = float(ode.SAFETY)
-_ERROR_EXPONENT = float(ode.ERROR_EXPONENT)
+_ERROR_EXPONENT = -1.0 / (dop853.ERROR_ESTIMATOR_ORDER + 1)
 _MIN_FACTOR = float(ode.MIN_FACTOR)
 _MAX_FACTOR = float(ode.MAX_FACTOR)
 _BAD_STAGE_FACTOR = float(ode.BAD_STAGE_FACTOR)
 _MIN_BAD_STEP = float(ode.MIN_BAD_STEP)
 _MIN_STEP = float(ode.MIN_STEP)
+#: Weight of the 3rd-order estimate in DOP853's error norm (Hairer's code).
+_E3_WEIGHT = 0.01
 
 
 #: Trajectories integrated side by side in one compiled loop. One trajectory's
@@ -171,8 +193,8 @@ def _lane_start(links, L, q0, d, t_out, rtol, atol, rcond, r, lane, Y, D, K, wor
         d2 += ((K[_STAGES, j, lane] - K[0, j, lane]) / scale) ** 2
     d2 = np.sqrt(d2 / _DIM) / h0
     dmax = max(d1, d2)
-    h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** 0.2
-    return min(min(100 * h0, h1), t_out[1] - t_out[0])
+    h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** -_ERROR_EXPONENT
+    return min(min(100 * h0, h1), t_out[t_out.shape[0] - 1] - t_out[0])
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -201,15 +223,50 @@ def _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _weighted_sum(weights, terms, K, out):
-    """``out = Σ weights[i] K[i]`` over ``terms`` (the nonzero weights), in their order."""
+def _stage_state(weights, terms, K, Y, h, out):
+    """``out = Y + h Σ weights[i] K[i]`` over ``terms`` (the nonzero weights, −1 ends them)."""
     first = terms[0]
     for j in range(out.shape[0]):
         for lane in range(out.shape[1]):
             out[j, lane] = weights[first] * K[first, j, lane]
         for i in terms[1:]:
+            if i < 0:
+                break
             for lane in range(out.shape[1]):
                 out[j, lane] += weights[i] * K[i, j, lane]
+        for lane in range(out.shape[1]):
+            out[j, lane] = Y[j, lane] + h[lane] * out[j, lane]
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _dense_coefficients(Y, y_new, K, h, lane, F):
+    """The coefficients ``F`` (7, 3) of DOP853's dense output of the joint angles over a step.
+
+    Those of scipy's ``Dop853DenseOutput``: ``F_0 = Δy``, ``F_1 = h f_0 − Δy``,
+    ``F_2 = 2Δy − h (f_1 + f_0)`` and ``F_3…F_6 = h D K``.
+    """
+    for j in range(_JOINTS):
+        delta = y_new[j, lane] - Y[j, lane]
+        F[0, j] = delta
+        F[1, j] = h * K[0, j, lane] - delta
+        F[2, j] = 2.0 * delta - h * (K[_STAGES, j, lane] + K[0, j, lane])
+        for k in range(_D.shape[0]):
+            dk = 0.0
+            for i in _D_TERMS:
+                dk += _D[k, i] * K[i, j, lane]
+            F[3 + k, j] = h * dk
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _dense(Y, F, x, lane, q):
+    """The dense output at ``t + x h`` into ``q``: ``F`` summed from the highest term down,
+    with the factors ``x`` and ``1 − x`` alternating (scipy's order of operations)."""
+    for j in range(_JOINTS):
+        value = 0.0
+        for k in range(F.shape[0] - 1, -1, -1):
+            value += F[k, j]
+            value *= x if (k % 2 == 0) else 1.0 - x
+        q[j] = Y[j, lane] + value
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -217,13 +274,13 @@ def _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, out, 
     """Every trajectory of :func:`planar_paths`, :data:`_LANES` at a time, refilled as they end."""
     W = _LANES
     k_out = t_out.shape[0]
+    t_end = t_out[k_out - 1]
     Y = np.zeros((_DIM, W))
     Y[3, :] = 1.0  # a harmless state for an idle lane
     D = np.zeros((2, W))
-    K = np.zeros((_STAGES + 1, _DIM, W))
+    K = np.zeros((_EXTENDED, _DIM, W))
     stage = np.zeros((_DIM, W))
     y_new = np.zeros((_DIM, W))
-    comb = np.zeros((_DIM, W))
     row = np.full(W, -1)
     h = np.zeros(W)
     h_try = np.zeros(W)
@@ -231,6 +288,12 @@ def _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, out, 
     nxt = np.ones(W, dtype=np.int64)
     nsteps = np.zeros(W, dtype=np.int64)
     failed = np.zeros(W, dtype=np.bool_)
+    accept = np.zeros(W, dtype=np.bool_)
+    dense = np.zeros(W, dtype=np.bool_)
+    err5 = np.zeros(W)
+    err3 = np.zeros(W)
+    q = np.empty(_JOINTS)
+    F = np.empty((dop853.INTERPOLATOR_POWER, _JOINTS))
     following = 0
     for lane in range(W):
         following = _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
@@ -240,62 +303,91 @@ def _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, out, 
         live += row[lane] >= 0
     while live > 0:
         for lane in range(W):
-            h_try[lane] = min(h[lane], t_out[nxt[lane]] - t[lane]) if row[lane] >= 0 else 0.0
+            h_try[lane] = min(h[lane], t_end - t[lane]) if row[lane] >= 0 else 0.0
             failed[lane] = False
         for s in range(1, _STAGES):
-            for j in range(_DIM):
-                for lane in range(W):
-                    comb[j, lane] = _A[s, 0] * K[0, j, lane]
-                for i in range(1, s):
-                    for lane in range(W):
-                        comb[j, lane] += _A[s, i] * K[i, j, lane]
-                for lane in range(W):
-                    stage[j, lane] = Y[j, lane] + h_try[lane] * comb[j, lane]
+            _stage_state(_A[s], _A_TERMS[s], K, Y, h_try, stage)
             for lane in range(W):
                 failed[lane] |= _field_lane(links, L, stage, D, rcond, K, s, lane)
-        _weighted_sum(_B, _B_TERMS, K, comb)
-        for j in range(_DIM):
-            for lane in range(W):
-                y_new[j, lane] = Y[j, lane] + h_try[lane] * comb[j, lane]
+        _stage_state(_B, _B_TERMS, K, Y, h_try, y_new)
         for lane in range(W):
             failed[lane] |= _field_lane(links, L, y_new, D, rcond, K, _STAGES, lane)
-        _weighted_sum(_E, _E_TERMS, K, comb)
+        # DOP853's error norm: |h| ‖e5‖² / √((‖e5‖² + 0.01 ‖e3‖²) · dim), scaled per component.
+        for lane in range(W):
+            err5[lane] = 0.0
+            err3[lane] = 0.0
+        for j in range(_DIM):
+            for lane in range(W):
+                e5 = 0.0
+                e3 = 0.0
+                for i in _E_TERMS:
+                    e5 += _E5[i] * K[i, j, lane]
+                    e3 += _E3[i] * K[i, j, lane]
+                scale = atol + rtol * max(abs(Y[j, lane]), abs(y_new[j, lane]))
+                err5[lane] += (e5 / scale) ** 2
+                err3[lane] += (e3 / scale) ** 2
+        any_dense = False
+        for lane in range(W):
+            if row[lane] < 0:
+                accept[lane] = False
+                dense[lane] = False
+                continue
+            if err5[lane] == 0.0 and err3[lane] == 0.0:
+                err5[lane] = 0.0
+            else:
+                err5[lane] = (
+                    h_try[lane]
+                    * err5[lane]
+                    / np.sqrt((err5[lane] + _E3_WEIGHT * err3[lane]) * _DIM)
+                )
+            accept[lane] = err5[lane] <= 1.0 and not failed[lane]
+            t_new = t_end if h_try[lane] >= t_end - t[lane] else t[lane] + h_try[lane]
+            # A sample inside the step (or at its end, short of the last) needs the dense output.
+            dense[lane] = accept[lane] and t_out[nxt[lane]] <= t_new and nxt[lane] < k_out - 1
+            any_dense |= dense[lane]
+        if any_dense:
+            for s in range(_STAGES + 1, _EXTENDED):
+                _stage_state(_A[s], _A_TERMS[s], K, Y, h_try, stage)
+                for lane in range(W):
+                    if dense[lane] and _field_lane(links, L, stage, D, rcond, K, s, lane):
+                        failed[lane] = True
+                        accept[lane] = False
         for lane in range(W):
             r = row[lane]
             if r < 0:
                 continue
-            total = 0.0
-            for j in range(_DIM):
-                scale = atol + rtol * max(abs(Y[j, lane]), abs(y_new[j, lane]))
-                total += (h_try[lane] * comb[j, lane] / scale) ** 2
-            err_norm = np.sqrt(total / _DIM)
-            accept = err_norm <= 1.0 and not failed[lane]
-            landed = accept and h_try[lane] >= t_out[nxt[lane]] - t[lane]
-            if landed:
-                t[lane] = t_out[nxt[lane]]
-            elif accept:
-                t[lane] = t[lane] + h_try[lane]
-            if accept:
+            err_norm = err5[lane]
+            landed = h_try[lane] >= t_end - t[lane]
+            if accept[lane]:
+                t_new = t_end if landed else t[lane] + h_try[lane]
+                if dense[lane]:
+                    _dense_coefficients(Y, y_new, K, h_try[lane], lane, F)
+                while nxt[lane] < k_out - 1 and t_out[nxt[lane]] <= t_new:
+                    x = (t_out[nxt[lane]] - t[lane]) / h_try[lane]
+                    _dense(Y, F, x, lane, q)
+                    for k in range(_JOINTS):
+                        out[r, nxt[lane], k] = q[k]
+                    nxt[lane] += 1
+                if landed:
+                    for k in range(_JOINTS):
+                        out[r, k_out - 1, k] = y_new[k, lane]
+                    nxt[lane] = k_out
+                t[lane] = t_new
                 for j in range(_DIM):
                     Y[j, lane] = y_new[j, lane]
                     K[0, j, lane] = K[_STAGES, j, lane]
                 nsteps[lane] += 1
-            if not (accept and h_try[lane] < h[lane]):
-                if failed[lane]:
-                    factor = _BAD_STAGE_FACTOR
+            if failed[lane]:
+                factor = _BAD_STAGE_FACTOR
+            else:
+                if err_norm == 0.0:
+                    factor = _MAX_FACTOR
                 else:
-                    if err_norm == 0.0:
-                        factor = _MAX_FACTOR
-                    else:
-                        factor = _SAFETY * err_norm**_ERROR_EXPONENT
-                    factor = min(max(factor, _MIN_FACTOR), _MAX_FACTOR)
-                    if not accept:
-                        factor = min(factor, 1.0)
-                h[lane] = h_try[lane] * factor
-            if landed:
-                for k in range(_JOINTS):
-                    out[r, nxt[lane], k] = Y[k, lane]
-                nxt[lane] += 1
+                    factor = _SAFETY * err_norm**_ERROR_EXPONENT
+                factor = min(max(factor, _MIN_FACTOR), _MAX_FACTOR)
+                if not accept[lane]:
+                    factor = min(factor, 1.0)
+            h[lane] = h_try[lane] * factor
             stopped = (
                 (failed[lane] and h_try[lane] < _MIN_BAD_STEP)
                 or nsteps[lane] >= max_steps
@@ -393,9 +485,10 @@ def _paths(links, L, q0, x0, d, t_out, rtol, atol, rcond, max_steps, Y, X, stop)
 def planar_paths(links, cholesky, q0, x0, d, t_out, *, rtol, atol, rcond, max_steps=100_000):
     """The healthy paths ``dq/ds = G(q) d`` of a planar 3R arm at ``t_out``, compiled.
 
-    What :func:`fttools.motion.healthy_motion` computes for the 3R arm: the
-    integration of :func:`fttools.ode.integrate_at` (on the augmented state of
-    the module docstring), then at every sample reached one Gauss–Newton step
+    What :func:`fttools.motion.healthy_motion` computes for the 3R arm: DOP853
+    on the augmented state of the module docstring, the samples from its dense
+    output (the step control, singular rule and stopping of
+    :func:`fttools.ode.integrate_at`), then at every sample reached one Gauss–Newton step
     ``q ← q + G (x(s) − f(q))`` onto the line ``x(s) = x_0 + s d`` (skipped where
     ``J`` is singular), and the positions ``f(q)`` after it.
 

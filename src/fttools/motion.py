@@ -181,10 +181,12 @@ def actual_task_velocity(
 
 # --------------------------------------------------------------------------- healthy motion
 #: Local error tolerances of the nominal trajectories. With these the compiled
-#: kernel's paths stay within 1e-9 rad of a DOP853 solution at rtol 1e-13 (largest
-#: error 8.4e-10 over 500 random start configurations of the paper's sweep, 6.2e-9
-#: at rtol 1e-9, for 23 % fewer steps): below the range tests' tolerance, so a
-#: range decision is the same as for the exact path except within ~1e-9 rad of an end.
+#: kernel's paths (DOP853 with its dense output) stay within 1e-9 rad of a DOP853
+#: solution at rtol 1e-13: largest error 3.3e-10 over 500 start configurations of
+#: the paper's sweep (1.1e-9 at rtol 2e-10; the Dormand–Prince 5(4) kernel before
+#: it reached 8.4e-10 at these tolerances). That is below the range tests'
+#: tolerance, so a range decision is the same as for the exact path except within
+#: ~1e-9 rad of an end. The numpy engine (other arms) uses the same tolerances.
 HEALTHY_RTOL = 1e-10
 HEALTHY_ATOL = 1e-12
 
