@@ -18,7 +18,7 @@ from fttools import PlanarArm, dop853, ode, paper
 from fttools.compiled import planar_paths
 from fttools.field import SINGULAR_RCOND, VelocityField
 from fttools.law import ControlLaw
-from fttools.motion import HEALTHY_ATOL, HEALTHY_RTOL
+from fttools.motion import HEALTHY_ATOL, HEALTHY_RTOL, Outcome, simulate_motion
 from fttools.selfmotion import self_motion_samples_many
 from fttools.workspace import workspace_grid
 
@@ -160,3 +160,35 @@ def test_refuses_other_arms():
     with pytest.raises(ValueError, match="three joints"):
         planar_paths(arm.links, None, np.zeros((1, 2)), np.zeros((1, 2)), np.ones((1, 2)), S,
                      rtol=RTOL, atol=ATOL, rcond=SINGULAR_RCOND)  # fmt: skip
+
+
+# --------------------------------------------------------------------------- failed-arm motions
+@pytest.mark.parametrize(
+    "links, xd, law",
+    [
+        ([1.0, 1.0, 1.0], paper.XD, ControlLaw()),
+        ([1.0, 0.7, 0.4], [0.735, 0.735], ControlLaw()),
+        ([1.2, 0.9, 0.6], [1.2, 1.1], ControlLaw(gain=2.0, max_speed=0.5, weight=[1, 2, 2])),
+    ],
+)
+def test_failed_motions_agree_with_the_numpy_engine(links, xd, law):
+    """The compiled failed-arm motions decide every row as the numpy engine does.
+
+    ``record=True`` keeps :func:`simulate_motion` on the numpy engine: the same
+    method and stop test, batched, so the two agree step for step up to round-off
+    (rows still moving at the step budget diverge chaotically and are compared
+    by outcome only).
+    """
+    arm = PlanarArm(links)
+    rng = np.random.default_rng(11)
+    q0 = rng.uniform(-np.pi, np.pi, (150, 3))
+    locked = np.zeros((150, 3), dtype=bool)
+    locked[np.arange(150), rng.integers(0, 3, 150)] = True
+    fast = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000)
+    plain = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000, record=True)
+    np.testing.assert_array_equal(fast.outcome, plain.outcome)
+    assert len(set(fast.outcome.tolist())) >= 2  # more than one kind of ending
+    moving = fast.outcome == Outcome.NOT_CONVERGED
+    np.testing.assert_allclose(fast.q_final[~moving], plain.q_final[~moving], rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(fast.q_final[locked], q0[locked])  # locked joints stay
+    assert np.mean(fast.steps == plain.steps) > 0.95

@@ -89,26 +89,16 @@ _LANES = 8
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _field_lane(links, L, Y, D, rcond, F, s, lane):
-    """The augmented field of a 3R arm for lane ``lane`` of ``Y`` into ``F[s, :, lane]``.
+def _solve(L, a0, a1, a2, b0, b1, b2, d0, d1, rcond):
+    """``v = G d`` of a 3R arm from the rows ``a, b`` of its Jacobian; ``(v0, v1, v2, singular)``.
 
-    ``Y`` holds states ``[q, cos θ, sin θ]`` lane by lane (shape ``(9, lanes)``),
-    ``D`` the directions ``d``. The field is ``[v, −ω sin θ, ω cos θ]`` with
-    ``v = G d`` (zero where singular) and ``ω_k = v_1 + … + v_k``, the rate of
-    the absolute link angle ``θ_k``. ``v`` by the operations of
-    :func:`fttools.field.planar_solve_links`, written out for three joints
-    (scalars in registers; loops over small arrays were nine times slower):
-    Jacobian rows ``a, b`` in closed form, the columns of ``J L`` (``L`` the
-    Cholesky factor of ``W⁻¹``; the identity, exactly, for the pseudoinverse),
-    the 2×2 Gram matrix and its Cauchy–Binet determinant, and the singular rule
-    ``σ_min/σ_max = √det/λ_max < rcond`` squared. Returns True where singular.
+    The operations of :func:`fttools.field.planar_solve_links`, written out for
+    three joints (scalars in registers; loops over small arrays were nine times
+    slower): the columns of ``J L`` (``L`` the Cholesky factor of ``W⁻¹``; the
+    identity, exactly, for the pseudoinverse), the 2×2 Gram matrix and its
+    Cauchy–Binet determinant, and the singular rule
+    ``σ_min/σ_max = √det/λ_max < rcond`` squared; ``v = 0`` where singular.
     """
-    b2 = links[2] * Y[5, lane]
-    a2 = -links[2] * Y[8, lane]
-    a1 = -links[1] * Y[7, lane] + a2
-    b1 = links[1] * Y[4, lane] + b2
-    a0 = -links[0] * Y[6, lane] + a1
-    b0 = links[0] * Y[3, lane] + b1
     a0, a1, a2 = (
         a0 * L[0, 0] + a1 * L[1, 0] + a2 * L[2, 0],
         a1 * L[1, 1] + a2 * L[2, 1],
@@ -130,14 +120,34 @@ def _field_lane(links, L, Y, D, rcond, F, s, lane):
     lam_max = half_trace + np.sqrt(max(half_trace * half_trace - det, 0.0))
     bad = not (det >= rcond * rcond * lam_max * lam_max) or not (lam_max > 0.0)
     inverse = 0.0 if bad else 1.0 / det
-    y0 = (bb * D[0, lane] - ab * D[1, lane]) * inverse
-    y1 = (aa * D[1, lane] - ab * D[0, lane]) * inverse
+    y0 = (bb * d0 - ab * d1) * inverse
+    y1 = (aa * d1 - ab * d0) * inverse
     u0 = a0 * y0 + b0 * y1
     u1 = a1 * y0 + b1 * y1
     u2 = a2 * y0 + b2 * y1
     v0 = L[0, 0] * u0
     v1 = L[1, 0] * u0 + L[1, 1] * u1
     v2 = L[2, 0] * u0 + L[2, 1] * u1 + L[2, 2] * u2
+    return v0, v1, v2, bad
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _field_lane(links, L, Y, D, rcond, F, s, lane):
+    """The augmented field of a 3R arm for lane ``lane`` of ``Y`` into ``F[s, :, lane]``.
+
+    ``Y`` holds states ``[q, cos θ, sin θ]`` lane by lane (shape ``(9, lanes)``),
+    ``D`` the directions ``d``. The field is ``[v, −ω sin θ, ω cos θ]`` with
+    ``v = G d`` (:func:`_solve`; zero where singular) and ``ω_k = v_1 + … + v_k``,
+    the rate of the absolute link angle ``θ_k``; the Jacobian rows ``a, b`` in
+    closed form from the cosines and sines. Returns True where singular.
+    """
+    b2 = links[2] * Y[5, lane]
+    a2 = -links[2] * Y[8, lane]
+    a1 = -links[1] * Y[7, lane] + a2
+    b1 = links[1] * Y[4, lane] + b2
+    a0 = -links[0] * Y[6, lane] + a1
+    b0 = links[0] * Y[3, lane] + b1
+    v0, v1, v2, bad = _solve(L, a0, a1, a2, b0, b1, b2, D[0, lane], D[1, lane], rcond)
     F[s, 0, lane] = v0
     F[s, 1, lane] = v1
     F[s, 2, lane] = v2
@@ -559,3 +569,300 @@ def planar_paths(links, cholesky, q0, x0, d, t_out, *, rtol, atol, rcond, max_st
     _paths(links, L, q0, x0, d, t_out, float(rtol), float(atol), float(rcond),
            int(max_steps), Y, X, stop)  # fmt: skip
     return Y, X, stop
+
+
+# --------------------------------------------------------------------------- failed-arm motion
+#: The Dormand–Prince 5(4) tableau of :mod:`fttools.ode` as square arrays, for the
+#: failed-arm motions (the numpy engine's method: the two agree step for step).
+_DP_STAGES = len(ode.A)
+_DP_A = np.zeros((_DP_STAGES, _DP_STAGES))
+for _s, _row in enumerate(ode.A):
+    _DP_A[_s, : len(_row)] = _row
+_DP_B = np.asarray(ode.B, dtype=np.float64)
+_DP_E = np.asarray(ode.E, dtype=np.float64)
+_DP_EXPONENT = float(ode.ERROR_EXPONENT)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _failed_field(links, L, q, xd0, xd1, locked, rcond, h):
+    """The gain-free field ``h = P G e`` of the failed arm at ``q`` into ``h`` (3,).
+
+    Returns ``(e0, e1, singular)`` with ``e = x_d − f(q)``; ``h`` is zero in the
+    locked joints and everywhere where ``J`` is singular (as
+    :meth:`fttools.field.VelocityField.gain_free`).
+    """
+    t0 = q[0]
+    t1 = t0 + q[1]
+    t2 = t1 + q[2]
+    c0, s0 = np.cos(t0), np.sin(t0)
+    c1, s1 = np.cos(t1), np.sin(t1)
+    c2, s2 = np.cos(t2), np.sin(t2)
+    b2 = links[2] * c2
+    a2 = -links[2] * s2
+    b1 = links[1] * c1 + b2
+    a1 = -links[1] * s1 + a2
+    b0 = links[0] * c0 + b1
+    a0 = -links[0] * s0 + a1
+    e0 = xd0 - b0
+    e1 = xd1 + a0
+    v0, v1, v2, bad = _solve(L, a0, a1, a2, b0, b1, b2, e0, e1, rcond)
+    h[0] = 0.0 if locked[0] else v0
+    h[1] = 0.0 if locked[1] else v1
+    h[2] = 0.0 if locked[2] else v2
+    return e0, e1, bad
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _failed_rhs(links, L, q, xd0, xd1, locked, rcond, gain, max_speed, out):
+    """``q̇ = σ(‖e‖) h`` (eq. 7 with the locked joints held) into ``out``; returns nothing useful."""
+    e0, e1, _ = _failed_field(links, L, q, xd0, xd1, locked, rcond, out)
+    sigma = min(gain, max_speed / np.sqrt(e0 * e0 + e1 * e1))
+    for k in range(_JOINTS):
+        out[k] *= sigma
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fd_jacobian(links, L, q, xd0, xd1, locked, rcond, step, A, work, hp, hm):
+    """Central differences of the gain-free field, locked rows and columns zero (into ``A``)."""
+    for k in range(_JOINTS):
+        for j in range(_JOINTS):
+            work[j] = q[j]
+        work[k] = q[k] + step
+        _failed_field(links, L, work, xd0, xd1, locked, rcond, hp)
+        work[k] = q[k] - step
+        _failed_field(links, L, work, xd0, xd1, locked, rcond, hm)
+        for i in range(_JOINTS):
+            A[i, k] = (hp[i] - hm[i]) / (2 * step)
+    for i in range(_JOINTS):
+        for k in range(_JOINTS):
+            if locked[i] or locked[k]:
+                A[i, k] = 0.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _rest_point(links, L, q, xd0, xd1, locked, rcond, tol, newton_steps, fd_step, newton_rcond,
+                max_move, stability_tol, q_star):  # fmt: skip
+    """Newton's method for the rest point near ``q`` into ``q_star``; True if it qualifies.
+
+    :func:`fttools.motion.simulate_motion`'s rest test for one row: Newton on the
+    gain-free field with central differences and a least-squares step
+    (:func:`fttools.field.newton_rest`), then the residual at most ``tol``, a
+    move of at most ``max_move`` and no eigenvalue of the healthy block above
+    ``stability_tol`` (:func:`fttools.field.is_attracting`).
+    """
+    A = np.empty((_JOINTS, _JOINTS))
+    work = np.empty(_JOINTS)
+    hp = np.empty(_JOINTS)
+    hm = np.empty(_JOINTS)
+    hq = np.empty(_JOINTS)
+    for j in range(_JOINTS):
+        q_star[j] = q[j]
+    for _ in range(newton_steps):
+        _failed_field(links, L, q_star, xd0, xd1, locked, rcond, hq)
+        if np.sqrt(hq[0] ** 2 + hq[1] ** 2 + hq[2] ** 2) <= tol:
+            break
+        _fd_jacobian(links, L, q_star, xd0, xd1, locked, rcond, fd_step, A, work, hp, hm)
+        P = np.linalg.pinv(A, rcond=newton_rcond)
+        for i in range(_JOINTS):
+            if not locked[i]:
+                dq = 0.0
+                for k in range(_JOINTS):
+                    dq -= P[i, k] * hq[k]
+                q_star[i] += dq
+    _failed_field(links, L, q_star, xd0, xd1, locked, rcond, hq)
+    if not np.sqrt(hq[0] ** 2 + hq[1] ** 2 + hq[2] ** 2) <= tol:
+        return False
+    move = 0.0
+    for j in range(_JOINTS):
+        move += (q_star[j] - q[j]) ** 2
+    if not np.sqrt(move) <= max_move:
+        return False
+    _fd_jacobian(links, L, q_star, xd0, xd1, locked, rcond, fd_step, A, work, hp, hm)
+    C = np.zeros((_JOINTS, _JOINTS), dtype=np.complex128)
+    for i in range(_JOINTS):
+        for k in range(_JOINTS):
+            C[i, k] = A[i, k]
+        if locked[i]:
+            C[i, i] -= 1.0  # a locked joint's zero row and column: a harmless −1
+    return np.max(np.linalg.eigvals(C).real) <= stability_tol
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _check(links, L, q, xd0, xd1, locked, rcond, xtol, rest_tol, rest, codes, h, q_star):
+    """The stop test of :func:`fttools.motion.simulate_motion` at ``q``: a code, −1 to go on.
+
+    ``codes`` = (CONTINUE, CORRECT, ERRONEOUS, SINGULAR); ``rest`` the Newton
+    settings. Where the row stops at rest, ``q_star`` holds the polished point
+    (otherwise ``q``).
+    """
+    e0, e1, bad = _failed_field(links, L, q, xd0, xd1, locked, rcond, h)
+    for j in range(_JOINTS):
+        q_star[j] = q[j]
+    if bad:
+        return codes[3]
+    if np.sqrt(e0 * e0 + e1 * e1) <= xtol:
+        return codes[1]
+    if np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2) <= rest_tol:
+        tol = 1e-3 * rest_tol
+        if _rest_point(links, L, q, xd0, xd1, locked, rcond, tol, int(rest[0]), rest[1], rest[2],
+                       rest[3], rest[4], q_star):  # fmt: skip
+            t0 = q_star[0]
+            t1 = t0 + q_star[1]
+            t2 = t1 + q_star[2]
+            x0 = links[0] * np.cos(t0) + links[1] * np.cos(t1) + links[2] * np.cos(t2)
+            x1 = links[0] * np.sin(t0) + links[1] * np.sin(t1) + links[2] * np.sin(t2)
+            at_target = np.sqrt((xd0 - x0) ** 2 + (xd1 - x1) ** 2) <= xtol
+            return codes[1] if at_target else codes[2]
+        for j in range(_JOINTS):
+            q_star[j] = q[j]
+    return codes[0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol, rest_tol,
+                    max_steps, rcond, rest, codes, q_out, t_out, steps_out, status):  # fmt: skip
+    """Every row of :func:`planar_failed_motions`, one after the other (each to its own end)."""
+    K = np.empty((_DP_STAGES + 1, _JOINTS))
+    y = np.empty(_JOINTS)
+    stage = np.empty(_JOINTS)
+    y_new = np.empty(_JOINTS)
+    h_field = np.empty(_JOINTS)
+    q_star = np.empty(_JOINTS)
+    for r in range(q0.shape[0]):
+        xd0 = xd[r, 0]
+        xd1 = xd[r, 1]
+        lk = locked[r]
+        for j in range(_JOINTS):
+            y[j] = q0[r, j]
+        t = 0.0
+        nsteps = 0
+        code = _check(
+            links, L, y, xd0, xd1, lk, rcond, xtol, rest_tol, rest, codes, h_field, q_star
+        )
+        if code == codes[0]:
+            _failed_rhs(links, L, y, xd0, xd1, lk, rcond, gain, max_speed, K[0])
+            # Hairer's starting step, as ode._initial_step.
+            d0 = 0.0
+            d1 = 0.0
+            for j in range(_JOINTS):
+                scale = atol + rtol * abs(y[j])
+                d0 += (y[j] / scale) ** 2
+                d1 += (K[0, j] / scale) ** 2
+            d0 = np.sqrt(d0 / _JOINTS)
+            d1 = np.sqrt(d1 / _JOINTS)
+            h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / max(d1, 1e-300)
+            for j in range(_JOINTS):
+                stage[j] = y[j] + h0 * K[0, j]
+            _failed_rhs(links, L, stage, xd0, xd1, lk, rcond, gain, max_speed, K[1])
+            d2 = 0.0
+            for j in range(_JOINTS):
+                scale = atol + rtol * abs(y[j])
+                d2 += ((K[1, j] - K[0, j]) / scale) ** 2
+            d2 = np.sqrt(d2 / _JOINTS) / h0
+            dmax = max(d1, d2)
+            h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** 0.2
+            h = min(100 * h0, h1)
+        while code == codes[0]:
+            for s in range(1, _DP_STAGES):
+                for j in range(_JOINTS):
+                    acc = _DP_A[s, 0] * K[0, j]
+                    for i in range(1, s):
+                        acc += _DP_A[s, i] * K[i, j]
+                    stage[j] = y[j] + h * acc
+                _failed_rhs(links, L, stage, xd0, xd1, lk, rcond, gain, max_speed, K[s])
+            for j in range(_JOINTS):
+                acc = 0.0
+                for i in range(_DP_STAGES):
+                    acc += _DP_B[i] * K[i, j]
+                y_new[j] = y[j] + h * acc
+            _failed_rhs(links, L, y_new, xd0, xd1, lk, rcond, gain, max_speed, K[_DP_STAGES])
+            total = 0.0
+            for j in range(_JOINTS):
+                err = 0.0
+                for i in range(_DP_STAGES + 1):
+                    err += _DP_E[i] * K[i, j]
+                scale = atol + rtol * max(abs(y[j]), abs(y_new[j]))
+                total += (h * err / scale) ** 2
+            err_norm = np.sqrt(total / _JOINTS)
+            accept = err_norm <= 1.0
+            if err_norm == 0.0:
+                factor = _MAX_FACTOR
+            else:
+                factor = min(max(_SAFETY * err_norm**_DP_EXPONENT, _MIN_FACTOR), _MAX_FACTOR)
+            if not accept:
+                factor = min(factor, 1.0)
+            if accept:
+                t += h
+                for j in range(_JOINTS):
+                    y[j] = y_new[j]
+                    K[0, j] = K[_DP_STAGES, j]
+                nsteps += 1
+            h = h * factor
+            if accept:
+                code = _check(links, L, y, xd0, xd1, lk, rcond, xtol, rest_tol, rest, codes,
+                              h_field, q_star)  # fmt: skip
+                if code == codes[0] and nsteps >= max_steps:
+                    code = codes[4]
+        for j in range(_JOINTS):
+            q_out[r, j] = q_star[j] if code != codes[4] else y[j]
+        t_out[r] = t
+        steps_out[r] = nsteps
+        status[r] = code
+
+
+def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, rtol, atol, xtol,
+                          rest_tol, max_steps, rcond, rest, codes):  # fmt: skip
+    """The failed 3R arm's motions until they stop, compiled.
+
+    What :func:`fttools.motion.simulate_motion` computes for the 3R arm.
+
+    The numpy engine's integration — Dormand–Prince 5(4), its error norm, initial
+    step and step control (:mod:`fttools.ode`) — and its stop test after every
+    accepted step, row by row: singular ``J``, ``‖x_d − x‖ ≤ xtol``, or the
+    gain-free speed below ``rest_tol`` and Newton's method finding an attracting
+    equilibrium within reach (then the polished equilibrium is reported), or
+    ``max_steps`` accepted steps.
+
+    Parameters
+    ----------
+    links : array_like, shape (3,)
+    cholesky : numpy.ndarray, shape (3, 3), or None
+        Cholesky factor of ``W⁻¹`` (``None``: the pseudoinverse).
+    q0 : array_like, shape (N, 3)
+    xd : array_like, shape (N, 2)
+    locked : array_like of bool, shape (N, 3)
+    gain, max_speed : float
+        ``K_e`` and the speed cap (``inf`` for none): ``σ = min(K_e, max_speed/‖e‖)``.
+    rtol, atol, xtol, rest_tol : float
+    max_steps : int
+    rcond : float
+        The singular rule of :class:`fttools.field.VelocityField`.
+    rest : sequence of 5 floats
+        Newton steps, finite-difference step, least-squares rcond, largest move and
+        stability tolerance of the rest test.
+    codes : sequence of 5 ints
+        The status codes CONTINUE, CORRECT, ERRONEOUS, SINGULAR, NOT_CONVERGED.
+
+    Returns
+    -------
+    q_final : numpy.ndarray, shape (N, 3)
+    status, steps : numpy.ndarray of int, shape (N,)
+    t : numpy.ndarray, shape (N,)
+    """
+    q0 = np.ascontiguousarray(q0, dtype=np.float64)
+    xd = np.ascontiguousarray(xd, dtype=np.float64)
+    locked = np.ascontiguousarray(locked, dtype=np.bool_)
+    links = np.ascontiguousarray(links, dtype=np.float64)
+    N, n = q0.shape
+    if n != 3 or links.shape != (3,) or xd.shape != (N, 2) or locked.shape != (N, 3):
+        raise ValueError(f"planar_failed_motions is written for three joints; got {n}")
+    L = np.ascontiguousarray(np.eye(3) if cholesky is None else cholesky, dtype=np.float64)
+    q_final = np.empty((N, 3))
+    t = np.empty(N)
+    steps = np.empty(N, dtype=np.int64)
+    status = np.empty(N, dtype=np.int64)
+    _failed_motions(links, L, q0, xd, locked, float(gain), float(max_speed), float(rtol),
+                    float(atol), float(xtol), float(rest_tol), int(max_steps), float(rcond),
+                    np.asarray(rest, dtype=np.float64), np.asarray(codes, dtype=np.int64),
+                    q_final, t, steps, status)  # fmt: skip
+    return q_final, status, steps, t

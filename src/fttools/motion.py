@@ -273,7 +273,8 @@ def healthy_motion(
     time-domain law (eqs. 5–6) reparametrised by the fraction of the straight
     task-space line travelled, so neither ``K_e`` nor a speed limit enters —
     with the batched adaptive Dormand–Prince 5(4) method, each trajectory's
-    steps landing exactly on the samples. Every sample then gets a
+    steps landing exactly on the samples (for the 3R arm compiled, by DOP853 and
+    its dense output: :func:`fttools.compiled.planar_paths`). Every sample then gets a
     Gauss–Newton correction ``q ← q + G (x(s) − f(q))`` onto the line; the
     minimum-norm correction adds no self-motion, so it does not bias the
     path of the pseudoinverse (or ``W``-weighted) flow.
@@ -507,6 +508,9 @@ def simulate_motion(
     joints' rates (eqs. 3, 5–7), for every start configuration at once with
     a batched adaptive Dormand–Prince 5(4) method. The locked joints keep
     their angles from ``q0``: the failure happens at the start configuration.
+    For the 3R arm the integration and the stop test below run compiled, row by
+    row (:func:`fttools.compiled.planar_failed_motions`, the same method and the
+    same tests); ``record=True`` and other arms use the batched numpy engine.
 
     A motion stops, per configuration, at the first of:
 
@@ -581,6 +585,31 @@ def simulate_motion(
     lockf = locked.reshape(N, arm.n)
 
     field = VelocityField(arm, law, rcond=singular_rcond)
+    if arm.m == 2 and arm.n == 3 and not record:
+        # The 3R arm of every sweep and of the truth: the compiled kernel, the same
+        # integration and stop test row by row (fttools.compiled).
+        q_final, status, steps, t = compiled.planar_failed_motions(
+            arm.links, field.cholesky, y0, xdf, lockf,
+            gain=law.gain, max_speed=np.inf if law.max_speed is None else law.max_speed,
+            rtol=rtol, atol=atol, xtol=xtol, rest_tol=rest_tol, max_steps=max_steps,
+            rcond=singular_rcond,
+            rest=(REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL),
+            codes=(ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
+                   Outcome.NOT_CONVERGED),
+        )  # fmt: skip
+        q_final = q_final.reshape((*batch, arm.n))
+        return MotionResult(
+            arm=arm,
+            law=law,
+            xd=np.array(xd),
+            locked=locked,
+            q0=np.array(q0),
+            q_final=q_final,
+            x_final=arm.fkine(q_final),
+            outcome=status.reshape(batch),
+            time=t.reshape(batch),
+            steps=steps.reshape(batch),
+        )
 
     def unit_gain_field(q, rows):
         h, error, ratio, _ = field.gain_free(q, xdf[rows], lockf[rows])
