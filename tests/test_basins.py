@@ -93,3 +93,9 @@ def test_start_in_a_basin_ends_at_its_solution(fig2):
         # atol 1e-12) dominate, the slowest decay left, e^{-0.49·60} ≈ 2e-13, is below them.
         # 1e-10 allowed (12×), far below the distance between the two solutions (> 1 rad).
         assert np.linalg.norm(wrap(q_rest - points[labels[ii[k], jj[k]]].q)) < 1e-10
+
+
+@pytest.mark.parametrize("grid", [0, -1, 1, 2.5, "90"])
+def test_basin_map_names_a_bad_grid(grid):
+    with pytest.raises(ValueError, match="grid must be an integer >= 2"):
+        basin_map(ARM, paper.XD, JOINT, ANGLE, grid=grid)

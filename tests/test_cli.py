@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -455,3 +456,232 @@ def test_negative_non_finite_values_reach_the_value_checks(capsys, value):
 def test_negative_numbers_in_exponent_form_are_values(capsys):
     status, out, _ = run(capsys, "box", "--xd", "1.5", "-1.5e-0")
     assert status == 0 and "x_d = [1.5, -1.5]" in out
+
+
+# ------------------------------------------------- issue 15: the rows of the user's tour
+def shell(*argv, timeout=300, **kw):
+    """Run ``fttools argv`` as a shell would; ``(status, stdout, stderr)``."""
+    proc = subprocess.run([*FTTOOLS, *argv], capture_output=True, text=True, timeout=timeout, **kw)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def assert_one_line_error(status, out, err, *fragments):
+    assert status == 2 and out == "", (status, out, err)
+    assert err.count("\n") == 1 and "Traceback" not in err and "Warning" not in err, err
+    for fragment in fragments:
+        assert fragment in err, err
+
+
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--grid", "100000"], "--grid 100000:"),
+        (["--configs", "100000000"], "--configs 100000000 with --points 51:"),
+    ],
+)
+def test_a_sweep_too_large_for_memory_is_refused_first(argv, named):
+    start = time.monotonic()
+    status, out, err = shell("sweep", "--xd", *XD_ARGS, *argv)
+    assert_one_line_error(status, out, err, named, "would need about", "of memory")
+    assert time.monotonic() - start < 60  # refused from the estimate, not after running out
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--q0", "0", "90", "45", "--xd", *XD_ARGS, "--joint", "3", "--gain", "1e300"],
+        ["stationary", "--xd", *XD_ARGS, "--joint", "2", "--angle", "45", "--gain", "1e300"],
+        ["simulate", "--q0", "0", "90", "45", "--xd", *XD_ARGS, "--max-speed", "1e300"],
+    ],
+)
+def test_an_overflowing_gain_is_an_error_about_the_gain(argv):
+    status, out, err = shell(*argv)
+    option = "max_speed" if "--max-speed" in argv else "gain K_e"
+    assert_one_line_error(status, out, err, option, "between 1e-100 and 1e+100")
+    assert "RuntimeWarning" not in err and "NaN" not in err
+
+
+@pytest.mark.parametrize(
+    "argv, option",
+    [
+        (["simulate", "--q0", "1e20", "70", "40", "--xd", *XD_ARGS], "--q0"),
+        (["stationary", "--xd", *XD_ARGS, "--joint", "2", "--angle", "-1e20"], "--angle"),
+    ],
+)
+def test_angles_beyond_ten_thousand_turns_are_refused(argv, option):
+    status, out, err = shell(*argv)
+    assert_one_line_error(status, out, err, option, "ten thousand turns")
+
+
+def test_help_says_the_angle_bound():
+    status, out, _ = shell("simulate", "--help")
+    assert status == 0 and "ten thousand turns" in " ".join(out.split())
+
+
+def test_a_target_at_the_base_gets_one_answer_from_every_subcommand():
+    commands = {
+        "simulate": ["--q0", "10", "70", "40", "--joint", "2"],
+        "stationary": ["--joint", "2", "--angle", "45"],
+        "sinks": ["--joint", "2"],
+        "sweep": ["--grid", "6", "--configs", "2", "--points", "5"],
+    }
+    messages = set()
+    for command, argv in commands.items():
+        start = time.monotonic()
+        status, out, err = shell(command, "--xd", "0", "0", *argv)
+        assert_one_line_error(status, out, err, "base of the arm")
+        assert time.monotonic() - start < 60
+        messages.add(err.split(": error: ", 1)[1])
+    assert len(messages) == 1, messages
+
+
+def test_a_rerun_from_the_cache_says_it_loaded(capsys, tmp_path):
+    argv = [*TINY_SWEEP, "--cache", str(tmp_path)]
+    status, first, _ = run(capsys, *argv)
+    assert status == 0 and "from the cache" not in first.splitlines()[0]
+    status, again, _ = run(capsys, *argv)
+    line = again.splitlines()[0]
+    assert status == 0 and "brute-force checks, loaded from the cache in " in line
+    # The original run's seconds are given as such, beside this run's own.
+    assert re.search(r"loaded from the cache in \d+\.\d s \(computed in \d+\.\d s\)$", line)
+
+
+def test_a_resumed_sweep_says_how_many_chunks_it_reused(capsys, monkeypatch, tmp_path):
+    import fttools.workspace as ws
+
+    # 15 points per side: 144 samples, two chunks of up to 128; Ctrl-C in the second.
+    argv = ["sweep", "--xd", *XD_ARGS, "--grid", "15", "--configs", "2", "--points", "5"]
+    argv += ["--cache", str(tmp_path)]
+    real, calls = ws.evaluate_samples, []
+
+    def interrupted(*args, **kw):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(ws, "evaluate_samples", interrupted)
+    status, out, err = run(capsys, *argv)
+    assert status == 130 and out == "" and err.count("\n") == 1
+    monkeypatch.setattr(ws, "evaluate_samples", real)
+    status, out, _ = run(capsys, *argv)
+    assert status == 0
+    assert re.search(r"brute-force checks, resumed 1 of 2 chunks from the cache, \d+\.\d s$",
+                     out.splitlines()[0])  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "argv, figure",
+    [
+        (["box", "--xd", *FIG1_XD_ARGS], "Fig. 1"),
+        (["stationary", "--xd", *XD_ARGS, "--joint", "2", "--angle", "45"], "Fig. 2"),
+        (["sinks", "--xd", *XD_ARGS, "--joint", "1"], "Fig. 3"),
+    ],
+)
+def test_plot_writes_the_papers_figure(capsys, tmp_path, argv, figure):
+    path = tmp_path / "fig.png"
+    status, out, err = run(capsys, *argv, "--plot", str(path))
+    assert status == 0, err
+    assert out.splitlines()[-1] == f"{figure} written to {path}"
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("command", ["box", "stationary", "sinks"])
+@pytest.mark.parametrize(
+    "plot, message", [("/proc/fttools-x.png", "cannot write"), ("fig.xyz", "unknown image format")]
+)
+def test_plot_paths_are_checked_before_computing(capsys, command, plot, message):
+    argv = {"box": [], "stationary": ["--joint", "2", "--angle", "45"], "sinks": ["--joint", "1"]}
+    status, out, err = run(capsys, command, "--xd", *XD_ARGS, *argv[command], "--plot", plot)
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert f"--plot {plot}" in err and message in err
+
+
+_JSON_COMMANDS = {
+    "simulate": ["simulate", "--q0", "0", "90", "45", "--xd", *XD_ARGS, "--joint", "3"],
+    "box": ["box", "--xd", *XD_ARGS],
+    "stationary": ["stationary", "--xd", *XD_ARGS, "--joint", "2", "--angle", "45"],
+    "sinks": ["sinks", "--xd", *XD_ARGS, "--joint", "3"],
+    "sweep": TINY_SWEEP,
+}
+
+
+@pytest.mark.parametrize("command", sorted(_JSON_COMMANDS))
+def test_json_means_the_same_in_every_subcommand(capsys, tmp_path, command):
+    argv = _JSON_COMMANDS[command]
+    # Without a path (or with -): the document alone on stdout.
+    status, out, err = run(capsys, *argv, "--json")
+    assert status == 0, err
+    on_stdout = json.loads(out)
+    assert run(capsys, *argv, "--json", "-")[1] == out
+    # With a path: the same document in the file, the text on stdout.
+    path = tmp_path / "out.json"
+    status, text, err = run(capsys, *argv, "--json", str(path))
+    assert status == 0, err
+    assert json.loads(path.read_text()) == on_stdout
+    assert text.splitlines()[-1] == f"JSON written to {path}"
+    status, plain, _ = run(capsys, *argv)
+    assert text.splitlines()[:-1] == plain.splitlines()
+
+
+@pytest.mark.parametrize("command", sorted(_JSON_COMMANDS))
+def test_json_paths_are_checked_before_computing(capsys, command):
+    status, out, err = run(capsys, *_JSON_COMMANDS[command], "--json", "/proc/fttools-x.json")
+    assert status == 2 and out == "" and err.count("\n") == 1
+    assert "--json /proc/fttools-x.json: cannot write" in err
+
+
+def test_sweep_takes_the_law_and_the_zero_band(capsys, tmp_path):
+    from fttools import ControlLaw, PlanarArm
+    from fttools.workspace import SweepSettings, sweep
+
+    out = tmp_path / "s.json"
+    law = ["--weight", "1", "2", "2", "--gain", "2", "--max-speed", "0.5", "--zero-band", "0.03"]
+    assert run(capsys, *TINY_SWEEP, *law, "--json", str(out))[0] == 0
+    doc = json.loads(out.read_text())
+    settings = SweepSettings(
+        configs=2,
+        points=5,
+        zero_band=0.03,
+        law=ControlLaw(gain=2.0, max_speed=0.5, weight=[1.0, 2.0, 2.0]),
+    )
+    assert doc["settings"] == settings.to_dict()
+    lib = sweep(PlanarArm(), paper.XD, grid=6, settings=settings)
+    assert doc["measures"] == json.loads(json.dumps(lib.to_dict()["measures"]))
+
+
+def test_stationary_and_sinks_take_the_weight(capsys):
+    weight = ["--weight", "1", "3", "3"]
+    status, out, _ = run(capsys, "stationary", "--xd", *XD_ARGS, "--joint", "2", "--angle", "45",
+                         *weight, "--max-speed", "0.5", "--json")  # fmt: skip
+    assert status == 0 and json.loads(out)["law"]["weight"] == np.diag([1.0, 3.0, 3.0]).tolist()
+    status, out, err = run(capsys, "simulate", "--q0", "0", "90", "45", "--xd", *XD_ARGS,
+                           *weight, "--json")  # fmt: skip
+    assert status == 0 and json.loads(out)["control"]["weight"] == np.diag([1, 3, 3]).tolist()
+    status, out, err = run(capsys, "sinks", "--xd", *XD_ARGS, "--joint", "1", "--weight", "0")
+    assert status == 2 and err.count("\n") == 1 and "W" in err
+
+
+@pytest.mark.parametrize("command", ["simulate", "box", "stationary", "sinks", "sweep"])
+def test_help_texts_give_units(capsys, command):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "length unit" in text  # --links, --xd
+    if command == "simulate":
+        assert "any number of links" in text and "degrees" in text
+    else:
+        assert "exactly 3 links" in text
+    if command in ("simulate", "stationary", "sweep"):
+        assert "gain K_e in 1/s" in text and "per second" in text
+    if command == "stationary":
+        assert "in degrees" in text
+    if command in ("sinks", "sweep"):
+        assert "dimensionless" in text
+
+
+def test_python_dash_m_sweeps_on_workers():
+    # `python -m fttools` runs fttools/__main__.py, which spawned workers do not re-run:
+    # the check for a script's missing __main__ guard must let it through.
+    status, out, err = shell(*TINY_SWEEP, "--workers", "2", "--quiet")
+    assert status == 0 and err == "" and "mean over the workspace" in out

@@ -46,3 +46,22 @@ def test_settings_compare_by_value():
     assert SweepSettings(empty_value=0.0) != SweepSettings()
     s = SweepSettings(configs=5, law=ControlLaw(weight=[1.0, 2.0, 3.0]), empty_value=-1.0)
     assert SweepSettings.from_dict(s.to_dict()) == s
+
+
+@pytest.mark.parametrize("field", ["gain", "max_speed"])
+@pytest.mark.parametrize("value", [1e300, 1e101, 1e-101, 1e-300])
+def test_rates_beyond_what_the_integration_can_hold_are_refused(field, value):
+    # The gain and the cap only rescale time; beyond 1e±100 the integration overflows.
+    with pytest.raises(ValueError, match=r"between 1e-100 and 1e\+100"):
+        ControlLaw(**{field: value})
+
+
+@pytest.mark.parametrize("value", [1e100, 1e-100])
+def test_the_bounds_of_the_rates_are_accepted(value):
+    import fttools as ft
+
+    law = ControlLaw(gain=value, max_speed=value)
+    assert law.gain == law.max_speed == value
+    result = ft.simulate_motion(ft.PlanarArm(), np.radians([0.0, 90.0, 45.0]), [1.5, 1.5],
+                                failed=3, law=law)  # fmt: skip
+    assert result.outcome == ft.Outcome.CORRECT and np.isfinite(result.time)

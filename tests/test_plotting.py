@@ -71,3 +71,108 @@ def test_markdown_table_checks_row_lengths():
     assert table._repr_markdown_().splitlines()[-1] == "| 1 | 2.0 |"
     with pytest.raises(ValueError, match="expected 2"):
         markdown_table(["a", "b"], [[1]])
+
+
+# ------------------------------------------------ Figs. 1-4 from results, and their inputs
+@pytest.fixture(scope="module")
+def tiny_sweep():
+    from fttools import paper
+    from fttools.workspace import sweep, workspace_grid
+
+    arm = PlanarArm()
+    grid = workspace_grid(arm, 8)
+    return sweep(arm, paper.XD, grid=grid.subset(np.arange(0, len(grid), 4)), configs=2, points=5)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda p: p.plot_workspace_measures(None),
+        lambda p: p.plot_measure_map(None, "R100"),
+        lambda p: p.plot_measure_difference({"R100": []}, "R100", "F100"),
+    ],
+)
+def test_workspace_maps_name_a_result_that_is_not_one(call):
+    import fttools.plotting as p
+
+    with pytest.raises(TypeError, match="result must be the result of a sweep"):
+        call(p)
+
+
+def test_workspace_measures_check_names_before_drawing(tiny_sweep):
+    from fttools.plotting import plot_workspace_measures
+
+    with pytest.raises(ValueError, match="unknown measure 'R50'"):
+        plot_workspace_measures(tiny_sweep, ["R100", "R50"])
+    with pytest.raises(TypeError, match="sequence of measure names"):
+        plot_workspace_measures(tiny_sweep, "R100")
+    with pytest.raises(ValueError, match="joint must be"):
+        plot_workspace_measures(tiny_sweep, joint=4)
+    fig = plot_workspace_measures(tiny_sweep)
+    assert sum(ax.get_visible() for ax in fig.axes) >= 4
+    plt.close(fig)
+
+
+def test_fig1_shows_each_manifold_and_its_box():
+    from fttools import bounding_boxes, paper
+    from fttools.plotting import plot_reachability
+
+    boxes = bounding_boxes(PlanarArm(), paper.FIG1_XD)
+    fig = plot_reachability(boxes)
+    ax3, ax2 = fig.axes
+    assert ax3.name == "3d"
+    assert [t.get_text() for t in ax2.get_legend().get_texts()] == [
+        "manifold 1", "box 1", "manifold 2", "box 2"
+    ]  # fmt: skip
+    assert len(ax2.patches) >= len(boxes) and ax2.get_xlabel().startswith("joint 2")
+    plt.close(fig)
+    with pytest.raises(TypeError, match="boxes must be a ReachabilityBoxes"):
+        plot_reachability(boxes[0])
+
+
+def test_fig2_shades_the_basins_and_marks_the_rest_points(ax):
+    from fttools import paper
+    from fttools.basins import basin_map, separatrices
+    from fttools.plotting import plot_phase_portrait
+    from fttools.stability import stationary_points
+
+    arm, angle = PlanarArm(), np.radians(paper.FIG2_ANGLE_DEG)
+    points = stationary_points(arm, paper.XD, paper.FIG2_JOINT, angle)
+    bmap = basin_map(arm, paper.XD, paper.FIG2_JOINT, angle, grid=16, points=points)
+    curves = separatrices(arm, paper.XD, paper.FIG2_JOINT, angle, points=points)
+    image = plot_phase_portrait(bmap, curves, ax)
+    rgb = image.get_array()
+    assert rgb.shape == (16, 16, 3)
+    # Cells in one basin share one tint: as many tints as basins on the map.
+    basins = {int(k) for k in np.unique(bmap.labels) if k >= 0}
+    assert len({tuple(c) for c in rgb.reshape(-1, 3)}) == len(basins) + np.any(bmap.labels < 0)
+    assert [t.get_text() for t in ax.texts] == [
+        f"{k + 1}: {p.stability}" for k, p in enumerate(points)
+    ]
+    assert ax.get_title() == "joint 2 locked at 45°"
+    assert ax.get_xlabel().startswith("joint 1") and ax.get_ylabel().startswith("joint 3")
+    with pytest.raises(TypeError, match="bmap must be a BasinMap"):
+        plot_phase_portrait(points, curves, ax)
+    with pytest.raises(TypeError, match="curves must be a Separatrix"):
+        plot_phase_portrait(bmap, [points[0]], ax)
+
+
+def test_fig3_draws_every_segment_by_kind():
+    from fttools import paper
+    from fttools.plotting import plot_sink_segments
+    from fttools.sinks import sink_analysis
+
+    analysis = sink_analysis(PlanarArm(), paper.XD, paper.FIG3_JOINT)
+    lines = plot_sink_segments(analysis)
+    assert len(lines) == len(analysis.segments)
+    widths = {
+        seg.kind: line.get_linewidth() for seg, line in zip(analysis.segments, lines, strict=True)
+    }
+    assert widths["sink"] < widths["non-sink"]
+    plt.close(lines[0].figure)
+    fig, flat = plt.subplots()
+    with pytest.raises(ValueError, match="3-D axes"):
+        plot_sink_segments(analysis, flat)
+    plt.close(fig)
+    with pytest.raises(TypeError, match="analysis must be a SinkAnalysis"):
+        plot_sink_segments(analysis.segments)

@@ -565,3 +565,20 @@ class TestBatchedSampler:
     def test_bad_input(self, x, n, match):
         with pytest.raises(ValueError, match=match):
             sm.self_motion_samples_many(PlanarArm(), x, n)
+
+
+def test_boxes_refuse_the_manifolds_of_another_target():
+    arm = PlanarArm()
+    other = self_motion_manifolds(arm, paper.FIG1_XD)
+    with pytest.raises(ValueError, match=r"motion holds the manifolds of x = \[-0.65, 0.35\]"):
+        bounding_boxes(arm, paper.XD, motion=other)
+    longer = self_motion_manifolds(PlanarArm([1.0, 1.0, 1.2]), paper.XD)
+    with pytest.raises(ValueError, match="for links"):
+        bounding_boxes(arm, paper.XD, motion=longer)
+    with pytest.raises(TypeError, match="motion must be the SelfMotion"):
+        bounding_boxes(arm, paper.XD, motion="manifolds")
+    own = self_motion_manifolds(arm, paper.XD)
+    assert (
+        bounding_boxes(arm, paper.XD, motion=own).to_dict()
+        == bounding_boxes(arm, paper.XD).to_dict()
+    )

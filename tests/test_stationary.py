@@ -181,3 +181,8 @@ def test_bad_input(kwargs, error, match):
 def test_other_arms_refused():
     with pytest.raises(ValueError, match="planar 3R"):
         rest_configurations(PlanarArm([1, 1, 1, 1]), [1.0, 1.0], 1, 0.2)
+
+
+def test_a_lock_angle_beyond_ten_thousand_turns_is_refused():
+    with pytest.raises(ValueError, match=r"failure angle: 1e\+20 rad .*ten thousand turns"):
+        rest_configurations(ARM, paper.XD, 2, 1e20)

@@ -79,3 +79,16 @@ def test_zero_band_has_one_meaning(band):
     )):  # fmt: skip
         with pytest.raises(ValueError, match=r"zero_band must be a number in \[0, 1\)"):
             make()
+
+
+def test_as_angles_refuses_angles_beyond_ten_thousand_turns():
+    from fttools.validation import MAX_ANGLE, as_angles
+
+    np.testing.assert_array_equal(as_angles([MAX_ANGLE, -MAX_ANGLE], "q"), [MAX_ANGLE, -MAX_ANGLE])
+    with pytest.raises(ValueError, match=r"q: -1e\+20 rad is beyond ±6.3e\+04 rad"):
+        as_angles([[0.0, -1e20]], "q")
+    with pytest.raises(ValueError, match=r"--q0: 1e\+07 degrees .*ten thousand turns"):
+        as_angles([1e7, 0.0], "--q0", degrees=True)
+    assert as_angles(3.6e6, "q0", degrees=True) == 3.6e6
+    with pytest.raises(ValueError, match="NaN"):
+        as_angles([np.nan], "q")

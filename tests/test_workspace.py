@@ -501,3 +501,134 @@ class TestResultFiles:
         np.savez(path, a=np.arange(2))
         with pytest.raises(ValueError, match="not an fttools result"):
             SweepResult.load(path)
+
+
+class TestUserFacingChecks:
+    """Issue 15: what a user meets first — argument types, memory, provenance, progress."""
+
+    @pytest.mark.parametrize(
+        "kw, match",
+        [({"settings": "x"}, "settings must be a SweepSettings"), ({"target": "x"}, "target")],
+    )
+    def test_arguments_of_the_wrong_type(self, unit_arm, paper_subset, kw, match):
+        with pytest.raises(TypeError, match=match):
+            sweep(unit_arm, PAPER_XD, grid=paper_subset, **kw)
+
+    @pytest.mark.parametrize(
+        "kw, parameters",
+        [
+            ({"grid": 100_000}, {"grid": 100_000}),
+            ({"configs": 10**8}, {"configs": 10**8, "points": 51}),
+        ],
+    )
+    def test_a_sweep_too_large_for_memory_fails_before_computing(
+        self, unit_arm, monkeypatch, kw, parameters
+    ):
+        from fttools.errors import MemoryLimitError
+
+        def never(*args, **kwargs):
+            raise AssertionError("computed before the memory check")
+
+        monkeypatch.setattr(ws, "workspace_grid", never)
+        monkeypatch.setattr(ws, "analyse_target", never)
+        with pytest.raises(MemoryLimitError, match="would need about") as exc:
+            sweep(unit_arm, PAPER_XD, **kw)
+        assert exc.value.parameters == parameters
+        assert isinstance(exc.value, ValueError)
+
+    def test_the_memory_estimate(self, unit_arm, monkeypatch):
+        from fttools.errors import MemoryLimitError
+
+        settings = SweepSettings()
+        paper_case = ws.memory_estimate(unit_arm, paper.GRID_SIZE, settings)
+        # The paper's sweep is far inside any machine's budget; its chunks dominate.
+        assert paper_case.total < 1e9 and paper_case.chunks > paper_case.grid
+        assert paper_case.samples >= paper.GRID_SAMPLES
+        # Linear in what it counts: the grid's square, the trajectories' points, the workers.
+        assert ws.memory_estimate(unit_arm, 104, settings).grid == 4 * paper_case.grid
+        finer = ws.memory_estimate(unit_arm, 52, SweepSettings(configs=96, points=51))
+        assert finer.chunks == 2 * paper_case.chunks
+        pooled = ws.memory_estimate(unit_arm, 52, settings, workers=2)
+        assert pooled.chunks == 2 * paper_case.chunks
+        grid = workspace_grid(unit_arm).subset([0, 1])
+        assert ws.memory_estimate(unit_arm, grid, settings).grid == 0
+        # Against a budget: refused above it, passed below it.
+        monkeypatch.setattr(ws, "memory_budget", lambda: (paper_case.total - 1, 10**12))
+        with pytest.raises(MemoryLimitError, match="configs=48 and points=51"):
+            ws.check_memory(unit_arm, paper.GRID_SIZE, settings)
+        monkeypatch.setattr(ws, "memory_budget", lambda: (paper_case.total, 10**12))
+        assert ws.check_memory(unit_arm, paper.GRID_SIZE, settings) == paper_case
+
+    def test_the_memory_budget_is_a_share_of_this_machine(self):
+        budget = ws.memory_budget()
+        assert budget is not None  # Linux: sysconf gives the physical memory
+        limit, memory = budget
+        assert limit == int(ws.MEMORY_FRACTION * memory) and memory > 2**28
+
+    def test_the_run_record_says_computed_loaded_or_resumed(
+        self, unit_arm, paper_target, paper_subset, monkeypatch, tmp_path
+    ):
+        kw = dict(grid=paper_subset, settings=COARSE, target=paper_target, chunk_size=3)
+        computed = sweep(unit_arm, PAPER_XD, cache=tmp_path, **kw)
+        assert computed.run.source == "computed"
+        assert (computed.run.chunks, computed.run.reused_chunks) == (3, 0)
+        loaded = sweep(unit_arm, PAPER_XD, cache=tmp_path, **kw)
+        assert loaded.run.source == "loaded" and loaded.elapsed == computed.elapsed
+        assert loaded.run.describe(loaded.elapsed).startswith("loaded from the cache in ")
+        other = tmp_path / "other"
+        _interrupt_after_two_chunks(monkeypatch, unit_arm, paper_subset, paper_target, 3, other)
+        monkeypatch.setattr(ws, "evaluate_samples", _REAL_EVALUATE)
+        resumed = sweep(unit_arm, PAPER_XD, cache=other, **kw)
+        assert (resumed.run.source, resumed.run.chunks, resumed.run.reused_chunks) == (
+            "resumed", 3, 2,
+        )  # fmt: skip
+        assert resumed.run.describe().startswith("resumed 2 of 3 chunks from the cache, ")
+        assert sweep(unit_arm, PAPER_XD, **kw).run.source == "computed"  # no cache at all
+
+    def test_the_target_analysis_is_a_step_of_the_progress_bar(
+        self, unit_arm, paper_target, paper_subset, monkeypatch, capsys
+    ):
+        monkeypatch.setattr(ws, "analyse_target", lambda *args, **kw: paper_target)
+        sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, chunk_size=4, progress=True)
+        err = capsys.readouterr().err
+        assert "sweep: analysing x_d" in err and "0/3" in err and "3/3" in err
+
+
+_UNGUARDED = """
+from fttools import PlanarArm, paper
+from fttools.workspace import sweep
+
+result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)
+print("done", len(result))
+"""
+
+
+def test_a_script_without_the_main_guard_gets_one_clear_message(tmp_path):
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text(_UNGUARDED)
+    proc = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert proc.returncode == 1 and proc.stdout == ""
+    assert proc.stderr.count("MissingMainGuardError:") == 1
+    assert f"{script}, line 5:" in proc.stderr and 'if __name__ == "__main__":' in proc.stderr
+    # Refused before any worker started: no worker's traceback, no broken pool.
+    assert "bootstrapping" not in proc.stderr and "BrokenProcessPool" not in proc.stderr
+    assert proc.stderr.count("Traceback") == 1
+
+
+def test_a_guarded_script_runs_on_workers(tmp_path):
+    import subprocess
+    import sys
+
+    body = "\n".join("    " + line for line in _UNGUARDED.strip().splitlines()[3:])
+    script = tmp_path / "guarded.py"
+    script.write_text(_UNGUARDED.split("result =")[0] + 'if __name__ == "__main__":\n' + body)
+    proc = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("done ")

@@ -22,7 +22,7 @@ from .circle import wrap
 from .field import VelocityField
 from .motion import ControlLaw, simulate_motion
 from .stability import StationaryPoint, stationary_points
-from .validation import joint_indices
+from .validation import as_int, joint_indices
 
 __all__ = ["BasinMap", "Separatrix", "basin_map", "boundary_distance", "separatrices"]
 
@@ -156,8 +156,32 @@ def basin_map(
     The cells tile the torus of the two healthy joints; each start is run to
     rest with :func:`~fttools.motion.simulate_motion` (all at once) and labelled
     with the rest point it ends at (within 1e-3 rad).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        A planar 3R arm with the position task.
+    xd : array_like, shape (2,)
+    joint : int
+        The locked joint, numbered from 1.
+    angle : float
+        Its angle (radians).
+    grid : int, optional
+        Cells per healthy joint (at least 2; default 90, 4° cells).
+    law : ControlLaw, optional
+    points : tuple of StationaryPoint, optional
+        The rest points (:func:`~fttools.stability.stationary_points`), if known.
+
+    Returns
+    -------
+    BasinMap
+
+    References
+    ----------
+    Goel, Maciejewski & Balakrishnan, §IV-B, Fig. 2.
     """
     i, healthy = _healthy(arm, joint)
+    grid = as_int(grid, "grid", minimum=2)
     xd = arm.check_reachable(xd, "x_d")
     points = stationary_points(arm, xd, joint, angle, law) if points is None else points
     axis = -np.pi + (np.arange(grid) + 0.5) * (2 * np.pi / grid)

@@ -9,12 +9,17 @@ the saved chunks. Files are written atomically (:mod:`fttools.store`); a stale,
 foreign or corrupt file is recomputed with a warning.
 
 Nothing here knows what a chunk computes: the caller passes the function, the
-samples, the parameters that key the result, and how to build the result.
+samples, the parameters that key the result, and how to build the result. What
+a call did — computed the result, resumed it from saved chunks or loaded it
+whole — and how long that took in this process is a :class:`RunRecord`, handed
+to the result (``result.run``).
 """
 
 from __future__ import annotations
 
+import ast
 import contextlib
+import inspect
 import multiprocessing
 import sys
 import time
@@ -26,14 +31,17 @@ from pathlib import Path
 import numpy as np
 
 from . import store
+from .errors import MissingMainGuardError
 from .validation import as_int
 
 __all__ = [
     "DEFAULT_CHUNK_SIZE",
     "RunOptions",
+    "RunRecord",
     "cache_keys",
     "executor_for",
     "process_pool",
+    "require_main_guard",
     "run_chunks",
 ]
 
@@ -93,6 +101,109 @@ class RunOptions:
         return cls(**mine), {k: v for k, v in keywords.items() if k not in names}
 
 
+@dataclass(frozen=True)
+class RunRecord:
+    """What one call of :func:`run_chunks` did to produce its result, in this process.
+
+    A result's own ``elapsed`` is the wall time of the computation that produced
+    it, also when it is loaded from a file; this record says what *this* call did
+    and how long it took, so that a rerun from a cache can say so honestly.
+
+    Attributes
+    ----------
+    source : {"computed", "resumed", "loaded"}
+        Computed from scratch; completed from chunks an interrupted run had
+        saved; or loaded, finished, from the cache.
+    chunks : int
+        Chunks of the analysis (0 for a loaded result: it was not chunked here).
+    reused_chunks : int
+        Chunks loaded from the cache instead of computed.
+    seconds : float
+        Wall time of this call (loading included).
+
+    Examples
+    --------
+    >>> from fttools.chunked import RunRecord
+    >>> RunRecord("resumed", chunks=16, reused_chunks=5, seconds=2.0).describe()
+    'resumed 5 of 16 chunks from the cache, 2.0 s'
+    """
+
+    source: str
+    chunks: int
+    reused_chunks: int
+    seconds: float
+
+    def describe(self, elapsed: float | None = None) -> str:
+        """One phrase for a summary line; ``elapsed`` is the original computation's time."""
+        if self.source == "loaded":
+            original = "" if elapsed is None else f" (computed in {elapsed:.1f} s)"
+            return f"loaded from the cache in {self.seconds:.1f} s{original}"
+        if self.source == "resumed":
+            return (
+                f"resumed {self.reused_chunks} of {self.chunks} chunks from the cache, "
+                f"{self.seconds:.1f} s"
+            )
+        return f"{self.seconds:.1f} s"
+
+
+def require_main_guard(stack=None) -> None:
+    """``MissingMainGuardError`` if a script starts worker processes from its unguarded top level.
+
+    Worker processes are *spawned*: each imports the main script afresh, and a
+    script that starts a sweep with ``workers > 1`` at its top level, outside
+    ``if __name__ == "__main__":``, would start it again in every worker —
+    which Python refuses, killing the workers. Checked here, before any worker
+    starts, from the source of the main script: the call must come from inside
+    a top-level statement that tests ``__name__``. Interactive sessions,
+    notebooks, ``python -c`` and a package's ``__main__`` (``python -m
+    fttools``), which the workers do not re-run, pass; so does anything whose
+    source cannot be read (the check never refuses a guarded script).
+
+    Parameters
+    ----------
+    stack : list of frame objects, optional
+        The calling frames, innermost first (default: this call's stack).
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if main is None or path is None or main.__name__ != "__main__":
+        # No script (a notebook, -c), or this is a worker importing one as __mp_main__.
+        return
+    # What multiprocessing's spawn does not re-run in a worker (its own rules): a package's
+    # __main__.py (python -m fttools) and IPython's launcher.
+    module = getattr(getattr(main, "__spec__", None), "name", None)
+    if module is not None and (module == "__main__" or module.endswith(".__main__")):
+        return
+    if module is None and Path(path).stem == "ipython":
+        return
+    frames = [info.frame for info in inspect.stack(0)] if stack is None else stack
+    lines = [
+        f.f_lineno for f in frames if f.f_globals is vars(main) and f.f_code.co_name == "<module>"
+    ]
+    if not lines:
+        return
+    try:
+        tree = ast.parse(Path(path).read_text(), filename=path)
+    except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
+        return
+    line = lines[-1]  # the outermost frame of the script: its top-level statement
+    for statement in tree.body:
+        if statement.lineno <= line <= (statement.end_lineno or statement.lineno):
+            tests_name = any(
+                isinstance(node, ast.If)
+                and any(isinstance(n, ast.Name) and n.id == "__name__" for n in ast.walk(node.test))
+                for node in ast.walk(statement)
+            )
+            if not tests_name:
+                raise MissingMainGuardError(
+                    f"{path}, line {line}: a sweep with workers > 1 must be started under "
+                    '`if __name__ == "__main__":` (its worker processes import the script '
+                    "and would start it again); put the script's code in that block, or use "
+                    "workers=1"
+                )
+            return
+
+
 def process_pool(workers: int) -> ProcessPoolExecutor | None:
     """``workers`` local processes as an executor, or ``None`` (this process) for one.
 
@@ -112,6 +223,7 @@ def process_pool(workers: int) -> ProcessPoolExecutor | None:
     workers = as_int(workers, "workers", minimum=1)
     if workers == 1:
         return None
+    require_main_guard()
     return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
 
 
@@ -193,8 +305,9 @@ def run_chunks(
     prefix: str,
     prepare: Callable[[Executor | None], tuple],
     finish: Callable[[dict[str, np.ndarray], tuple, str, float], object],
-    load: Callable[[str, dict, dict[str, np.ndarray]], object],
+    load: Callable[[str, dict, dict[str, np.ndarray], RunRecord], object],
     run: RunOptions | None = None,
+    prepare_step: str | None = None,
 ):
     """Evaluate ``evaluate(chunk, *context)`` on chunks of ``samples``, with the cache.
 
@@ -214,13 +327,19 @@ def run_chunks(
         ``prepare(executor) -> context``, run once before the chunks (e.g. the
         analysis of ``x_d``, which may itself use the executor).
     finish : callable
-        ``finish(arrays, context, key, elapsed) -> result``: the result from
-        the joined arrays; it must have ``save(path)``.
+        ``finish(arrays, context, key, elapsed, record) -> result``: the result
+        from the joined arrays and the :class:`RunRecord` of this call; it must
+        have ``save(path)``.
     load : callable
-        ``load(key, meta, arrays) -> result``: a finished result from its file.
+        ``load(key, meta, arrays, record) -> result``: a finished result from its
+        file, with the :class:`RunRecord` of this call.
     run : RunOptions, optional
         Where to run (:func:`executor_for`), the chunk size, the cache directory
         and the progress bar; default: this process, no cache.
+    prepare_step : str, optional
+        If ``prepare`` does real work (e.g. ``"analysing x_d"``), its name: the
+        progress bar then counts it as a first step, shown by this name, before
+        the chunks.
 
     Returns
     -------
@@ -228,6 +347,7 @@ def run_chunks(
     """
     run = RunOptions() if run is None else run
     chunk_size, cache = run.chunk_size, run.cache
+    start = time.perf_counter()
     name, key = cache_keys(parameters)
     final = chunk_dir = None
     if cache is not None:
@@ -238,9 +358,8 @@ def run_chunks(
         chunk_dir = cache / f"{prefix}-{name[:16]}.chunks"
         found = store.load_if_current(final, key)
         if found is not None:
-            return load(key, *found)
+            return load(key, *found, RunRecord("loaded", 0, 0, time.perf_counter() - start))
 
-    start = time.perf_counter()
     n = len(samples)
     chunks = [np.arange(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
     parts: dict[int, dict] = {}
@@ -262,17 +381,24 @@ def run_chunks(
 
     from tqdm import tqdm
 
+    reused = len(parts)
+    # The preparation (the analysis of x_d: seconds) is a step of the bar, so that the
+    # bar says what is happening before the first chunk instead of sitting at 0.
+    steps = int(prepare_step is not None)
     bar = tqdm(
-        total=len(chunks),
-        initial=len(parts),
-        desc=prefix,
-        unit="chunk",
+        total=len(chunks) + steps,
+        initial=reused,
+        desc=f"{prefix}: {prepare_step}" if steps else prefix,
+        unit="step" if steps else "chunk",
         disable=not run.progress,
         file=sys.stderr,
     )
     try:
         with executor_for(run.workers, run.scheduler, run.executor) as ex:
             context = prepare(ex)
+            if steps:
+                bar.set_description(prefix, refresh=False)
+                bar.update()
             todo = [k for k in range(len(chunks)) if k not in parts]
             if ex is None:
                 for k in todo:
@@ -306,7 +432,9 @@ def run_chunks(
         bar.close()
 
     arrays = _joined([parts[k] for k in range(len(chunks))], n)
-    result = finish(arrays, context, key, time.perf_counter() - start)
+    elapsed = time.perf_counter() - start
+    record = RunRecord("resumed" if reused else "computed", len(chunks), reused, elapsed)
+    result = finish(arrays, context, key, elapsed, record)
     if final is not None:
         result.save(final)
         for k in range(len(chunks)):

@@ -1,9 +1,12 @@
 """The ``fttools`` command line: answers for your own arm without writing code.
 
-Each subcommand parses, calls the library and prints; with ``--json`` it
-writes a JSON document to stdout. Bad input prints one line on stderr and
-exits with status 2. Angles on the command line and in the output are
-degrees; joints are numbered from 1, as in the paper.
+Each subcommand parses, calls the library and prints; ``--json`` writes a JSON
+document to stdout (``--json PATH``: to a file, beside the printed summary) and
+``--plot PATH`` the subcommand's figure of the paper (Figs. 1-4). Bad input
+prints one line on stderr and exits with status 2; outputs are checked before
+anything is computed. Angles on the command line and in the output are
+degrees, lengths are in the units of ``--links``, rates in 1/s; joints are
+numbered from 1, as in the paper.
 """
 
 from __future__ import annotations
@@ -14,18 +17,23 @@ import os
 import re
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 from . import __version__, paper
 from .arm import PlanarArm
 from .circle import to_degrees, to_radians
+from .errors import MemoryLimitError
+from .law import RATE_LIMITS
 from .measures import CONVERGENCE_BASES, LENGTHS, MEASURES
 from .motion import ControlLaw, Outcome, simulate_motion
 from .procedure import REACHABILITY_TESTS, SweepSettings
 from .selfmotion import bounding_boxes
 from .sinks import DEFAULT_ZERO_BAND, sink_analysis
 from .stability import stationary_points
+from .stationary_manifolds import require_off_base
+from .validation import as_angles
 
 __all__ = ["main"]
 
@@ -36,7 +44,7 @@ _PAPER_LINKS = paper.LINKS.tolist()
 #: The sweep's settings as options: flag, field of SweepSettings, choices, help.
 _SETTING_OPTIONS = (
     ("--configs", "configs", None, "configurations per self-motion manifold"),
-    ("--points", "points", None, "points per trajectory"),
+    ("--points", "points", None, "points per nominal trajectory"),
     (
         "--reachability",
         "reachability",
@@ -78,27 +86,102 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _common_options() -> argparse.ArgumentParser:
-    """Options every subcommand shares: the arm, the target and the output format."""
-    parent = argparse.ArgumentParser(add_help=False)
-    parent.add_argument(
+#: The value of ``--json`` without a path (or with ``-``): stdout.
+STDOUT = "-"
+#: The range of the gain and the speed cap (fttools.law.RATE_LIMITS), for the help texts.
+_RATES = "[{:g}, {:g}]".format(*RATE_LIMITS)
+#: What ``--links`` accepts, per subcommand: only ``simulate`` takes any number of links.
+_ANY_LINKS = "any number of links n >= 2"
+_THREE_LINKS = "exactly 3 links: this analysis is implemented for the planar 3R arm"
+
+
+def _links_option(parser: argparse.ArgumentParser, which: str) -> None:
+    parser.add_argument(
         "--links",
         nargs="+",
         type=float,
         default=_PAPER_LINKS,
         metavar="L",
-        help="link lengths of the planar arm (default: 1 1 1, the paper's arm)",
+        help=f"link lengths of the planar arm, in any length unit ({which}; "
+        "default: 1 1 1, the paper's arm)",
     )
-    parent.add_argument("--json", action="store_true", help="write JSON to stdout")
-    parent.add_argument(
+
+
+def _xd_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
         "--xd",
         nargs=2,
         type=float,
         required=True,
         metavar=("X", "Y"),
-        help="desired (target) end-effector position",
+        help="desired (target) end-effector position, in the length unit of --links",
     )
+
+
+def _output_options(figure: str | None) -> argparse.ArgumentParser:
+    """``--json [PATH]`` (and ``--plot PATH`` for a subcommand with a figure), one definition."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument(
+        "--json",
+        nargs="?",
+        const=STDOUT,
+        default=None,
+        metavar="PATH",
+        help="write the result as JSON: to stdout without PATH (or with -), instead of the "
+        "text; to the file PATH beside the text",
+    )
+    if figure is not None:
+        parent.add_argument("--plot", default=None, metavar="PATH", help=f"write {figure}")
     return parent
+
+
+def _common_options(figure: str | None, links: str) -> argparse.ArgumentParser:
+    """Options every subcommand shares: the arm, the target and the outputs."""
+    parent = argparse.ArgumentParser(add_help=False, parents=[_output_options(figure)])
+    _links_option(parent, links)
+    _xd_option(parent)
+    return parent
+
+
+def _law_options(
+    parser: argparse.ArgumentParser, *, gain: str | None = "", max_speed: bool = True
+) -> None:
+    """``--gain``, ``--max-speed`` and ``--weight``: the control law's options (eqs. 5-6, 10)."""
+    if gain is not None:
+        parser.add_argument(
+            "--gain",
+            type=float,
+            default=_LAW.gain,
+            metavar="K",
+            help=f"gain K_e in 1/s, within {_RATES} (default {_LAW.gain:g}){gain}",
+        )
+    if max_speed:
+        parser.add_argument(
+            "--max-speed",
+            type=float,
+            default=None,
+            metavar="V",
+            help="cap on the commanded end-effector speed, in length units of --links per "
+            f"second, within {_RATES} (default: none)",
+        )
+    parser.add_argument(
+        "--weight",
+        nargs="+",
+        type=float,
+        default=None,
+        metavar="W",
+        help="the diagonal of the weighting matrix W of the generalized inverse (Theorem 1): "
+        "one positive, dimensionless number per joint (default: W = I, the pseudoinverse)",
+    )
+
+
+def _law(args) -> ControlLaw:
+    """The control law of the options :func:`_law_options` added."""
+    return ControlLaw(
+        gain=getattr(args, "gain", _LAW.gain),
+        max_speed=getattr(args, "max_speed", None),
+        weight=args.weight,
+    )
 
 
 def _add_failed_joint(parser: argparse.ArgumentParser, text: str) -> None:
@@ -109,6 +192,55 @@ def _print_json(document, indent: int | None = 2) -> int:
     """Write ``document`` as JSON to stdout; the exit status of a finished command."""
     json.dump(document, sys.stdout, indent=indent)
     sys.stdout.write("\n")
+    return 0
+
+
+def _json_to_stdout(args) -> bool:
+    return args.json == STDOUT
+
+
+def _check_outputs(args) -> None:
+    """Check ``--json``, ``--plot`` (writable, a known format) and ``--cache`` before computing."""
+    json_path = None if args.json in (None, STDOUT) else args.json
+    plot = getattr(args, "plot", None)
+    for option, path in (("--json", json_path), ("--plot", plot)):
+        if path is not None:
+            _check_writable_file(option, Path(path))
+    if getattr(args, "cache", None) is not None:
+        _check_writable_directory("--cache", Path(args.cache))
+    if plot is None:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    formats = plt.figure().canvas.get_supported_filetypes()
+    plt.close("all")
+    suffix = Path(plot).suffix.lstrip(".").lower()
+    if suffix not in formats:
+        raise ValueError(
+            f"--plot {plot}: unknown image format {suffix!r}; "
+            f"use one of {', '.join(sorted(formats))}"
+        )
+
+
+def _finish_outputs(args, document, *, indent: int | None = 2, figure=None, what="") -> int:
+    """After the text: the JSON file, then the figure (a late failure loses nothing printed).
+
+    ``document`` and ``figure`` are callables, so nothing is built that is not asked for.
+    """
+    if args.json not in (None, STDOUT):
+        doc = document()
+        _write_output("--json", args.json, lambda fh: json.dump(doc, fh, indent=indent), "w")
+        print(f"JSON written to {args.json}")
+    plot = getattr(args, "plot", None)
+    if plot is not None:
+        suffix = Path(plot).suffix.lstrip(".").lower()  # checked by _check_outputs
+        fig = figure()
+        _write_output("--plot", plot, lambda fh: fig.savefig(fh, dpi=120, format=suffix), "wb")
+        if not _json_to_stdout(args):
+            print(f"{what} written to {plot}")
     return 0
 
 
@@ -155,18 +287,34 @@ def _format_vector(values, fmt="{:8.3f}") -> str:
     return "[" + ", ".join(fmt.format(v) for v in values) + "]"
 
 
+def _off_base(arm: PlanarArm, xd) -> np.ndarray:
+    """``x_d``, refused at the base of the arm with the message ``sinks`` and ``sweep`` give.
+
+    At the base joint 1 is free on every self-motion manifold, so the failed arm's
+    rest points are not isolated: no answer there would agree with the other subcommands.
+    """
+    return require_off_base(arm, xd)
+
+
 def _cmd_simulate(args) -> int:
+    _check_outputs(args)
     arm = PlanarArm(args.links)
     if len(args.q0) != arm.n:
         raise ValueError(f"--q0 needs {arm.n} angles for a {arm.n}-link arm, got {len(args.q0)}")
-    law = ControlLaw(gain=args.gain, max_speed=args.max_speed)
+    as_angles(args.q0, "--q0", degrees=True)
+    _off_base(arm, args.xd)
+    law = _law(args)
     q0 = to_radians(args.q0)
     result = simulate_motion(arm, q0, args.xd, failed=args.joint, law=law)
-    if args.json:
+
+    def document():
         out = result.to_dict()
         out["outcome"] = Outcome(int(result.outcome)).name.lower()
         out["x0"] = arm.fkine(q0).tolist()
-        return _print_json(out)
+        return out
+
+    if _json_to_stdout(args):
+        return _print_json(document())
     locked = ", ".join(f"{j} at {args.q0[j - 1]:.2f}°" for j in args.joint) or "none"
     print(f"arm: {arm.n} links {arm.links.tolist()}; locked joints: {locked}")
     print(
@@ -187,14 +335,16 @@ def _cmd_simulate(args) -> int:
         f"outcome: {words} (|x_d - x| = {float(result.distance):.2e}) "
         f"at t = {float(result.time):.4g} with K_e = {law.gain:g}"
     )
-    return 0
+    return _finish_outputs(args, document)
 
 
 def _cmd_box(args) -> int:
+    _check_outputs(args)
     arm = PlanarArm(args.links)
     boxes = bounding_boxes(arm, args.xd)
-    if args.json:
-        return _print_json(boxes.to_dict())
+    if _json_to_stdout(args):
+        _print_json(boxes.to_dict())
+        return _finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes))
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(boxes)} self-motion manifold(s);"
         " joint ranges in degrees (lo > hi wraps through 180)"
@@ -204,23 +354,52 @@ def _cmd_box(args) -> int:
         for j, (lo, hi) in enumerate(box.bounds_deg(), start=1):
             free = "  (unconstrained)" if box.interval(j).is_full else ""
             print(f"  joint {j}: [{lo:9.4f}, {hi:9.4f}]{free}")
-    return 0
+    return _finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes), what="Fig. 1")
+
+
+def _fig1(boxes):
+    from .plotting import plot_reachability
+
+    return plot_reachability(boxes)
 
 
 def _cmd_stationary(args) -> int:
+    _check_outputs(args)
     arm = PlanarArm(args.links)
-    law = ControlLaw(gain=args.gain)
-    points = stationary_points(arm, args.xd, args.joint, to_radians(args.angle), law)
-    if args.json:
-        out = {
+    as_angles([args.angle], "--angle", degrees=True)
+    _off_base(arm, args.xd)
+    law = _law(args)
+    angle = float(to_radians(args.angle))
+    points = stationary_points(arm, args.xd, args.joint, angle, law)
+
+    def document():
+        return {
             "xd": list(args.xd),
             "links": arm.links.tolist(),
             "joint": args.joint,
             "angle_deg": args.angle,
             "gain": law.gain,
+            "law": law.to_dict(),
             "points": [p.to_dict() for p in points],
         }
-        return _print_json(out)
+
+    def figure():
+        # Fig. 2: the basins by brute force (a 90 x 90 grid of runs) and the traced separatrices.
+        import matplotlib.pyplot as plt
+
+        from .basins import basin_map, separatrices
+        from .plotting import plot_phase_portrait
+
+        bmap = basin_map(arm, args.xd, args.joint, angle, law=law, points=points)
+        curves = separatrices(arm, args.xd, args.joint, angle, points=points)
+        fig, ax = plt.subplots(figsize=(6.4, 6.2))
+        plot_phase_portrait(bmap, curves, ax, title=f"joint {args.joint} locked at {args.angle:g}°")
+        fig.tight_layout()
+        return fig
+
+    if _json_to_stdout(args):
+        _print_json(document())
+        return _finish_outputs(args, document, figure=figure)
     print(
         f"joint {args.joint} locked at {args.angle:g} deg, x_d = {args.xd}: "
         f"{len(points)} rest configuration(s) (eigenvalues of J_bar_i with K_e = {law.gain:g})"
@@ -232,14 +411,26 @@ def _cmd_stationary(args) -> int:
             f"  {kind} q = {_format_vector(to_degrees(p.q))} deg  x = {_format_vector(p.rest.x)}"
             f"  {p.stability:<10} eigenvalues {ev}"
         )
-    return 0
+    return _finish_outputs(args, document, figure=figure, what="Fig. 2")
 
 
 def _cmd_sinks(args) -> int:
+    _check_outputs(args)
     arm = PlanarArm(args.links)
-    result = sink_analysis(arm, args.xd, args.joint, zero_band=args.zero_band)
-    if args.json:
-        return _print_json(result.to_dict(), indent=None)  # long point lists: compact
+    result = sink_analysis(arm, args.xd, args.joint, zero_band=args.zero_band, law=_law(args))
+
+    def figure():
+        import matplotlib.pyplot as plt
+
+        from .plotting import plot_sink_segments
+
+        fig = plt.figure(figsize=(6.4, 5.6))
+        plot_sink_segments(result, fig.add_subplot(projection="3d"))
+        return fig
+
+    if _json_to_stdout(args):
+        _print_json(result.to_dict(), indent=None)  # long point lists: compact
+        return _finish_outputs(args, result.to_dict, figure=figure)
     n_sink = sum(s.kind == "sink" for s in result.segments)
     print(
         f"joint {args.joint} failures, x_d = {args.xd}: {len(result.manifolds)} stationary "
@@ -250,36 +441,19 @@ def _cmd_sinks(args) -> int:
     else:
         arcs = ", ".join(f"[{lo:.2f}, {hi:.2f}]" for lo, hi in result.sink_range.to_degrees())
         print(f"sink range of joint {args.joint} (deg): {arcs}")
-    return 0
+    return _finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 3")
 
 
 def _cmd_sweep(args) -> int:
-    from pathlib import Path
-
     from .workspace import sweep
 
+    _check_outputs(args)
     arm = PlanarArm(args.links)
-    settings = SweepSettings(**{name: getattr(args, name) for _, name, _, _ in _SETTING_OPTIONS})
-    # Check the outputs before a long computation, not after it.
-    for option, path in (("--json", args.json), ("--plot", args.plot)):
-        if path is not None:
-            _check_writable_file(option, Path(path))
-    if args.cache is not None:
-        _check_writable_directory("--cache", Path(args.cache))
-    if args.plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        formats = plt.figure().canvas.get_supported_filetypes()
-        plt.close("all")
-        suffix = Path(args.plot).suffix.lstrip(".").lower()
-        if suffix not in formats:
-            raise ValueError(
-                f"--plot {args.plot}: unknown image format {suffix!r}; "
-                f"use one of {', '.join(sorted(formats))}"
-            )
+    settings = SweepSettings(
+        **{name: getattr(args, name) for _, name, _, _ in _SETTING_OPTIONS},
+        zero_band=args.zero_band,
+        law=_law(args),
+    )
     result = sweep(
         arm,
         args.xd,
@@ -290,11 +464,22 @@ def _cmd_sweep(args) -> int:
         cache=args.cache,
         progress=not args.quiet and sys.stderr.isatty(),
     )
+
+    def figure():
+        from .plotting import plot_workspace_measures
+
+        return plot_workspace_measures(result)
+
+    if _json_to_stdout(args):
+        _print_json(result.to_dict(), indent=None)
+        return _finish_outputs(args, result.to_dict, figure=figure)
+    # What this run did, in its own time: a rerun from --cache says it loaded or resumed.
+    timing = result.run.describe(result.elapsed) if result.run else f"{result.elapsed:.1f} s"
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
         f"(grid {result.grid.size} x {result.grid.size}), "
         f"{int(result.configurations.sum())} configurations, "
-        f"{int(result.brute_force.sum())} brute-force checks, {result.elapsed:.1f} s"
+        f"{int(result.brute_force.sum())} brute-force checks, {timing}"
     )
     print("mean over the workspace, % (NaN-free samples):")
     print("  case    " + "".join(f"{m:>8}" for m in MEASURES))
@@ -303,17 +488,7 @@ def _cmd_sweep(args) -> int:
         print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in MEASURES))
     full = np.mean(result.measure("R100") == 100.0) * 100
     print(f"initial positions with R100 = 100 % for an arbitrary joint: {full:.1f} %")
-    # Written after the summary: a file that fails late (a full disk) loses nothing printed.
-    if args.json is not None:
-        _write_output("--json", args.json, lambda fh: json.dump(result.to_dict(), fh), "w")
-        print(f"measures written to {args.json}")
-    if args.plot is not None:
-        from .plotting import plot_workspace_measures
-
-        fig = plot_workspace_measures(result)
-        _write_output("--plot", args.plot, lambda fh: fig.savefig(fh, dpi=120, format=suffix), "wb")
-        print(f"Fig. 4 panels written to {args.plot}")
-    return 0
+    return _finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 4 panels")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -322,17 +497,18 @@ def build_parser() -> argparse.ArgumentParser:
         prog="fttools",
         description=(
             "Failure-tolerance analysis of redundant planar arms with undetected "
-            "locked-joint failures (Goel, Maciejewski & Balakrishnan)."
+            "locked-joint failures (Goel, Maciejewski & Balakrishnan). Angles are in "
+            "degrees, lengths in the unit of --links, rates in 1/s; joints are numbered "
+            "from 1."
         ),
     )
     parser.add_argument("--version", action="version", version=f"fttools {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    common = _common_options()
 
     p = sub.add_parser(
         "simulate",
-        parents=[common],
+        parents=[_common_options(None, _ANY_LINKS)],
         help="simulate a point-to-point move after an undetected locked-joint failure",
         description=(
             "Lock the given joints at their angles in the start configuration and run "
@@ -346,7 +522,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         required=True,
         metavar="DEG",
-        help="start configuration (joint angles in degrees), where the failure occurs",
+        help="start configuration, where the failure occurs: one joint angle per link, in "
+        "degrees (|angle| up to ten thousand turns; give them within a turn)",
     )
     p.add_argument(
         "--joint",
@@ -356,25 +533,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="I",
         help="locked joint number(s), from 1 (default: none, the healthy arm)",
     )
-    p.add_argument(
-        "--gain",
-        type=float,
-        default=_LAW.gain,
-        metavar="K",
-        help=f"gain K_e (default {_LAW.gain:g})",
-    )
-    p.add_argument(
-        "--max-speed",
-        type=float,
-        default=None,
-        metavar="V",
-        help="cap on the commanded end-effector speed (default: none)",
-    )
+    _law_options(p, gain="; it only rescales time")
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser(
         "box",
-        parents=[common],
+        parents=[_common_options("Fig. 1: the manifolds and their boxes", _THREE_LINKS)],
         help="bounding boxes of the self-motion manifolds of a target (post-failure reachability)",
         description=(
             "The range of every joint over each self-motion manifold of x_d, by the "
@@ -386,7 +550,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "stationary",
-        parents=[common],
+        parents=[
+            _common_options(
+                "Fig. 2: basins, separatrices and rest points in the locked slice", _THREE_LINKS
+            )
+        ],
         help="rest configurations of the arm with one joint locked, and their stability",
         description=(
             "All configurations at which the pseudoinverse-controlled arm with joint I "
@@ -401,21 +569,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         required=True,
         metavar="DEG",
-        help="the angle at which it is locked (degrees)",
+        help="the angle at which it is locked, in degrees",
     )
-    p.add_argument(
-        "--gain",
-        type=float,
-        default=_LAW.gain,
-        metavar="K",
-        help=f"gain K_e for the eigenvalues (default {_LAW.gain:g}); it scales them, "
-        "never their signs",
-    )
+    _law_options(p, gain="; it scales the eigenvalues, never their signs")
     p.set_defaults(func=_cmd_stationary)
 
     p = sub.add_parser(
         "sinks",
-        parents=[common],
+        parents=[_common_options("Fig. 3: the sink and non-sink segments", _THREE_LINKS)],
         help="stationary manifolds of a failed joint, split into sink and non-sink segments",
         description=(
             "Trace every stationary manifold of the arm with joint I failed at any angle "
@@ -425,17 +586,13 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     _add_failed_joint(p, "the failed joint, numbered from 1 (its angle is free)")
-    p.add_argument(
-        "--zero-band",
-        type=float,
-        default=DEFAULT_ZERO_BAND,
-        metavar="B",
-        help=f"half-width of the zero band (default {DEFAULT_ZERO_BAND})",
-    )
+    _zero_band_option(p)
+    _law_options(p, gain=None, max_speed=False)  # gain and cap scale J_bar_i only
     p.set_defaults(func=_cmd_sinks)
 
     p = sub.add_parser(
         "sweep",
+        parents=[_output_options("the panels of Fig. 4")],
         help="the workspace analysis of section V: the six measures at every initial position",
         description=(
             "For the desired position x_d, evaluate every initial position of a square "
@@ -444,20 +601,12 @@ def build_parser() -> argparse.ArgumentParser:
             "joint leaves x_d reachable (the box B_xd) and where the arm also converges "
             "to it (sink ranges, brute-force checks). Prints a summary; --json writes "
             "R100, Ravg, Rsens, F100, Favg, Fsens per sample for an arbitrary joint and "
-            "for each joint, --plot the panels of Fig. 4."
+            "for each joint, --plot the panels of Fig. 4. The memory it needs is "
+            "estimated first: a grid or discretisation that would not fit is refused."
         ),
     )
-    p.add_argument(
-        "--xd", nargs=2, type=float, required=True, metavar=("X", "Y"), help="desired position"
-    )
-    p.add_argument(
-        "--links",
-        nargs="+",
-        type=float,
-        default=_PAPER_LINKS,
-        metavar="L",
-        help="link lengths of the planar 3R arm (default: 1 1 1, the paper's arm)",
-    )
+    _xd_option(p)
+    _links_option(p, _THREE_LINKS)
     p.add_argument(
         "--grid",
         type=int,
@@ -470,6 +619,8 @@ def build_parser() -> argparse.ArgumentParser:
         default = getattr(_SETTINGS, name)
         kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
         p.add_argument(flag, default=default, help=f"{text} (default {default})", **kind)
+    _zero_band_option(p)
+    _law_options(p, gain="; it only rescales time and changes no measure")
     p.add_argument(
         "--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)"
     )
@@ -485,11 +636,20 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="save results here, reuse them for the same parameters, resume interrupted sweeps",
     )
-    p.add_argument("--json", default=None, metavar="PATH", help="write the measures as JSON")
-    p.add_argument("--plot", default=None, metavar="PATH", help="write the Fig. 4 panels")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
     return parser
+
+
+def _zero_band_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--zero-band",
+        type=float,
+        default=DEFAULT_ZERO_BAND,
+        metavar="B",
+        help="half-width of the zero band of the sink test, on the dimensionless "
+        f"det(J_bar_i) / |J_bar_i|_F^2, in [0, 1) (default {DEFAULT_ZERO_BAND})",
+    )
 
 
 #: The exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
@@ -516,6 +676,11 @@ def main(argv=None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except MemoryLimitError as exc:
+        # Named as the options that ask for the memory, not as the library's keywords.
+        named = " with ".join(f"--{k} {v}" for k, v in exc.parameters.items())
+        print(f"fttools {args.command}: error: {named}: {exc.detail}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         cache = getattr(args, "cache", None)
         hint = (

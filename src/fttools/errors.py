@@ -9,6 +9,8 @@ from __future__ import annotations
 
 __all__ = [
     "JointNumberError",
+    "MemoryLimitError",
+    "MissingMainGuardError",
     "SingularConfigurationError",
     "UnreachableTargetError",
 ]
@@ -27,3 +29,30 @@ class SingularConfigurationError(ValueError):
 
 class UnreachableTargetError(ValueError):
     """A task position the arm cannot reach."""
+
+
+class MemoryLimitError(ValueError):
+    """A computation would need more memory than this machine can give it (checked first).
+
+    Attributes
+    ----------
+    parameters : dict
+        The arguments that ask for the memory, by name (``{"grid": 100000}``), so
+        that a caller can name them its own way (the CLI as ``--grid 100000``).
+    detail : str
+        The estimate and the advice, without the parameters.
+    """
+
+    def __init__(self, parameters: dict, detail: str):
+        self.parameters = dict(parameters)
+        self.detail = detail
+        named = " and ".join(f"{k}={v!r}" for k, v in self.parameters.items())
+        super().__init__(f"{named}: {detail}")
+
+
+class MissingMainGuardError(ValueError):
+    """A script starts worker processes from its top level, outside ``if __name__ == "__main__":``.
+
+    Spawned worker processes import the main script; unguarded, each would start
+    the computation again (which Python refuses, killing the workers).
+    """

@@ -17,7 +17,28 @@ import numpy as np
 from .inverse import validate_weight
 from .validation import as_float_array, as_positive_scalar
 
-__all__ = ["ControlLaw", "as_control_law"]
+__all__ = ["RATE_LIMITS", "ControlLaw", "as_control_law"]
+
+#: The range of the gain ``K_e`` (1/s) and of the speed cap (length units/s). Both only
+#: rescale time (eq. 6: paths and outcomes do not depend on them), but the integrator
+#: works with rates of about ``K_e · reach / σ_min`` and times of about ``1 / K_e`` and
+#: squares them in its error norms. Inside ``[1e-100, 1e100]`` these stay a factor
+#: 1e100 inside float64's range (about 1e±308) for any arm whose link lengths and
+#: conditioning are within 1e±50; ``K_e = 1e300`` overflows to infinite rates and
+#: NaN configurations.
+RATE_LIMITS = (1e-100, 1e100)
+
+
+def _rate(value, name: str) -> float:
+    """A positive rate inside :data:`RATE_LIMITS`, else a ``ValueError`` that says why."""
+    rate = as_positive_scalar(value, name)
+    low, high = RATE_LIMITS
+    if not low <= rate <= high:
+        raise ValueError(
+            f"{name} must be between {low:g} and {high:g}, got {value!r}: it only rescales "
+            "time, and beyond these bounds the integration overflows"
+        )
+    return rate
 
 
 @dataclass(frozen=True, eq=False)
@@ -27,9 +48,11 @@ class ControlLaw:
     Parameters
     ----------
     gain : float, optional
-        The position error gain ``K_e > 0`` (default 1).
+        The position error gain ``K_e > 0`` in 1/s (default 1), at most
+        :data:`RATE_LIMITS`.
     max_speed : float or None, optional
-        If given, the commanded end-effector speed is capped at this value:
+        If given, the commanded end-effector speed is capped at this value
+        (length units/s, inside :data:`RATE_LIMITS`):
         ``ẋ_c = K_e e`` while ``K_e‖e‖ ≤ v_max``, else ``v_max e/‖e‖`` (the
         paper adjusts ``K_e`` "to limit the commanded end-effector velocity").
     weight : array_like or None, optional
@@ -54,9 +77,9 @@ class ControlLaw:
     # (gain, cap and weight entries), so settings that hold one compare by value.
 
     def __post_init__(self):
-        object.__setattr__(self, "gain", as_positive_scalar(self.gain, "gain K_e"))
+        object.__setattr__(self, "gain", _rate(self.gain, "gain K_e"))
         if self.max_speed is not None:
-            object.__setattr__(self, "max_speed", as_positive_scalar(self.max_speed, "max_speed"))
+            object.__setattr__(self, "max_speed", _rate(self.max_speed, "max_speed"))
         if self.weight is not None:
             w = as_float_array(self.weight, "W")
             if w.ndim not in (1, 2):

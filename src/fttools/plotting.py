@@ -25,9 +25,13 @@ __all__ = [
     "plot_joint_path_3d",
     "plot_measure_difference",
     "plot_measure_map",
+    "plot_phase_portrait",
+    "plot_reachability",
+    "plot_sink_segments",
     "plot_task_path",
     "plot_workspace_measures",
     "setup_joint_axes",
+    "setup_joint_axes_3d",
     "setup_task_axes",
 ]
 
@@ -36,6 +40,24 @@ def _axes(ax):
     if ax is None:
         _, ax = plt.subplots()
     return ax
+
+
+def _require(value, kind: type, name: str, source: str) -> None:
+    """``TypeError`` naming the argument unless ``value`` is a ``kind`` (made by ``source``)."""
+    if not isinstance(value, kind):
+        raise TypeError(
+            f"{name} must be a {kind.__name__} (from {source}), got {type(value).__name__}"
+        )
+
+
+def _require_grid_result(result) -> None:
+    from .results import GridResult
+
+    if not isinstance(result, GridResult):
+        raise TypeError(
+            "result must be the result of a sweep (fttools.workspace.sweep or "
+            f"fttools.truth.truth_sweep), got {type(result).__name__}"
+        )
 
 
 def plot_arm(
@@ -339,6 +361,7 @@ def plot_measure_map(
     -------
     matplotlib.image.AxesImage
     """
+    _require_grid_result(result)
     case = "arbitrary joint" if str(joint) == "any" else f"joint {joint}"
     return _draw_map(
         result,
@@ -385,6 +408,7 @@ def plot_measure_difference(
     -------
     matplotlib.image.AxesImage
     """
+    _require_grid_result(result)
     values = result.image(minuend, joint) - result.image(subtrahend, joint)
     if limit is None:
         finite = np.abs(values[np.isfinite(values)])
@@ -435,11 +459,26 @@ def plot_workspace_measures(
 ):
     """Panels of workspace maps, by default Fig. 4: R100, F100, Ravg, Rsens for an arbitrary joint.
 
+    Parameters
+    ----------
+    result : fttools.workspace.SweepResult or fttools.truth.TruthResult
+    names : sequence of str
+        Measures, one panel each.
+    joint : "any" or int
+        The failure case: an arbitrary joint (default) or a joint numbered from 1.
+    ncols : int
+    figsize : (float, float), optional
+
     Returns
     -------
     matplotlib.figure.Figure
     """
+    _require_grid_result(result)
+    if isinstance(names, str):
+        raise TypeError(f"names must be a sequence of measure names, got the string {names!r}")
     names = list(names)
+    for name in names:
+        result.measure(name, joint)  # a bad name or joint: ValueError before any drawing
     nrows = -(-len(names) // ncols)
     fig, axes = plt.subplots(
         nrows, ncols, figsize=figsize or (4.6 * ncols, 4.0 * nrows), squeeze=False
@@ -450,3 +489,201 @@ def plot_workspace_measures(
         ax.set_visible(False)
     fig.tight_layout()
     return fig
+
+
+# ------------------------------------------------------------- Figs. 1-3 from one result each
+def setup_joint_axes_3d(ax, joints=(1, 2, 3)):
+    """Label and bound 3-D axes that show three joint angles in degrees, on the whole torus."""
+    for axis, joint in zip("xyz", joints, strict=True):
+        getattr(ax, f"set_{axis}label")(f"$q_{joint}$ (deg)")
+        getattr(ax, f"set_{axis}lim")(-180, 180)
+        getattr(ax, f"set_{axis}ticks")([-180, -90, 0, 90, 180])
+    return ax
+
+
+def _closed(manifold) -> np.ndarray:
+    """A manifold's points with the first repeated at the end, one turn on (a closed curve)."""
+    return np.vstack([manifold.q, manifold.q[:1] + 2 * np.pi * manifold.winding])
+
+
+def plot_reachability(boxes, *, joints=(2, 3), figsize=(11, 5)):
+    """Fig. 1: the self-motion manifolds of a target and their bounding boxes (§III).
+
+    Left, every manifold in joint space (3-D, degrees) with the edges of its box;
+    right, the same in the plane of two joints, the boxes as rectangles. A lock
+    of joint ``i`` inside the box's range for ``i`` leaves the target reachable.
+
+    Parameters
+    ----------
+    boxes : fttools.selfmotion.ReachabilityBoxes
+        From :func:`~fttools.selfmotion.bounding_boxes` (a 3-joint arm).
+    joints : tuple of two int
+        Joint numbers (from 1) of the right panel.
+    figsize : (float, float)
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    References
+    ----------
+    Goel, Maciejewski & Balakrishnan, §III, eqs. (8)-(9), Fig. 1.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from fttools import PlanarArm, bounding_boxes, paper
+    >>> from fttools.plotting import plot_reachability
+    >>> fig = plot_reachability(bounding_boxes(PlanarArm(), paper.FIG1_XD))
+    >>> len(fig.axes)
+    2
+    """
+    from .selfmotion import ReachabilityBoxes
+
+    _require(boxes, ReachabilityBoxes, "boxes", "fttools.bounding_boxes")
+    if boxes.arm.n != 3:
+        raise ValueError(f"Fig. 1 shows a 3-joint arm's joint space; this arm has {boxes.arm.n}")
+    fig = plt.figure(figsize=figsize)
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax2 = fig.add_subplot(1, 2, 2)
+    for k, box in enumerate(boxes):
+        color = f"C{k}"
+        curve = _closed(box.manifold)
+        plot_joint_path_3d(curve, ax3, color=color, lw=2, label=f"manifold {k + 1}")
+        plot_box_3d(box, ax3, color=color, lw=0.8, ls="--")
+        plot_joint_path(curve, ax2, joints=joints, color=color, lw=2, label=f"manifold {k + 1}")
+        plot_box(box, ax2, joints=joints, edgecolor=color, label=f"box {k + 1}")
+    setup_joint_axes_3d(ax3)
+    ax3.view_init(elev=22, azim=-58)
+    ax3.legend(loc="upper left", fontsize=9)
+    setup_joint_axes(ax2, joints=joints)
+    ax2.legend(loc="upper left", fontsize=9)
+    x = boxes.x
+    fig.suptitle(f"self-motion manifolds and bounding boxes of x = [{x[0]:g}, {x[1]:g}]")
+    fig.tight_layout()
+    return fig
+
+
+def plot_phase_portrait(bmap, curves=(), ax=None, *, title=None):
+    """Fig. 2: basins, separatrices and rest points of the failed arm in its locked slice (§IV-B).
+
+    The basin of each attracting rest point is shaded in its own colour (cells
+    from which the arm reaches no rest point are white), the separatrices (the
+    saddles' stable manifolds) are drawn in black, and the rest points are
+    marked: squares at ``x_d``, crosses away from it, each labelled with its
+    stability.
+
+    Parameters
+    ----------
+    bmap : fttools.basins.BasinMap
+        From :func:`~fttools.basins.basin_map`; its rest points are drawn.
+    curves : tuple of fttools.basins.Separatrix, optional
+        From :func:`~fttools.basins.separatrices`.
+    ax : matplotlib.axes.Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.image.AxesImage
+
+    References
+    ----------
+    Goel, Maciejewski & Balakrishnan, §IV-B, Fig. 2.
+    """
+    from matplotlib.colors import to_rgb
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from .basins import BasinMap, Separatrix
+
+    _require(bmap, BasinMap, "bmap", "fttools.basins.basin_map")
+    curves = tuple(curves)
+    for c in curves:
+        _require(c, Separatrix, "curves", "fttools.basins.separatrices")
+    ax = _axes(ax)
+    points = bmap.points
+    # Light tints of the colour cycle, one per rest point; white for no rest point.
+    tints = np.array([to_rgb(f"C{k % 10}") for k in range(len(points))])
+    tints = 0.35 * tints + 0.65 if len(points) else np.zeros((0, 3))
+    rgb = np.ones((*bmap.labels.shape, 3))
+    for k in range(len(points)):
+        rgb[bmap.labels == k] = tints[k]
+    image = ax.imshow(
+        np.transpose(rgb, (1, 0, 2)),
+        origin="lower",
+        extent=(-180, 180, -180, 180),
+        interpolation="nearest",
+        zorder=0,
+    )
+    a, b = bmap.joints
+    for c in curves:
+        plot_joint_path(c.q, ax, joints=(a, b), color="k", lw=1.6)
+    handles = []
+    for k, p in enumerate(points):
+        marker, color = ("s", "C3") if p.at_target else ("X", "k")
+        where = to_degrees(p.q[[a - 1, b - 1]])
+        ax.plot(*where, marker, ms=9, color=color, zorder=5)
+        ax.annotate(
+            f"{k + 1}: {p.stability}",
+            where,
+            xytext=(7, 7),
+            textcoords="offset points",
+            fontsize=9,
+            zorder=6,
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
+        )
+        if np.any(bmap.labels == k):
+            kind = "at $x_d$" if p.at_target else "erroneous"
+            handles.append(Patch(color=tints[k], label=f"basin of rest point {k + 1} ({kind})"))
+    if curves:
+        handles.append(Line2D([], [], color="k", lw=1.6, label="separatrix"))
+    if handles:
+        ax.legend(handles=handles, loc="lower left", fontsize=8, framealpha=0.9)
+    setup_joint_axes(ax, joints=(a, b))
+    if title is None and points:
+        locked = points[0].rest.joint
+        title = f"joint {locked} locked at {to_degrees(points[0].q[locked - 1]):.4g}°"
+    if title:
+        ax.set_title(title)
+    return image
+
+
+def plot_sink_segments(analysis, ax=None):
+    """Fig. 3: the stationary manifolds of a failed joint, split into sink and non-sink (§IV-C).
+
+    Sink segments are drawn thin and red, non-sink segments thick and blue, on
+    3-D axes in degrees.
+
+    Parameters
+    ----------
+    analysis : fttools.sinks.SinkAnalysis
+        From :func:`~fttools.sinks.sink_analysis`.
+    ax : 3-D matplotlib axes, optional
+        ``projection="3d"``; a new figure's when omitted.
+
+    Returns
+    -------
+    list of matplotlib.lines.Line2D
+
+    References
+    ----------
+    Goel, Maciejewski & Balakrishnan, §IV-C, Fig. 3.
+    """
+    from .sinks import SinkAnalysis
+
+    _require(analysis, SinkAnalysis, "analysis", "fttools.sinks.sink_analysis")
+    if ax is None:
+        fig = plt.figure(figsize=(6.4, 5.6))
+        ax = fig.add_subplot(projection="3d")
+    elif getattr(ax, "name", "") != "3d":
+        raise ValueError("ax must be 3-D axes (add_subplot(projection='3d'))")
+    styles = {"sink": {"color": "C3", "lw": 1.0}, "non-sink": {"color": "C0", "lw": 3.0}}
+    lines = [plot_joint_path_3d(seg.q, ax, **styles[seg.kind]) for seg in analysis.segments]
+    for kind, style in styles.items():
+        ax.plot([], [], label=kind, **style)
+    ax.legend(loc="upper left", fontsize=9)
+    setup_joint_axes_3d(ax)
+    ax.view_init(elev=25, azim=-60)
+    ax.set_title(f"stationary manifolds, joint {analysis.joint} failed")
+    return lines

@@ -22,6 +22,7 @@ import numpy as np
 
 from . import store
 from .arm import PlanarArm
+from .chunked import RunRecord
 from .grid import WorkspaceGrid
 from .measures import MEASURES, joint_labels
 from .procedure import SweepSettings
@@ -71,6 +72,12 @@ class GridResult:
     parameters : dict
         Everything that determines the result (arm, ``x_d``, grid and samples,
         settings, the analysis of ``x_d`` if one was passed, fttools version).
+    run : RunRecord or None
+        What the call that returned this result did — computed it, resumed it
+        from saved chunks or loaded it from the cache — and its wall time in
+        this process (:class:`~fttools.chunked.RunRecord`); ``None`` for a
+        result read with :meth:`load` or built by hand. Not saved: it describes
+        a call, not the result.
     """
 
     KIND: ClassVar[str] = ""
@@ -89,6 +96,7 @@ class GridResult:
     version: str
     parameters: dict = field(default_factory=dict, repr=False)
     records: dict = field(default_factory=dict, repr=False)
+    run: RunRecord | None = field(default=None, repr=False)
 
     @property
     def x(self) -> np.ndarray:
@@ -219,8 +227,11 @@ class GridResult:
         return cls.from_file(key, meta, arrays)
 
     @classmethod
-    def from_file(cls, key: str, meta: dict, arrays: dict):
-        """The result a file holds, from its key, metadata and arrays (``store.read_arrays``)."""
+    def from_file(cls, key: str, meta: dict, arrays: dict, run: RunRecord | None = None):
+        """The result a file holds, from its key, metadata and arrays (``store.read_arrays``).
+
+        ``run`` is the :class:`~fttools.chunked.RunRecord` of the call that loaded it.
+        """
         p = json.loads(json.dumps(meta["parameters"]))  # a copy, never shared with meta
         grid = WorkspaceGrid.from_dict(meta["grid"], arrays["x"], arrays["index"])
         return cls(
@@ -240,6 +251,7 @@ class GridResult:
             elapsed=float(meta["elapsed"]),
             version=str(meta["version"]),
             parameters=meta["parameters"],
+            run=run,
         )
 
     @staticmethod

@@ -1010,7 +1010,8 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
         The manifolds of ``x`` (:func:`self_motion_manifolds`); found here when
         omitted, in closed form for the planar 3R arm. They only decide which
         extrema and which segments belong to which box, so the bounds are those
-        of the extremum equations either way.
+        of the extremum equations either way. Manifolds of another target or
+        arm raise ``ValueError``.
     **trace_options
         Passed to :func:`self_motion_manifolds` (e.g. ``method="trace"``).
 
@@ -1031,7 +1032,21 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
     [[-24.3, 114.3], [-111.8, 111.8], [-111.8, 111.8]]
     """
     x = _check_target(arm, x)
-    motion = self_motion_manifolds(arm, x, **trace_options) if motion is None else motion
+    if motion is None:
+        motion = self_motion_manifolds(arm, x, **trace_options)
+    elif not isinstance(motion, SelfMotion):
+        raise TypeError(
+            f"motion must be the SelfMotion of self_motion_manifolds, got {type(motion).__name__}"
+        )
+    elif not (
+        np.array_equal(motion.arm.links, arm.links) and np.allclose(motion.x, x, rtol=0, atol=1e-12)
+    ):
+        # Boxes built from another target's manifolds would silently be that target's.
+        raise ValueError(
+            f"motion holds the manifolds of x = {motion.x.tolist()} for links "
+            f"{motion.arm.links.tolist()}, not of x = {x.tolist()} for links "
+            f"{arm.links.tolist()}; pass self_motion_manifolds(arm, x) or omit it"
+        )
     per_joint = [extremum_configurations(arm, x, j + 1, motion=motion) for j in range(arm.n)]
     owner = [motion.which(e) if len(e) else np.zeros(0, dtype=int) for e in per_joint]
     boxes = []

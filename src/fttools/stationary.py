@@ -38,7 +38,7 @@ from .circle import to_degrees, unique_on_torus, wrap
 from .field import SINGULAR_RCOND, VelocityField, locked_mask, newton_rest
 from .inverse import gram_inverse, validate_weight
 from .law import ControlLaw
-from .validation import as_batch, as_float_array, joint_indices
+from .validation import as_angles, as_batch, as_float_array, joint_indices
 
 __all__ = [
     "SLOTS",
@@ -505,7 +505,7 @@ def _check_failure(arm: PlanarArm, xd, joint: int, angle: float):
             f"this arm has n = {arm.n}, m = {arm.m}"
         )
     (i,) = joint_indices(joint, arm.n)
-    theta = float(as_float_array(angle, "failure angle"))
+    theta = float(as_angles(angle, "failure angle"))
     xd = arm.check_reachable(xd, "x_d")
     if xd.ndim != 1:
         raise ValueError(f"x_d must have shape (2,), got {xd.shape}")

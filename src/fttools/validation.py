@@ -24,6 +24,45 @@ def as_float_array(value, name: str) -> np.ndarray:
     return arr
 
 
+#: The largest ``|angle|`` accepted as an input angle, in radians: ten thousand turns.
+#: An angle is used modulo 2π, and float64 resolves an angle of magnitude ``A`` only
+#: to ``A · 2.2e-16``: at 2π·1e4 that is 1.4e-11 rad, below the package's angle
+#: tolerances (1e-9 rad and more), while an angle of 1e20 keeps no digit of its
+#: remainder modulo 2π.
+MAX_ANGLE = 2 * np.pi * 1e4
+
+
+def as_angles(value, name: str, *, degrees: bool = False) -> np.ndarray:
+    """Finite angles whose magnitude is at most :data:`MAX_ANGLE`, as a float64 array.
+
+    ``degrees=True`` reads (and reports) the values in degrees; the bound is the
+    same ten thousand turns.
+
+    Examples
+    --------
+    >>> as_angles([0.5, -3.0], "q").tolist()
+    [0.5, -3.0]
+    >>> as_angles([1e20, 70.0], "q0", degrees=True)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: q0: 1e+20 degrees is beyond ±3.6e+06 degrees (ten thousand turns), ...
+    """
+    arr = as_float_array(value, name)
+    if degrees:
+        bound, unit, turn = float(np.degrees(MAX_ANGLE)), "degrees", "(-180, 180]"
+    else:
+        bound, unit, turn = MAX_ANGLE, "rad", "(-π, π]"
+    big = np.abs(arr) > bound
+    if np.any(big):
+        worst = float(arr[big].flat[np.argmax(np.abs(arr[big]))])
+        raise ValueError(
+            f"{name}: {worst:g} {unit} is beyond ±{bound:.2g} {unit} (ten thousand turns), "
+            f"where an angle loses its precision modulo a turn; give angles within a turn, "
+            f"e.g. in {turn}"
+        )
+    return arr
+
+
 def as_batch(value, size: int, name: str) -> np.ndarray:
     """A float64 array of shape ``(..., size)`` with finite entries."""
     arr = as_float_array(value, name)

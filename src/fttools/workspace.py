@@ -26,7 +26,9 @@ Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode, measures, Fig. 4).
 
 from __future__ import annotations
 
+import os
 from concurrent.futures import Executor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,15 +36,19 @@ import numpy as np
 from . import paper, store
 from .arm import PlanarArm
 from .chunked import DEFAULT_CHUNK_SIZE, RunOptions, run_chunks
+from .errors import MemoryLimitError
 from .grid import WorkspaceGrid, workspace_grid
 from .procedure import RANGE_TOL, SweepSettings, case_measures, procedure_flags
 from .results import GridResult
 from .store import StaleResultWarning
 from .target import TargetAnalysis, analyse_target
+from .validation import as_int
 
 __all__ = [
+    "MEMORY_FRACTION",
     "PAPER_GRID_SIZE",
     "RANGE_TOL",
+    "MemoryEstimate",
     "StaleResultWarning",
     "SweepResult",
     "SweepSettings",
@@ -50,14 +56,186 @@ __all__ = [
     "WorkspaceGrid",
     "analyse_grid",
     "analyse_target",
+    "check_memory",
     "evaluate_samples",
     "grid_parameters",
+    "memory_budget",
+    "memory_estimate",
     "sweep",
     "workspace_grid",
 ]
 
 #: Grid size that gives the paper's 2032 samples for the unit arm (``fttools.paper.GRID_SIZE``).
 PAPER_GRID_SIZE = paper.GRID_SIZE
+
+# ------------------------------------------------------------------ the memory a sweep needs
+#: Bytes per point of the ``size × size`` square while the grid is built: 95 measured
+#: (peak resident memory at 2000 and 4000 points per side), rounded up.
+BYTES_PER_GRID_POINT = 128
+#: Bytes per point of a nominal trajectory while a chunk is evaluated: 125 measured (peak
+#: resident memory of 128 samples of the paper's case at 48 and 192 configurations, 51 and
+#: 201 points), doubled for the brute-force simulations and the measures' temporaries.
+BYTES_PER_TRAJECTORY_POINT = 256
+#: Bytes per sample of the finished result: the chunks' arrays and their concatenation
+#: (2 × 256), the grid, and the JSON document of ``fttools sweep --json`` (about 1000).
+BYTES_PER_SAMPLE = 2048
+#: Self-motion manifolds of one position of a 3R arm, at most (§III): the configurations
+#: of an initial position are ``configs`` per manifold.
+MAX_MANIFOLDS = 2
+#: The share of this machine's memory a sweep may plan to use: the estimate is good to a
+#: factor of two, and the rest belongs to the system and other programs.
+MEMORY_FRACTION = 0.5
+
+
+def _format_bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 1000 or unit == "PB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    raise AssertionError  # pragma: no cover
+
+
+def memory_budget() -> tuple[int, int] | None:
+    """``(budget, memory)``: the bytes a sweep may plan to use, and this machine's memory.
+
+    The memory is the physical memory, or a smaller limit of the process's
+    control group (a container); the budget is :data:`MEMORY_FRACTION` of it.
+    ``None`` where neither can be read (the check is then skipped).
+    """
+    memory = None
+    try:
+        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        pass
+    try:  # cgroup v2: "max" or a number of bytes
+        text = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+        if text.isdigit():
+            memory = int(text) if memory is None else min(memory, int(text))
+    except OSError:
+        pass
+    if not memory or memory <= 0:
+        return None
+    return int(MEMORY_FRACTION * memory), int(memory)
+
+
+@dataclass(frozen=True)
+class MemoryEstimate:
+    """The memory a sweep would need, estimated before it starts, in bytes.
+
+    Attributes
+    ----------
+    grid : int
+        Building the grid of initial positions (0 for a grid passed in).
+    chunks : int
+        The chunks evaluated at once: ``min(chunk_size, samples)`` initial
+        positions, each with up to ``2 × configs`` trajectories of ``points``
+        points, on every local worker.
+    result : int
+        The finished result, its file and its JSON document.
+    samples : int
+        The initial positions (for a grid size: an upper bound, π/4 of the square).
+    """
+
+    grid: int
+    chunks: int
+    result: int
+    samples: int
+
+    @property
+    def total(self) -> int:
+        return self.grid + self.chunks + self.result
+
+
+def memory_estimate(
+    arm: PlanarArm,
+    grid: int | WorkspaceGrid,
+    settings: SweepSettings,
+    *,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    workers: int = 1,
+) -> MemoryEstimate:
+    """The memory a sweep of ``grid`` with ``settings`` would need (§V), without running it.
+
+    The constants above are measured peaks (``BYTES_PER_*``), so the estimate is
+    good to about a factor of two: enough to refuse a grid or a discretisation
+    that cannot fit, before any of it is computed.
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm
+    >>> from fttools.workspace import SweepSettings, memory_estimate
+    >>> estimate = memory_estimate(PlanarArm(), 52, SweepSettings())
+    >>> estimate.total < 1e9
+    True
+    >>> memory_estimate(PlanarArm(), 100_000, SweepSettings()).grid > 1e12
+    True
+    """
+    if isinstance(grid, WorkspaceGrid):
+        grid_bytes, samples = 0, len(grid)
+    else:
+        size = as_int(grid, "grid size", minimum=2)
+        grid_bytes, samples = size * size * BYTES_PER_GRID_POINT, int(np.pi / 4 * size * size)
+    per_chunk = min(chunk_size, max(samples, 1)) * MAX_MANIFOLDS * settings.configs
+    chunk_bytes = per_chunk * settings.points * BYTES_PER_TRAJECTORY_POINT * workers
+    return MemoryEstimate(
+        grid=int(grid_bytes),
+        chunks=int(chunk_bytes),
+        result=int(samples * BYTES_PER_SAMPLE),
+        samples=samples,
+    )
+
+
+def check_memory(
+    arm: PlanarArm,
+    grid: int | WorkspaceGrid,
+    settings: SweepSettings,
+    *,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    workers: int = 1,
+) -> MemoryEstimate:
+    """The :func:`memory_estimate`, or ``MemoryLimitError`` if it exceeds :func:`memory_budget`.
+
+    :func:`sweep` calls it before it builds the grid; the error names the
+    parameter that asks for the memory (the grid size, or the configurations and
+    points per trajectory) and the estimate.
+
+    Raises
+    ------
+    MemoryLimitError
+        A ``ValueError``: the sweep would need more than :data:`MEMORY_FRACTION`
+        of this machine's memory.
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm
+    >>> from fttools.workspace import SweepSettings, check_memory
+    >>> check_memory(PlanarArm(), 100_000, SweepSettings())  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    fttools.errors.MemoryLimitError: grid=100000: the sweep would need about ... of memory...
+    """
+    estimate = memory_estimate(arm, grid, settings, chunk_size=chunk_size, workers=workers)
+    budget = memory_budget()
+    if budget is None or estimate.total <= budget[0]:
+        return estimate
+    limit, memory = budget
+    share = f"{MEMORY_FRACTION:.0%} of this machine's {_format_bytes(memory)}"
+    need = _format_bytes(estimate.total)
+    if estimate.chunks > estimate.grid + estimate.result:
+        parameters = {"configs": settings.configs, "points": settings.points}
+        per = f"{min(chunk_size, max(estimate.samples, 1))} initial positions per chunk" + (
+            f" on each of {workers} workers" if workers > 1 else ""
+        )
+        advice = "use fewer configurations or points per trajectory"
+    else:
+        parameters = {"grid": grid if not isinstance(grid, WorkspaceGrid) else grid.size}
+        per = f"up to {estimate.samples} initial positions"
+        advice = "use a smaller grid"
+    raise MemoryLimitError(
+        parameters,
+        f"the sweep would need about {need} of memory ({per}), more than its budget of "
+        f"{_format_bytes(limit)} ({share}); {advice}",
+    )
 
 
 def evaluate_samples(
@@ -187,18 +365,29 @@ def sweep(
         atomically. A stale, foreign or corrupt file is recomputed with a
         :class:`StaleResultWarning`.
     progress : bool, optional
-        Show a progress bar on stderr.
+        Show a progress bar on stderr: the analysis of ``x_d`` (unless
+        ``target`` is given) as a first step, then the chunks.
 
     Returns
     -------
     SweepResult
+        Its ``run`` (:class:`~fttools.chunked.RunRecord`) says whether this call
+        computed it, resumed it from saved chunks or loaded it from ``cache``,
+        and how long that took; ``elapsed`` is the original computation's time.
 
     Raises
     ------
     ValueError
         Bad parameters, an arm that is not a planar 3R arm with the position
         task, or an unreachable or singular ``x_d`` (``UnreachableTargetError``,
-        ``SingularConfigurationError``).
+        ``SingularConfigurationError``); a sweep that would need more than
+        :data:`MEMORY_FRACTION` of this machine's memory (``MemoryLimitError``,
+        checked before anything is computed, :func:`check_memory`); workers
+        started from a script's unguarded top level (``MissingMainGuardError``,
+        :func:`~fttools.chunked.require_main_guard`).
+    TypeError
+        ``settings`` that is not a :class:`SweepSettings`, ``target`` that is
+        not a :class:`TargetAnalysis`.
 
     References
     ----------
@@ -296,6 +485,15 @@ def analyse_grid(
         settings = SweepSettings(**options)
     elif options:
         raise ValueError(f"pass either settings or its fields, not both ({', '.join(options)})")
+    elif not isinstance(settings, SweepSettings):
+        raise TypeError(
+            f"settings must be a SweepSettings (or pass its fields as keywords), "
+            f"got {type(settings).__name__} {settings!r}"
+        )
+    if target is not None and not isinstance(target, TargetAnalysis):
+        raise TypeError(
+            f"target must be a TargetAnalysis from analyse_target, got {type(target).__name__}"
+        )
     if arm.task != "position" or arm.n != 3:
         raise ValueError(
             f"the workspace sweep needs a planar 3R arm with the position task "
@@ -304,6 +502,9 @@ def analyse_grid(
     xd = arm.check_reachable(xd, "x_d")
     if xd.shape != (2,):
         raise ValueError(f"x_d must be one position of shape (2,), got shape {xd.shape}")
+    # Before the grid is built: a grid too large for memory fails here, not in numpy.
+    local_workers = run.workers if run.scheduler is None and run.executor is None else 1
+    check_memory(arm, grid, settings, chunk_size=run.chunk_size, workers=local_workers)
     if not isinstance(grid, WorkspaceGrid):
         grid = workspace_grid(arm, grid)
     if len(grid) == 0:
@@ -320,7 +521,7 @@ def analyse_grid(
             )
         return (evaluate, arm, xd, analysed, settings)
 
-    def finish(arrays, context, key, elapsed):
+    def finish(arrays, context, key, elapsed, record):
         from . import __version__
 
         return result_type(
@@ -336,6 +537,7 @@ def analyse_grid(
             elapsed=elapsed,
             version=__version__,
             parameters=parameters,
+            run=record,
         )
 
     return run_chunks(
@@ -347,4 +549,5 @@ def analyse_grid(
         finish=finish,
         load=result_type.from_file,
         run=run,
+        prepare_step="analysing x_d" if target is None else None,
     )
