@@ -341,3 +341,12 @@ def test_singular_trajectory_keeps_its_last_complete_sample(unit_arm):
     x0 = traj.x[0, :1]
     line = x0 + traj.s[:, None] * (np.array([2.0, 0.0]) - x0)
     np.testing.assert_allclose(traj.x[0], line, atol=1e-12)
+
+
+def test_angles_beyond_ten_thousand_turns_are_refused():
+    """As the CLI refuses them: modulo a turn such an angle has lost its precision."""
+    arm = PlanarArm()
+    with pytest.raises(ValueError, match="ten thousand turns"):
+        simulate_motion(arm, [1e20, 0.5, 0.5], paper.XD, failed=1)
+    with pytest.raises(ValueError, match="ten thousand turns"):
+        healthy_motion(arm, [0.1, -1e9, 0.5], paper.XD)

@@ -147,3 +147,14 @@ def test_target_is_validated(xd, match):
         velocity_field(ARM, [0.1, 0.8, 0.3], xd, failed=1)
     with pytest.raises(ValueError, match=match):
         linearize(ARM, [0.1, 0.8, 0.3], xd, joint=1)
+
+
+@pytest.mark.parametrize("gain", [1e-12, 1e6])
+def test_classification_at_extreme_gains(gain):
+    """The gain scales the eigenvalues, never their signs, nor the zero band of classify."""
+    arm = PlanarArm()
+    plain = stationary_points(arm, paper.XD, joint=2, angle=np.radians(45.0))
+    scaled = stationary_points(arm, paper.XD, joint=2, angle=np.radians(45.0),
+                               law=ControlLaw(gain=gain))  # fmt: skip
+    assert [p.linearization.stability for p in scaled] == [p.linearization.stability for p in plain]
+    assert "sink" in [p.linearization.stability for p in plain]

@@ -43,7 +43,13 @@ from importlib.metadata import PackageNotFoundError, version
 from . import paper
 from .arm import PlanarArm
 from .circle import AngleSet
-from .errors import JointNumberError, SingularConfigurationError, UnreachableTargetError
+from .errors import (
+    JointNumberError,
+    MemoryLimitError,
+    MissingMainGuardError,
+    SingularConfigurationError,
+    UnreachableTargetError,
+)
 from .inverse import generalized_inverse, pinv
 from .motion import (
     ControlLaw,
@@ -94,6 +100,8 @@ __all__ = [
     "HealthyMotion",
     "JointNumberError",
     "ManifoldBox",
+    "MemoryLimitError",
+    "MissingMainGuardError",
     "MotionResult",
     "Outcome",
     "PlanarArm",

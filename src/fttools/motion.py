@@ -46,7 +46,7 @@ from .field import (
 )
 from .inverse import generalized_inverse
 from .law import ControlLaw, as_control_law
-from .validation import as_batch, as_int, as_positive_scalar
+from .validation import as_angles, as_batch, as_int, as_positive_scalar
 
 __all__ = [
     "HEALTHY_ATOL",
@@ -80,7 +80,7 @@ class Outcome(IntEnum):
 
 
 def _broadcast_inputs(arm: PlanarArm, q, xd):
-    q = as_batch(q, arm.n, "q")
+    q = as_batch(as_angles(q, "q"), arm.n, "q")
     xd = arm.check_reachable(xd, "x_d")
     try:
         batch = np.broadcast_shapes(q.shape[:-1], xd.shape[:-1])

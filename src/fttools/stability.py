@@ -144,6 +144,12 @@ def linearize(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None) 
     Ji = Jbar[np.ix_(keep, keep)]
     ev = np.linalg.eigvals(Ji)
     ev = ev[np.lexsort((ev.imag, ev.real))]
+    # Classified at unit gain: at a rest point J̄ is σ times the gain-free derivative
+    # (σ = min(K_e, v_max/‖e‖) > 0), so the signs are σ's to keep and the zero band
+    # of classify does not shift with K_e (a gain of 1e-10 is no reason to call a
+    # sink degenerate).
+    law = as_control_law(law)
+    sigma = float(law.speed_factor(np.linalg.norm(np.asarray(xd, float) - arm.fkine(q))))
     return Linearization(
         q=q,
         joint=i + 1,
@@ -151,7 +157,7 @@ def linearize(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None) 
         J_bar_i=Ji,
         eigenvalues=ev,
         determinant=float(np.linalg.det(Ji)),
-        stability=classify(ev),
+        stability=classify(ev / sigma),
     )
 
 
