@@ -6,8 +6,15 @@ import numpy as np
 import pytest
 from conftest import arms_and_configurations, well_conditioned
 from hypothesis import given
+from hypothesis import strategies as st
 
-from fttools import JointNumberError, PlanarArm, SingularConfigurationError, UnreachableTargetError
+from fttools import (
+    JointNumberError,
+    PlanarArm,
+    SingularConfigurationError,
+    UnreachableTargetError,
+    bounding_boxes,
+)
 from fttools.inverse import singular_value_ratio
 
 # Central differences with step 1e-6 have truncation error ~h² |f'''| ≈ 1e-12
@@ -333,3 +340,57 @@ class TestBatchesAndEdges:
             unit_arm.jacob([0.0, 0.0])
         with pytest.raises(ValueError, match=r"^x_d must have shape \(2,\)"):
             unit_arm.check_reachable([1.0, 1.0, 1.0])
+
+
+class TestFailedWorkspace:
+    """The annulus a failed arm still reaches (PlanarArm.failed_workspace)."""
+
+    @given(
+        links=st.lists(st.floats(0.2, 2.0), min_size=3, max_size=5),
+        seed=st.integers(0, 2**32 - 1),
+    )
+    def test_every_configuration_with_the_locked_angles_is_inside(self, links, seed):
+        arm = PlanarArm(links)
+        rng = np.random.default_rng(seed)
+        locked = sorted(rng.choice(arm.n, rng.integers(1, arm.n), replace=False) + 1)
+        q = rng.uniform(-np.pi, np.pi, (2000, arm.n))
+        q[:, np.array(locked) - 1] = q[0, np.array(locked) - 1]
+        center, inner, outer = arm.failed_workspace(q[0], locked)
+        r = np.linalg.norm(arm.fkine(q) - center, axis=-1)
+        assert np.all(r >= inner - 1e-12) and np.all(r <= outer + 1e-12)
+        # Batched: the same annulus for every row (the locked angles are the same).
+        c, inner_b, o = arm.failed_workspace(q, locked)
+        np.testing.assert_allclose(c, np.broadcast_to(center, c.shape), rtol=0, atol=1e-12)
+        # The pieces are summed in the rotated frames of each row: equal up to round-off.
+        np.testing.assert_allclose(o, outer, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(inner_b, inner, rtol=0, atol=1e-12)
+
+    def test_agrees_with_the_bounding_boxes(self):
+        """§III from the other side: x_d is reachable with joint i locked at θ iff θ lies in
+        joint i's range over the self-motion manifolds of x_d (eqs. 8–9)."""
+        rng = np.random.default_rng(5)
+        checked = 0
+        for links in ([1.0, 1.0, 1.0], [1.0, 0.7, 0.4], [1.2, 0.9, 0.6]):
+            arm = PlanarArm(links)
+            for _ in range(6):
+                radius = rng.uniform(arm.inner_radius + 0.05, arm.reach - 0.05)
+                angle = rng.uniform(-np.pi, np.pi)
+                xd = radius * np.array([np.cos(angle), np.sin(angle)])
+                boxes = bounding_boxes(arm, xd)
+                for joint in (1, 2, 3):
+                    theta = rng.uniform(-np.pi, np.pi, 40)
+                    q = np.zeros((40, 3))
+                    q[:, joint - 1] = theta
+                    center, inner, outer = arm.failed_workspace(q, joint)
+                    r = np.linalg.norm(xd - center, axis=-1)
+                    annulus = (r >= inner) & (r <= outer)
+                    margin = np.minimum(np.abs(r - inner), np.abs(r - outer))
+                    clear = margin > 1e-6
+                    boxed = boxes.reachable_angles(joint).contains(theta)
+                    np.testing.assert_array_equal(annulus[clear], boxed[clear])
+                    checked += int(clear.sum())
+        assert checked > 600
+
+    def test_pose_task_refused(self):
+        with pytest.raises(ValueError, match="position task"):
+            PlanarArm(task="pose").failed_workspace([0.1, 0.2, 0.3], 1)

@@ -93,6 +93,24 @@ def test_simulate_text_reports_erroneous_convergence(capsys):
     assert "erroneous convergence" in out
 
 
+def test_simulate_reports_an_unreachable_target_and_a_cycle(capsys):
+    """Issue 16's example: joint 2 of the tapered arm locked at 10°, x_d out of reach."""
+    argv = ["simulate", "--links", "1", "0.7", "0.4", "--q0", "30", "10", "40",
+            "--xd", "0.735", "0.735", "--joint", "2"]  # fmt: skip
+    status, out, _ = run(capsys, *argv)
+    assert status == 0
+    assert (
+        "out of reach with these locked angles: the failed arm reaches only 1.2937 <= |x| <= 2.0937"
+        in out
+    )
+    assert "never comes to rest, it moves periodically (period 2.602)" in out
+    status, out, _ = run(capsys, *argv, "--json")
+    doc = json.loads(out)
+    assert doc["outcome"] == "cycling" and doc["period"] == pytest.approx(2.602, abs=1e-3)
+    assert doc["target_reachable"] is False
+    assert doc["failed_workspace"]["inner"] == pytest.approx(1.29373, abs=1e-5)
+
+
 def test_simulate_other_arm_and_gain(capsys):
     status, out, _ = run(
         capsys,

@@ -186,9 +186,49 @@ def test_failed_motions_agree_with_the_numpy_engine(links, xd, law):
     locked[np.arange(150), rng.integers(0, 3, 150)] = True
     fast = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000)
     plain = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000, record=True)
-    np.testing.assert_array_equal(fast.outcome, plain.outcome)
+    # Only the compiled engine runs the recurrence test: its cycles are rows the numpy
+    # engine leaves moving at the step budget (the cycles are checked below).
+    moving = (fast.outcome == Outcome.NOT_CONVERGED) | (fast.outcome == Outcome.CYCLING)
+    np.testing.assert_array_equal(
+        np.where(moving, Outcome.NOT_CONVERGED, fast.outcome), plain.outcome
+    )
     assert len(set(fast.outcome.tolist())) >= 2  # more than one kind of ending
-    moving = fast.outcome == Outcome.NOT_CONVERGED
     np.testing.assert_allclose(fast.q_final[~moving], plain.q_final[~moving], rtol=0, atol=1e-6)
     np.testing.assert_array_equal(fast.q_final[locked], q0[locked])  # locked joints stay
-    assert np.mean(fast.steps == plain.steps) > 0.95
+    assert np.mean(fast.steps[~moving] == plain.steps[~moving]) > 0.95
+
+
+def test_cycles_are_periodic():
+    """A CYCLING motion returns to its final configuration after its period.
+
+    The issue's example: joint 2 of the tapered arm locked at 10°, where x_d is out of
+    reach; the arm turns about its base forever. Checked by the numpy engine, which
+    shares no recurrence code: from the final configuration, one period later the
+    arm is back (on the torus) to the integration's accuracy.
+    """
+    arm = PlanarArm([1.0, 0.7, 0.4])
+    xd = [0.735, 0.735]
+    res = simulate_motion(arm, np.radians([30.0, 10.0, 40.0]), xd, failed=2)
+    assert res.outcome == Outcome.CYCLING and not res.target_reachable
+    period = float(res.period)
+    assert 0.0 < period < 100.0
+    again = simulate_motion(
+        arm, res.q_final, xd, failed=2, record=True, max_steps=20_000, rtol=1e-11, atol=1e-13
+    )
+    t, q = again.path()
+    assert t[-1] > period
+    back = np.array([np.interp(period, t, q[:, j]) for j in range(3)])
+    gap = np.abs(np.angle(np.exp(1j * (back - res.q_final))))
+    assert gap.max() < 1e-4  # linear interpolation between recorded steps
+
+
+def test_unreachable_rows_decided_unsimulated():
+    arm = PlanarArm([1.0, 0.7, 0.4])
+    q0 = np.radians([[30.0, 10.0, 40.0], [30.0, 90.0, 40.0]])
+    res = simulate_motion(arm, q0, [0.735, 0.735], failed=2, unreachable="stop")
+    assert res.outcome.tolist() == [Outcome.UNREACHABLE, Outcome.CORRECT]
+    assert res.steps[0] == 0 and res.time[0] == 0.0
+    np.testing.assert_array_equal(res.q_final[0], q0[0])
+    assert res.target_reachable.tolist() == [False, True]
+    with pytest.raises(ValueError, match="unreachable must be"):
+        simulate_motion(arm, q0, [0.735, 0.735], failed=2, unreachable="skip")

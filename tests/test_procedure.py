@@ -264,10 +264,15 @@ class TestProcedureFlags:
         np.testing.assert_array_equal(flags.check[..., 0], np.abs(wrapped) <= 1.0 + RANGE_TOL)
         assert flags.check[..., 0].any() and not flags.check[..., 1:].any()
         where = np.nonzero(flags.check[..., 0])
-        # The same points simulated directly, with joint 1 locked.
-        alone = simulate_motion(ARM, flags.q[where], XD, failed=1).outcome
+        # The same points simulated directly, with joint 1 locked; an x_d out of the failed
+        # arm's reach is decided unsimulated (the hand-made target claims it reachable).
+        alone = simulate_motion(ARM, flags.q[where], XD, failed=1, unreachable="stop").outcome
         np.testing.assert_array_equal(flags.outcome[..., 0][where], alone)
         np.testing.assert_array_equal(flags.converge[..., 0][where], alone == Outcome.CORRECT)
+        # Simulating those too changes no decision: none of them reaches x_d.
+        simulated = simulate_motion(ARM, flags.q[where], XD, failed=1).outcome
+        np.testing.assert_array_equal(simulated == Outcome.CORRECT, alone == Outcome.CORRECT)
+        assert np.any(alone == Outcome.UNREACHABLE)
         assert np.any(flags.outcome[..., 0][flags.check[..., 0]] == Outcome.CORRECT)
         assert np.any(flags.outcome[..., 0][flags.check[..., 0]] != Outcome.CORRECT)
         unchecked = ~flags.check
@@ -412,7 +417,7 @@ class TestMoreEdges:
         target = hand_target(boxes, [AngleSet.full()] * 3, [AngleSet.empty()] * 2 + [sink])
         flags = procedure_flags(ARM, XD, x, target, settings)
         assert flags.check.sum() == 1 and flags.check[1, 2, 2]
-        alone = simulate_motion(ARM, flags.q[1, 2], XD, failed=3).outcome
+        alone = simulate_motion(ARM, flags.q[1, 2], XD, failed=3, unreachable="stop").outcome
         assert flags.outcome[1, 2, 2] == int(alone)
 
     def test_settings_reach_the_steps(self, boxes):

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fttools import PlanarArm, paper
+from fttools import Outcome, PlanarArm, paper
 from fttools.truth import evaluate_truth
 from fttools.workspace import SweepSettings, evaluate_samples
 
@@ -65,11 +65,24 @@ def _target(name, request):
     return request.getfixturevalue("paper_target" if name == "paper" else "unequal_target")
 
 
+def _fold_outcomes(counts):
+    """Per-outcome counts (..., codes) as (correct, not correct): issue 16 split the
+    arms that never reach x_d into new outcomes (cycling; unreachable, decided
+    unsimulated), so only that division is comparable with the recorded run."""
+    counts = np.asarray(counts)
+    correct = counts[..., Outcome.CORRECT]
+    return np.stack([correct, counts.sum(axis=-1) - correct], axis=-1)
+
+
 def _assert_same(recorded, prefix, got):
     keys = sorted(k[len(prefix) :] for k in recorded if k.startswith(prefix) and k != prefix + "x")
     assert sorted(got) == keys
     for k in keys:
-        if k in CLOSE_KEYS:
+        if k == "outcomes":
+            np.testing.assert_array_equal(
+                _fold_outcomes(got[k]), _fold_outcomes(recorded[prefix + k]), err_msg=prefix + k
+            )
+        elif k in CLOSE_KEYS:
             np.testing.assert_allclose(
                 got[k], recorded[prefix + k], rtol=0, atol=CLOSE_KEYS[k], err_msg=prefix + k
             )

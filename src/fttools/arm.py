@@ -12,6 +12,8 @@ the paper's examples) and ``"pose"`` (``m = 3``, adding the orientation
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from .errors import SingularConfigurationError, UnreachableTargetError
@@ -269,6 +271,71 @@ class PlanarArm:
         J = self.jacob(q)
         J[..., :, list(idx)] = 0.0
         return J
+
+    def failed_workspace(self, q, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The positions the arm can still reach with ``joints`` locked at their angles in ``q``.
+
+        A locked joint welds its two links into one rigid piece; the free joints
+        turn the pieces freely, so the reachable set is an annulus
+        ``inner ≤ ‖x − center‖ ≤ outer`` with ``outer = Σ Lⱼ`` and
+        ``inner = max(0, 2 max Lⱼ − Σ Lⱼ)`` over the pieces' lengths ``Lⱼ`` (as
+        :attr:`inner_radius` for the healthy arm). Its center is the base, or,
+        where joint 1 is locked, the tip of the links fixed before the first
+        free joint. This is the post-failure reachability of §III (a ``x_d``
+        outside the annulus has no self-motion manifold point with these locked
+        angles), in closed form.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Configurations; only the locked joints' angles matter.
+        joints : int or sequence of int
+            Locked joints, numbered from 1 as in the paper.
+
+        Returns
+        -------
+        center : numpy.ndarray, shape (..., 2)
+        inner, outer : numpy.ndarray, shape (...)
+
+        Raises
+        ------
+        ValueError
+            For the pose task (the orientation is not a position in the plane).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm
+        >>> arm = PlanarArm([1.0, 0.7, 0.4])
+        >>> center, inner, outer = arm.failed_workspace(np.radians([30, 10, 40]), joints=2)
+        >>> center.tolist(), round(float(inner), 3), round(float(outer), 3)
+        ([0.0, 0.0], 1.294, 2.094)
+        """
+        if self._task != "position":
+            raise ValueError("failed_workspace is defined for the position task only")
+        q = self._q(q)
+        locked = set(joint_indices(joints, self.n))
+        free = [k for k in range(self.n) if k not in locked]
+        theta = self.absolute_angles(q)
+        tips = self._links[:, None] * np.stack(
+            [np.cos(theta), np.sin(theta)], axis=-1
+        )  # (..., n, 2)
+        first = free[0] if free else self.n
+        center = tips[..., :first, :].sum(axis=-2)
+        if not free:
+            zero = np.zeros(q.shape[:-1])
+            return center, zero, zero
+        bounds = [*free, self.n]
+        lengths = np.stack(
+            [
+                np.linalg.norm(tips[..., a:b, :].sum(axis=-2), axis=-1)
+                for a, b in itertools.pairwise(bounds)
+            ],
+            axis=-1,
+        )
+        outer = lengths.sum(axis=-1)
+        inner = np.maximum(0.0, 2.0 * lengths.max(axis=-1) - outer)
+        return center, inner, outer
 
     def check_reachable(self, x, name: str = "x_d") -> np.ndarray:
         """Return ``x`` as an array of shape ``(..., m)`` if the arm can reach it, else raise.

@@ -307,10 +307,17 @@ def _cmd_simulate(args) -> int:
     q0 = to_radians(args.q0)
     result = simulate_motion(arm, q0, args.xd, failed=args.joint, law=law)
 
+    reach = arm.failed_workspace(q0, args.joint) if args.joint else None
+
     def document():
         out = result.to_dict()
         out["outcome"] = Outcome(int(result.outcome)).name.lower()
         out["x0"] = arm.fkine(q0).tolist()
+        if reach is not None:
+            center, inner, outer = reach
+            out["failed_workspace"] = {
+                "center": center.tolist(), "inner": float(inner), "outer": float(outer)
+            }  # fmt: skip
         return out
 
     if _json_to_stdout(args):
@@ -324,12 +331,24 @@ def _cmd_simulate(args) -> int:
         f"final  q = {_format_vector(to_degrees(result.q_final))} deg"
         f"  x = {_format_vector(result.x_final)}"
     )
+    if reach is not None and not bool(result.target_reachable):
+        center, inner, outer = reach
+        around = "|x|" if np.allclose(center, 0.0) else f"|x - {_format_vector(center).strip()}|"
+        print(
+            f"x_d is out of reach with these locked angles: the failed arm reaches only "
+            f"{float(inner):.4f} <= {around} <= {float(outer):.4f}"
+        )
     outcome = Outcome(int(result.outcome))
     words = {
         Outcome.CORRECT: "correct convergence: came to rest at x_d",
         Outcome.ERRONEOUS: "erroneous convergence: came to rest away from x_d",
         Outcome.NOT_CONVERGED: "no convergence within the step budget",
         Outcome.SINGULAR: "stopped at a singular configuration",
+        Outcome.CYCLING: (
+            f"no convergence: the arm never comes to rest, it moves periodically "
+            f"(period {float(result.period):.4g})"
+        ),
+        Outcome.UNREACHABLE: "x_d out of reach (not simulated)",
     }[outcome]
     print(
         f"outcome: {words} (|x_d - x| = {float(result.distance):.2e}) "

@@ -718,9 +718,56 @@ def _check(links, L, q, xd0, xd1, locked, rcond, xtol, rest_tol, rest, codes, h,
     return codes[0]
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _wrapped(d):
+    """``d`` wrapped to ``[−π, π]`` (a difference of angles on the torus)."""
+    return d - 2.0 * np.pi * np.round(d / (2.0 * np.pi))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _section_crossing(y0, y1, f0, f1, h, ref, normal, crossing):
+    """Where the step from ``y0`` to ``y1`` crosses the plane through ``ref`` normal to ``normal``.
+
+    On the step's cubic Hermite interpolant (``f0``, ``f1`` the derivatives at its
+    ends: error ``O(h⁴)``), written as an offset from ``y0`` (the weights of ``y0``
+    and ``y1`` sum to one), by Newton's method from the linear guess. Returns the
+    fraction ``α`` of the step; the point is put into ``crossing``.
+    """
+    s0 = 0.0
+    s1 = 0.0
+    for j in range(_JOINTS):
+        s0 += normal[j] * _wrapped(y0[j] - ref[j])
+        s1 += normal[j] * (_wrapped(y0[j] - ref[j]) + (y1[j] - y0[j]))
+    a = -s0 / (s1 - s0)
+    for _ in range(4):
+        a2 = a * a
+        a3 = a2 * a
+        h10 = a3 - 2 * a2 + a
+        h01 = -2 * a3 + 3 * a2
+        h11 = a3 - a2
+        d10 = 3 * a2 - 4 * a + 1
+        d01 = -6 * a2 + 6 * a
+        d11 = 3 * a2 - 2 * a
+        side = 0.0
+        slope = 0.0
+        for j in range(_JOINTS):
+            base = _wrapped(y0[j] - ref[j])
+            p = base + h10 * h * f0[j] + h01 * (y1[j] - y0[j]) + h11 * h * f1[j]
+            dp = d10 * h * f0[j] + d01 * (y1[j] - y0[j]) + d11 * h * f1[j]
+            side += normal[j] * p
+            slope += normal[j] * dp
+            crossing[j] = ref[j] + p
+        if slope == 0.0:
+            break
+        a -= side / slope
+        a = min(max(a, 0.0), 1.0)
+    return a
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol, rest_tol,
-                    max_steps, rcond, rest, codes, q_out, t_out, steps_out, status):  # fmt: skip
+                    max_steps, rcond, rest, cycle, codes, q_out, t_out, steps_out, status,
+                    period_out):  # fmt: skip
     """Every row of :func:`planar_failed_motions`, one after the other (each to its own end)."""
     K = np.empty((_DP_STAGES + 1, _JOINTS))
     y = np.empty(_JOINTS)
@@ -728,7 +775,16 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
     y_new = np.empty(_JOINTS)
     h_field = np.empty(_JOINTS)
     q_star = np.empty(_JOINTS)
+    y_old = np.empty(_JOINTS)
+    f_old = np.empty(_JOINTS)
+    ref = np.empty(_JOINTS)
+    normal = np.empty(_JOINTS)
+    crossing = np.empty(_JOINTS)
+    cycle_start, cycle_near, cycle_tol, cycle_rtol = int(cycle[0]), cycle[1], cycle[2], cycle[3]
     for r in range(q0.shape[0]):
+        watching = False
+        period = np.nan
+        last_period = -1.0
         xd0 = xd[r, 0]
         xd1 = xd[r, 1]
         lk = locked[r]
@@ -792,6 +848,11 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
             if not accept:
                 factor = min(factor, 1.0)
             if accept:
+                for j in range(_JOINTS):
+                    y_old[j] = y[j]
+                    f_old[j] = K[0, j]
+                t_old = t
+                h_old = h
                 t += h
                 for j in range(_JOINTS):
                     y[j] = y_new[j]
@@ -801,17 +862,57 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
             if accept:
                 code = _check(links, L, y, xd0, xd1, lk, rcond, xtol, rest_tol, rest, codes,
                               h_field, q_star)  # fmt: skip
+                if code == codes[0] and nsteps >= cycle_start:
+                    # Recurrence on the torus: a plane through a point of the path,
+                    # normal to its velocity there; each forward crossing close to
+                    # the point becomes the next reference, and two consecutive
+                    # returns within cycle_tol with periods equal to cycle_rtol make
+                    # the motion periodic.
+                    if not watching:
+                        watching = True
+                        for j in range(_JOINTS):
+                            ref[j] = y[j]
+                            normal[j] = K[0, j]
+                        t_ref = t
+                    else:
+                        side_old = 0.0
+                        side_new = 0.0
+                        distance = 0.0
+                        for j in range(_JOINTS):
+                            side_old += normal[j] * _wrapped(y_old[j] - ref[j])
+                            side_new += normal[j] * _wrapped(y[j] - ref[j])
+                            distance += _wrapped(y[j] - ref[j]) ** 2
+                        if side_old < 0.0 <= side_new and np.sqrt(distance) < cycle_near:
+                            a = _section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
+                                                  crossing)  # fmt: skip
+                            t_cross = t_old + a * h_old
+                            gap = 0.0
+                            for j in range(_JOINTS):
+                                gap += _wrapped(crossing[j] - ref[j]) ** 2
+                            this_period = t_cross - t_ref
+                            if (
+                                np.sqrt(gap) <= cycle_tol
+                                and last_period > 0.0
+                                and abs(this_period - last_period) <= cycle_rtol * this_period
+                            ):
+                                code = codes[5]
+                                period = this_period
+                            last_period = this_period if np.sqrt(gap) <= cycle_tol else -1.0
+                            for j in range(_JOINTS):
+                                ref[j] = crossing[j]
+                            t_ref = t_cross
                 if code == codes[0] and nsteps >= max_steps:
                     code = codes[4]
         for j in range(_JOINTS):
-            q_out[r, j] = q_star[j] if code != codes[4] else y[j]
+            q_out[r, j] = y[j] if code == codes[4] or code == codes[5] else q_star[j]
         t_out[r] = t
         steps_out[r] = nsteps
         status[r] = code
+        period_out[r] = period
 
 
 def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, rtol, atol, xtol,
-                          rest_tol, max_steps, rcond, rest, codes):  # fmt: skip
+                          rest_tol, max_steps, rcond, rest, cycle, codes):  # fmt: skip
     """The failed 3R arm's motions until they stop, compiled.
 
     What :func:`fttools.motion.simulate_motion` computes for the 3R arm.
@@ -820,8 +921,9 @@ def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, r
     step and step control (:mod:`fttools.ode`) — and its stop test after every
     accepted step, row by row: singular ``J``, ``‖x_d − x‖ ≤ xtol``, or the
     gain-free speed below ``rest_tol`` and Newton's method finding an attracting
-    equilibrium within reach (then the polished equilibrium is reported), or
-    ``max_steps`` accepted steps.
+    equilibrium within reach (then the polished equilibrium is reported), or —
+    beyond the numpy engine — a periodic motion found by the recurrence test
+    (``cycle``), or ``max_steps`` accepted steps.
 
     Parameters
     ----------
@@ -840,14 +942,20 @@ def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, r
     rest : sequence of 5 floats
         Newton steps, finite-difference step, least-squares rcond, largest move and
         stability tolerance of the rest test.
-    codes : sequence of 5 ints
-        The status codes CONTINUE, CORRECT, ERRONEOUS, SINGULAR, NOT_CONVERGED.
+    cycle : sequence of 4 floats
+        The recurrence test: the accepted steps after which it starts, the distance
+        within which a crossing of the section counts as close, the largest gap of a
+        return and the relative difference of two periods that make a cycle.
+    codes : sequence of 6 ints
+        The status codes CONTINUE, CORRECT, ERRONEOUS, SINGULAR, NOT_CONVERGED, CYCLING.
 
     Returns
     -------
     q_final : numpy.ndarray, shape (N, 3)
     status, steps : numpy.ndarray of int, shape (N,)
     t : numpy.ndarray, shape (N,)
+    period : numpy.ndarray, shape (N,)
+        The period of a cycling row, NaN for the others.
     """
     q0 = np.ascontiguousarray(q0, dtype=np.float64)
     xd = np.ascontiguousarray(xd, dtype=np.float64)
@@ -861,8 +969,10 @@ def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, r
     t = np.empty(N)
     steps = np.empty(N, dtype=np.int64)
     status = np.empty(N, dtype=np.int64)
+    period = np.empty(N)
     _failed_motions(links, L, q0, xd, locked, float(gain), float(max_speed), float(rtol),
                     float(atol), float(xtol), float(rest_tol), int(max_steps), float(rcond),
-                    np.asarray(rest, dtype=np.float64), np.asarray(codes, dtype=np.int64),
-                    q_final, t, steps, status)  # fmt: skip
-    return q_final, status, steps, t
+                    np.asarray(rest, dtype=np.float64), np.asarray(cycle, dtype=np.float64),
+                    np.asarray(codes, dtype=np.int64), q_final, t, steps, status,
+                    period)  # fmt: skip
+    return q_final, status, steps, t, period

@@ -49,9 +49,14 @@ from .law import ControlLaw, as_control_law
 from .validation import as_angles, as_batch, as_int, as_positive_scalar
 
 __all__ = [
+    "CYCLE_NEAR",
+    "CYCLE_PERIOD_RTOL",
+    "CYCLE_START_STEPS",
+    "CYCLE_TOL",
     "HEALTHY_ATOL",
     "HEALTHY_RTOL",
     "SINGULAR_RCOND",
+    "UNREACHABLE_MARGIN",
     "ControlLaw",
     "HealthyMotion",
     "MotionResult",
@@ -63,6 +68,7 @@ __all__ = [
     "healthy_motion",
     "locked_mask",
     "simulate_motion",
+    "target_reachable",
 ]
 
 
@@ -77,6 +83,13 @@ class Outcome(IntEnum):
     NOT_CONVERGED = 2
     #: Reached a singular configuration of ``J``, where ``G`` does not exist.
     SINGULAR = 3
+    #: Never comes to rest: the motion is periodic on the torus of joint angles
+    #: (:attr:`MotionResult.period`), e.g. the arm turning about its base forever.
+    CYCLING = 4
+    #: ``x_d`` lies outside what the arm reaches with its locked angles
+    #: (:meth:`PlanarArm.failed_workspace`): decided without simulating, where
+    #: ``simulate_motion(..., unreachable="stop")`` asks for it.
+    UNREACHABLE = 5
 
 
 def _broadcast_inputs(arm: PlanarArm, q, xd):
@@ -383,6 +396,13 @@ class MotionResult:
         Time at which each motion was stopped (in the units of ``1/K_e``).
     steps : numpy.ndarray of int, shape (...)
         Accepted integration steps.
+    period : numpy.ndarray, shape (...)
+        The period of a :attr:`Outcome.CYCLING` motion (time units of ``1/K_e``),
+        NaN for the others.
+    target_reachable : numpy.ndarray of bool, shape (...)
+        Whether ``x_d`` lies in what the arm reaches with its locked angles
+        (:meth:`PlanarArm.failed_workspace`; True for the pose task), decided
+        before simulating.
     """
 
     arm: PlanarArm
@@ -395,6 +415,8 @@ class MotionResult:
     outcome: np.ndarray
     time: np.ndarray
     steps: np.ndarray
+    period: np.ndarray
+    target_reachable: np.ndarray
     _paths: list | None = field(default=None, repr=False)
 
     @property
@@ -450,7 +472,9 @@ class MotionResult:
                 self.outcome
             ).tolist(),
             "reached": self.reached.tolist(),
+            "target_reachable": self.target_reachable.tolist(),
             "time": self.time.tolist(),
+            "period": np.where(np.isnan(self.period), None, self.period).tolist(),
             "control": self.law.to_dict(),
         }
 
@@ -464,6 +488,77 @@ REST_FD_STEP = 1e-6
 REST_RCOND = 1e-10
 REST_MAX_MOVE = 1e-2
 REST_STABILITY_TOL = 1e-7
+
+
+#: The recurrence test for arms that never come to rest (:attr:`Outcome.CYCLING`):
+#: it starts after ``CYCLE_START_STEPS`` accepted steps (arms that rest take far
+#: fewer), takes a plane through a point of the path normal to its velocity, and
+#: looks at the path's forward crossings within ``CYCLE_NEAR`` rad of the point;
+#: each becomes the next point, and two consecutive returns within ``CYCLE_TOL``
+#: rad whose times agree to ``CYCLE_PERIOD_RTOL`` make the motion periodic. The
+#: crossings are interpolated to ``O(h⁴)``; a slowly tightening spiral (a weak
+#: focus) returns short of its start by more than ``CYCLE_TOL`` until it is close
+#: to its rest point. Only the compiled 3R engine runs the test.
+CYCLE_START_STEPS = 500
+CYCLE_NEAR = 0.5
+CYCLE_TOL = 1e-6
+CYCLE_PERIOD_RTOL = 1e-6
+#: ``x_d`` within this fraction of the reach outside the failed arm's annulus still
+#: counts as reachable (it would be reached only at a singular configuration).
+UNREACHABLE_MARGIN = 1e-9
+
+
+def target_reachable(arm: PlanarArm, q, xd, failed) -> np.ndarray:
+    """Whether each failed arm can still reach ``x_d`` with its locked angles (§III).
+
+    The closed-form annulus of :meth:`PlanarArm.failed_workspace` per row, with
+    :data:`UNREACHABLE_MARGIN`; a healthy row, or the pose task, is True.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like, shape (..., n)
+    xd : array_like, shape (..., m)
+    failed : int, sequence of int, or bool array
+        Locked joints, as for :func:`simulate_motion`.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (...)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm
+    >>> from fttools.motion import target_reachable
+    >>> arm = PlanarArm([1.0, 0.7, 0.4])
+    >>> q = np.radians([[30, 10, 40], [30, 90, 40]])
+    >>> target_reachable(arm, q, [0.735, 0.735], failed=2).tolist()
+    [False, True]
+    """
+    q, xd, batch = _broadcast_inputs(arm, q, xd)
+    locked = locked_mask(failed, arm.n, batch)
+    N = int(np.prod(batch, dtype=np.int64))
+    return _reachable_rows(
+        arm, q.reshape(N, arm.n), xd.reshape(N, arm.m), locked.reshape(N, arm.n)
+    ).reshape(batch)
+
+
+def _reachable_rows(arm, q, xd, locked):
+    out = np.ones(len(q), dtype=bool)
+    if arm.task != "position" or not locked.any():
+        return out
+    patterns, inverse = np.unique(locked, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    margin = UNREACHABLE_MARGIN * arm.reach
+    for k, pattern in enumerate(patterns):
+        if not pattern.any():
+            continue
+        rows = np.flatnonzero(inverse == k)
+        center, inner, outer = arm.failed_workspace(q[rows], (np.flatnonzero(pattern) + 1).tolist())
+        r = np.linalg.norm(xd[rows] - center, axis=-1)
+        out[rows] = (r >= inner - margin) & (r <= outer + margin)
+    return out
 
 
 def _rest_point(field, q, locked, rest_tol):
@@ -501,6 +596,7 @@ def simulate_motion(
     max_steps: int = 20_000,
     singular_rcond: float = SINGULAR_RCOND,
     record: bool = False,
+    unreachable: str = "simulate",
 ) -> MotionResult:
     """Simulate many arms with locked joints under the control law until they come to rest.
 
@@ -522,7 +618,17 @@ def simulate_motion(
       the outcome is :attr:`Outcome.CORRECT` if it lies at ``x_d``, else
       :attr:`Outcome.ERRONEOUS`. Near-rest passages close to a saddle do
       not stop the motion;
+    * (3R arm, compiled engine) the motion found periodic by the recurrence
+      test (see :data:`CYCLE_START_STEPS`) → :attr:`Outcome.CYCLING`, with its
+      period;
     * ``max_steps`` accepted steps → :attr:`Outcome.NOT_CONVERGED`.
+
+    Before simulating, each row's ``x_d`` is checked against what the arm
+    reaches with its locked angles (:attr:`MotionResult.target_reachable`). An
+    arm that cannot reach ``x_d`` may still come to rest elsewhere or move
+    forever; ``unreachable="stop"`` skips simulating it
+    (:attr:`Outcome.UNREACHABLE`), where only "reaches ``x_d`` or not" matters
+    (the sweep's brute force, the truth).
 
     The rest test uses the velocity field with unit gain and no cap, so it
     does not depend on ``K_e`` or the speed limit.
@@ -550,7 +656,10 @@ def simulate_motion(
         Step budget per configuration.
     singular_rcond : float, optional
     record : bool, optional
-        Keep every accepted step, for :meth:`MotionResult.path`.
+        Keep every accepted step, for :meth:`MotionResult.path` (the numpy engine).
+    unreachable : {"simulate", "stop"}, optional
+        What to do with a row whose ``x_d`` is out of the failed arm's reach:
+        simulate it (default) or report :attr:`Outcome.UNREACHABLE` at once.
 
     Returns
     -------
@@ -579,78 +688,89 @@ def simulate_motion(
     xtol = as_positive_scalar(xtol, "xtol")
     rest_tol = as_positive_scalar(rest_tol, "rest_tol")
     max_steps = as_int(max_steps, "max_steps", minimum=1)
+    if unreachable not in ("simulate", "stop"):
+        raise ValueError(f"unreachable must be 'simulate' or 'stop', got {unreachable!r}")
     N = int(np.prod(batch, dtype=np.int64))
     y0 = q0.reshape(N, arm.n)
     xdf = xd.reshape(N, arm.m)
     lockf = locked.reshape(N, arm.n)
 
+    reachable = _reachable_rows(arm, y0, xdf, lockf)
+    q_final = y0.copy()
+    status = np.full(N, int(Outcome.UNREACHABLE), dtype=np.int64)
+    t = np.zeros(N)
+    steps = np.zeros(N, dtype=np.int64)
+    period = np.full(N, np.nan)
+    rows = np.arange(N) if unreachable == "simulate" else np.flatnonzero(reachable)
+    paths = [(np.zeros(1), y0[i][None].copy()) for i in range(N)] if record else None
     field = VelocityField(arm, law, rcond=singular_rcond)
-    if arm.m == 2 and arm.n == 3 and not record:
+    if rows.size and arm.m == 2 and arm.n == 3 and not record:
         # The 3R arm of every sweep and of the truth: the compiled kernel, the same
-        # integration and stop test row by row (fttools.compiled).
-        q_final, status, steps, t = compiled.planar_failed_motions(
-            arm.links, field.cholesky, y0, xdf, lockf,
-            gain=law.gain, max_speed=np.inf if law.max_speed is None else law.max_speed,
-            rtol=rtol, atol=atol, xtol=xtol, rest_tol=rest_tol, max_steps=max_steps,
-            rcond=singular_rcond,
-            rest=(REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL),
-            codes=(ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
-                   Outcome.NOT_CONVERGED),
+        # integration and stop test row by row, and the recurrence test (fttools.compiled).
+        q_final[rows], status[rows], steps[rows], t[rows], period[rows] = (
+            compiled.planar_failed_motions(
+                arm.links, field.cholesky, y0[rows], xdf[rows], lockf[rows],
+                gain=law.gain, max_speed=np.inf if law.max_speed is None else law.max_speed,
+                rtol=rtol, atol=atol, xtol=xtol, rest_tol=rest_tol, max_steps=max_steps,
+                rcond=singular_rcond,
+                rest=(REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE,
+                      REST_STABILITY_TOL),
+                cycle=(CYCLE_START_STEPS, CYCLE_NEAR, CYCLE_TOL, CYCLE_PERIOD_RTOL),
+                codes=(ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
+                       Outcome.NOT_CONVERGED, Outcome.CYCLING),
+            )
         )  # fmt: skip
-        q_final = q_final.reshape((*batch, arm.n))
-        return MotionResult(
-            arm=arm,
-            law=law,
-            xd=np.array(xd),
-            locked=locked,
-            q0=np.array(q0),
-            q_final=q_final,
-            x_final=arm.fkine(q_final),
-            outcome=status.reshape(batch),
-            time=t.reshape(batch),
-            steps=steps.reshape(batch),
+    elif rows.size:
+        # The numpy engine on the rows simulated; its row numbers are theirs.
+        xdf, lockf = xdf[rows], lockf[rows]
+
+        def unit_gain_field(q, rows):
+            h, error, ratio, _ = field.gain_free(q, xdf[rows], lockf[rows])
+            return h, error, ratio
+
+        def rhs(q, rows):
+            h, error, _ = unit_gain_field(q, rows)
+            return law.speed_factor(np.linalg.norm(error, axis=-1))[:, None] * h
+
+        def check(q, f, rows):
+            h, error, ratio = unit_gain_field(q, rows)
+            code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
+            code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
+            code = np.where(ratio < singular_rcond, Outcome.SINGULAR, code)
+            q_out = q
+            near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
+            if np.any(near_rest):
+                idx = np.flatnonzero(near_rest)
+                sub_rows = rows[idx]
+                q_star, ok = _rest_point(
+                    lambda qq: unit_gain_field(qq, sub_rows)[0],
+                    q[idx],
+                    lockf[sub_rows],
+                    rest_tol,
+                )
+                at_target = np.linalg.norm(xdf[sub_rows] - arm.fkine(q_star), axis=-1) <= xtol
+                code[idx] = np.where(
+                    ok, np.where(at_target, Outcome.CORRECT, Outcome.ERRONEOUS), code[idx]
+                )
+                q_out = q.copy()
+                q_out[idx] = q_star
+            return code, q_out
+
+        sol = ode.integrate(
+            rhs,
+            y0[rows],
+            check,
+            rtol=rtol,
+            atol=atol,
+            max_steps=max_steps,
+            max_steps_status=int(Outcome.NOT_CONVERGED),
+            record=record,
         )
-
-    def unit_gain_field(q, rows):
-        h, error, ratio, _ = field.gain_free(q, xdf[rows], lockf[rows])
-        return h, error, ratio
-
-    def rhs(q, rows):
-        h, error, _ = unit_gain_field(q, rows)
-        return law.speed_factor(np.linalg.norm(error, axis=-1))[:, None] * h
-
-    def check(q, f, rows):
-        h, error, ratio = unit_gain_field(q, rows)
-        code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
-        code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
-        code = np.where(ratio < singular_rcond, Outcome.SINGULAR, code)
-        q_out = q
-        near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
-        if np.any(near_rest):
-            idx = np.flatnonzero(near_rest)
-            sub_rows = rows[idx]
-            q_star, ok = _rest_point(
-                lambda qq: unit_gain_field(qq, sub_rows)[0], q[idx], lockf[sub_rows], rest_tol
-            )
-            at_target = np.linalg.norm(xdf[sub_rows] - arm.fkine(q_star), axis=-1) <= xtol
-            code[idx] = np.where(
-                ok, np.where(at_target, Outcome.CORRECT, Outcome.ERRONEOUS), code[idx]
-            )
-            q_out = q.copy()
-            q_out[idx] = q_star
-        return code, q_out
-
-    sol = ode.integrate(
-        rhs,
-        y0,
-        check,
-        rtol=rtol,
-        atol=atol,
-        max_steps=max_steps,
-        max_steps_status=int(Outcome.NOT_CONVERGED),
-        record=record,
-    )
-    q_final = sol.y.reshape((*batch, arm.n))
+        q_final[rows], status[rows], t[rows], steps[rows] = sol.y, sol.status, sol.t, sol.steps
+        if record:
+            for k, i in enumerate(rows):
+                paths[i] = sol.paths[k]
+    q_final = q_final.reshape((*batch, arm.n))
     return MotionResult(
         arm=arm,
         law=law,
@@ -659,8 +779,10 @@ def simulate_motion(
         q0=np.array(q0),
         q_final=q_final,
         x_final=arm.fkine(q_final),
-        outcome=sol.status.reshape(batch),
-        time=sol.t.reshape(batch),
-        steps=sol.steps.reshape(batch),
-        _paths=sol.paths,
+        outcome=status.reshape(batch),
+        time=t.reshape(batch),
+        steps=steps.reshape(batch),
+        period=period.reshape(batch),
+        target_reachable=reachable.reshape(batch),
+        _paths=paths,
     )

@@ -221,7 +221,8 @@ def _brute_force(arm, q, xd, joint_index, law):
         return np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int64)
     locked = np.zeros(q.shape, dtype=bool)
     locked[np.arange(len(q)), joint_index] = True
-    result = simulate_motion(arm, q, xd, failed=locked, law=law)
+    # Only "reaches x_d or not" counts here: an unreachable x_d is decided unsimulated.
+    result = simulate_motion(arm, q, xd, failed=locked, law=law, unreachable="stop")
     return result.outcome == Outcome.CORRECT, result.outcome
 
 
