@@ -26,12 +26,14 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "notebooks" / "data"
 CACHE = ROOT / "build" / "truth-cache"
 
-#: F, G and T as shares of the whole trajectory, so that every family compares with R.
-SETTINGS = SweepSettings(configs=12, points=21, convergence_base="trajectory")
-#: name → (links, x_d, grid size): the paper's arm and x_d, and Chapter 6's tapered arm.
+#: The paper's resolution (48 configurations per manifold, 51 points per trajectory),
+#: with F, G and T as shares of the whole trajectory, so that every family compares with R.
+SETTINGS = SweepSettings(convergence_base="trajectory")
+#: name → (links, x_d, grid size): the paper's arm and x_d, and Chapter 6's tapered arm,
+#: on the paper's 52 × 52 grid (2032 initial positions for the unit arm).
 CASES = {
-    "unit": (paper.LINKS, paper.XD, 26),
-    "tapered": ([1.0, 0.7, 0.4], [0.735, 0.735], 26),
+    "unit": (paper.LINKS, paper.XD, 52),
+    "tapered": ([1.0, 0.7, 0.4], [0.735, 0.735], 52),
 }
 
 
