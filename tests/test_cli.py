@@ -703,3 +703,22 @@ def test_python_dash_m_sweeps_on_workers():
     # the check for a script's missing __main__ guard must let it through.
     status, out, err = shell(*TINY_SWEEP, "--workers", "2", "--quiet")
     assert status == 0 and err == "" and "mean over the workspace" in out
+
+
+def test_truth_text_json_and_plot(capsys, tmp_path):
+    """fttools truth: R, G, F and T side by side, the findings, JSON and the maps."""
+    argv = ["truth", "--xd", *XD_ARGS, "--grid", "8", "--configs", "4", "--points", "6",
+            "--quiet"]  # fmt: skip
+    status, out, _ = run(capsys, *argv)
+    assert status == 0
+    assert "R100    G100    F100    T100    Ravg    Gavg    Favg    Tavg" in out
+    assert "false claims (guaranteed, but the failed arm misses x_d): 16;" in out
+    path, png = tmp_path / "truth.json", tmp_path / "truth.png"
+    status, out, _ = run(capsys, *argv, "--json", str(path), "--plot", str(png))
+    assert status == 0 and png.stat().st_size > 0
+    doc = json.loads(path.read_text())
+    assert {"measures", "counts", "findings"} <= set(doc)
+    assert {"Tavg", "Gavg", "Ravg", "Favg"} <= set(doc["measures"])
+    assert len(doc["findings"]) == 16 and doc["findings"][0]["kind"] == "false claim"
+    status, out, err = run(capsys, "truth", "--xd", *XD_ARGS, "--grid", "1")
+    assert status == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err

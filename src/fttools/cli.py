@@ -510,6 +510,57 @@ def _cmd_sweep(args) -> int:
     return _finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 4 panels")
 
 
+def _cmd_truth(args) -> int:
+    from .truth import FALSE_CLAIM, FALSE_UNREACHABLE, FAMILIES, truth_sweep
+
+    _check_outputs(args)
+    arm = PlanarArm(args.links)
+    settings = SweepSettings(
+        **{name: getattr(args, name) for _, name, _, _ in _SETTING_OPTIONS},
+        zero_band=args.zero_band,
+        law=_law(args),
+    )
+    result = truth_sweep(
+        arm,
+        args.xd,
+        grid=args.grid,
+        settings=settings,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        cache=args.cache,
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
+
+    def figure():
+        from .plotting import plot_workspace_measures
+
+        return plot_workspace_measures(result, ("Ravg", "Favg", "Tavg"))
+
+    if _json_to_stdout(args):
+        _print_json(result.to_dict(), indent=None)
+        return _finish_outputs(args, result.to_dict, figure=figure)
+    timing = result.run.describe(result.elapsed) if result.run else f"{result.elapsed:.1f} s"
+    print(
+        f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
+        f"(grid {result.grid.size} x {result.grid.size}), {result.simulations} simulated "
+        f"locks, {timing}"
+    )
+    print("mean over the workspace, % (NaN-free samples); R reachable, G guaranteed, "
+          "F the procedure, T the truth:")  # fmt: skip
+    names = [f"{family}{suffix}" for suffix in ("100", "avg") for family in FAMILIES]
+    print("  case    " + "".join(f"{m:>8}" for m in names))
+    for case, means in result.means(names).items():
+        label = "any" if case == "any" else f"joint {case}"
+        print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in names))
+    claims = len(result.findings(FALSE_CLAIM))
+    unreachable = len(result.findings(FALSE_UNREACHABLE))
+    print(
+        f"false claims (guaranteed, but the failed arm misses x_d): {claims}; "
+        f"false unreachables (R says no, the arm reaches x_d): {unreachable}"
+    )
+    return _finish_outputs(args, result.to_dict, indent=None, figure=figure, what="maps")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for the documentation and the tests)."""
     parser = _Parser(
@@ -624,6 +675,36 @@ def build_parser() -> argparse.ArgumentParser:
             "estimated first: a grid or discretisation that would not fit is refused."
         ),
     )
+    _grid_run_options(p)
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "truth",
+        parents=[_output_options("the maps of Ravg, Favg and Tavg")],
+        help="beyond the paper: every lock at every trajectory point simulated, next to R and F",
+        description=(
+            "The sweep of section V, and in addition the brute-force truth: a lock of "
+            "every joint at every point of every nominal trajectory, simulated until the "
+            "failed arm stops (an x_d out of the failed arm's reach is decided without "
+            "simulating). Prints the workspace means of the families R (reachability), "
+            "G (the convergence guarantee alone), F (the section V procedure) and T (the "
+            "truth), and the findings: false claims (the guarantee holds, the arm fails) "
+            "and false unreachables. --json writes every measure per sample, the counts "
+            "and the findings. G, F and T are shares of the whole trajectory here "
+            "(--convergence-base trajectory), so that every family compares with R. "
+            "Expect about n x points times the time of the sweep."
+        ),
+    )
+    _grid_run_options(p, convergence_base="trajectory")
+    p.set_defaults(func=_cmd_truth)
+    return parser
+
+
+def _grid_run_options(p: argparse.ArgumentParser, **defaults) -> None:
+    """The options of a grid analysis (sweep, truth): target, resolution, law, where to run.
+
+    ``defaults`` overrides the defaults of :class:`SweepSettings` fields.
+    """
     _xd_option(p)
     _links_option(p, _THREE_LINKS)
     p.add_argument(
@@ -635,7 +716,7 @@ def build_parser() -> argparse.ArgumentParser:
         f"the paper's {paper.GRID_SAMPLES} samples for 1 1 1)",
     )
     for flag, name, choices, text in _SETTING_OPTIONS:
-        default = getattr(_SETTINGS, name)
+        default = defaults.get(name, getattr(_SETTINGS, name))
         kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
         p.add_argument(flag, default=default, help=f"{text} (default {default})", **kind)
     _zero_band_option(p)
@@ -656,8 +737,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="save results here, reuse them for the same parameters, resume interrupted sweeps",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_sweep)
-    return parser
 
 
 def _zero_band_option(parser: argparse.ArgumentParser) -> None:
