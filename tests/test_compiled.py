@@ -186,9 +186,11 @@ def test_failed_motions_agree_with_the_numpy_engine(links, xd, law):
     locked[np.arange(150), rng.integers(0, 3, 150)] = True
     fast = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000)
     plain = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000, record=True)
-    # Only the compiled engine runs the recurrence test: its cycles are rows the numpy
-    # engine leaves moving at the step budget (the cycles are checked below).
+    # Only the compiled engine runs the recurrence test, and record=True has no implicit
+    # continuation: cycles and rows continued implicitly are rows the numpy engine leaves
+    # moving at the step budget (both are checked below).
     moving = (fast.outcome == Outcome.NOT_CONVERGED) | (fast.outcome == Outcome.CYCLING)
+    moving |= fast.stiff
     np.testing.assert_array_equal(
         np.where(moving, Outcome.NOT_CONVERGED, fast.outcome), plain.outcome
     )
@@ -232,3 +234,32 @@ def test_unreachable_rows_decided_unsimulated():
     assert res.target_reachable.tolist() == [False, True]
     with pytest.raises(ValueError, match="unreachable must be"):
         simulate_motion(arm, q0, [0.735, 0.735], failed=2, unreachable="skip")
+
+
+#: Locks of joint 2 of the unit arm just off q2 = 0 (rows of the paper-resolution truth
+#: that the explicit 20 000-step budget left moving: they crawl past a nearly singular
+#: configuration, where the failed arm's field is stiff).
+CRAWLING = np.array([
+    [-3.601340680543, -0.002134512735, 2.258321173864],
+    [-3.193581315218, 0.004282790287, 2.265514565305],
+    [-2.600332833854, -0.006512415334, 0.762459189077],
+    [4.288280138026, -6.295542731204, -2.073500819472],
+    [-2.552542262297, -0.00395170685, 1.569269992336],
+    [3.144952889258, -6.285839179888, -2.762711713815],
+])  # fmt: skip
+
+
+def test_stiff_rows_are_decided_and_lsoda_agrees():
+    """Rows the explicit budget leaves moving are finished by the implicit continuation,
+    and the reference's independent LSODA integration reaches the same verdict."""
+    from fttools.reference import reference_reaches
+
+    arm = PlanarArm()
+    explicit = simulate_motion(arm, CRAWLING, paper.XD, failed=2, max_steps=20_000)
+    assert explicit.stiff.all()
+    assert not (explicit.outcome == Outcome.NOT_CONVERGED).any()
+    for q, outcome in zip(CRAWLING, explicit.outcome, strict=True):
+        assert reference_reaches(arm, q, paper.XD, 2) == (outcome == Outcome.CORRECT)
+    # The numpy engine (record=True) has no continuation: these rows stay undecided there.
+    plain = simulate_motion(arm, CRAWLING[:1], paper.XD, failed=2, record=True, max_steps=2_000)
+    assert plain.outcome[0] == Outcome.NOT_CONVERGED and not plain.stiff[0]

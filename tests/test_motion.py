@@ -280,9 +280,14 @@ class TestSimulateMotion:
         assert np.all(np.isfinite(res.q_final))
 
     def test_step_budget(self, unit_arm, starts):
-        res = simulate_motion(unit_arm, starts, paper.XD, failed=2, max_steps=3)
+        res = simulate_motion(unit_arm, starts, paper.XD, failed=2, max_steps=3, stiff_steps=0)
         assert (res.outcome == Outcome.NOT_CONVERGED).all()
         assert (res.steps == 3).all()
+        # The implicit continuation takes them on from there and decides them.
+        more = simulate_motion(unit_arm, starts, paper.XD, failed=2, max_steps=3)
+        assert more.stiff.all() and (more.steps > 3).all()
+        full = simulate_motion(unit_arm, starts, paper.XD, failed=2)
+        np.testing.assert_array_equal(more.outcome, full.outcome)
 
     def test_per_configuration_masks(self, unit_arm, starts):
         mask = np.eye(3, dtype=bool)

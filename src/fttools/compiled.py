@@ -976,3 +976,30 @@ def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, r
                     np.asarray(codes, dtype=np.int64), q_final, t, steps, status,
                     period)  # fmt: skip
     return q_final, status, steps, t, period
+
+
+@numba.njit(cache=True, error_model="numpy")
+def failed_rhs(links, L, q, xd, locked, rcond, gain, max_speed):
+    """The failed 3R arm's ``q̇ = σ(‖e‖) P G e`` at one configuration (the kernel's own field).
+
+    For an integrator stepped from Python (:func:`fttools.ode.continue_stiff`):
+    ``links`` (3,), ``L`` the Cholesky factor of ``W⁻¹`` (3, 3), ``q`` (3,),
+    ``xd`` (2,), ``locked`` (3,) of bool, and the arguments of
+    :func:`planar_failed_motions`.
+    """
+    out = np.empty(_JOINTS)
+    _failed_rhs(links, L, q, xd[0], xd[1], locked, rcond, gain, max_speed, out)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def failed_check(links, L, q, xd, locked, rcond, xtol, rest_tol, rest, codes):
+    """The kernel's stop test at one configuration: ``(code, q_reported)``.
+
+    The arguments as for :func:`failed_rhs` and :func:`planar_failed_motions`
+    (``codes[0]``, CONTINUE, to go on).
+    """
+    h = np.empty(_JOINTS)
+    q_star = np.empty(_JOINTS)
+    code = _check(links, L, q, xd[0], xd[1], locked, rcond, xtol, rest_tol, rest, codes, h, q_star)
+    return code, q_star

@@ -34,11 +34,12 @@ from enum import IntEnum
 
 import numpy as np
 
-from . import compiled, ode
+from . import ode
 from .arm import PlanarArm
 from .field import (
     SINGULAR_RCOND,
     VelocityField,
+    field_jacobian,
     finite_difference_jacobian,
     is_attracting,
     locked_mask,
@@ -56,6 +57,8 @@ __all__ = [
     "HEALTHY_ATOL",
     "HEALTHY_RTOL",
     "SINGULAR_RCOND",
+    "STIFF_FD_STEP",
+    "STIFF_MAX_STEPS",
     "UNREACHABLE_MARGIN",
     "ControlLaw",
     "HealthyMotion",
@@ -342,6 +345,8 @@ def healthy_motion(
 
     field = VelocityField(arm, law, rcond=singular_rcond)
     if arm.m == 2 and arm.n == 3:
+        from . import compiled  # numba: imported (and its kernels loaded) on first use
+
         # The 3R arm of the paper and of every sweep: the compiled kernel, the same
         # integration and correction (fttools.compiled).
         Q, X, singular_index = compiled.planar_paths(
@@ -403,6 +408,9 @@ class MotionResult:
         Whether ``x_d`` lies in what the arm reaches with its locked angles
         (:meth:`PlanarArm.failed_workspace`; True for the pose task), decided
         before simulating.
+    stiff : numpy.ndarray of bool, shape (...)
+        Where the explicit step budget ran out and the implicit method
+        (:data:`STIFF_MAX_STEPS`) finished the motion.
     """
 
     arm: PlanarArm
@@ -417,6 +425,7 @@ class MotionResult:
     steps: np.ndarray
     period: np.ndarray
     target_reachable: np.ndarray
+    stiff: np.ndarray
     _paths: list | None = field(default=None, repr=False)
 
     @property
@@ -503,6 +512,12 @@ CYCLE_START_STEPS = 500
 CYCLE_NEAR = 0.5
 CYCLE_TOL = 1e-6
 CYCLE_PERIOD_RTOL = 1e-6
+#: Rows still moving after ``max_steps`` explicit steps are continued by an implicit
+#: method (:func:`fttools.ode.continue_stiff`, LSODA with the analytic Jacobian of
+#: the field, :func:`fttools.field.field_jacobian`) for at most this many steps.
+STIFF_MAX_STEPS = 20_000
+#: Central-difference step (rad) of the Jacobian where the analytic one is undefined.
+STIFF_FD_STEP = 1e-7
 #: ``x_d`` within this fraction of the reach outside the failed arm's annulus still
 #: counts as reachable (it would be reached only at a singular configuration).
 UNREACHABLE_MARGIN = 1e-9
@@ -597,6 +612,7 @@ def simulate_motion(
     singular_rcond: float = SINGULAR_RCOND,
     record: bool = False,
     unreachable: str = "simulate",
+    stiff_steps: int = STIFF_MAX_STEPS,
 ) -> MotionResult:
     """Simulate many arms with locked joints under the control law until they come to rest.
 
@@ -621,7 +637,10 @@ def simulate_motion(
     * (3R arm, compiled engine) the motion found periodic by the recurrence
       test (see :data:`CYCLE_START_STEPS`) → :attr:`Outcome.CYCLING`, with its
       period;
-    * ``max_steps`` accepted steps → :attr:`Outcome.NOT_CONVERGED`.
+    * ``max_steps`` accepted steps: the motion is continued by an implicit
+      method (LSODA with the field's analytic Jacobian, the same stop tests;
+      :attr:`MotionResult.stiff`) for up to ``stiff_steps`` more steps (not
+      with ``record=True``), then → :attr:`Outcome.NOT_CONVERGED`.
 
     Before simulating, each row's ``x_d`` is checked against what the arm
     reaches with its locked angles (:attr:`MotionResult.target_reachable`). An
@@ -660,6 +679,9 @@ def simulate_motion(
     unreachable : {"simulate", "stop"}, optional
         What to do with a row whose ``x_d`` is out of the failed arm's reach:
         simulate it (default) or report :attr:`Outcome.UNREACHABLE` at once.
+    stiff_steps : int, optional
+        Steps of the implicit continuation after ``max_steps`` explicit ones
+        (default :data:`STIFF_MAX_STEPS`; 0: none).
 
     Returns
     -------
@@ -688,6 +710,7 @@ def simulate_motion(
     xtol = as_positive_scalar(xtol, "xtol")
     rest_tol = as_positive_scalar(rest_tol, "rest_tol")
     max_steps = as_int(max_steps, "max_steps", minimum=1)
+    stiff_steps = as_int(stiff_steps, "stiff_steps", minimum=0)
     if unreachable not in ("simulate", "stop"):
         raise ValueError(f"unreachable must be 'simulate' or 'stop', got {unreachable!r}")
     N = int(np.prod(batch, dtype=np.int64))
@@ -704,7 +727,44 @@ def simulate_motion(
     rows = np.arange(N) if unreachable == "simulate" else np.flatnonzero(reachable)
     paths = [(np.zeros(1), y0[i][None].copy()) for i in range(N)] if record else None
     field = VelocityField(arm, law, rcond=singular_rcond)
+    # The numpy engine's field and stop test on the rows simulated (its row numbers are theirs).
+    xds, locks = xdf[rows], lockf[rows]
+
+    def unit_gain_field(q, rows):
+        h, error, ratio, _ = field.gain_free(q, xds[rows], locks[rows])
+        return h, error, ratio
+
+    def rhs(q, rows):
+        h, error, _ = unit_gain_field(q, rows)
+        return law.speed_factor(np.linalg.norm(error, axis=-1))[:, None] * h
+
+    def check(q, f, rows):
+        h, error, ratio = unit_gain_field(q, rows)
+        code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
+        code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
+        code = np.where(ratio < singular_rcond, Outcome.SINGULAR, code)
+        q_out = q
+        near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
+        if np.any(near_rest):
+            idx = np.flatnonzero(near_rest)
+            sub_rows = rows[idx]
+            q_star, ok = _rest_point(
+                lambda qq: unit_gain_field(qq, sub_rows)[0],
+                q[idx],
+                locks[sub_rows],
+                rest_tol,
+            )
+            at_target = np.linalg.norm(xds[sub_rows] - arm.fkine(q_star), axis=-1) <= xtol
+            code[idx] = np.where(
+                ok, np.where(at_target, Outcome.CORRECT, Outcome.ERRONEOUS), code[idx]
+            )
+            q_out = q.copy()
+            q_out[idx] = q_star
+        return code, q_out
+
     if rows.size and arm.m == 2 and arm.n == 3 and not record:
+        from . import compiled  # numba: imported (and its kernels loaded) on first use
+
         # The 3R arm of every sweep and of the truth: the compiled kernel, the same
         # integration and stop test row by row, and the recurrence test (fttools.compiled).
         q_final[rows], status[rows], steps[rows], t[rows], period[rows] = (
@@ -721,41 +781,6 @@ def simulate_motion(
             )
         )  # fmt: skip
     elif rows.size:
-        # The numpy engine on the rows simulated; its row numbers are theirs.
-        xdf, lockf = xdf[rows], lockf[rows]
-
-        def unit_gain_field(q, rows):
-            h, error, ratio, _ = field.gain_free(q, xdf[rows], lockf[rows])
-            return h, error, ratio
-
-        def rhs(q, rows):
-            h, error, _ = unit_gain_field(q, rows)
-            return law.speed_factor(np.linalg.norm(error, axis=-1))[:, None] * h
-
-        def check(q, f, rows):
-            h, error, ratio = unit_gain_field(q, rows)
-            code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
-            code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
-            code = np.where(ratio < singular_rcond, Outcome.SINGULAR, code)
-            q_out = q
-            near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
-            if np.any(near_rest):
-                idx = np.flatnonzero(near_rest)
-                sub_rows = rows[idx]
-                q_star, ok = _rest_point(
-                    lambda qq: unit_gain_field(qq, sub_rows)[0],
-                    q[idx],
-                    lockf[sub_rows],
-                    rest_tol,
-                )
-                at_target = np.linalg.norm(xdf[sub_rows] - arm.fkine(q_star), axis=-1) <= xtol
-                code[idx] = np.where(
-                    ok, np.where(at_target, Outcome.CORRECT, Outcome.ERRONEOUS), code[idx]
-                )
-                q_out = q.copy()
-                q_out[idx] = q_star
-            return code, q_out
-
         sol = ode.integrate(
             rhs,
             y0[rows],
@@ -770,6 +795,75 @@ def simulate_motion(
         if record:
             for k, i in enumerate(rows):
                 paths[i] = sol.paths[k]
+    stiff = np.zeros(N, dtype=bool)
+    crawling = (
+        np.flatnonzero(status[rows] == Outcome.NOT_CONVERGED) if stiff_steps and not record else []
+    )
+    if len(crawling):
+        # Rows that exhausted the explicit budget crawl past a nearly singular configuration,
+        # where the field is stiff: an implicit method takes them on from where they are.
+        def jacobian(q, k):
+            i = crawling[k]
+            try:
+                return field_jacobian(arm, q, xds[i], locks[i], law)
+            except ValueError:  # J singular at this stage: central differences of the field
+                eye = np.eye(arm.n) * STIFF_FD_STEP
+                f = [rhs(np.stack([q + e, q - e]), np.array([i, i])) for e in eye]
+                return np.stack([(a - b) / (2 * STIFF_FD_STEP) for a, b in f], axis=-1)
+
+        row_rhs, row_check = (
+            (lambda q, k: rhs(q, crawling[k])),
+            (lambda q, f, k: check(q, f, crawling[k])),
+        )
+        if arm.m == 2 and arm.n == 3 and not record:
+            # The compiled kernel's field and stop test, one configuration at a time.
+            L = np.eye(3) if field.cholesky is None else field.cholesky
+            max_speed = np.inf if law.max_speed is None else law.max_speed
+            rest = np.array(
+                [REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL]
+            )
+            codes = np.array(
+                [
+                    ode.CONTINUE,
+                    Outcome.CORRECT,
+                    Outcome.ERRONEOUS,
+                    Outcome.SINGULAR,
+                    Outcome.NOT_CONVERGED,
+                    Outcome.CYCLING,
+                ]
+            )
+
+            def row_rhs(q, k):
+                i = crawling[k[0]]
+                return compiled.failed_rhs(
+                    arm.links, L, q[0], xds[i], locks[i], singular_rcond, law.gain, max_speed
+                )[None]
+
+            def row_check(q, f, k):
+                i = crawling[k[0]]
+                code, q_star = compiled.failed_check(
+                    arm.links,
+                    L,
+                    q[0],
+                    xds[i],
+                    locks[i],
+                    singular_rcond,
+                    xtol,
+                    rest_tol,
+                    rest,
+                    codes,
+                )
+                return np.array([code]), q_star[None]
+
+        done = ode.continue_stiff(
+            row_rhs, jacobian, q_final[rows[crawling]], t[rows[crawling]], row_check,
+            rtol=rtol, atol=atol, max_steps=stiff_steps,
+            max_steps_status=int(Outcome.NOT_CONVERGED),
+        )  # fmt: skip
+        where = rows[crawling]
+        q_final[where], status[where], t[where] = done.y, done.status, done.t
+        steps[where] += done.steps
+        stiff[where] = True
     q_final = q_final.reshape((*batch, arm.n))
     return MotionResult(
         arm=arm,
@@ -784,5 +878,6 @@ def simulate_motion(
         steps=steps.reshape(batch),
         period=period.reshape(batch),
         target_reachable=reachable.reshape(batch),
+        stiff=stiff.reshape(batch),
         _paths=paths,
     )

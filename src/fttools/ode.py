@@ -493,3 +493,83 @@ def integrate_at(
                 nsteps[keep],
             )
     return Y, stop_index
+
+
+#: The implicit method of :func:`continue_stiff`: scipy's LSODA (Adams where the
+#: problem is not stiff, BDF where it is, switching by itself).
+STIFF_METHOD = "LSODA"
+#: A horizon no motion reaches: the rows stop by their ``check``, not by time.
+_NO_END = 1e12
+
+
+def continue_stiff(rhs, jac, y0, t0, check, *, rtol, atol, max_steps, max_steps_status):
+    """Continue rows with an implicit method from where an explicit integration left them.
+
+    For rows that exhausted the step budget of :func:`integrate` — near a singular
+    configuration the failed arm's field is stiff, and an explicit method crawls.
+    Each row is integrated by :data:`STIFF_METHOD` (``scipy.integrate.LSODA``,
+    stepping one step at a time), with ``check`` after every step as in
+    :func:`integrate`, until ``check`` stops it or after ``max_steps`` steps.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(y, rows) -> f`` as for :func:`integrate`.
+    jac : callable or None
+        ``jac(y, row) -> (d, d)``, the Jacobian of ``rhs`` at one state of row
+        ``row`` (``None``: LSODA's finite differences).
+    y0 : array_like, shape (N, d)
+    t0 : array_like, shape (N,)
+        The states and times to continue from.
+    check : callable
+        As for :func:`integrate`.
+    rtol, atol : float
+    max_steps : int
+        Steps of the implicit method per row.
+    max_steps_status : int
+
+    Returns
+    -------
+    BatchSolution
+        ``steps`` counts the implicit method's steps.
+
+    Examples
+    --------
+    A stiff linear system, ``y' = −1000 (y − 1)``, stopped once ``y > 0.99``:
+
+    >>> import numpy as np
+    >>> from fttools import ode
+    >>> sol = ode.continue_stiff(
+    ...     lambda y, rows: -1000.0 * (y - 1.0), None, [[0.0]], [0.0],
+    ...     lambda y, f, rows: (np.where(y[:, 0] > 0.99, 7, ode.CONTINUE), y),
+    ...     rtol=1e-8, atol=1e-10, max_steps=1000, max_steps_status=-2)
+    >>> sol.status.tolist(), bool(sol.t[0] < 0.01)
+    ([7], True)
+    """
+    from scipy.integrate import LSODA
+
+    y0 = np.array(y0, dtype=np.float64)
+    t0 = np.array(t0, dtype=np.float64)
+    N = y0.shape[0]
+    y, t = y0.copy(), t0.copy()
+    status = np.full(N, max_steps_status, dtype=np.int64)
+    steps = np.zeros(N, dtype=np.int64)
+    for r in range(N):
+        rows = np.array([r])
+
+        def fun(_, yy, rows=rows):
+            return rhs(yy[None], rows)[0]
+
+        jacobian = None if jac is None else (lambda _, yy, r=r: jac(yy, r))
+        solver = LSODA(fun, t0[r], y0[r], _NO_END, rtol=rtol, atol=atol, jac=jacobian)
+        while steps[r] < max_steps:
+            solver.step()
+            if solver.status == "failed":  # the step size underflowed: no decision
+                break
+            steps[r] += 1
+            code, state = check(solver.y[None], fun(solver.t, solver.y)[None], rows)
+            y[r], t[r] = solver.y, solver.t
+            if code[0] != CONTINUE:
+                status[r], y[r] = code[0], state[0]
+                break
+    return BatchSolution(y=y, t=t, status=status, steps=steps, paths=None)
