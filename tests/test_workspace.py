@@ -632,3 +632,28 @@ def test_a_guarded_script_runs_on_workers(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("done ")
+
+
+def test_a_guarded_script_edited_while_it_runs_is_not_refused(tmp_path):
+    """The guard check reads the script from disk: if it changed since it started, the
+    running line may fall into a definition, which says nothing about the guard."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "edited.py"
+    script.write_text(
+        "import pathlib\n"
+        "from fttools import PlanarArm, paper\n"
+        "from fttools.workspace import sweep\n"
+        "def main():\n"
+        "    pathlib.Path(__file__).write_text('def main():\\n' + '    pass\\n' * 40)\n"
+        "    result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)\n"
+        "    print('done', len(result))\n"
+        "if __name__ == '__main__':\n"
+        "    main()\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("done ")

@@ -2,9 +2,11 @@
 
 Every joint locked at every sample point of every nominal trajectory of every
 initial position, simulated to rest (:func:`fttools.truth.truth_sweep`), for
-the two arms of the book. The results are saved to ``notebooks/data/`` and
-committed, so the chapter executes in CI without recomputing them; it recomputes
-a few samples live and checks them against the files. Finished chunks are
+the two arms of the book, at the paper's resolution; every finding is then
+simulated once more by the reference's independent LSODA integration
+(``records["reference_reaches"]``). The results are saved to ``notebooks/data/``
+and committed, so the chapter executes in CI without recomputing them; it
+recomputes a few samples live and checks them against the files. Finished chunks are
 kept in ``build/truth-cache/``, so an interrupted run resumes.
 
 Usage::
@@ -18,7 +20,10 @@ import argparse
 import time
 from pathlib import Path
 
+import numpy as np
+
 from fttools import PlanarArm, paper
+from fttools.reference import reference_reaches
 from fttools.truth import truth_sweep
 from fttools.workspace import SweepSettings
 
@@ -54,6 +59,17 @@ def main() -> None:
             workers=args.workers,
             cache=CACHE,
             progress=True,
+        )
+        # Every finding once more with the reference's own LSODA integration (an
+        # integrator independent of simulate_motion): Chapter 7 reports the verdicts and
+        # re-checks a few of them live.
+        rec = result.records
+        rec["reference_reaches"] = np.array(
+            [
+                reference_reaches(result.arm, q, result.xd, int(j))
+                for q, j in zip(rec["q"], rec["joint"], strict=True)
+            ],
+            dtype=bool,
         )
         path = result.save(DATA / f"truth-{name}.npz")
         print(

@@ -189,6 +189,10 @@ def require_main_guard(stack=None) -> None:
     line = lines[-1]  # the outermost frame of the script: its top-level statement
     for statement in tree.body:
         if statement.lineno <= line <= (statement.end_lineno or statement.lineno):
+            if isinstance(statement, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                # A definition cannot be the top-level statement that is running: the
+                # script was edited since it started, and its source says nothing.
+                return
             tests_name = any(
                 isinstance(node, ast.If)
                 and any(isinstance(n, ast.Name) and n.id == "__name__" for n in ast.walk(node.test))

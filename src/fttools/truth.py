@@ -169,13 +169,16 @@ class TruthResult(GridResult):
     counts : dict
         Per-sample point counts (:data:`COUNTS`, shape ``(N, n)``),
         ``"configurations"`` and ``"valid"`` (shape ``(N,)``) and
-        ``"outcomes"`` (shape ``(N, n, 4)``, by :class:`~fttools.motion.Outcome`).
+        ``"outcomes"`` (shape ``(N, n, len(Outcome))``, by :class:`~fttools.motion.Outcome`).
     records : dict
         The findings, one row each: ``x`` (its initial position), ``q`` (the
         configuration at the lock), ``joint`` (from 1), ``point`` (index on the
         nominal trajectory, 0 at ``x``), ``kind`` (:data:`FALSE_CLAIM` or
         :data:`FALSE_UNREACHABLE`), ``outcome`` and ``q_final`` (where the
-        failed arm stopped).
+        failed arm stopped); in the files of ``make truth`` also
+        ``reference_reaches``, the verdict of the reference's independent LSODA
+        integration (:func:`fttools.reference.reference_reaches`).
+        ``counts["outcomes"]`` has one column per :class:`~fttools.motion.Outcome`.
 
     The other attributes are those of :class:`~fttools.results.GridResult`.
     """
