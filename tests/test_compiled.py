@@ -263,3 +263,16 @@ def test_stiff_rows_are_decided_and_lsoda_agrees():
     # The numpy engine (record=True) has no continuation: these rows stay undecided there.
     plain = simulate_motion(arm, CRAWLING[:1], paper.XD, failed=2, record=True, max_steps=2_000)
     assert plain.outcome[0] == Outcome.NOT_CONVERGED and not plain.stiff[0]
+
+
+def test_noise_about_a_rest_point_is_not_a_cycle():
+    """At a loose tolerance the integration noise loops about a rest point by ~1e-6 rad
+    with a steady period; the recurrence test asks for loops of CYCLE_MIN_SIZE."""
+    arm = PlanarArm()
+    q0 = np.array([[-1.72657414637, -1.255592262525, 2.34710551956],
+                   [2.350395274456, 1.019225260536, -2.314626093511]])  # fmt: skip
+    loose = simulate_motion(arm, q0, paper.XD, failed=1, rtol=3e-7, atol=3e-9)
+    tight = simulate_motion(arm, q0, paper.XD, failed=1)
+    assert (tight.outcome == Outcome.ERRONEOUS).all()
+    np.testing.assert_array_equal(loose.outcome, tight.outcome)
+    np.testing.assert_allclose(loose.q_final, tight.q_final, rtol=0, atol=1e-5)

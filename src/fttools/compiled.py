@@ -781,6 +781,7 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
     normal = np.empty(_JOINTS)
     crossing = np.empty(_JOINTS)
     cycle_start, cycle_near, cycle_tol, cycle_rtol = int(cycle[0]), cycle[1], cycle[2], cycle[3]
+    cycle_size = cycle[4]
     for r in range(q0.shape[0]):
         watching = False
         period = np.nan
@@ -867,9 +868,11 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                     # normal to its velocity there; each forward crossing close to
                     # the point becomes the next reference, and two consecutive
                     # returns within cycle_tol with periods equal to cycle_rtol make
-                    # the motion periodic.
+                    # the motion periodic — if the path went at least cycle_size away
+                    # in between (smaller loops are integration noise about a rest point).
                     if not watching:
                         watching = True
+                        excursion = 0.0
                         for j in range(_JOINTS):
                             ref[j] = y[j]
                             normal[j] = K[0, j]
@@ -882,6 +885,7 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                             side_old += normal[j] * _wrapped(y_old[j] - ref[j])
                             side_new += normal[j] * _wrapped(y[j] - ref[j])
                             distance += _wrapped(y[j] - ref[j]) ** 2
+                        excursion = max(excursion, np.sqrt(distance))
                         if side_old < 0.0 <= side_new and np.sqrt(distance) < cycle_near:
                             a = _section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
                                                   crossing)  # fmt: skip
@@ -890,17 +894,19 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                             for j in range(_JOINTS):
                                 gap += _wrapped(crossing[j] - ref[j]) ** 2
                             this_period = t_cross - t_ref
+                            returned = np.sqrt(gap) <= cycle_tol and excursion >= cycle_size
                             if (
-                                np.sqrt(gap) <= cycle_tol
+                                returned
                                 and last_period > 0.0
                                 and abs(this_period - last_period) <= cycle_rtol * this_period
                             ):
                                 code = codes[5]
                                 period = this_period
-                            last_period = this_period if np.sqrt(gap) <= cycle_tol else -1.0
+                            last_period = this_period if returned else -1.0
                             for j in range(_JOINTS):
                                 ref[j] = crossing[j]
                             t_ref = t_cross
+                            excursion = 0.0
                 if code == codes[0] and nsteps >= max_steps:
                     code = codes[4]
         for j in range(_JOINTS):
@@ -942,10 +948,11 @@ def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, r
     rest : sequence of 5 floats
         Newton steps, finite-difference step, least-squares rcond, largest move and
         stability tolerance of the rest test.
-    cycle : sequence of 4 floats
+    cycle : sequence of 5 floats
         The recurrence test: the accepted steps after which it starts, the distance
         within which a crossing of the section counts as close, the largest gap of a
-        return and the relative difference of two periods that make a cycle.
+        return, the relative difference of two periods that make a cycle, and the
+        least distance the path must go away between two returns.
     codes : sequence of 6 ints
         The status codes CONTINUE, CORRECT, ERRONEOUS, SINGULAR, NOT_CONVERGED, CYCLING.
 

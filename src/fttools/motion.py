@@ -50,6 +50,7 @@ from .law import ControlLaw, as_control_law
 from .validation import as_angles, as_batch, as_int, as_positive_scalar
 
 __all__ = [
+    "CYCLE_MIN_SIZE",
     "CYCLE_NEAR",
     "CYCLE_PERIOD_RTOL",
     "CYCLE_START_STEPS",
@@ -504,7 +505,10 @@ REST_STABILITY_TOL = 1e-7
 #: fewer), takes a plane through a point of the path normal to its velocity, and
 #: looks at the path's forward crossings within ``CYCLE_NEAR`` rad of the point;
 #: each becomes the next point, and two consecutive returns within ``CYCLE_TOL``
-#: rad whose times agree to ``CYCLE_PERIOD_RTOL`` make the motion periodic. The
+#: rad whose times agree to ``CYCLE_PERIOD_RTOL``, each after the path went at least
+#: ``CYCLE_MIN_SIZE`` rad away, make the motion periodic (at a loose tolerance the
+#: integration noise about a rest point loops by ~1e-6 rad; a motion that never rests
+#: turns by whole radians). The
 #: crossings are interpolated to ``O(h⁴)``; a slowly tightening spiral (a weak
 #: focus) returns short of its start by more than ``CYCLE_TOL`` until it is close
 #: to its rest point. Only the compiled 3R engine runs the test.
@@ -512,6 +516,7 @@ CYCLE_START_STEPS = 500
 CYCLE_NEAR = 0.5
 CYCLE_TOL = 1e-6
 CYCLE_PERIOD_RTOL = 1e-6
+CYCLE_MIN_SIZE = 1e-3
 #: Rows still moving after ``max_steps`` explicit steps are continued by an implicit
 #: method (:func:`fttools.ode.continue_stiff`, LSODA with the analytic Jacobian of
 #: the field, :func:`fttools.field.field_jacobian`) for at most this many steps.
@@ -775,7 +780,7 @@ def simulate_motion(
                 rcond=singular_rcond,
                 rest=(REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE,
                       REST_STABILITY_TOL),
-                cycle=(CYCLE_START_STEPS, CYCLE_NEAR, CYCLE_TOL, CYCLE_PERIOD_RTOL),
+                cycle=(CYCLE_START_STEPS, CYCLE_NEAR, CYCLE_TOL, CYCLE_PERIOD_RTOL, CYCLE_MIN_SIZE),
                 codes=(ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
                        Outcome.NOT_CONVERGED, Outcome.CYCLING),
             )
