@@ -1,4 +1,4 @@
-"""Compiled kernel: the healthy paths of the 3R arm (numba).
+"""Compiled kernels of the 3R arm (numba): its healthy paths and its failed-arm motions.
 
 The nominal trajectories of §V — ``dq/ds = G(q) (x_d − x_0)`` from every start
 configuration of a sweep, reported at evenly spaced ``s`` (eqs. 5–6 along the
@@ -30,7 +30,14 @@ integration error of each other. The tests bound the error of the paths
 against a tight scipy DOP853 solution and compare them with the numpy
 Dormand–Prince 5(4) engine, which shares no code with this one.
 
-The kernel is compiled on first use and cached on disk by numba.
+:func:`planar_failed_motions` runs the failed arm's motions of the brute force
+and the truth (:func:`fttools.motion.simulate_motion`): the numpy engine's
+Dormand–Prince 5(4) step and stop test, one motion after another, each to its
+own end (no batch waits for its slowest row), plus a recurrence test for
+motions that never rest. :func:`failed_rhs` and :func:`failed_check` expose
+its field and stop test for an integrator stepped from Python.
+
+The kernels are compiled on first use and cached on disk by numba.
 """
 
 from __future__ import annotations

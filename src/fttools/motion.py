@@ -526,6 +526,11 @@ STIFF_FD_STEP = 1e-7
 #: ``x_d`` within this fraction of the reach outside the failed arm's annulus still
 #: counts as reachable (it would be reached only at a singular configuration).
 UNREACHABLE_MARGIN = 1e-9
+#: The settings and status codes the compiled kernel takes, in its order.
+_KERNEL_REST = (REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL)
+_KERNEL_CYCLE = (CYCLE_START_STEPS, CYCLE_NEAR, CYCLE_TOL, CYCLE_PERIOD_RTOL, CYCLE_MIN_SIZE)
+_KERNEL_CODES = (ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
+                 Outcome.NOT_CONVERGED, Outcome.CYCLING)  # fmt: skip
 
 
 def target_reachable(arm: PlanarArm, q, xd, failed) -> np.ndarray:
@@ -777,12 +782,7 @@ def simulate_motion(
                 arm.links, field.cholesky, y0[rows], xdf[rows], lockf[rows],
                 gain=law.gain, max_speed=np.inf if law.max_speed is None else law.max_speed,
                 rtol=rtol, atol=atol, xtol=xtol, rest_tol=rest_tol, max_steps=max_steps,
-                rcond=singular_rcond,
-                rest=(REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE,
-                      REST_STABILITY_TOL),
-                cycle=(CYCLE_START_STEPS, CYCLE_NEAR, CYCLE_TOL, CYCLE_PERIOD_RTOL, CYCLE_MIN_SIZE),
-                codes=(ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
-                       Outcome.NOT_CONVERGED, Outcome.CYCLING),
+                rcond=singular_rcond, rest=_KERNEL_REST, cycle=_KERNEL_CYCLE, codes=_KERNEL_CODES,
             )
         )  # fmt: skip
     elif rows.size:
@@ -824,19 +824,7 @@ def simulate_motion(
             # The compiled kernel's field and stop test, one configuration at a time.
             L = np.eye(3) if field.cholesky is None else field.cholesky
             max_speed = np.inf if law.max_speed is None else law.max_speed
-            rest = np.array(
-                [REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL]
-            )
-            codes = np.array(
-                [
-                    ode.CONTINUE,
-                    Outcome.CORRECT,
-                    Outcome.ERRONEOUS,
-                    Outcome.SINGULAR,
-                    Outcome.NOT_CONVERGED,
-                    Outcome.CYCLING,
-                ]
-            )
+            rest, codes = np.array(_KERNEL_REST), np.array(_KERNEL_CODES)
 
             def row_rhs(q, k):
                 i = crawling[k[0]]
