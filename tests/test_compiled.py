@@ -250,7 +250,7 @@ CRAWLING = np.array([
 
 
 def test_stiff_rows_are_decided_and_lsoda_agrees():
-    """Rows the explicit budget leaves moving are finished by the implicit continuation,
+    """Rows the explicit budget leaves moving are integrated again by the implicit method,
     and the reference's independent LSODA integration reaches the same verdict."""
     from fttools.reference import reference_reaches
 

@@ -283,7 +283,7 @@ class TestSimulateMotion:
         res = simulate_motion(unit_arm, starts, paper.XD, failed=2, max_steps=3, stiff_steps=0)
         assert (res.outcome == Outcome.NOT_CONVERGED).all()
         assert (res.steps == 3).all()
-        # The implicit continuation takes them on from there and decides them.
+        # The implicit method integrates them again from their start and decides them.
         more = simulate_motion(unit_arm, starts, paper.XD, failed=2, max_steps=3)
         assert more.stiff.all() and (more.steps > 3).all()
         full = simulate_motion(unit_arm, starts, paper.XD, failed=2)

@@ -411,7 +411,8 @@ class MotionResult:
         before simulating.
     stiff : numpy.ndarray of bool, shape (...)
         Where the explicit step budget ran out and the implicit method
-        (:data:`STIFF_MAX_STEPS`) finished the motion.
+        (:data:`STIFF_MAX_STEPS`) integrated the motion again from its start
+        (``steps`` then counts both).
     """
 
     arm: PlanarArm
@@ -517,9 +518,10 @@ CYCLE_NEAR = 0.5
 CYCLE_TOL = 1e-6
 CYCLE_PERIOD_RTOL = 1e-6
 CYCLE_MIN_SIZE = 1e-3
-#: Rows still moving after ``max_steps`` explicit steps are continued by an implicit
-#: method (:func:`fttools.ode.continue_stiff`, LSODA with the analytic Jacobian of
-#: the field, :func:`fttools.field.field_jacobian`) for at most this many steps.
+#: Rows still moving after ``max_steps`` explicit steps are integrated again from their
+#: start by an implicit method (:func:`fttools.ode.continue_stiff`, LSODA with the
+#: analytic Jacobian of the field, :func:`fttools.field.field_jacobian`) for at most
+#: this many steps.
 STIFF_MAX_STEPS = 20_000
 #: Central-difference step (rad) of the Jacobian where the analytic one is undefined.
 STIFF_FD_STEP = 1e-7
@@ -647,10 +649,11 @@ def simulate_motion(
     * (3R arm, compiled engine) the motion found periodic by the recurrence
       test (see :data:`CYCLE_START_STEPS`) → :attr:`Outcome.CYCLING`, with its
       period;
-    * ``max_steps`` accepted steps: the motion is continued by an implicit
-      method (LSODA with the field's analytic Jacobian, the same stop tests;
-      :attr:`MotionResult.stiff`) for up to ``stiff_steps`` more steps (not
-      with ``record=True``), then → :attr:`Outcome.NOT_CONVERGED`.
+    * ``max_steps`` accepted steps: the motion is integrated again from its
+      start by an implicit method (LSODA with the field's analytic Jacobian,
+      the same stop tests; :attr:`MotionResult.stiff`) for up to
+      ``stiff_steps`` steps (not with ``record=True``), then →
+      :attr:`Outcome.NOT_CONVERGED`.
 
     Before simulating, each row's ``x_d`` is checked against what the arm
     reaches with its locked angles (:attr:`MotionResult.target_reachable`). An
@@ -690,8 +693,8 @@ def simulate_motion(
         What to do with a row whose ``x_d`` is out of the failed arm's reach:
         simulate it (default) or report :attr:`Outcome.UNREACHABLE` at once.
     stiff_steps : int, optional
-        Steps of the implicit continuation after ``max_steps`` explicit ones
-        (default :data:`STIFF_MAX_STEPS`; 0: none).
+        Steps of the implicit method for a motion still moving after
+        ``max_steps`` explicit ones (default :data:`STIFF_MAX_STEPS`; 0: none).
 
     Returns
     -------
@@ -806,7 +809,9 @@ def simulate_motion(
     )
     if len(crawling):
         # Rows that exhausted the explicit budget crawl past a nearly singular configuration,
-        # where the field is stiff: an implicit method takes them on from where they are.
+        # where the field is stiff. An implicit method integrates them again from their
+        # start: where the explicit one crawled it may have left the path (continued from
+        # there, LSODA crawls too; from the start it passes in a few hundred steps).
         def jacobian(q, k):
             i = crawling[k]
             try:
@@ -849,7 +854,7 @@ def simulate_motion(
                 return np.array([code]), q_star[None]
 
         done = ode.continue_stiff(
-            row_rhs, jacobian, q_final[rows[crawling]], t[rows[crawling]], row_check,
+            row_rhs, jacobian, y0[rows[crawling]], np.zeros(len(crawling)), row_check,
             rtol=rtol, atol=atol, max_steps=stiff_steps,
             max_steps_status=int(Outcome.NOT_CONVERGED),
         )  # fmt: skip

@@ -503,10 +503,11 @@ _NO_END = 1e12
 
 
 def continue_stiff(rhs, jac, y0, t0, check, *, rtol, atol, max_steps, max_steps_status):
-    """Continue rows with an implicit method from where an explicit integration left them.
+    """Integrate rows with an implicit method from given states and times.
 
     For rows that exhausted the step budget of :func:`integrate` — near a singular
-    configuration the failed arm's field is stiff, and an explicit method crawls.
+    configuration the failed arm's field is stiff, and an explicit method crawls
+    (:func:`fttools.motion.simulate_motion` starts them again from their start).
     Each row is integrated by :data:`STIFF_METHOD` (``scipy.integrate.LSODA``,
     stepping one step at a time), with ``check`` after every step as in
     :func:`integrate`, until ``check`` stops it or after ``max_steps`` steps.
@@ -520,7 +521,7 @@ def continue_stiff(rhs, jac, y0, t0, check, *, rtol, atol, max_steps, max_steps_
         ``row`` (``None``: LSODA's finite differences).
     y0 : array_like, shape (N, d)
     t0 : array_like, shape (N,)
-        The states and times to continue from.
+        The states and times to start from.
     check : callable
         As for :func:`integrate`.
     rtol, atol : float
