@@ -463,9 +463,8 @@ def _cmd_sinks(args) -> int:
     return _finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 3")
 
 
-def _cmd_sweep(args) -> int:
-    from .workspace import sweep
-
+def _run_grid_analysis(args, analyse):
+    """``(arm, result)`` of ``analyse`` (sweep or truth_sweep) with the grid options of ``args``."""
     _check_outputs(args)
     arm = PlanarArm(args.links)
     settings = SweepSettings(
@@ -473,7 +472,7 @@ def _cmd_sweep(args) -> int:
         zero_band=args.zero_band,
         law=_law(args),
     )
-    result = sweep(
+    result = analyse(
         arm,
         args.xd,
         grid=args.grid,
@@ -483,6 +482,26 @@ def _cmd_sweep(args) -> int:
         cache=args.cache,
         progress=not args.quiet and sys.stderr.isatty(),
     )
+    return arm, result
+
+
+def _timing(result) -> str:
+    """What this run did, in its own time: a rerun from --cache says it loaded or resumed."""
+    return result.run.describe(result.elapsed) if result.run else f"{result.elapsed:.1f} s"
+
+
+def _print_means(result, names) -> None:
+    """The workspace mean of each measure, for an arbitrary joint and for each joint."""
+    print("  case    " + "".join(f"{m:>8}" for m in names))
+    for case, means in result.means(names).items():
+        label = "any" if case == "any" else f"joint {case}"
+        print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in names))
+
+
+def _cmd_sweep(args) -> int:
+    from .workspace import sweep
+
+    arm, result = _run_grid_analysis(args, sweep)
 
     def figure():
         from .plotting import plot_workspace_measures
@@ -492,8 +511,7 @@ def _cmd_sweep(args) -> int:
     if _json_to_stdout(args):
         _print_json(result.to_dict(), indent=None)
         return _finish_outputs(args, result.to_dict, figure=figure)
-    # What this run did, in its own time: a rerun from --cache says it loaded or resumed.
-    timing = result.run.describe(result.elapsed) if result.run else f"{result.elapsed:.1f} s"
+    timing = _timing(result)
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
         f"(grid {result.grid.size} x {result.grid.size}), "
@@ -501,10 +519,7 @@ def _cmd_sweep(args) -> int:
         f"{int(result.brute_force.sum())} brute-force checks, {timing}"
     )
     print("mean over the workspace, % (NaN-free samples):")
-    print("  case    " + "".join(f"{m:>8}" for m in MEASURES))
-    for case, means in result.means(MEASURES).items():
-        label = "any" if case == "any" else f"joint {case}"
-        print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in MEASURES))
+    _print_means(result, MEASURES)
     full = np.mean(result.measure("R100") == 100.0) * 100
     print(f"initial positions with R100 = 100 % for an arbitrary joint: {full:.1f} %")
     return _finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 4 panels")
@@ -513,23 +528,7 @@ def _cmd_sweep(args) -> int:
 def _cmd_truth(args) -> int:
     from .truth import FALSE_CLAIM, FALSE_UNREACHABLE, FAMILIES, truth_sweep
 
-    _check_outputs(args)
-    arm = PlanarArm(args.links)
-    settings = SweepSettings(
-        **{name: getattr(args, name) for _, name, _, _ in _SETTING_OPTIONS},
-        zero_band=args.zero_band,
-        law=_law(args),
-    )
-    result = truth_sweep(
-        arm,
-        args.xd,
-        grid=args.grid,
-        settings=settings,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        cache=args.cache,
-        progress=not args.quiet and sys.stderr.isatty(),
-    )
+    arm, result = _run_grid_analysis(args, truth_sweep)
 
     def figure():
         from .plotting import plot_workspace_measures
@@ -539,7 +538,7 @@ def _cmd_truth(args) -> int:
     if _json_to_stdout(args):
         _print_json(result.to_dict(), indent=None)
         return _finish_outputs(args, result.to_dict, figure=figure)
-    timing = result.run.describe(result.elapsed) if result.run else f"{result.elapsed:.1f} s"
+    timing = _timing(result)
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
         f"(grid {result.grid.size} x {result.grid.size}), {result.simulations} simulated "
@@ -548,10 +547,7 @@ def _cmd_truth(args) -> int:
     print("mean over the workspace, % (NaN-free samples); R reachable, G guaranteed, "
           "F the procedure, T the truth:")  # fmt: skip
     names = [f"{family}{suffix}" for suffix in ("100", "avg") for family in FAMILIES]
-    print("  case    " + "".join(f"{m:>8}" for m in names))
-    for case, means in result.means(names).items():
-        label = "any" if case == "any" else f"joint {case}"
-        print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in names))
+    _print_means(result, names)
     claims = len(result.findings(FALSE_CLAIM))
     unreachable = len(result.findings(FALSE_UNREACHABLE))
     print(
