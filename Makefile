@@ -61,7 +61,7 @@ truth: $(STAMP)
 
 # Mutation testing (issue 13): a pinned mutmut, installed into .venv where missing; results are
 # cached in mutants/ (git-ignored), so a re-run only tests mutants of changed functions.
-# MUTANTS='fttools.field.*' limits the run; WORKERS sets the parallel children (default 2).
+# MUTANTS='fttools.model.field.*' limits the run; WORKERS sets the parallel children (default 2).
 MUTMUT_VERSION := 3.8.1
 
 mutation: $(STAMP)

@@ -30,7 +30,7 @@ import nbformat
 from nbclient import NotebookClient
 
 import fttools
-from fttools.store import code_digest
+from fttools.util.store import code_digest
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"

@@ -3,7 +3,7 @@
 One run measures
 
 (a) the analysis of the candidate targets: one ``analyse_target`` per candidate
-    (boxes and three sink scans each) against :func:`fttools.target.analyse_targets`
+    (boxes and three sink scans each) against :func:`fttools.analysis.target.analyse_targets`
     (boxes per candidate, one sink scan per distance from the base, turned), on a
     subset of the paper's grid, with the largest difference of the sink-range ends;
 (b) ``fttools sweep --xi 1.0 0.5`` over the paper's 2032 candidates in a fresh
@@ -31,8 +31,8 @@ import numpy as np
 
 import fttools
 from fttools import PlanarArm, paper
-from fttools.target import RADIUS_DIGITS, analyse_target, analyse_targets
-from fttools.workspace import workspace_grid
+from fttools.analysis.target import RADIUS_DIGITS, analyse_target, analyse_targets
+from fttools.analysis.workspace import workspace_grid
 
 RESULTS = Path(__file__).resolve().parent / "results"
 XI = (1.0, 0.5)

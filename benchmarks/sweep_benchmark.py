@@ -6,7 +6,7 @@ One run measures
     ``scipy.integrate.solve_ivp`` call per nominal trajectory and per
     brute-force failure, scalar range tests; fed the engine's start
     configurations and analysis of x_d, so both evaluate the same points) and
-(b) the batched engine (:func:`fttools.workspace.evaluate_samples`)
+(b) the batched engine (:func:`fttools.analysis.workspace.evaluate_samples`)
 
 on the same subset of initial positions, checks that both give the same
 measures and prints the speed ratio — for the paper's case (unit arm,
@@ -20,7 +20,7 @@ measure for every joint and an arbitrary joint, brute-force checks included):
 * stage by stage, in one process, chunk by chunk as the sweep runs them — the
   analysis of x_d, the sampling of the self-motion manifolds, the nominal
   trajectories, the range tests, the brute-force checks and the measures
-  (the public functions :func:`fttools.procedure.procedure_flags` calls, in
+  (the public functions :func:`fttools.analysis.procedure.procedure_flags` calls, in
   its order);
 * as a user runs it, ``fttools sweep --xd 1.5 1.5`` in a fresh process (wall
   time including start-up, imports and the analysis of x_d), on 1 and on 2
@@ -48,13 +48,18 @@ import numpy as np
 
 import fttools
 from fttools import PlanarArm, paper
-from fttools.chunked import DEFAULT_CHUNK_SIZE
-from fttools.measures import MEASURES
-from fttools.motion import Outcome, healthy_motion, simulate_motion
-from fttools.procedure import NOT_SIMULATED, PointFlags, case_measures, point_guarantees
+from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE
+from fttools.analysis.measures import MEASURES
+from fttools.analysis.procedure import NOT_SIMULATED, PointFlags, case_measures, point_guarantees
+from fttools.analysis.workspace import (
+    SweepSettings,
+    analyse_target,
+    evaluate_samples,
+    workspace_grid,
+)
 from fttools.reference import reference_evaluate
-from fttools.selfmotion import self_motion_samples, self_motion_samples_many
-from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, workspace_grid
+from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
+from fttools.theory.selfmotion import self_motion_samples, self_motion_samples_many
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

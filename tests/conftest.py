@@ -45,7 +45,7 @@ def unit_arm() -> PlanarArm:
 @pytest.fixture(scope="session")
 def paper_target():
     """The analysis of the paper's x_d (boxes and sink ranges), computed once."""
-    from fttools.workspace import analyse_target
+    from fttools.analysis.workspace import analyse_target
 
     return analyse_target(PlanarArm(), paper.XD)
 
@@ -53,7 +53,7 @@ def paper_target():
 @pytest.fixture(scope="session")
 def unequal_target():
     """The analysis of :data:`UNEQUAL_XD` for the arm with :data:`UNEQUAL_LINKS`."""
-    from fttools.workspace import analyse_target
+    from fttools.analysis.workspace import analyse_target
 
     return analyse_target(PlanarArm(UNEQUAL_LINKS), UNEQUAL_XD)
 
@@ -87,7 +87,7 @@ def well_conditioned(draw, min_joints: int = 3, max_joints: int = 5, min_ratio: 
     """A redundant arm and a configuration whose Jacobian has σ_min/σ_max ≥ min_ratio."""
     from hypothesis import assume
 
-    from fttools.inverse import singular_value_ratio
+    from fttools.model.inverse import singular_value_ratio
 
     arm, q = draw(arms_and_configurations(min_joints, max_joints))
     assume(float(singular_value_ratio(arm.jacob(q))) >= min_ratio)

@@ -15,7 +15,7 @@ from fttools import (
     UnreachableTargetError,
     bounding_boxes,
 )
-from fttools.inverse import singular_value_ratio
+from fttools.model.inverse import singular_value_ratio
 
 # Central differences with step 1e-6 have truncation error ~h² |f'''| ≈ 1e-12
 # times the reach and round-off ~eps/h ≈ 1e-10: 1e-7 leaves a wide margin.

@@ -7,9 +7,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fttools import PlanarArm, paper
-from fttools.basins import basin_map, boundary_distance, separatrices
-from fttools.circle import wrap
-from fttools.stability import stationary_points
+from fttools.theory.basins import basin_map, boundary_distance, separatrices
+from fttools.theory.stability import stationary_points
+from fttools.util.circle import wrap
 
 ARM = PlanarArm()
 JOINT = paper.FIG2_JOINT  # Fig. 2: joint 2 locked at 45°

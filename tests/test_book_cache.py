@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from fttools.store import default_cache_dir
+from fttools.util.store import default_cache_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))

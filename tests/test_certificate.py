@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
-from fttools.certificate import CERTIFY_FROM, attraction_certificate, jacobian_lipschitz
+from fttools.model.certificate import CERTIFY_FROM, attraction_certificate, jacobian_lipschitz
 
 ARMS = {
     "unit": (PlanarArm(), None),

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from fttools.circle import to_degrees, to_radians, wrap
+from fttools.util.circle import to_degrees, to_radians, wrap
 
 
 @given(st.floats(-1e4, 1e4))
@@ -33,7 +33,7 @@ def test_degrees_round_trip():
 
 
 # ----------------------------------------------------------------------------- AngleSet
-from fttools.circle import AngleSet  # noqa: E402
+from fttools.util.circle import AngleSet  # noqa: E402
 
 arc_strategy = st.tuples(st.floats(-np.pi, np.pi), st.floats(0.0, 2 * np.pi - 1e-3))
 
@@ -171,7 +171,7 @@ def test_repr():
 
 
 def test_unique_on_torus():
-    from fttools.circle import unique_on_torus
+    from fttools.util.circle import unique_on_torus
 
     q = np.array([[0.1, np.pi], [0.1, -np.pi], [0.2, 0.0], [0.2 + 2 * np.pi, 1e-10], [0.5, 0.5]])
     kept = unique_on_torus(q)

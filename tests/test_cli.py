@@ -15,7 +15,7 @@ import pytest
 
 from fttools import paper
 from fttools.cli import main
-from fttools.sinks import DEFAULT_ZERO_BAND
+from fttools.theory.sinks import DEFAULT_ZERO_BAND
 
 #: The paper's x_d (§V) and Fig. 1's target, as command-line arguments.
 XD_ARGS = [*map(str, paper.XD)]
@@ -32,7 +32,7 @@ def analysed_once(monkeypatch, request):
     """
     if "sweep" not in request.node.name:
         return
-    import fttools.workspace as ws
+    import fttools.analysis.workspace as ws
 
     real = ws.analyse_target
 
@@ -253,7 +253,7 @@ def test_stationary_bad_input(capsys, argv, message):
 
 def test_sinks_json_contract(capsys):
     from fttools import PlanarArm
-    from fttools.stationary_manifolds import conditions
+    from fttools.theory.stationary_manifolds import conditions
 
     status, out, _ = run(capsys, "sinks", "--xd", *XD_ARGS, "--joint", "3", "--json")
     assert status == 0
@@ -266,8 +266,8 @@ def test_sinks_json_contract(capsys):
     # The sink range against the closed-form rest points and their eigenvalues (§IV-A/B),
     # a computation apart from the traced manifolds: an erroneous sink at the middle of
     # every arc, none at the middle of every gap between arcs.
-    from fttools.circle import AngleSet
-    from fttools.stability import stationary_points
+    from fttools.theory.stability import stationary_points
+    from fttools.util.circle import AngleSet
 
     arcs = np.radians(np.array(doc["sink_range_deg"]))
     assert len(arcs) > 0
@@ -353,7 +353,7 @@ def test_sweep_bad_input(capsys, argv, message):
 
 def test_sweep_cli_equals_the_library(capsys, tmp_path):
     from fttools import PlanarArm
-    from fttools.workspace import SweepSettings, sweep
+    from fttools.analysis.workspace import SweepSettings, sweep
 
     out = tmp_path / "s.json"
     argv = ["sweep", "--xd", *XD_ARGS, "--grid", "7", "--configs", "3", "--points", "6"]
@@ -565,7 +565,7 @@ def test_a_rerun_from_the_cache_says_it_loaded(capsys, tmp_path):
 
 
 def test_a_resumed_sweep_says_how_many_chunks_it_reused(capsys, monkeypatch, tmp_path):
-    import fttools.workspace as ws
+    import fttools.analysis.workspace as ws
 
     # 15 points per side: 144 samples, two chunks of up to 128; Ctrl-C in the second.
     argv = ["sweep", "--xd", *XD_ARGS, "--grid", "15", "--configs", "2", "--points", "5"]
@@ -651,7 +651,7 @@ def test_json_paths_are_checked_before_computing(capsys, command):
 
 def test_sweep_takes_the_law_and_the_zero_band(capsys, tmp_path):
     from fttools import ControlLaw, PlanarArm
-    from fttools.workspace import SweepSettings, sweep
+    from fttools.analysis.workspace import SweepSettings, sweep
 
     out = tmp_path / "s.json"
     law = ["--weight", "1", "2", "2", "--gain", "2", "--max-speed", "0.5", "--zero-band", "0.03"]
@@ -736,8 +736,8 @@ def test_sweep_from_an_initial_position(capsys, tmp_path):
     assert doc["samples"] == len(doc["x"]) == len(doc["measures"]["Ravg"]["3"]) > 0
     assert out_png.stat().st_size > 0
     from fttools import PlanarArm
-    from fttools.initial import initial_sweep
-    from fttools.workspace import SweepSettings
+    from fttools.analysis.initial import initial_sweep
+    from fttools.analysis.workspace import SweepSettings
 
     library = initial_sweep(
         PlanarArm(), [1.0, 0.5], grid=8, settings=SweepSettings(configs=3, points=7)
@@ -780,7 +780,7 @@ def test_sequence_text_json_and_plot(capsys, tmp_path):
     assert set(doc["truth"]) == {"T100", "Tavg", "Tsens"} and isinstance(doc["findings"], list)
     assert out_png.stat().st_size > 0
     from fttools import PlanarArm
-    from fttools.sequence import sequence_analysis
+    from fttools.analysis.sequence import sequence_analysis
 
     library = sequence_analysis(PlanarArm([1.0, 0.7, 0.4]), doc["path"], configs=4, points=9)
     assert doc["measures"]["Ravg"]["2"] == library.measure("Ravg", 2)

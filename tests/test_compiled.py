@@ -1,4 +1,4 @@
-"""The compiled healthy-path kernel (fttools.compiled) against the numpy engine and scipy.
+"""The compiled healthy-path kernel (fttools.engine.compiled) against the numpy engine and scipy.
 
 The kernel integrates an augmented state (``q`` and the cosines and sines of
 the absolute link angles) where the numpy engine integrates ``q``: the two are
@@ -14,23 +14,24 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from fttools import PlanarArm, dop853, ode, paper
-from fttools.compiled import planar_paths
-from fttools.field import SINGULAR_RCOND, VelocityField
-from fttools.law import ControlLaw
-from fttools.motion import HEALTHY_ATOL, HEALTHY_RTOL, Outcome, simulate_motion
-from fttools.selfmotion import self_motion_samples_many
-from fttools.workspace import workspace_grid
+from fttools import PlanarArm, paper
+from fttools.engine import dop853, ode
+from fttools.analysis.workspace import workspace_grid
+from fttools.engine.compiled import planar_paths
+from fttools.model.field import SINGULAR_RCOND, VelocityField
+from fttools.model.law import ControlLaw
+from fttools.theory.motion import HEALTHY_ATOL, HEALTHY_RTOL, Outcome, simulate_motion
+from fttools.theory.selfmotion import self_motion_samples_many
 
 RTOL, ATOL = HEALTHY_RTOL, HEALTHY_ATOL
 S = np.linspace(0.0, 1.0, 51)
 #: The largest error against DOP853 at rtol 1e-13 measured on 500 start
-#: configurations of the paper's sweep was 3.3e-10 rad (fttools.motion.HEALTHY_RTOL).
+#: configurations of the paper's sweep was 3.3e-10 rad (fttools.theory.motion.HEALTHY_RTOL).
 PATH_ERROR_BOUND = 1e-9
 
 
 def test_tableau_is_scipys():
-    """fttools.dop853 is scipy's DOP853 tableau, digit for digit, and consistent."""
+    """fttools.engine.dop853 is scipy's DOP853 tableau, digit for digit, and consistent."""
     from scipy.integrate._ivp import dop853_coefficients as scipy_dop853
 
     for name in ("A", "B", "C", "D", "E3", "E5"):

@@ -1,7 +1,7 @@
 """Issue 14 made the engine faster, not different: the full default sweep against the old one.
 
-The compiled kernel (:mod:`fttools.compiled`, paths at ``HEALTHY_RTOL``), the sink
-ranges by scan (:mod:`fttools.sink_scan`), the vectorised sampler and the faster
+The compiled kernel (:mod:`fttools.engine.compiled`, paths at ``HEALTHY_RTOL``), the sink
+ranges by scan (:mod:`fttools.theory.sink_scan`), the vectorised sampler and the faster
 range tests compute the paper's whole Fig. 4 sweep. Its workspace means must stay
 within :data:`MEAN_TOL` of those of the engine before the change, recorded in
 ``tests/data/before_issue14_means.json`` (when this test was written every
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from fttools import PlanarArm, paper
-from fttools.workspace import sweep
+from fttools.analysis.workspace import sweep
 
 RECORDED = Path(__file__).parent / "data" / "before_issue14_means.json"
 #: The issue's bound on a workspace mean, in percentage points: a few points of the

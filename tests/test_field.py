@@ -1,4 +1,4 @@
-"""The velocity field of the arm under the control law (fttools.field).
+"""The velocity field of the arm under the control law (fttools.model.field).
 
 Every check compares with a second computation: the field with ``numpy.linalg.pinv``
 (or the normal equations of Theorem 1 for ``W``), its Jacobian with central differences
@@ -13,7 +13,7 @@ import pytest
 from conftest import random_spd
 
 from fttools import ControlLaw, PlanarArm, paper
-from fttools.field import (
+from fttools.model.field import (
     SINGULAR_RCOND,
     VelocityField,
     field_jacobian,
@@ -23,7 +23,7 @@ from fttools.field import (
     newton_rest,
     planar_solve,
 )
-from fttools.inverse import gram_inverse
+from fttools.model.inverse import gram_inverse
 
 # The field's entries are O(1–10) here (σ_min/σ_max ≥ 1e-2 for the configurations drawn):
 # two ways of solving the same 2×2 (or 3×3) system differ by round-off, measured ≤ 1.2e-13

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from fttools import PlanarArm, paper
+from fttools.analysis.initial import InitialSweepResult, evaluate_targets, initial_sweep
+from fttools.analysis.target import analyse_target, analyse_targets
+from fttools.analysis.workspace import SweepSettings, evaluate_samples, workspace_grid
 from fttools.errors import UnreachableTargetError
-from fttools.initial import InitialSweepResult, evaluate_targets, initial_sweep
-from fttools.target import analyse_target, analyse_targets
-from fttools.workspace import SweepSettings, evaluate_samples, workspace_grid
 
 ARM = PlanarArm(paper.LINKS)
 SETTINGS = SweepSettings(configs=4, points=11)

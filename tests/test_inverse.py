@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fttools import PlanarArm, SingularConfigurationError, generalized_inverse, pinv
-from fttools.inverse import gram_inverse, singular_value_ratio, validate_weight
+from fttools.model.inverse import gram_inverse, singular_value_ratio, validate_weight
 
 # G has entries up to 1/σ_min ≤ 1e3/σ_max for the configurations drawn
 # (σ_min/σ_max ≥ 1e-3), so products like J G J carry round-off ≈ 1e3·eps·|J|.

@@ -1,11 +1,11 @@
-"""The control law as a value (fttools.law) and settings that compare by value."""
+"""The control law as a value (fttools.model.law) and settings that compare by value."""
 
 import numpy as np
 import pytest
 
 from fttools import ControlLaw
-from fttools.law import as_control_law
-from fttools.workspace import SweepSettings
+from fttools.analysis.workspace import SweepSettings
+from fttools.model.law import as_control_law
 
 
 def test_laws_compare_and_hash_by_value():

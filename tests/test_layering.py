@@ -1,91 +1,122 @@
 """The house rules of ``src/fttools``, read from the source (``shared/DESIGN.md``).
 
+* The layers are subpackages, ranked by package prefix (:data:`LAYERS`): no
+  import runs upward, and a module inside a layer never goes through the
+  package's public facade (``from fttools import PlanarArm``) to reach a lower one.
 * No module imports or accesses another module's ``_private`` names (nor a
   private module): every name used across modules is public and documented.
-* No import runs upward: core ← theory ← analysis ← top.
+* The independent reference (``fttools.reference``) reaches none of the code it
+  checks, by any route: it imports only the modules of :data:`REFERENCE_MAY_IMPORT`
+  (statically, including ``import fttools`` + attribute access and ``importlib``),
+  and importing and running it loads no other fttools module (at run time).
+* No module is longer than :data:`MAX_LINES` (the reference excepted).
 """
 
 from __future__ import annotations
 
 import ast
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "fttools"
-MODULES = sorted(p.stem for p in SRC.glob("*.py"))
 
-#: The layers of DESIGN.md; a module may import its own layer and those below.
+
+def _module_name(path: Path) -> str:
+    parts = ["fttools", *path.relative_to(SRC).with_suffix("").parts]
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+FILES = {_module_name(p): p for p in sorted(SRC.rglob("*.py"))}
+MODULES = sorted(FILES)
+
+#: The layers, lowest first: a module may import its own layer and those below.
+#: A layer is a list of package prefixes (a module belongs to the longest match).
 LAYERS = {
-    "core": {
-        "errors",
-        "validation",
-        "containers",
-        "paper",
-        "circle",
-        "store",
-        "report",
-        "inverse",
-        "arm",
-        "law",
-        "field",
-        "certificate",
-        "ode",
-        "dop853",
-        "compiled",
-    },
-    "theory": {
-        "motion",
-        "selfmotion",
-        "stationary",
-        "stationary_manifolds",
-        "stability",
-        "sinks",
-        "sink_scan",
-        "basins",
-        "measures",
-        "timing",
-    },
-    "analysis": {
-        "grid",
-        "target",
-        "procedure",
-        "chunked",
-        "results",
-        "workspace",
-        "initial",
-        "sequence",
-        "truth",
-        "reference",
-    },
-    "top": {"plotting", "cli", "__init__", "__main__"},
+    "base": ["fttools.errors", "fttools.paper"],
+    "util": ["fttools.util"],
+    "engine": ["fttools.engine"],
+    "model": ["fttools.model"],
+    "theory": ["fttools.theory"],
+    "analysis": ["fttools.analysis"],
+    "reference": ["fttools.reference"],
+    "top": ["fttools", "fttools.plotting", "fttools.cli", "fttools.__main__", "fttools.compat"],
 }
-RANK = {m: r for r, layer in enumerate(LAYERS.values()) for m in layer}
+_PREFIXES = sorted(
+    ((prefix, rank) for rank, layer in enumerate(LAYERS.values()) for prefix in layer),
+    key=lambda item: -len(item[0]),
+)
+
+#: All the independent reference may import from fttools: the exceptions, the
+#: paper's facts, angle sets (to *return* ranges in the engine's type), input
+#: checks, and the control law as a container of parameters (with the weight
+#: check it runs on construction). Nothing that computes what the reference checks.
+REFERENCE_MAY_IMPORT = frozenset(
+    {
+        "fttools",
+        "fttools.errors",
+        "fttools.paper",
+        "fttools.util",
+        "fttools.util.circle",
+        "fttools.util.validation",
+        "fttools.util.lazy",
+        "fttools.model",
+        "fttools.model.law",
+        "fttools.reference",
+    }
+)
+
+#: The longest module (lines); the reference, written plainly on purpose, is excepted.
+MAX_LINES = 700
+LONG_MODULES_ALLOWED = {"fttools.reference"}
+
+
+def rank(module: str) -> int:
+    for prefix, r in _PREFIXES:
+        if module == prefix or module.startswith(prefix + "."):
+            return r
+    raise KeyError(module)
 
 
 def _private(name: str) -> bool:
     return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
 
 
-def _imports(tree: ast.Module):
-    """``(line, module, names)`` of every import of an fttools module, at any depth."""
+def _resolve(module: str, node: ast.ImportFrom) -> str:
+    if node.level == 0:
+        return node.module or ""
+    package = module.split(".") if FILES[module].name == "__init__.py" else module.split(".")[:-1]
+    base = package[: len(package) - (node.level - 1)]
+    return ".".join([*base, *([node.module] if node.module else [])])
+
+
+def _imports(module: str, tree: ast.Module):
+    """``(line, imported module, names)`` of every import of an fttools module, at any depth.
+
+    ``from fttools.engine import ode`` imports the module ``fttools.engine.ode`` (a
+    name that is a module of ours is read as that module); other names are
+    attributes of the module they come from.
+    """
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
-            if node.level == 0 and not (node.module or "").startswith("fttools"):
+            source = _resolve(module, node)
+            if source.split(".")[0] != "fttools":
                 continue
-            parts = (node.module or "").split(".")
-            if node.level == 0:
-                parts = parts[1:]  # drop "fttools"
-            if parts and parts[0]:
-                yield node.lineno, parts[0], [a.name for a in node.names]
-            else:  # from . import x, y: x and y are modules (or package attributes)
-                for a in node.names:
-                    yield node.lineno, a.name, []
+            plain = []
+            for a in node.names:
+                if f"{source}.{a.name}" in FILES:
+                    yield node.lineno, f"{source}.{a.name}", []
+                else:
+                    plain.append(a.name)
+            if plain:
+                yield node.lineno, source, plain
         elif isinstance(node, ast.Import):
             for a in node.names:
-                parts = a.name.split(".")
-                if parts[0] == "fttools" and len(parts) > 1:
-                    yield node.lineno, parts[1], []
+                if a.name.split(".")[0] == "fttools":
+                    yield node.lineno, a.name, []
 
 
 def _bound_names(tree: ast.Module) -> set[str]:
@@ -102,12 +133,16 @@ def _bound_names(tree: ast.Module) -> set[str]:
     return names
 
 
+def _tree(module: str) -> ast.Module:
+    return ast.parse(FILES[module].read_text())
+
+
 @pytest.mark.parametrize("module", MODULES)
 def test_no_private_names_of_other_modules(module):
-    tree = ast.parse((SRC / f"{module}.py").read_text())
+    tree = _tree(module)
     found = []
-    for line, target, names in _imports(tree):
-        if _private(target):
+    for line, target, names in _imports(module, tree):
+        if any(_private(part) for part in target.split(".")):
             found.append(f"line {line}: imports the private module {target}")
         found += [f"line {line}: imports {target}.{n}" for n in names if _private(n)]
     bound = _bound_names(tree)
@@ -119,32 +154,110 @@ def test_no_private_names_of_other_modules(module):
             and node.value.id in bound
         ):
             found.append(f"line {node.lineno}: accesses {node.value.id}.{node.attr}")
-    assert not found, f"{module}.py: " + "; ".join(found)
+    assert not found, f"{module}: " + "; ".join(found)
 
 
 def test_every_module_has_a_layer():
-    assert set(MODULES) == set(RANK), set(MODULES) ^ set(RANK)
+    for module in MODULES:
+        rank(module)
 
 
 @pytest.mark.parametrize("module", MODULES)
 def test_no_import_runs_upward(module):
-    tree = ast.parse((SRC / f"{module}.py").read_text())
     upward = []
-    for line, target, names in _imports(tree):
-        if target == "__version__" or names == ["__version__"]:
+    for line, target, names in _imports(module, _tree(module)):
+        if names == ["__version__"]:
             continue  # the package's version, read where a result records it
-        if target in RANK and RANK[target] > RANK[module]:
+        if rank(target) > rank(module):
             upward.append(f"line {line}: {target}")
-    assert not upward, f"{module}.py imports from a higher layer: " + "; ".join(upward)
+    assert not upward, f"{module} imports from a higher layer: " + "; ".join(upward)
 
 
-def test_the_checks_see_a_violation(tmp_path):
-    """The rules above flag what they should (so a passing run means something)."""
-    tree = ast.parse(
-        "from ._hidden import x\nfrom .motion import _law\nfrom . import store\n"
-        "store._secret\nfrom .cli import main\n"
+@pytest.mark.parametrize("module", [m for m in MODULES if m not in LONG_MODULES_ALLOWED])
+def test_modules_are_short(module):
+    lines = len(FILES[module].read_text().splitlines())
+    assert lines <= MAX_LINES, f"{module}: {lines} lines (at most {MAX_LINES}: one idea per module)"
+
+
+def _reference_violations(tree: ast.Module, module: str) -> list[str]:
+    """Every route by which reference code could reach a module it may not import."""
+    found = []
+    for line, target, names in _imports(module, tree):
+        if target not in REFERENCE_MAY_IMPORT:
+            found.append(f"line {line}: imports {target}")
+        elif target == "fttools" and set(names) - {"errors", "paper", "__version__"}:
+            found.append(f"line {line}: imports {names} from the package's facade")
+    package_names = {
+        a.asname or a.name.split(".")[0]
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Import)
+        for a in node.names
+        if a.name.split(".")[0] == "fttools"
+    }
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in package_names
+        ):
+            found.append(f"line {node.lineno}: reaches {node.value.id}.{node.attr} through the package")
+        if isinstance(node, ast.Call):
+            func = node.func
+            name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+            if name in {"import_module", "__import__", "getattr"}:
+                for arg in node.args:
+                    if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+                        if arg.value.startswith("fttools") and arg.value not in REFERENCE_MAY_IMPORT:
+                            found.append(f"line {node.lineno}: {name}({arg.value!r})")
+                    if isinstance(arg, ast.Name) and arg.id in package_names:
+                        found.append(f"line {node.lineno}: {name} on the package")
+    return found
+
+
+@pytest.mark.parametrize("module", [m for m in MODULES if rank(m) == rank("fttools.reference")])
+def test_the_reference_imports_no_engine_code(module):
+    found = _reference_violations(_tree(module), module)
+    assert not found, f"{module}: " + "; ".join(found)
+
+
+def test_the_reference_loads_no_engine_code_when_it_runs():
+    """Importing the reference and running it end to end loads only what it may import."""
+    script = """
+import json, sys
+import numpy as np
+import fttools.reference as ref
+from fttools.model.law import ControlLaw
+target = ref.reference_target([1.0, 1.0, 1.0], [1.5, 1.5])
+q = ref.reference_samples([1.0, 1.0, 1.0], np.array([[1.2, 1.0]]), 4)
+print(json.dumps(sorted(m for m in sys.modules if m.split(".")[0] == "fttools")))
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, timeout=600
     )
-    targets = [(t, n) for _, t, n in _imports(tree)]
-    assert ("_hidden", ["x"]) in targets and ("motion", ["_law"]) in targets
-    assert "store" in _bound_names(tree)
-    assert RANK["cli"] > RANK["motion"]
+    loaded = set(json.loads(done.stdout.splitlines()[-1]))
+    assert "fttools.reference" in loaded
+    assert loaded <= REFERENCE_MAY_IMPORT, sorted(loaded - REFERENCE_MAY_IMPORT)
+
+
+def test_the_checks_see_a_violation():
+    """The rules above flag what they should (so a passing run means something)."""
+    module = "fttools.theory.motion"
+    tree = ast.parse(
+        "from fttools.model._hidden import x\nfrom fttools.model.field import _law\n"
+        "from fttools.engine import ode\node._secret\nfrom fttools.cli import main\n"
+        "from fttools import PlanarArm\n"
+    )
+    targets = [(t, n) for _, t, n in _imports(module, tree)]
+    assert ("fttools.model._hidden", ["x"]) in targets
+    assert ("fttools.model.field", ["_law"]) in targets
+    assert ("fttools.engine.ode", []) in targets
+    assert "ode" in _bound_names(tree)
+    assert rank("fttools.cli") > rank(module) and rank("fttools") > rank(module)
+    assert rank("fttools.model.field") < rank(module) < rank("fttools.analysis.sweep")
+    sneaky = ast.parse(
+        "import fttools\nimport importlib\nfrom fttools.theory import motion\n"
+        "fttools.theory.motion\nimportlib.import_module('fttools.engine.ode')\n"
+        "getattr(fttools, 'theory')\nfrom fttools import PlanarArm\n"
+    )
+    found = _reference_violations(sneaky, "fttools.reference")
+    assert len(found) == 5, found

@@ -1,4 +1,4 @@
-"""The six measures of §V from per-point guarantees (fttools.measures)."""
+"""The six measures of §V from per-point guarantees (fttools.analysis.measures)."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from fttools.measures import (
+from fttools.analysis.measures import (
     MEASURES,
     configuration_fractions,
     joint_labels,

@@ -34,7 +34,7 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 REPORT = "10_report.ipynb"
 FOLDED = {"hide-input", "remove-input"}
 # fttools helpers that only draw, format or convert angles: allowed in a folded figure cell.
-PRESENTATION_MODULES = {"fttools.plotting", "fttools.report", "fttools.circle"}
+PRESENTATION_MODULES = {"fttools.plotting", "fttools.util.report", "fttools.util.circle"}
 PRESENTATION_ATTRIBUTES = {"circle", "plotting", "report", "Outcome"}
 
 

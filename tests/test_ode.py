@@ -1,10 +1,10 @@
-"""The batched Dormand–Prince integrators behind the simulations (fttools.ode)."""
+"""The batched Dormand–Prince integrators behind the simulations (fttools.engine.ode)."""
 
 import numpy as np
 import pytest
 from scipy.special import erf
 
-from fttools import ode
+from fttools.engine import ode
 
 # --- The tableau and the controller ---
 

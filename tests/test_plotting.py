@@ -19,7 +19,7 @@ from fttools.plotting import (
     setup_joint_axes,
     setup_task_axes,
 )
-from fttools.report import markdown_table
+from fttools.util.report import markdown_table
 
 
 @pytest.fixture
@@ -77,7 +77,7 @@ def test_markdown_table_checks_row_lengths():
 @pytest.fixture(scope="module")
 def tiny_sweep():
     from fttools import paper
-    from fttools.workspace import sweep, workspace_grid
+    from fttools.analysis.workspace import sweep, workspace_grid
 
     arm = PlanarArm()
     grid = workspace_grid(arm, 8)
@@ -132,9 +132,9 @@ def test_fig1_shows_each_manifold_and_its_box():
 
 def test_fig2_shades_the_basins_and_marks_the_rest_points(ax):
     from fttools import paper
-    from fttools.basins import basin_map, separatrices
     from fttools.plotting import plot_phase_portrait
-    from fttools.stability import stationary_points
+    from fttools.theory.basins import basin_map, separatrices
+    from fttools.theory.stability import stationary_points
 
     arm, angle = PlanarArm(), np.radians(paper.FIG2_ANGLE_DEG)
     points = stationary_points(arm, paper.XD, paper.FIG2_JOINT, angle)
@@ -160,7 +160,7 @@ def test_fig2_shades_the_basins_and_marks_the_rest_points(ax):
 def test_fig3_draws_every_segment_by_kind():
     from fttools import paper
     from fttools.plotting import plot_sink_segments
-    from fttools.sinks import sink_analysis
+    from fttools.theory.sinks import sink_analysis
 
     analysis = sink_analysis(PlanarArm(), paper.XD, paper.FIG3_JOINT)
     lines = plot_sink_segments(analysis)

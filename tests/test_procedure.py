@@ -1,6 +1,6 @@
-"""The per-point guarantees of §V and the measures per case (fttools.procedure).
+"""The per-point guarantees of §V and the measures per case (fttools.analysis.procedure).
 
-Targets are made by hand (:class:`~fttools.target.TargetAnalysis` with chosen ranges), so
+Targets are made by hand (:class:`~fttools.analysis.target.TargetAnalysis` with chosen ranges), so
 that which point keeps which guarantee follows from the definitions alone; the measures
 of hand-made point flags are worked out by hand.
 """
@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from fttools import AngleSet, ControlLaw, PlanarArm, paper
-from fttools.motion import Outcome, healthy_motion, simulate_motion
-from fttools.procedure import (
+from fttools.analysis.procedure import (
     NOT_SIMULATED,
     RANGE_TOL,
     PointFlags,
@@ -23,8 +22,9 @@ from fttools.procedure import (
     point_guarantees,
     procedure_flags,
 )
-from fttools.selfmotion import bounding_boxes, self_motion_samples_many
-from fttools.target import TargetAnalysis
+from fttools.analysis.target import TargetAnalysis
+from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
+from fttools.theory.selfmotion import bounding_boxes, self_motion_samples_many
 
 ARM = PlanarArm()
 XD = np.asarray(paper.XD, dtype=float)
@@ -399,7 +399,7 @@ class TestMoreEdges:
             procedure_flags(ARM, XD, [[np.nan, 1.0]], target, SweepSettings(configs=2, points=3))
 
     def test_brute_force_of_no_and_of_one_point(self):
-        from fttools.procedure import _brute_force
+        from fttools.analysis.procedure import _brute_force
 
         ok, codes, t = _brute_force(ARM, np.zeros((0, 3)), XD, 0, ControlLaw())
         assert ok.shape == codes.shape == t.shape == (0,)

@@ -9,16 +9,16 @@ give the same bits. Since issue 14 two things are computed differently on
 purpose, and are compared to what the new method promises instead:
 
 * the healthy paths of the 3R arm come from the compiled kernel
-  (:mod:`fttools.compiled`): configurations the truth records, taken from
+  (:mod:`fttools.engine.compiled`): configurations the truth records, taken from
   them, agree to round-off (:data:`CONFIGURATION_TOL`), the ends the failed
   arms come to rest at to the rest test's residual (:data:`REST_TOL`);
-* the sink ranges come from a scan of the lock angle (:mod:`fttools.sink_scan`),
-  whose ends are bisected to :data:`~fttools.sink_scan.DEFAULT_TOL` where the
+* the sink ranges come from a scan of the lock angle (:mod:`fttools.theory.sink_scan`),
+  whose ends are bisected to :data:`~fttools.theory.sink_scan.DEFAULT_TOL` where the
   traced manifolds' were bisected along the curve: they agree to
   :data:`SINK_END_TOL`.
 
 Since issue 16 the failed arms are integrated in a field without the singular
-band (:data:`fttools.motion.FIELD_RCOND_RATIO`): a motion that meets a singularity
+band (:data:`fttools.theory.motion.FIELD_RCOND_RATIO`): a motion that meets a singularity
 stops at its first accepted step past the threshold, now taken in a continuous
 field, so those ends (outcome SINGULAR, the same as recorded) move along the
 singular passage by :data:`SINGULAR_END_TOL`.
@@ -32,9 +32,9 @@ import numpy as np
 import pytest
 
 from fttools import Outcome, PlanarArm, paper
-from fttools.field import SINGULAR_RCOND
-from fttools.truth import evaluate_truth
-from fttools.workspace import SweepSettings, evaluate_samples
+from fttools.analysis.truth import evaluate_truth
+from fttools.analysis.workspace import SweepSettings, evaluate_samples
+from fttools.model.field import SINGULAR_RCOND
 
 RECORDED = Path(__file__).parent / "data" / "before_redesign.npz"
 CASES = {

@@ -28,17 +28,17 @@ from conftest import UNEQUAL_LINKS, UNEQUAL_XD
 
 import fttools.reference as ref
 from fttools import AngleSet, PlanarArm, paper
-from fttools.circle import wrap
+from fttools.analysis.measures import MEASURES
+from fttools.analysis.workspace import SweepSettings, evaluate_samples, workspace_grid
 from fttools.errors import JointNumberError, SingularConfigurationError, UnreachableTargetError
-from fttools.measures import MEASURES
 from fttools.reference import (
     reference_evaluate,
     reference_reaches,
     reference_samples,
     reference_target,
 )
-from fttools.selfmotion import self_motion_samples
-from fttools.workspace import SweepSettings, evaluate_samples, workspace_grid
+from fttools.theory.selfmotion import self_motion_samples
+from fttools.util.circle import wrap
 
 COUNTS = ("configurations", "valid", "brute_force", "brute_force_failed")
 #: Measured ≤ 1.4e-14 pp (same flags, same weights summed in another order): 100×.

@@ -7,16 +7,16 @@ import pytest
 from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
 
-import fttools.selfmotion as sm
+import fttools.theory.selfmotion as sm
 from fttools import PlanarArm, SingularConfigurationError, UnreachableTargetError, paper
-from fttools.circle import wrap
-from fttools.selfmotion import (
+from fttools.theory.selfmotion import (
     bounding_boxes,
     critical_radii,
     extremum_configurations,
     inverse_kinematics_3r,
     self_motion_manifolds,
 )
+from fttools.util.circle import wrap
 
 #: Both ways of finding the manifolds: the tracer (the reference) and the closed form of
 #: the 3R arm (the default there); every test of the fixtures below runs with each.
@@ -294,7 +294,7 @@ def test_workspace_centre_has_constant_joints(method):
 @settings(max_examples=10, phases=[Phase.explicit, Phase.reuse, Phase.generate])
 @given(arms_and_targets(shortest=0.4))
 def test_fast_samples_lie_on_the_traced_manifolds(arm_and_target):
-    from fttools.selfmotion import self_motion_samples
+    from fttools.theory.selfmotion import self_motion_samples
 
     arm, x = arm_and_target
     samples = self_motion_samples(arm, x, 12)
@@ -314,7 +314,7 @@ def test_fast_samples_lie_on_the_traced_manifolds(arm_and_target):
 
 
 def test_workspace_grid_has_the_papers_2032_samples():
-    from fttools.workspace import workspace_grid
+    from fttools.analysis.workspace import workspace_grid
 
     grid = workspace_grid(PlanarArm())
     assert len(grid) == paper.GRID_SAMPLES and grid.excluded == 0
@@ -371,7 +371,7 @@ def _accepted(arm, x):
 @st.composite
 def arms_and_target_batches(draw):
     """A 3R arm, a coarse grid of its workspace, and targets just off each critical radius."""
-    from fttools.workspace import workspace_grid
+    from fttools.analysis.workspace import workspace_grid
 
     arm = PlanarArm(draw(st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3)))
     x = [workspace_grid(arm, draw(st.integers(3, 8))).x, np.zeros((1, 2))]
@@ -400,7 +400,7 @@ BATCH_ARMS = [
 
 def _batch_of(links):
     """A grid of the arm's workspace and targets at 1.001 to 10 margins off its critical radii."""
-    from fttools.workspace import workspace_grid
+    from fttools.analysis.workspace import workspace_grid
 
     arm = PlanarArm(links)
     angles = np.linspace(-np.pi, np.pi, 7)

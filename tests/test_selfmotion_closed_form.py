@@ -16,10 +16,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-import fttools.selfmotion as sm
+import fttools.theory.selfmotion as sm
 from fttools import PlanarArm, paper
-from fttools.circle import wrap
-from fttools.selfmotion import (
+from fttools.theory.selfmotion import (
     CLOSED_FORM_CHORD,
     bounding_boxes,
     critical_radii,
@@ -28,6 +27,7 @@ from fttools.selfmotion import (
     self_motion_manifolds,
     self_motion_samples,
 )
+from fttools.util.circle import wrap
 
 #: The tracer's q differ from the closed form's by its own discretisation: its polyline
 #: is resampled by chord length, not arc length, and its chords are twice as long
@@ -240,7 +240,7 @@ def test_other_arms_are_refused_as_before():
 # --------------------------------------------------------------------------- project_to_target
 def _reference_projection(arm, q, x, tol=1e-13, max_iter=30):
     """``project_to_target`` before its closed form: fkine, jacob and gram_inverse."""
-    from fttools.inverse import gram_inverse
+    from fttools.model.inverse import gram_inverse
 
     q = np.array(q, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
@@ -275,7 +275,7 @@ def test_projection_is_the_reference_one_to_round_off(links, task, rng):
 
 
 def test_projection_of_the_sweep_samples_is_the_reference_one():
-    from fttools.workspace import workspace_grid
+    from fttools.analysis.workspace import workspace_grid
 
     arm = PlanarArm()
     x = workspace_grid(arm, 24).x

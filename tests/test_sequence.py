@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from fttools import PlanarArm, paper
+from fttools.analysis.measures import MEASURES
+from fttools.analysis.sequence import sequence_analysis, task_path
+from fttools.analysis.target import analyse_target
+from fttools.analysis.workspace import SweepSettings, evaluate_samples
 from fttools.errors import UnreachableTargetError
-from fttools.measures import MEASURES
-from fttools.sequence import sequence_analysis, task_path
-from fttools.target import analyse_target
-from fttools.workspace import SweepSettings, evaluate_samples
 
 UNIT = PlanarArm(paper.LINKS)
 TAPERED = PlanarArm([1.0, 0.7, 0.4])

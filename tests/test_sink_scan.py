@@ -1,4 +1,4 @@
-"""Sink ranges by a scan of the lock angle (fttools.sink_scan) and its closed form (§IV-C)."""
+"""Sink ranges by a scan of the lock angle (fttools.theory.sink_scan) and its closed form (§IV-C)."""
 
 from __future__ import annotations
 
@@ -12,15 +12,15 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from fttools import ControlLaw, PlanarArm, paper
-from fttools.circle import AngleSet, unique_on_torus, wrap
+from fttools.analysis.target import analyse_target
 from fttools.errors import JointNumberError, UnreachableTargetError
-from fttools.field import SINGULAR_RCOND
-from fttools.inverse import gram_inverse
-from fttools.selfmotion import critical_radii
-from fttools.sink_scan import DEFAULT_TOL, scan_sink_range, sink_exists
-from fttools.sinks import sink_analysis
-from fttools.stationary import _erroneous_3r, erroneous_configurations, rest_configurations
-from fttools.target import analyse_target
+from fttools.model.field import SINGULAR_RCOND
+from fttools.model.inverse import gram_inverse
+from fttools.theory.selfmotion import critical_radii
+from fttools.theory.sink_scan import DEFAULT_TOL, scan_sink_range, sink_exists
+from fttools.theory.sinks import sink_analysis
+from fttools.theory.stationary import _erroneous_3r, erroneous_configurations, rest_configurations
+from fttools.util.circle import AngleSet, unique_on_torus, wrap
 
 ARM = PlanarArm()
 
@@ -328,7 +328,7 @@ def test_bad_input_of_the_closed_form(args, error, match):
 def test_a_target_at_the_base_is_refused_as_by_the_traced_manifolds():
     # Neither method is validated there (the traces wander without closing): the sweep's
     # analysis of x_d refuses it with the traced manifolds' message.
-    from fttools.target import analyse_target
+    from fttools.analysis.target import analyse_target
 
     for call in (
         lambda: scan_sink_range(PlanarArm(), [0.0, 0.0], 1),

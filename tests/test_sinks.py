@@ -10,10 +10,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fttools import ControlLaw, PlanarArm, paper, simulate_motion
-from fttools.circle import wrap
-from fttools.sinks import classify_dense, sink_analysis
-from fttools.stationary import rest_configurations
-from fttools.stationary_manifolds import condition_gradients, conditions, stationary_manifolds
+from fttools.theory.sinks import classify_dense, sink_analysis
+from fttools.theory.stationary import rest_configurations
+from fttools.theory.stationary_manifolds import (
+    condition_gradients,
+    conditions,
+    stationary_manifolds,
+)
+from fttools.util.circle import wrap
 
 ARM = PlanarArm()
 
@@ -175,7 +179,7 @@ def test_sink_ranges_are_exact_not_sampled():
 
 def test_segments_keep_angles_continuous_across_the_seam():
     # A closed curve that winds in the failed joint: a run through the seam must not jump 2π.
-    from fttools.sinks import _segments
+    from fttools.theory.sinks import _segments
 
     arm = PlanarArm([1.2, 0.9, 0.6])
     curves = stationary_manifolds(arm, [-1.452, -0.254], 3)
@@ -201,7 +205,7 @@ def test_branch_search_finds_the_curve_on_a_small_circle():
     # Branch points are not generic (none occurs for the paper's cases); the search that
     # starts the branches is checked at a regular point, where the curve crosses a small
     # circle around it exactly twice, in opposite directions.
-    from fttools.stationary_manifolds import _branch_seeds, _tangent
+    from fttools.theory.stationary_manifolds import _branch_seeds, _tangent
 
     m = paper_analysis(3).manifolds[0]
     q_b = m.q[100]
@@ -218,7 +222,7 @@ def test_branch_search_finds_the_curve_on_a_small_circle():
 
 
 def test_curves_stop_at_the_targets_own_solutions():
-    from fttools.selfmotion import extremum_configurations
+    from fttools.theory.selfmotion import extremum_configurations
 
     curves = paper_analysis(1).manifolds
     extrema = extremum_configurations(ARM, paper.XD, 1)

@@ -9,8 +9,8 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from fttools import ControlLaw, PlanarArm, paper
-from fttools.inverse import singular_value_ratio
-from fttools.stability import (
+from fttools.model.inverse import singular_value_ratio
+from fttools.theory.stability import (
     classify,
     failed_arm_system,
     field_jacobian,

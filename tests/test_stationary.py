@@ -16,13 +16,13 @@ from fttools import (
     actual_joint_velocity,
     paper,
 )
-from fttools.circle import wrap
-from fttools.stationary import (
+from fttools.theory.stationary import (
     rest_configurations,
     rest_configurations_numerical,
     stationarity_residuals,
     theorem1,
 )
+from fttools.util.circle import wrap
 
 ARM = PlanarArm()
 seeds = st.integers(0, 2**32 - 1)

@@ -6,13 +6,17 @@ import numpy as np
 import pytest
 
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
-from fttools.inverse import generalized_inverse
-from fttools.motion import slowest_eigenvalues, target_reachable
-from fttools.procedure import procedure_flags
-from fttools.sequence import sequence_analysis
-from fttools.target import analyse_target
-from fttools.timing import PREDICTION_RANGE, post_failure_solutions, predicted_time_to_converge
-from fttools.workspace import SweepSettings, sweep, workspace_grid
+from fttools.analysis.procedure import procedure_flags
+from fttools.analysis.sequence import sequence_analysis
+from fttools.analysis.target import analyse_target
+from fttools.analysis.workspace import SweepSettings, sweep, workspace_grid
+from fttools.model.inverse import generalized_inverse
+from fttools.theory.motion import slowest_eigenvalues, target_reachable
+from fttools.theory.timing import (
+    PREDICTION_RANGE,
+    post_failure_solutions,
+    predicted_time_to_converge,
+)
 
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
 XD = np.array([0.735, 0.735])
@@ -187,7 +191,7 @@ def test_a_certificate_in_the_implicit_continuation_is_reported_correct():
 
 def test_a_capped_move_is_decided_by_simulation():
     """Under a tight speed cap the prediction is off by more than PREDICTION_RANGE: simulate."""
-    from fttools.procedure import _within_budget
+    from fttools.analysis.procedure import _within_budget
 
     arm = PlanarArm()
     xd = np.array([1.5, 1.5])
@@ -215,7 +219,7 @@ def test_timing_input():
 def test_a_file_saved_before_time_checks_loads(tmp_path, tapered_target):
     import json
 
-    from fttools import store
+    from fttools.util import store
 
     grid = workspace_grid(TAPERED, 6)
     result = sweep(TAPERED, XD, grid=grid, target=tapered_target, configs=2, points=5)

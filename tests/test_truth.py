@@ -1,12 +1,11 @@
-"""The brute-force truth next to the guarantees (fttools.truth)."""
+"""The brute-force truth next to the guarantees (fttools.analysis.truth)."""
 
 import numpy as np
 import pytest
 from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
 from fttools import JointNumberError, Outcome, PlanarArm, UnreachableTargetError
-from fttools.reference import reference_reaches
-from fttools.truth import (
+from fttools.analysis.truth import (
     COUNTS,
     FALSE_CLAIM,
     TRUTH_MEASURES,
@@ -14,7 +13,8 @@ from fttools.truth import (
     evaluate_truth,
     truth_sweep,
 )
-from fttools.workspace import SweepSettings, sweep, workspace_grid
+from fttools.analysis.workspace import SweepSettings, sweep, workspace_grid
+from fttools.reference import reference_reaches
 
 SMALL = SweepSettings(configs=3, points=6, convergence_base="trajectory")
 
@@ -145,7 +145,7 @@ class TestFiles:
             back.arm, PAPER_XD, grid=back.grid, settings=SMALL, target=paper_target, cache=cache
         )
         assert first.key == paper_truth.key and len(list(cache.glob("truth-*.npz"))) == 1
-        monkeypatch.setattr("fttools.truth.evaluate_truth", None)  # a recomputation would fail
+        monkeypatch.setattr("fttools.analysis.truth.evaluate_truth", None)  # a recomputation would fail
         again = truth_sweep(
             back.arm, PAPER_XD, grid=back.grid, settings=SMALL, target=paper_target, cache=cache
         )
@@ -183,8 +183,8 @@ def test_the_truth_of_one_sample_by_an_independent_integrator(paper_target):
     task line (trapezoidal weights over the evenly spaced points) averaged over the
     configurations is the paper's avg measure, here of the whole trajectory (SMALL's base).
     """
-    from fttools.motion import healthy_motion
-    from fttools.selfmotion import self_motion_samples
+    from fttools.theory.motion import healthy_motion
+    from fttools.theory.selfmotion import self_motion_samples
 
     arm, x = PlanarArm(), np.array([1.0, 1.0])
     out = evaluate_truth(arm, PAPER_XD, [x], paper_target, SMALL)
@@ -257,7 +257,7 @@ def test_committed_results_match_the_compute_script():
 def test_an_interrupted_truth_sweep_resumes_with_its_findings(
     paper_truth, paper_target, tmp_path, monkeypatch
 ):
-    import fttools.truth as truth_module
+    import fttools.analysis.truth as truth_module
 
     real = truth_module.evaluate_truth
     calls = []

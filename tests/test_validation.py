@@ -1,15 +1,15 @@
-"""Input checks (fttools.validation): one meaning of "an integer" and "a choice" at every site."""
+"""Input checks (fttools.util.validation): one meaning of "an integer" and "a choice" at every site."""
 
 import numpy as np
 import pytest
 
 from fttools import PlanarArm, healthy_motion, paper, simulate_motion
-from fttools.chunked import RunOptions, process_pool
-from fttools.grid import workspace_grid
-from fttools.selfmotion import self_motion_manifolds, self_motion_samples
-from fttools.sinks import sink_analysis
-from fttools.validation import as_choice, as_int, as_real, as_unit_fraction
-from fttools.workspace import SweepSettings
+from fttools.analysis.chunked import RunOptions, process_pool
+from fttools.analysis.grid import workspace_grid
+from fttools.analysis.workspace import SweepSettings
+from fttools.theory.selfmotion import self_motion_manifolds, self_motion_samples
+from fttools.theory.sinks import sink_analysis
+from fttools.util.validation import as_choice, as_int, as_real, as_unit_fraction
 
 Q0 = np.radians([10.0, 70.0, 40.0])
 
@@ -82,7 +82,7 @@ def test_zero_band_has_one_meaning(band):
 
 
 def test_as_angles_refuses_angles_beyond_ten_thousand_turns():
-    from fttools.validation import MAX_ANGLE, as_angles
+    from fttools.util.validation import MAX_ANGLE, as_angles
 
     np.testing.assert_array_equal(as_angles([MAX_ANGLE, -MAX_ANGLE], "q"), [MAX_ANGLE, -MAX_ANGLE])
     with pytest.raises(ValueError, match=r"q: -1e\+20 rad is beyond ±6.3e\+04 rad"):

@@ -1,4 +1,4 @@
-"""The §V workspace sweep: grid, engine, reference, executors, result files (fttools.workspace)."""
+"""The §V workspace sweep: grid, engine, reference, executors, result files (fttools.analysis.workspace)."""
 
 import dataclasses
 import json
@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
-import fttools.workspace as ws
+import fttools.analysis.workspace as ws
 from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError, paper
-from fttools.chunked import cache_keys
-from fttools.measures import MEASURES
-from fttools.selfmotion import bounding_boxes, self_motion_samples
-from fttools.workspace import (
+from fttools.analysis.chunked import cache_keys
+from fttools.analysis.measures import MEASURES
+from fttools.analysis.workspace import (
     StaleResultWarning,
     SweepResult,
     SweepSettings,
@@ -23,6 +22,7 @@ from fttools.workspace import (
     sweep,
     workspace_grid,
 )
+from fttools.theory.selfmotion import bounding_boxes, self_motion_samples
 
 COARSE = SweepSettings(configs=4, points=11)
 
@@ -425,7 +425,7 @@ class TestResultFiles:
 
     def test_a_result_of_other_code_is_recomputed(self, run, monkeypatch):
         first = run(monkeypatch)
-        monkeypatch.setattr("fttools.store.code_digest", lambda: "0" * 64)  # the code changed
+        monkeypatch.setattr("fttools.util.store.code_digest", lambda: "0" * 64)  # the code changed
         with pytest.warns(StaleResultWarning, match="or code"):
             again = run(monkeypatch)
         assert len(run.calls) == 6
@@ -596,7 +596,7 @@ class TestUserFacingChecks:
 
 _UNGUARDED = """
 from fttools import PlanarArm, paper
-from fttools.workspace import sweep
+from fttools.analysis.workspace import sweep
 
 result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)
 print("done", len(result))
@@ -644,7 +644,7 @@ def test_a_guarded_script_edited_while_it_runs_is_not_refused(tmp_path):
     script.write_text(
         "import pathlib\n"
         "from fttools import PlanarArm, paper\n"
-        "from fttools.workspace import sweep\n"
+        "from fttools.analysis.workspace import sweep\n"
         "def main():\n"
         "    pathlib.Path(__file__).write_text('def main():\\n' + '    pass\\n' * 40)\n"
         "    result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)\n"

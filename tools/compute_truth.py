@@ -1,7 +1,7 @@
 """Compute the brute-force truth results that Chapter 8 reads (``make truth``).
 
 Every joint locked at every sample point of every nominal trajectory of every
-initial position, simulated to rest (:func:`fttools.truth.truth_sweep`), for
+initial position, simulated to rest (:func:`fttools.analysis.truth.truth_sweep`), for
 the two arms of the book, at the paper's resolution; every finding is then
 simulated once more by the reference's independent LSODA integration
 (``records["reference_reaches"]``). The results are saved to ``notebooks/data/``
@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from fttools import PlanarArm, paper
+from fttools.analysis.truth import truth_sweep
+from fttools.analysis.workspace import SweepSettings
 from fttools.reference import reference_reaches
-from fttools.truth import truth_sweep
-from fttools.workspace import SweepSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "notebooks" / "data"

@@ -41,7 +41,7 @@ COLUMNS = ("killed", "timeout", "survived", "no tests", "not checked", "other")
 
 
 def load(root: Path) -> dict[str, dict[str, str]]:
-    """Status of every mutant, per module (``fttools.arm`` …), from the ``.meta`` files."""
+    """Status of every mutant, per module (``fttools.model.arm`` …), from the ``.meta`` files."""
     out = {}
     for meta in sorted(root.rglob("*.py.meta")):
         source = meta.relative_to(root).with_suffix("").with_suffix("")

@@ -40,86 +40,81 @@ top
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import paper
-from .arm import PlanarArm
-from .circle import AngleSet
-from .errors import (
-    JointNumberError,
-    MemoryLimitError,
-    MissingMainGuardError,
-    SingularConfigurationError,
-    UnreachableTargetError,
-)
-from .inverse import generalized_inverse, pinv
-from .motion import (
-    ControlLaw,
-    HealthyMotion,
-    MotionResult,
-    Outcome,
-    actual_joint_velocity,
-    actual_task_velocity,
-    commanded_joint_velocity,
-    commanded_task_velocity,
-    healthy_motion,
-    simulate_motion,
-)
-from .selfmotion import (
-    ManifoldBox,
-    ReachabilityBoxes,
-    SelfMotion,
-    SelfMotionManifold,
-    bounding_boxes,
-    self_motion_manifolds,
-)
+from fttools.util.lazy import attach
 
-#: Submodules available as attributes of the package without importing them first
-#: (``ft.plotting.plot_workspace_measures``): each is imported on first use, so that
-#: ``import fttools`` stays light (no matplotlib, no python-control).
-_LAZY_SUBMODULES = frozenset(
-    {"basins", "cli", "compiled", "initial", "plotting", "reference", "sequence", "sink_scan",
-     "sinks", "stability", "stationary", "stationary_manifolds", "target", "truth", "workspace"}
+#: The public API: each name → the module that defines it, imported on first use
+#: (so ``import fttools`` loads no numba, matplotlib or python-control). Tolerances
+#: and other constants stay in their modules (``fttools.theory.timing.PREDICTION_RANGE``).
+_NAMES = {
+    # the paper's arm and control law (§II, eqs. 1–7)
+    "PlanarArm": "fttools.model.arm",
+    "ControlLaw": "fttools.model.law",
+    "pinv": "fttools.model.inverse",
+    "generalized_inverse": "fttools.model.inverse",
+    "AngleSet": "fttools.util.circle",
+    # motion of the healthy and the failed arm (eqs. 3, 5–7)
+    "commanded_task_velocity": "fttools.theory.motion",
+    "commanded_joint_velocity": "fttools.theory.motion",
+    "actual_joint_velocity": "fttools.theory.motion",
+    "actual_task_velocity": "fttools.theory.motion",
+    "healthy_motion": "fttools.theory.motion",
+    "HealthyMotion": "fttools.theory.motion",
+    "simulate_motion": "fttools.theory.motion",
+    "MotionResult": "fttools.theory.motion",
+    "Outcome": "fttools.theory.motion",
+    # self-motion manifolds and boxes (§III, Fig. 1)
+    "self_motion_manifolds": "fttools.theory.selfmotion",
+    "SelfMotion": "fttools.theory.selfmotion",
+    "SelfMotionManifold": "fttools.theory.selfmotion",
+    "bounding_boxes": "fttools.theory.selfmotion",
+    "ReachabilityBoxes": "fttools.theory.selfmotion",
+    "ManifoldBox": "fttools.theory.selfmotion",
+    # Theorem 1, stability, sinks, basins, time (§IV, Figs. 2–3)
+    "theorem1": "fttools.theory.stationary",
+    "rest_configurations": "fttools.theory.stationary",
+    "erroneous_configurations": "fttools.theory.stationary",
+    "stationary_points": "fttools.theory.stability",
+    "failed_arm_system": "fttools.theory.stability",
+    "stationary_manifolds": "fttools.theory.stationary_manifolds",
+    "sink_analysis": "fttools.theory.sinks",
+    "SinkAnalysis": "fttools.theory.sinks",
+    "basin_map": "fttools.theory.basins",
+    "separatrices": "fttools.theory.basins",
+    "predicted_time_to_converge": "fttools.theory.timing",
+    # the workspace analysis (§V, Fig. 4) and the task class
+    "SweepSettings": "fttools.analysis.procedure",
+    "RunOptions": "fttools.analysis.chunked",
+    "workspace_grid": "fttools.analysis.grid",
+    "WorkspaceGrid": "fttools.analysis.grid",
+    "analyse_target": "fttools.analysis.target",
+    "TargetAnalysis": "fttools.analysis.target",
+    "memory_estimate": "fttools.analysis.workspace",
+    "sweep": "fttools.analysis.workspace",
+    "SweepResult": "fttools.analysis.workspace",
+    "initial_sweep": "fttools.analysis.initial",
+    "InitialSweepResult": "fttools.analysis.initial",
+    "truth_sweep": "fttools.analysis.truth",
+    "TruthResult": "fttools.analysis.truth",
+    "sequence_analysis": "fttools.analysis.sequence",
+    "SequenceResult": "fttools.analysis.sequence",
+    # errors
+    "JointNumberError": "fttools.errors",
+    "MemoryLimitError": "fttools.errors",
+    "MissingMainGuardError": "fttools.errors",
+    "SingularConfigurationError": "fttools.errors",
+    "UnreachableTargetError": "fttools.errors",
+}
+
+#: Layers and top-level modules, available as attributes (``ft.plotting``, ``ft.theory``).
+_SUBMODULES = (
+    "analysis", "cli", "engine", "errors", "model", "paper", "plotting", "reference",
+    "theory", "util",
 )  # fmt: skip
 
-
-def __getattr__(name):
-    if name in _LAZY_SUBMODULES:
-        import importlib
-
-        return importlib.import_module(f"{__name__}.{name}")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
+__getattr__, __dir__, __all__ = attach(__name__, _SUBMODULES, _NAMES)
+__all__ = [*__all__, "__version__"]
 
 try:
     __version__ = version("fttools")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
     __version__ = "0+unknown"
-
-__all__ = [
-    "AngleSet",
-    "ControlLaw",
-    "HealthyMotion",
-    "JointNumberError",
-    "ManifoldBox",
-    "MemoryLimitError",
-    "MissingMainGuardError",
-    "MotionResult",
-    "Outcome",
-    "PlanarArm",
-    "ReachabilityBoxes",
-    "SelfMotion",
-    "SelfMotionManifold",
-    "SingularConfigurationError",
-    "UnreachableTargetError",
-    "__version__",
-    "actual_joint_velocity",
-    "actual_task_velocity",
-    "bounding_boxes",
-    "commanded_joint_velocity",
-    "commanded_task_velocity",
-    "generalized_inverse",
-    "healthy_motion",
-    "paper",
-    "pinv",
-    "self_motion_manifolds",
-    "simulate_motion",
-]

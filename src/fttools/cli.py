@@ -21,19 +21,20 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, paper
-from .arm import PlanarArm
-from .circle import to_degrees, to_radians
+from fttools import __version__, paper
+from fttools.analysis.measures import CONVERGENCE_BASES, LENGTHS, MEASURES
+from fttools.analysis.procedure import REACHABILITY_TESTS, SweepSettings
+from fttools.model.arm import PlanarArm
+from fttools.model.law import RATE_LIMITS
+from fttools.theory.motion import ControlLaw, Outcome, simulate_motion
+from fttools.theory.selfmotion import bounding_boxes
+from fttools.theory.sinks import DEFAULT_ZERO_BAND, sink_analysis
+from fttools.theory.stability import stationary_points
+from fttools.theory.stationary_manifolds import require_off_base
+from fttools.util.circle import to_degrees, to_radians
+from fttools.util.validation import as_angles
+
 from .errors import MemoryLimitError
-from .law import RATE_LIMITS
-from .measures import CONVERGENCE_BASES, LENGTHS, MEASURES
-from .motion import ControlLaw, Outcome, simulate_motion
-from .procedure import REACHABILITY_TESTS, SweepSettings
-from .selfmotion import bounding_boxes
-from .sinks import DEFAULT_ZERO_BAND, sink_analysis
-from .stability import stationary_points
-from .stationary_manifolds import require_off_base
-from .validation import as_angles
 
 __all__ = ["main"]
 
@@ -88,7 +89,7 @@ class _Parser(argparse.ArgumentParser):
 
 #: The value of ``--json`` without a path (or with ``-``): stdout.
 STDOUT = "-"
-#: The range of the gain and the speed cap (fttools.law.RATE_LIMITS), for the help texts.
+#: The range of the gain and the speed cap (fttools.model.law.RATE_LIMITS), for the help texts.
 _RATES = "[{:g}, {:g}]".format(*RATE_LIMITS)
 #: What ``--links`` accepts, per subcommand: only ``simulate`` takes any number of links.
 _ANY_LINKS = "any number of links n >= 2"
@@ -424,7 +425,8 @@ def _cmd_stationary(args) -> int:
         # Fig. 2: the basins by brute force (a 90 x 90 grid of runs) and the traced separatrices.
         import matplotlib.pyplot as plt
 
-        from .basins import basin_map, separatrices
+        from fttools.theory.basins import basin_map, separatrices
+
         from .plotting import plot_phase_portrait
 
         bmap = basin_map(arm, args.xd, args.joint, angle, law=law, points=points)
@@ -522,7 +524,7 @@ def _print_means(result, names) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from .workspace import sweep
+    from fttools.analysis.workspace import sweep
 
     if args.xi is not None or args.q0 is not None:
         return _cmd_initial_sweep(args)
@@ -567,7 +569,7 @@ def _report_sweep(args, result, headline, nouns, what) -> int:
 
 
 def _cmd_initial_sweep(args) -> int:
-    from .initial import initial_sweep
+    from fttools.analysis.initial import initial_sweep
 
     if args.xd is not None:
         raise ValueError("give either --xd (every initial position) or --xi / --q0, not both")
@@ -595,7 +597,7 @@ def _cmd_initial_sweep(args) -> int:
 
 
 def _cmd_sequence(args) -> int:
-    from .sequence import sequence_analysis
+    from fttools.analysis.sequence import sequence_analysis
 
     _check_outputs(args)
     if len(args.path) % 2:
@@ -655,7 +657,7 @@ def _cmd_sequence(args) -> int:
 
 
 def _cmd_truth(args) -> int:
-    from .truth import FALSE_CLAIM, FALSE_UNREACHABLE, FAMILIES, truth_sweep
+    from fttools.analysis.truth import FALSE_CLAIM, FALSE_UNREACHABLE, FAMILIES, truth_sweep
 
     arm, result = _run_grid_analysis(args, truth_sweep)
 

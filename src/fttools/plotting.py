@@ -13,8 +13,8 @@ import itertools
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .arm import PlanarArm
-from .circle import to_degrees
+from fttools.model.arm import PlanarArm
+from fttools.util.circle import to_degrees
 
 __all__ = [
     "limits_around",
@@ -52,12 +52,12 @@ def _require(value, kind: type, name: str, source: str) -> None:
 
 
 def _require_grid_result(result) -> None:
-    from .results import GridResult
+    from fttools.analysis.results import GridResult
 
     if not isinstance(result, GridResult):
         raise TypeError(
-            "result must be the result of a sweep (fttools.workspace.sweep or "
-            f"fttools.truth.truth_sweep), got {type(result).__name__}"
+            "result must be the result of a sweep (fttools.analysis.workspace.sweep or "
+            f"fttools.analysis.truth.truth_sweep), got {type(result).__name__}"
         )
 
 
@@ -262,7 +262,7 @@ def plot_box(box, ax=None, *, joints=(2, 3), **patch_kw):
 
     Parameters
     ----------
-    box : fttools.selfmotion.ManifoldBox
+    box : fttools.theory.selfmotion.ManifoldBox
     joints : tuple of two int
         Joint numbers (from 1).
 
@@ -344,7 +344,7 @@ def plot_measure_map(
 
     Parameters
     ----------
-    result : fttools.workspace.SweepResult
+    result : fttools.analysis.workspace.SweepResult
     name : str
         ``"R100"``, ``"Ravg"``, ``"Rsens"``, ``"F100"``, ``"Favg"`` or ``"Fsens"``.
     joint : "any" or int
@@ -391,7 +391,7 @@ def plot_measure_difference(
 
     Parameters
     ----------
-    result : fttools.workspace.SweepResult or fttools.truth.TruthResult
+    result : fttools.analysis.workspace.SweepResult or fttools.analysis.truth.TruthResult
     minuend, subtrahend : str
         Measure names, e.g. ``"Tavg"`` and ``"Gavg"`` of a truth sweep.
     joint : "any" or int
@@ -463,7 +463,7 @@ def plot_workspace_measures(
 
     Parameters
     ----------
-    result : fttools.workspace.SweepResult or fttools.truth.TruthResult
+    result : fttools.analysis.workspace.SweepResult or fttools.analysis.truth.TruthResult
     names : sequence of str
         Measures, one panel each.
     joint : "any" or int
@@ -517,8 +517,8 @@ def plot_reachability(boxes, *, joints=(2, 3), figsize=(11, 5)):
 
     Parameters
     ----------
-    boxes : fttools.selfmotion.ReachabilityBoxes
-        From :func:`~fttools.selfmotion.bounding_boxes` (a 3-joint arm).
+    boxes : fttools.theory.selfmotion.ReachabilityBoxes
+        From :func:`~fttools.theory.selfmotion.bounding_boxes` (a 3-joint arm).
     joints : tuple of two int
         Joint numbers (from 1) of the right panel.
     figsize : (float, float)
@@ -541,7 +541,7 @@ def plot_reachability(boxes, *, joints=(2, 3), figsize=(11, 5)):
     >>> len(fig.axes)
     2
     """
-    from .selfmotion import ReachabilityBoxes
+    from fttools.theory.selfmotion import ReachabilityBoxes
 
     _require(boxes, ReachabilityBoxes, "boxes", "fttools.bounding_boxes")
     if boxes.arm.n != 3:
@@ -578,10 +578,10 @@ def plot_phase_portrait(bmap, curves=(), ax=None, *, title=None):
 
     Parameters
     ----------
-    bmap : fttools.basins.BasinMap
-        From :func:`~fttools.basins.basin_map`; its rest points are drawn.
-    curves : tuple of fttools.basins.Separatrix, optional
-        From :func:`~fttools.basins.separatrices`.
+    bmap : fttools.theory.basins.BasinMap
+        From :func:`~fttools.theory.basins.basin_map`; its rest points are drawn.
+    curves : tuple of fttools.theory.basins.Separatrix, optional
+        From :func:`~fttools.theory.basins.separatrices`.
     ax : matplotlib.axes.Axes, optional
     title : str, optional
 
@@ -597,12 +597,12 @@ def plot_phase_portrait(bmap, curves=(), ax=None, *, title=None):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from .basins import BasinMap, Separatrix
+    from fttools.theory.basins import BasinMap, Separatrix
 
-    _require(bmap, BasinMap, "bmap", "fttools.basins.basin_map")
+    _require(bmap, BasinMap, "bmap", "fttools.theory.basins.basin_map")
     curves = tuple(curves)
     for c in curves:
-        _require(c, Separatrix, "curves", "fttools.basins.separatrices")
+        _require(c, Separatrix, "curves", "fttools.theory.basins.separatrices")
     ax = _axes(ax)
     points = bmap.points
     # Light tints of the colour cycle, one per rest point; white for no rest point.
@@ -659,8 +659,8 @@ def plot_sink_segments(analysis, ax=None):
 
     Parameters
     ----------
-    analysis : fttools.sinks.SinkAnalysis
-        From :func:`~fttools.sinks.sink_analysis`.
+    analysis : fttools.theory.sinks.SinkAnalysis
+        From :func:`~fttools.theory.sinks.sink_analysis`.
     ax : 3-D matplotlib axes, optional
         ``projection="3d"``; a new figure's when omitted.
 
@@ -672,9 +672,9 @@ def plot_sink_segments(analysis, ax=None):
     ----------
     Goel, Maciejewski & Balakrishnan, §IV-C, Fig. 3.
     """
-    from .sinks import SinkAnalysis
+    from fttools.theory.sinks import SinkAnalysis
 
-    _require(analysis, SinkAnalysis, "analysis", "fttools.sinks.sink_analysis")
+    _require(analysis, SinkAnalysis, "analysis", "fttools.theory.sinks.sink_analysis")
     if ax is None:
         fig = plt.figure(figsize=(6.4, 5.6))
         ax = fig.add_subplot(projection="3d")
@@ -702,14 +702,14 @@ def plot_sequence(result, *, figsize=(8.5, 3.6)):
 
     Parameters
     ----------
-    result : fttools.sequence.SequenceResult
+    result : fttools.analysis.sequence.SequenceResult
     figsize : (float, float)
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    from .sequence import SequenceResult
+    from fttools.analysis.sequence import SequenceResult
 
     _require(result, SequenceResult, "result", "sequence_analysis")
     fig, (left, right) = plt.subplots(1, 2, figsize=figsize, width_ratios=(1, 1.6))

@@ -10,8 +10,13 @@ from pathlib import Path
 import numpy as np
 
 from fttools import PlanarArm
-from fttools.truth import evaluate_truth
-from fttools.workspace import SweepSettings, analyse_target, evaluate_samples, workspace_grid
+from fttools.analysis.truth import evaluate_truth
+from fttools.analysis.workspace import (
+    SweepSettings,
+    analyse_target,
+    evaluate_samples,
+    workspace_grid,
+)
 
 CASES = {
     # benchmarks/sweep_benchmark.py: the paper's case and the brute-force case

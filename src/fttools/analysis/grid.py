@@ -1,0 +1,130 @@
+"""The initial positions of §V: an equally spaced square grid over the workspace.
+
+The paper samples the workspace of the 3R unit arm "on an equally spaced
+square grid, using 2032 samples". :func:`workspace_grid` builds ``size ×
+size`` equally spaced points over the square ``[−reach, reach]²``, kept
+where the arm can reach them. For the unit arm ``size = 52`` (spacing 6/51)
+gives exactly 2032 samples, the paper's count — our reading of an unstated
+grid (:data:`fttools.paper.GRID_SIZE`), and the default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from fttools import paper
+from fttools.model.arm import PlanarArm
+from fttools.theory.selfmotion import CRITICAL_MARGIN, critical_radii
+from fttools.util.validation import as_int
+
+__all__ = ["WorkspaceGrid", "workspace_grid"]
+
+
+@dataclass(frozen=True, eq=False)
+class WorkspaceGrid:
+    """Initial positions on a square grid over the workspace.
+
+    Attributes
+    ----------
+    x : numpy.ndarray, shape (N, 2)
+        The samples (reachable, away from critical radii).
+    index : numpy.ndarray of int, shape (N, 2)
+        Row (along x₁) and column (along x₂) of each sample in the ``size × size`` grid.
+    size : int
+    spacing : float
+    extent : float
+        The grid covers ``[−extent, extent]²``.
+    excluded : int
+        Grid points inside the workspace dropped for lying within the critical
+        margin of a singular radius (none for the paper's grid).
+    """
+
+    x: np.ndarray
+    index: np.ndarray
+    size: int
+    spacing: float
+    extent: float
+    excluded: int
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def subset(self, which) -> WorkspaceGrid:
+        """The same grid restricted to some samples (an index array or boolean mask)."""
+        which = np.arange(len(self))[np.asarray(which)]
+        return replace(self, x=self.x[which], index=self.index[which])
+
+    def image(self, values) -> np.ndarray:
+        """Values per sample laid out as a ``size × size`` image, NaN off the samples.
+
+        Row ``r`` of the image is the grid's ``x₂`` coordinate and column ``c``
+        its ``x₁`` (``imshow(..., origin="lower")`` ready).
+        """
+        values = np.asarray(values, dtype=np.float64)
+        if values.shape[0] != len(self):
+            raise ValueError(f"need one value per sample ({len(self)}), got {values.shape[0]}")
+        out = np.full((self.size, self.size, *values.shape[1:]), np.nan)
+        out[self.index[:, 1], self.index[:, 0]] = values
+        return out
+
+    def to_dict(self) -> dict:
+        """Size, spacing and extent (the samples themselves are kept apart)."""
+        return {"size": self.size, "spacing": self.spacing, "extent": self.extent}
+
+    @classmethod
+    def from_dict(cls, data: dict, x, index) -> WorkspaceGrid:
+        """The grid of :meth:`to_dict` (and ``"excluded"``) with its samples ``x`` and ``index``."""
+        return cls(
+            x=np.asarray(x, dtype=np.float64),
+            index=np.asarray(index),
+            size=int(data["size"]),
+            spacing=float(data["spacing"]),
+            extent=float(data["extent"]),
+            excluded=int(data["excluded"]),
+        )
+
+
+def workspace_grid(arm: PlanarArm, size: int = paper.GRID_SIZE) -> WorkspaceGrid:
+    """Equally spaced initial positions covering the workspace (§V).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        A planar arm with the position task.
+    size : int, optional
+        Points per side of the square ``[−reach, reach]²`` (default 52, which
+        gives the paper's 2032 samples for the unit arm).
+
+    Returns
+    -------
+    WorkspaceGrid
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm
+    >>> from fttools import paper
+    >>> from fttools.analysis.grid import workspace_grid
+    >>> len(workspace_grid(PlanarArm(paper.LINKS))) == paper.GRID_SAMPLES
+    True
+    """
+    if arm.task != "position":
+        raise ValueError("the workspace grid is defined for the position task")
+    size = as_int(size, "grid size", minimum=2)
+    axis = np.linspace(-arm.reach, arm.reach, size)
+    rows, cols = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
+    x = np.stack([axis[rows.ravel()], axis[cols.ravel()]], axis=-1)
+    r = np.linalg.norm(x, axis=-1)
+    margin = CRITICAL_MARGIN * arm.reach
+    inside = (r < arm.reach - margin) & (r > arm.inner_radius + margin)
+    near = np.any(np.abs(r[:, None] - critical_radii(arm)[None, :]) < margin, axis=-1)
+    keep = inside & ~near
+    return WorkspaceGrid(
+        x=x[keep],
+        index=np.stack([rows.ravel(), cols.ravel()], axis=-1)[keep],
+        size=size,
+        spacing=float(axis[1] - axis[0]),
+        extent=float(arm.reach),
+        excluded=int(np.count_nonzero(inside & near)),
+    )

@@ -1,0 +1,301 @@
+"""The analogous procedure for a given initial position (§V): which targets are safe to aim at.
+
+§V fixes the desired position ``x_d`` and judges every initial position of the
+workspace; it notes that "an analogous procedure can be performed when an
+initial position is specified instead". Here the initial position ``x_i`` is
+fixed — all the configurations of its self-motion manifolds, or one
+configuration ``q_0`` — and every position of the workspace grid is a
+*candidate* ``x_d``: the same procedure (:func:`fttools.analysis.procedure.trajectory_flags`:
+the nominal trajectory from each configuration of ``x_i`` to the candidate, the
+reachability guarantee at its points, the brute-force check where a sink range
+requires it) gives the six measures per candidate and failure case.
+
+Every candidate needs its own analysis (boxes and sink ranges). The boxes are
+computed per candidate in closed form; the sink ranges once per distance from
+the base and turned to each candidate's direction
+(:func:`fttools.analysis.target.analyse_targets`): a turn of the base turns the whole
+failed motion.
+
+So a measure of the sweep over initial positions for ``x_d = g_b`` at the
+sample ``g_a`` equals the measure of this sweep from ``x_i = g_a`` at the
+candidate ``g_b``: the same configurations, trajectories and points (a test
+shows it, with the same analysis of ``g_b``).
+
+References
+----------
+Goel, Maciejewski & Balakrishnan, §V (the procedure; "an analogous procedure").
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import Executor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fttools import paper
+from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions, run_chunks
+from fttools.analysis.grid import WorkspaceGrid, workspace_grid
+from fttools.analysis.procedure import SweepSettings, sample_measures, trajectory_flags
+from fttools.analysis.target import analyse_targets, radial_sink_ranges
+from fttools.analysis.workspace import SweepResult, check_memory, check_sweep_arm, sweep_settings
+from fttools.model.arm import PlanarArm
+from fttools.theory.selfmotion import self_motion_samples_many
+from fttools.util import store
+from fttools.util.validation import as_angles
+
+__all__ = ["SAME_POSITION_TOL", "InitialSweepResult", "evaluate_targets", "initial_sweep"]
+
+#: A candidate within this distance of ``x_i`` (a fraction of the reach) is ``x_i``
+#: itself: its trajectories have no length, and its measures are the empty value.
+SAME_POSITION_TOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class InitialSweepResult(SweepResult):
+    """The six measures for every candidate ``x_d`` of a grid, from one initial position.
+
+    A :class:`~fttools.analysis.workspace.SweepResult` whose samples are the candidate
+    desired positions (``x`` and ``xd``: the grid's positions) and whose fixed
+    position is the initial one, ``xi`` (with ``q0``, the one configuration
+    the trajectories start from, or ``None`` for all of ``x_i``'s
+    configurations). Counts as for :class:`~fttools.analysis.workspace.SweepResult`.
+    ``target`` summarises the analyses of the candidates.
+    """
+
+    KIND = "fttools.analysis.initial"
+
+    xi: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    q0: np.ndarray | None = None
+
+    @property
+    def fixed_position(self) -> tuple[np.ndarray, str]:
+        """``x_i`` and its symbol: here the samples are the candidate ``x_d``."""
+        return self.xi, r"$\mathbf{x}_i$"
+
+    @classmethod
+    def positions_from(cls, parameters: dict, grid: WorkspaceGrid) -> dict:
+        q0 = parameters.get("q0")
+        return {
+            "xd": grid.x.copy(),
+            "xi": np.array(parameters["xi"]),
+            "q0": None if q0 is None else np.array(q0),
+        }
+
+    def to_dict(self) -> dict:
+        """The JSON contract of ``fttools sweep --xi --json``: the sweep's, per candidate ``x_d``.
+
+        ``x`` lists the candidates; ``xi`` and ``q0_deg`` (``None``: every
+        configuration of ``x_i``) replace the sweep's ``xd``.
+        """
+        out = super().to_dict()
+        out.pop("xd")
+        return {
+            "xi": self.xi.tolist(),
+            "q0_deg": None if self.q0 is None else np.degrees(self.q0).tolist(),
+            **out,
+        }
+
+
+def _start_configurations(arm, xi, q0, configs):
+    if q0 is not None:
+        return np.asarray(q0, dtype=np.float64)[None]
+    return self_motion_samples_many(arm, np.asarray(xi)[None], configs)[0]
+
+
+def evaluate_targets(
+    arm: PlanarArm, xi, xds, settings: SweepSettings, *, q0=None, targets=None, sink_ranges=None
+) -> dict[str, np.ndarray]:
+    """The procedure of §V from ``x_i`` toward every candidate ``x_d``, in one batch.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    xi : array_like, shape (2,)
+        The initial position.
+    xds : array_like, shape (N, 2)
+        Candidate desired positions.
+    settings : SweepSettings
+    q0 : array_like, shape (3,), optional
+        The one configuration at ``x_i`` to start from (radians); default: the
+        ``settings.configs`` configurations per self-motion manifold of ``x_i``.
+    targets : sequence of TargetAnalysis, optional
+        The analyses of the candidates (:func:`~fttools.analysis.target.analyse_targets`).
+    sink_ranges : dict, optional
+        :func:`~fttools.analysis.target.radial_sink_ranges` for the candidates, from
+        which ``targets`` are made when not given.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        As :func:`fttools.analysis.procedure.sample_measures`, one row per candidate.
+    """
+    xds = np.asarray(xds, dtype=np.float64).reshape(-1, 2)
+    xi = np.asarray(xi, dtype=np.float64)
+    same = np.linalg.norm(xds - xi, axis=-1) <= SAME_POSITION_TOL * arm.reach
+    aim = np.flatnonzero(~same)
+    if targets is None:
+        targets = analyse_targets(
+            arm, xds[aim], law=settings.law, zero_band=settings.zero_band, sink_ranges=sink_ranges
+        )
+    else:
+        targets = [targets[k] for k in aim]
+    starts = _start_configurations(arm, xi, q0, settings.configs)
+    q_start = np.tile(starts, (len(aim), 1))
+    owner = np.repeat(np.arange(len(aim)), len(starts))
+    flags = trajectory_flags(arm, q_start, owner, xds[aim], targets, settings)
+    part = sample_measures(flags, settings)
+    out = {}
+    for name, values in part.items():
+        full = np.zeros((len(xds), *values.shape[1:]), dtype=values.dtype)
+        if values.dtype.kind == "f":
+            full[...] = settings.empty_value
+        full[aim] = values
+        out[name] = full
+    return out
+
+
+def _evaluate_chunk(xds, arm, xi, q0, sink_ranges, settings):
+    # Module level, so that worker processes can unpickle it.
+    return evaluate_targets(arm, xi, xds, settings, q0=q0, sink_ranges=sink_ranges)
+
+
+def initial_sweep(
+    arm: PlanarArm,
+    xi=None,
+    *,
+    q0=None,
+    grid: int | WorkspaceGrid = paper.GRID_SIZE,
+    settings: SweepSettings | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    executor: Executor | None = None,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    cache: str | Path | None = None,
+    progress: bool = False,
+    **options,
+) -> InitialSweepResult:
+    """Which desired positions are safe to aim at from ``x_i``: the six measures per candidate.
+
+    The analogous procedure of §V for a given initial position: every position
+    of the grid is a candidate ``x_d``; the measures of each are those the
+    sweep over initial positions (:func:`fttools.analysis.workspace.sweep`) gives at
+    ``x_i`` for that ``x_d``.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        A planar 3R arm with the position task.
+    xi : array_like, shape (2,), optional
+        The initial position; may be omitted when ``q0`` is given.
+    q0 : array_like, shape (3,), optional
+        One configuration to start from (radians); it must place the end
+        effector at ``x_i``. Default: every configuration of ``x_i``
+        (``settings.configs`` per self-motion manifold).
+    grid, settings, workers, scheduler, executor, chunk_size, cache, progress, **options
+        As for :func:`fttools.analysis.workspace.sweep`; the grid's positions are the
+        candidates.
+
+    Returns
+    -------
+    InitialSweepResult
+
+    Raises
+    ------
+    ValueError
+        Bad parameters, an ``x_i`` out of reach or at a singular position, a
+        ``q0`` not at ``x_i``, or a sweep too large for memory.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.analysis.initial import initial_sweep
+    >>> from fttools.analysis.workspace import workspace_grid
+    >>> arm = PlanarArm(paper.LINKS)
+    >>> grid = workspace_grid(arm, 12).subset([10, 40, 60])
+    >>> result = initial_sweep(arm, [1.0, 0.5], grid=grid, configs=4, points=11)
+    >>> result.measure("R100", joint=3).shape
+    (3,)
+    >>> result.xi.tolist()
+    [1.0, 0.5]
+    """
+    run = RunOptions(workers, scheduler, executor, chunk_size, cache, progress)
+    settings = sweep_settings(settings, options)
+    check_sweep_arm(arm)
+    if q0 is not None:
+        q0 = as_angles(q0, "q0")
+        if q0.shape != (arm.n,):
+            raise ValueError(f"q0 must be one configuration of {arm.n} angles, got {q0.shape}")
+        at = arm.fkine(q0)
+        if xi is None:
+            xi = at
+        elif np.linalg.norm(at - np.asarray(xi, dtype=np.float64)) > 1e-9 * arm.reach:
+            raise ValueError(
+                f"q0 places the end effector at {np.round(at, 6).tolist()}, not at x_i = "
+                f"{np.asarray(xi).tolist()}"
+            )
+    if xi is None:
+        raise ValueError("give the initial position x_i, or a configuration q0")
+    xi = arm.check_reachable(xi, "x_i")
+    if xi.shape != (2,):
+        raise ValueError(f"x_i must be one position of shape (2,), got shape {xi.shape}")
+    local_workers = run.workers if run.scheduler is None and run.executor is None else 1
+    check_memory(arm, grid, settings, chunk_size=run.chunk_size, workers=local_workers)
+    if not isinstance(grid, WorkspaceGrid):
+        grid = workspace_grid(arm, grid)
+    if len(grid) == 0:
+        raise ValueError("the grid has no samples")
+    _start_configurations(arm, xi, q0, settings.configs)  # a singular x_i fails here, early
+    from fttools import __version__
+
+    parameters = {
+        "links": arm.links.tolist(),
+        "task": arm.task,
+        "xi": xi.tolist(),
+        "q0": None if q0 is None else q0.tolist(),
+        "grid": {**grid.to_dict(), "samples": len(grid)},
+        "samples_digest": store.parameters_key({"x": grid.x.tolist()}),
+        "settings": settings.to_dict(),
+        "fttools": __version__,
+        "code": store.code_digest(),
+        "analysis": "initial",
+    }
+
+    def prepare(ex):
+        radii = np.hypot(grid.x[:, 0], grid.x[:, 1])
+        ranges = radial_sink_ranges(
+            arm, radii, law=settings.law, zero_band=settings.zero_band, executor=ex
+        )
+        return (arm, xi, q0, ranges, settings)
+
+    def finish(arrays, context, key, elapsed, record):
+        return InitialSweepResult(
+            arm=arm,
+            xd=grid.x.copy(),
+            grid=grid,
+            settings=settings,
+            measures=InitialSweepResult.measures_from(arrays, arm.n),
+            counts={k: arrays[k] for k in InitialSweepResult.COUNT_NAMES},
+            target={"sink_scans": len(context[3]), "rotational_symmetry": True},
+            key=key,
+            elapsed=elapsed,
+            version=__version__,
+            parameters=parameters,
+            run=record,
+            xi=np.array(xi),
+            q0=None if q0 is None else np.array(q0),
+        )
+
+    return run_chunks(
+        _evaluate_chunk,
+        grid.x,
+        parameters=parameters,
+        prefix=InitialSweepResult.KIND.removeprefix("fttools."),
+        prepare=prepare,
+        finish=finish,
+        load=InitialSweepResult.from_file,
+        run=run,
+        prepare_step="sink ranges of the candidates",
+    )

@@ -1,0 +1,297 @@
+"""One base for results over a grid of initial positions: measures per case, files, tables.
+
+The sweep of §V (:class:`~fttools.analysis.workspace.SweepResult`) and the truth
+(:class:`~fttools.analysis.truth.TruthResult`) both hold, for one arm, one ``x_d``, one
+grid and one set of settings: measures per sample and failure case, per-sample
+counts, and possibly rows of findings. :class:`GridResult` gives them one way
+to read a measure (:meth:`~GridResult.measure`, :meth:`~GridResult.image`),
+one summary (:meth:`~GridResult.means`, :meth:`~GridResult.summary`), one JSON
+layout (:meth:`~GridResult.to_dict`) and one file format
+(:meth:`~GridResult.save`, :meth:`~GridResult.load`): a compressed NumPy
+archive with the key of its parameters inside (:mod:`fttools.util.store`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from fttools.analysis.chunked import RunRecord
+from fttools.analysis.grid import WorkspaceGrid
+from fttools.analysis.measures import MEASURES, joint_labels
+from fttools.analysis.procedure import SweepSettings
+from fttools.model.arm import PlanarArm
+from fttools.util import store
+from fttools.util.report import MarkdownTable, markdown_table
+
+__all__ = ["GridResult"]
+
+RECORDS_PREFIX = store.RECORDS_PREFIX
+
+
+def _listed(values) -> list:
+    """JSON-ready floats, ``None`` where undefined."""
+    return [None if not np.isfinite(v) else float(v) for v in values]
+
+
+@dataclass(frozen=True, eq=False)
+class GridResult:
+    """Measures over a grid of initial positions for one desired position.
+
+    Subclasses name their file kind (:attr:`KIND`), their measures
+    (:attr:`MEASURE_NAMES`) and their per-sample counts (:attr:`COUNT_NAMES`).
+
+    Attributes
+    ----------
+    arm : PlanarArm
+    xd : numpy.ndarray, shape (2,)
+    grid : WorkspaceGrid
+        The initial positions; ``grid.x[k]`` is sample ``k``.
+    settings : SweepSettings
+    measures : dict
+        ``measures[name][case]``: array of shape ``(N,)`` in percent, NaN where
+        undefined; ``case`` in ``"any"``, ``"1"``, … (joints from 1).
+    counts : dict
+        Per-sample counts (:attr:`COUNT_NAMES`), first axis the samples.
+    records : dict
+        Rows of findings (empty for a sweep).
+    target : dict
+        ``TargetAnalysis.to_dict()`` of ``x_d`` (boxes, sink ranges).
+    key : str
+        The parameters' key.
+    elapsed : float
+        Wall time of the computation that produced it, in seconds (for a result
+        reused from a file: of the original computation; chunks reused from an
+        interrupted run are not counted).
+    version : str
+        The fttools version that computed it.
+    parameters : dict
+        Everything that determines the result (arm, ``x_d``, grid and samples,
+        settings, the analysis of ``x_d`` if one was passed, fttools version).
+    run : RunRecord or None
+        What the call that returned this result did — computed it, resumed it
+        from saved chunks or loaded it from the cache — and its wall time in
+        this process (:class:`~fttools.analysis.chunked.RunRecord`); ``None`` for a
+        result read with :meth:`load` or built by hand. Not saved: it describes
+        a call, not the result.
+    """
+
+    KIND: ClassVar[str] = ""
+    MEASURE_NAMES: ClassVar[tuple[str, ...]] = MEASURES
+    COUNT_NAMES: ClassVar[tuple[str, ...]] = ()
+
+    arm: PlanarArm
+    xd: np.ndarray
+    grid: WorkspaceGrid
+    settings: SweepSettings
+    measures: dict
+    counts: dict
+    target: dict
+    key: str
+    elapsed: float
+    version: str
+    parameters: dict = field(default_factory=dict, repr=False)
+    records: dict = field(default_factory=dict, repr=False)
+    run: RunRecord | None = field(default=None, repr=False)
+
+    @property
+    def x(self) -> np.ndarray:
+        """The initial positions, shape ``(N, 2)``."""
+        return self.grid.x
+
+    @property
+    def fixed_position(self) -> tuple[np.ndarray, str]:
+        """The position all samples share, and its symbol (LaTeX): here ``x_d``."""
+        return self.xd, r"$\mathbf{x}_d$"
+
+    @property
+    def cases(self) -> tuple[str, ...]:
+        """The failure cases: ``"any"``, then ``"1"`` … ``"n"``."""
+        return joint_labels(self.arm.n)
+
+    def __len__(self) -> int:
+        return len(self.grid)
+
+    def measure(self, name: str, joint="any") -> np.ndarray:
+        """One measure per sample for a failure of ``joint`` (from 1) or of ``"any"`` joint.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            In percent; NaN where undefined.
+        """
+        if name not in self.MEASURE_NAMES:
+            raise ValueError(
+                f"unknown measure {name!r}; choose from {', '.join(self.MEASURE_NAMES)}"
+            )
+        case = str(joint)
+        if case not in self.cases:
+            raise ValueError(
+                f"joint must be 'any' or a joint number 1..{self.arm.n}, got {joint!r}"
+            )
+        return self.measures[name][case]
+
+    def image(self, name: str, joint="any") -> np.ndarray:
+        """A measure as a ``size × size`` image over the grid (NaN off the samples)."""
+        return self.grid.image(self.measure(name, joint))
+
+    def means(self, names=None) -> dict[str, dict[str, float]]:
+        """Mean of each measure over the samples where it is defined, per case.
+
+        Returns ``{case: {name: mean}}``; NaN for a measure defined nowhere.
+        """
+        names = self.MEASURE_NAMES if names is None else tuple(names)
+        out = {}
+        for case in self.cases:
+            row = {}
+            for name in names:
+                values = self.measure(name, case)
+                finite = values[np.isfinite(values)]
+                row[name] = float(finite.mean()) if finite.size else float("nan")
+            out[case] = row
+        return out
+
+    def summary(self, names=None, *, digits: int = 2) -> MarkdownTable:
+        """The means of :meth:`means` as a table: one row per failure case.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.analysis.workspace import sweep, workspace_grid
+        >>> arm = PlanarArm(paper.LINKS)
+        >>> grid = workspace_grid(arm, 12).subset([10, 20])
+        >>> result = sweep(arm, paper.XD, grid=grid, configs=2, points=5)
+        >>> print(result.summary(["Ravg"]).to_markdown().splitlines()[0])
+        | failure | Ravg |
+        """
+        names = self.MEASURE_NAMES if names is None else tuple(names)
+        means = self.means(names)
+        rows = [
+            ["arbitrary" if case == "any" else f"joint {case}", *(means[case][m] for m in names)]
+            for case in self.cases
+        ]
+        return markdown_table(["failure", *names], rows, ["{}"] + [f"{{:.{digits}f}}"] * len(names))
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the grid, the settings, every measure per case (NaN → ``None``)."""
+        return {
+            "xd": self.xd.tolist(),
+            "links": self.arm.links.tolist(),
+            "samples": len(self),
+            "x": self.x.tolist(),
+            "grid": self.grid.to_dict(),
+            "settings": self.settings.to_dict(),
+            "measures": {
+                name: {case: _listed(self.measures[name][case]) for case in self.cases}
+                for name in self.MEASURE_NAMES
+            },
+            "target": self.target,
+            "fttools_version": self.version,
+            "key": self.key,
+        }
+
+    # ----------------------------------------------------------------- files
+    def save(self, path) -> Path:
+        """Save to a compressed ``.npz`` file (atomically), parameters and version inside."""
+        path = Path(path)
+        arrays = {
+            "x": self.grid.x,
+            "index": self.grid.index,
+            "measures": np.stack(
+                [
+                    np.stack([self.measures[m][c] for c in self.cases], -1)
+                    for m in self.MEASURE_NAMES
+                ],
+                0,
+            ),
+            **{k: self.counts[k] for k in self.COUNT_NAMES},
+            **{f"{RECORDS_PREFIX}{k}": v for k, v in self.records.items()},
+        }
+        meta = {
+            "kind": self.KIND,
+            "parameters": self.parameters,
+            "grid": {**self.grid.to_dict(), "excluded": self.grid.excluded},
+            "target": self.target,
+            "elapsed": self.elapsed,
+            "version": self.version,
+        }
+        store.save_arrays(path, self.key, arrays, meta)
+        return path
+
+    @classmethod
+    def load(cls, path):
+        """Load a result saved by :meth:`save`; ``ValueError`` if the file is not one."""
+        key, meta, arrays = store.read_arrays(Path(path))
+        if meta.get("kind") != cls.KIND:
+            raise ValueError(f"{path} is not an {cls.KIND.replace('.', ' ')} result")
+        return cls.from_file(key, meta, arrays)
+
+    @classmethod
+    def from_file(cls, key: str, meta: dict, arrays: dict, run: RunRecord | None = None):
+        """The result a file holds, from its key, metadata and arrays (``store.read_arrays``).
+
+        ``run`` is the :class:`~fttools.analysis.chunked.RunRecord` of the call that loaded it.
+        """
+        p = json.loads(json.dumps(meta["parameters"]))  # a copy, never shared with meta
+        grid = WorkspaceGrid.from_dict(meta["grid"], arrays["x"], arrays["index"])
+        return cls(
+            arm=PlanarArm(p["links"]),
+            **cls.positions_from(p, grid),
+            grid=grid,
+            settings=SweepSettings.from_dict(p["settings"]),
+            measures=cls.measures_from(arrays["measures"], len(p["links"])),
+            counts={k: cls.count_from(arrays, k) for k in cls.COUNT_NAMES},
+            records={
+                k[len(RECORDS_PREFIX) :]: v
+                for k, v in arrays.items()
+                if k.startswith(RECORDS_PREFIX)
+            },
+            target=meta["target"],
+            key=key,
+            elapsed=float(meta["elapsed"]),
+            version=str(meta["version"]),
+            parameters=meta["parameters"],
+            run=run,
+        )
+
+    #: Counts added to the file format later, and the count whose shape they take when a
+    #: file saved before them is loaded (as zeros: nothing of theirs was computed then).
+    ADDED_COUNTS: ClassVar[dict[str, str]] = {"time_checks": "brute_force"}
+
+    @classmethod
+    def count_from(cls, arrays: dict, name: str) -> np.ndarray:
+        """Count ``name`` of a file's arrays (zeros for a count the file predates)."""
+        if name not in arrays and name in cls.ADDED_COUNTS:
+            return np.zeros_like(arrays[cls.ADDED_COUNTS[name]])
+        return arrays[name]
+
+    @classmethod
+    def positions_from(cls, parameters: dict, grid: WorkspaceGrid) -> dict:
+        """The result's fields that name its fixed position, from its saved parameters."""
+        return {"xd": np.array(parameters["xd"])}
+
+    @staticmethod
+    def records_from(arrays: dict) -> dict:
+        """The findings among ``arrays``: those named ``records_*``, without the prefix."""
+        n = len(RECORDS_PREFIX)
+        return {k[n:]: v for k, v in arrays.items() if k.startswith(RECORDS_PREFIX)}
+
+    @classmethod
+    def measures_from(cls, stacked, n_joints: int) -> dict:
+        """``measures[name][case]`` from arrays of shape ``(N, n + 1)`` per name.
+
+        ``stacked`` is either the file's array of shape ``(names, N, n + 1)`` or a
+        dict ``{name: (N, n + 1)}`` as the chunks return it.
+        """
+        cases = joint_labels(n_joints)
+        if isinstance(stacked, dict):
+            stacked = [stacked[m] for m in cls.MEASURE_NAMES]
+        return {
+            m: {c: stacked[k][:, j] for j, c in enumerate(cases)}
+            for k, m in enumerate(cls.MEASURE_NAMES)
+        }

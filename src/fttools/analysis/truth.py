@@ -1,0 +1,304 @@
+"""How conservative are the guarantees? The truth by brute force (beyond the paper).
+
+The measures of §V are guarantees built from conditions on the locked
+joint's angle: a lock of joint ``i`` leaves ``x_d`` *reachable* where ``qᵢ``
+lies in the range of ``B_xd`` (a necessary condition for reaching ``x_d``),
+and the failed arm *converges* to it where, in addition, ``qᵢ`` lies outside
+every sink range (a sufficient condition, §IV-C); where it lies inside, the
+procedure simulates. The truth asks no condition: at every sample point of
+every nominal trajectory of every initial position, and for every joint, it
+locks the joint there, simulates the failed arm to rest
+(:func:`~fttools.theory.motion.simulate_motion`, batched) and records whether it
+reached ``x_d``.
+
+Per point and joint there are four flags, and per sample four families of
+measures built from them with the same definitions (:mod:`fttools.analysis.measures`):
+
+========  ==============================================================
+family    a point counts where
+========  ==============================================================
+``R``     ``x_d`` stays reachable (the sweep's R measures)
+``G``     the guarantee alone: reachable and outside every sink range
+``F``     the §V procedure: ``G``, or inside a sink range and simulated to ``x_d``
+``T``     the truth: simulated to ``x_d``
+========  ==============================================================
+
+``G100, Gavg, Gsens`` and ``T100, Tavg, Tsens`` are computed like ``F100,
+Favg, Fsens`` — with the same ``convergence_base`` — from their flags.
+If the theory holds, ``G ≤ F = T ≤ R`` point by point. Two kinds of point
+contradict it and are kept as *findings* with their configuration and
+simulated outcome: a **false claim** (the guarantee ``G`` holds but the
+simulation misses ``x_d``) and a **false unreachable** (R says ``x_d`` is
+unreachable but the simulation reaches it).
+
+References
+----------
+Goel, Maciejewski & Balakrishnan, §IV-C (sink ranges) and §V (procedure).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fttools.analysis.chunked import RunOptions
+from fttools.analysis.measures import MEASURES
+from fttools.analysis.procedure import (
+    NOT_SIMULATED,
+    PointFlags,
+    SweepSettings,
+    case_measures,
+    procedure_flags,
+)
+from fttools.analysis.results import GridResult
+from fttools.analysis.target import TargetAnalysis
+from fttools.analysis.workspace import analyse_grid
+from fttools.model.arm import PlanarArm
+from fttools.theory.motion import Outcome, simulate_motion
+
+__all__ = [
+    "COUNTS",
+    "FALSE_CLAIM",
+    "FALSE_UNREACHABLE",
+    "FAMILIES",
+    "TRUTH_CHUNK_SIZE",
+    "TRUTH_MEASURES",
+    "TruthResult",
+    "evaluate_truth",
+    "truth_sweep",
+]
+
+#: Measure families: reachability, guarantee alone, §V procedure, truth.
+FAMILIES = ("R", "G", "F", "T")
+#: Every measure of a truth sweep: R100 … Rsens, G100 …, F100 …, T100 … Tsens.
+TRUTH_MEASURES = tuple(
+    f"{family}{suffix}" for family in FAMILIES for suffix in ("100", "avg", "sens")
+)
+#: Per-sample, per-joint point counts of a truth sweep.
+COUNTS = (
+    "points",
+    "reachable",
+    "guaranteed",
+    "succeeded",
+    "false_claims",
+    "false_unreachable",
+)
+#: Initial positions per task of a truth sweep: a chunk is already tens of
+#: thousands of simulations.
+TRUTH_CHUNK_SIZE = 32
+#: Kinds of finding.
+FALSE_CLAIM, FALSE_UNREACHABLE = 0, 1
+
+
+def _simulated_outcomes(arm, xd, flags: PointFlags, law, timed=False):
+    """Outcome of a lock of every joint at every point (reusing the procedure's checks).
+
+    Returns the outcomes (M, k, n), the final configurations (M, k, n, n) and the
+    times to converge (M, k, n; NaN where the arm did not reach ``x_d``).
+    Where the procedure had already simulated, the final configuration is not
+    kept and stays the lock configuration: no finding can lie there (those
+    points are neither guaranteed nor unreachable).
+    """
+    outcome = flags.outcome.copy()
+    time = flags.time.copy() if flags.time is not None else np.full(outcome.shape, np.nan)
+    q = flags.q
+    q_final = np.repeat(q[..., None, :], arm.n, axis=-2)  # (M, k, n joints, n)
+    for i in range(arm.n):
+        where = np.nonzero(outcome[..., i] == NOT_SIMULATED)
+        if where[0].size == 0:
+            continue
+        # With a time budget every motion is followed to the end, for its time.
+        res = simulate_motion(
+            arm, q[where], xd, failed=i + 1, law=law, unreachable="stop", certify=not timed
+        )
+        outcome[where[0], where[1], i] = res.outcome
+        q_final[where[0], where[1], i] = res.q_final
+        time[where[0], where[1], i] = res.time_to_converge
+    return outcome, q_final, time
+
+
+def evaluate_truth(
+    arm: PlanarArm, xd, x, target: TargetAnalysis, settings: SweepSettings
+) -> dict[str, np.ndarray]:
+    """The guarantees and the truth for some initial positions, all in one batch.
+
+    Takes the arguments of :func:`~fttools.analysis.workspace.evaluate_samples` (``x`` the
+    initial positions, shape ``(N, 2)``; ``target`` the analysis of ``x_d``).
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        Each of :data:`TRUTH_MEASURES`, shape ``(N, n + 1)`` (any joint, joint
+        1, …); ``"configurations"`` and ``"valid"``, shape ``(N,)``; each of
+        :data:`COUNTS` (points per joint), shape ``(N, n)``; ``"outcomes"``,
+        shape ``(N, n, 4)``, simulated :class:`~fttools.theory.motion.Outcome`
+        counts; ``"records_*"``: one row per finding.
+    """
+    flags = procedure_flags(arm, xd, x, target, settings)
+    budget = settings.time_budget
+    outcome, q_final, time = _simulated_outcomes(
+        arm, np.asarray(xd, float), flags, settings.law, timed=budget is not None
+    )
+    reach, check = flags.reach, flags.check
+    guaranteed = reach & ~check
+    success = outcome == Outcome.CORRECT
+    if budget is not None:
+        # Beyond the paper's eventual convergence: reaching x_d counts within the budget.
+        success &= time <= budget
+    out = {}
+    for family, achieve in (("G", guaranteed), ("F", flags.converge), ("T", success)):
+        m = case_measures(flags, reach, achieve, settings)
+        if family == "G":
+            out.update({name: m[name] for name in MEASURES[:3]})
+        out.update({family + name[1:]: m[name] for name in MEASURES[3:]})
+    false_claim = guaranteed & ~success
+    false_unreachable = ~reach & success
+    out["configurations"] = flags.configurations
+    out["valid"] = flags.valid
+    for name, mask in (
+        ("points", np.ones_like(reach)),
+        ("reachable", reach),
+        ("guaranteed", guaranteed),
+        ("succeeded", success),
+        ("false_claims", false_claim),
+        ("false_unreachable", false_unreachable),
+    ):
+        out[name] = flags.per_sample(mask)
+    out["outcomes"] = np.stack([flags.per_sample(outcome == code) for code in Outcome], axis=-1)
+    traj, point, joint = np.nonzero(false_claim | false_unreachable)
+    x = np.asarray(x, dtype=np.float64).reshape(-1, 2)
+    out["records_x"] = x[flags.owner[traj]].reshape(-1, 2)
+    out["records_q"] = flags.q[traj, point].reshape(-1, arm.n)
+    out["records_joint"] = joint + 1
+    out["records_point"] = point
+    out["records_kind"] = np.where(false_claim[traj, point, joint], FALSE_CLAIM, FALSE_UNREACHABLE)
+    out["records_outcome"] = outcome[traj, point, joint]
+    out["records_q_final"] = q_final[traj, point, joint].reshape(-1, arm.n)
+    return out
+
+
+class TruthResult(GridResult):
+    """Guarantees and brute-force truth over the workspace for one ``x_d``.
+
+    A :class:`~fttools.analysis.results.GridResult` (``measure``, ``image``, ``means``,
+    ``summary``, ``save``, ``load``) with the measures :data:`TRUTH_MEASURES`.
+
+    Attributes
+    ----------
+    counts : dict
+        Per-sample point counts (:data:`COUNTS`, shape ``(N, n)``),
+        ``"configurations"`` and ``"valid"`` (shape ``(N,)``) and
+        ``"outcomes"`` (shape ``(N, n, len(Outcome))``, by :class:`~fttools.theory.motion.Outcome`).
+    records : dict
+        The findings, one row each: ``x`` (its initial position), ``q`` (the
+        configuration at the lock), ``joint`` (from 1), ``point`` (index on the
+        nominal trajectory, 0 at ``x``), ``kind`` (:data:`FALSE_CLAIM` or
+        :data:`FALSE_UNREACHABLE`), ``outcome`` and ``q_final`` (where the
+        failed arm stopped); in the files of ``make truth`` also
+        ``reference_reaches``, the verdict of the reference's independent LSODA
+        integration (:func:`fttools.reference.reference_reaches`).
+        ``counts["outcomes"]`` has one column per :class:`~fttools.theory.motion.Outcome`.
+
+    The other attributes are those of :class:`~fttools.analysis.results.GridResult`.
+    """
+
+    KIND = "fttools.analysis.truth"
+    MEASURE_NAMES = TRUTH_MEASURES
+    COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes")
+
+    @property
+    def simulations(self) -> int:
+        """Failed-arm simulations behind the truth: one per point and joint."""
+        return int(self.counts["points"].sum())
+
+    def findings(self, kind: int | None = None) -> list[dict]:
+        """The findings as JSON-ready rows (joints from 1, angles in degrees).
+
+        Parameters
+        ----------
+        kind : int, optional
+            :data:`FALSE_CLAIM` or :data:`FALSE_UNREACHABLE`; default both.
+
+        Returns
+        -------
+        list of dict
+        """
+        rows = []
+        for k in range(len(self.records["joint"])):
+            if kind is not None and self.records["kind"][k] != kind:
+                continue
+            rows.append(
+                {
+                    "kind": "false claim"
+                    if self.records["kind"][k] == FALSE_CLAIM
+                    else "false unreachable",
+                    "x": self.records["x"][k].tolist(),
+                    "joint": int(self.records["joint"][k]),
+                    "point": int(self.records["point"][k]),
+                    "q_deg": np.degrees(self.records["q"][k]).tolist(),
+                    "outcome": Outcome(int(self.records["outcome"][k])).name.lower(),
+                    "q_final_deg": np.degrees(self.records["q_final"][k]).tolist(),
+                }
+            )
+        return rows
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the sweep's layout, the point counts and the findings."""
+        out = super().to_dict()
+        out["counts"] = {k: np.asarray(v).tolist() for k, v in self.counts.items()}
+        out["findings"] = self.findings()
+        return out
+
+
+def truth_sweep(
+    arm: PlanarArm, xd, *, chunk_size: int = TRUTH_CHUNK_SIZE, **keywords
+) -> TruthResult:
+    """The guarantees of §V and the brute-force truth at every initial position of a grid.
+
+    Runs like :func:`~fttools.analysis.workspace.sweep` (same arguments, executors,
+    cache and resume), but also simulates a lock of every joint at every
+    sample point of every nominal trajectory: ``n × points`` simulations
+    per configuration, so expect it to take roughly ``n × points`` times
+    longer than the sweep where the sweep needs no brute force.
+
+    Parameters
+    ----------
+    arm, xd
+        As for :func:`~fttools.analysis.workspace.sweep`.
+    chunk_size : int, optional
+        Initial positions per task (default :data:`TRUTH_CHUNK_SIZE`: a chunk is
+        already tens of thousands of simulations).
+    **keywords
+        ``grid``, ``settings``, ``target``, ``workers``, ``scheduler``,
+        ``executor``, ``cache``, ``progress`` and the fields of
+        :class:`~fttools.analysis.procedure.SweepSettings`, as for :func:`~fttools.analysis.workspace.sweep`.
+
+    Returns
+    -------
+    TruthResult
+
+    Raises
+    ------
+    ValueError
+        As :func:`~fttools.analysis.workspace.sweep`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.analysis.workspace import workspace_grid
+    >>> arm = PlanarArm()
+    >>> grid = workspace_grid(arm, 26).subset([100, 300])
+    >>> truth = truth_sweep(arm, paper.XD, grid=grid, configs=3, points=5)
+    >>> truth.simulations == int(truth.counts["valid"].sum()) * 5 * 3
+    True
+    >>> int(truth.counts["false_unreachable"].sum())
+    0
+
+    Already these few points hold a finding: a lock of joint 3 that the
+    guarantee says converges runs the failed arm into a singularity.
+
+    >>> [(f["kind"], f["joint"], f["outcome"]) for f in truth.findings()]
+    [('false claim', 3, 'singular')]
+    """
+    run, rest = RunOptions.from_keywords({"chunk_size": chunk_size, **keywords})
+    return analyse_grid(evaluate_truth, TruthResult, arm, xd, analysis="truth", run=run, **rest)

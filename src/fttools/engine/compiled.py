@@ -1,0 +1,1216 @@
+"""Compiled kernels of the 3R arm (numba): its healthy paths and its failed-arm motions.
+
+The nominal trajectories of §V — ``dq/ds = G(q) (x_d − x_0)`` from every start
+configuration of a sweep, reported at evenly spaced ``s`` (eqs. 5–6 along the
+straight task-space line) — are most of a sweep's work. The batched numpy
+integrator (:func:`fttools.engine.ode.integrate_at`) cannot get much faster: six sines
+and cosines per evaluation are half of its time, every operation allocates,
+and the rows that need many steps (those that pass near a singular
+configuration) leave the batch small and the per-call overhead large.
+
+:func:`planar_paths` integrates the trajectories compiled, :data:`_LANES` side
+by side, each lane taking the next trajectory as soon as its own ends (so the
+rows that need many steps never leave the others waiting). The method is
+DOP853 (:mod:`fttools.engine.dop853`: order 8, its combined 5th/3rd-order error norm,
+and its 7th-order dense output for the samples inside a step): at the
+sweep's tolerances it takes about a quarter of the steps of the
+Dormand–Prince 5(4) pair, and the dense output reaches the 51 samples of a
+path without landing on them (landing had cost 40 % of the 5(4) kernel's
+steps; the 4th-order dense output of that pair is too coarse for 1e-9 rad).
+Step-size control, initial step and the handling of singular stages are
+those of :func:`fttools.engine.ode.integrate_at` (constants read from
+:mod:`fttools.engine.ode`), with DOP853's exponent ``−1/8``. The state is augmented,
+without trigonometry: besides ``q`` it carries the cosines and sines of the
+absolute link angles ``θ_k = q_1 + … + q_k``, which move by
+``d(cos θ_k)/ds = −ω_k sin θ_k`` and ``d(sin θ_k)/ds = ω_k cos θ_k``
+(``ω_k = q̇_1 + … + q̇_k``), so that the Jacobian costs products and sums only.
+The exact solution keeps them equal to ``cos`` and ``sin`` of ``q``; all nine
+components are in the error control, so the integrated ones stay within the
+integration error of each other. The tests bound the error of the paths
+against a tight scipy DOP853 solution and compare them with the numpy
+Dormand–Prince 5(4) engine, which shares no code with this one.
+
+:func:`planar_failed_motions` runs the failed arm's motions of the brute force
+and the truth (:func:`fttools.theory.motion.simulate_motion`): the numpy engine's
+Dormand–Prince 5(4) step and stop test, one motion after another, each to its
+own end (no batch waits for its slowest row), plus a recurrence test for
+motions that never rest. :func:`failed_rhs` and :func:`failed_check` expose
+its field and stop test for an integrator stepped from Python.
+
+The kernels are compiled on first use and cached on disk by numba.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from fttools.engine import dop853, ode
+
+__all__ = ["planar_paths"]
+
+_A = np.ascontiguousarray(dop853.A, dtype=np.float64)
+_B = np.ascontiguousarray(dop853.B, dtype=np.float64)
+_E3 = np.ascontiguousarray(dop853.E3, dtype=np.float64)
+_E5 = np.ascontiguousarray(dop853.E5, dtype=np.float64)
+_D = np.ascontiguousarray(dop853.D, dtype=np.float64)
+_STAGES = dop853.N_STAGES
+_EXTENDED = dop853.N_STAGES_EXTENDED
+
+
+def _terms(weights):
+    """The nonzero weights of each row, as indices padded with −1 (the sums skip the zeros)."""
+    weights = np.atleast_2d(weights)
+    terms = np.full(weights.shape, -1, dtype=np.int64)
+    for row, w in enumerate(weights):
+        nonzero = np.flatnonzero(w)
+        terms[row, : nonzero.size] = nonzero
+    return terms
+
+
+_A_TERMS = _terms(_A)
+_B_TERMS = np.flatnonzero(_B)
+#: E3 and E5 weigh the same stages (the evaluation at the new point is in neither).
+_E_TERMS = np.flatnonzero(np.abs(_E3) + np.abs(_E5))
+_D_TERMS = np.flatnonzero(np.abs(_D).sum(axis=0))
+#: The kernel is written out for the 3R arm: three joint angles, plus the cosines
+#: and sines of the three absolute link angles in the state.
+_JOINTS = 3
+_DIM = 3 * _JOINTS
+_SAFETY = float(ode.SAFETY)
+_ERROR_EXPONENT = -1.0 / (dop853.ERROR_ESTIMATOR_ORDER + 1)
+_MIN_FACTOR = float(ode.MIN_FACTOR)
+_MAX_FACTOR = float(ode.MAX_FACTOR)
+_BAD_STAGE_FACTOR = float(ode.BAD_STAGE_FACTOR)
+_MIN_BAD_STEP = float(ode.MIN_BAD_STEP)
+_MIN_STEP = float(ode.MIN_STEP)
+#: Weight of the 3rd-order estimate in DOP853's error norm (Hairer's code).
+_E3_WEIGHT = 0.01
+
+
+#: Trajectories integrated side by side in one compiled loop. One trajectory's
+#: stages form a long chain of dependent operations; several independent ones
+#: interleaved keep the processor's pipelines full (and the stage sums run over
+#: the lanes, which the compiler vectorises).
+_LANES = 8
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _solve(L, a0, a1, a2, b0, b1, b2, d0, d1, rcond):
+    """``v = G d`` of a 3R arm from the rows ``a, b`` of its Jacobian; ``(v0, v1, v2, singular)``.
+
+    The operations of :func:`fttools.model.field.planar_solve_links`, written out for
+    three joints (scalars in registers; loops over small arrays were nine times
+    slower): the columns of ``J L`` (``L`` the Cholesky factor of ``W⁻¹``; the
+    identity, exactly, for the pseudoinverse), the 2×2 Gram matrix and its
+    Cauchy–Binet determinant, and the singular rule
+    ``σ_min/σ_max = √det/λ_max < rcond`` squared; ``v = 0`` where singular.
+    """
+    a0, a1, a2 = (
+        a0 * L[0, 0] + a1 * L[1, 0] + a2 * L[2, 0],
+        a1 * L[1, 1] + a2 * L[2, 1],
+        a2 * L[2, 2],
+    )
+    b0, b1, b2 = (
+        b0 * L[0, 0] + b1 * L[1, 0] + b2 * L[2, 0],
+        b1 * L[1, 1] + b2 * L[2, 1],
+        b2 * L[2, 2],
+    )
+    aa = a0 * a0 + a1 * a1 + a2 * a2
+    bb = b0 * b0 + b1 * b1 + b2 * b2
+    ab = a0 * b0 + a1 * b1 + a2 * b2
+    m01 = a0 * b1 - a1 * b0
+    m02 = a0 * b2 - a2 * b0
+    m12 = a1 * b2 - a2 * b1
+    det = m01 * m01 + m02 * m02 + m12 * m12
+    half_trace = 0.5 * (aa + bb)
+    lam_max = half_trace + np.sqrt(max(half_trace * half_trace - det, 0.0))
+    bad = not (det >= rcond * rcond * lam_max * lam_max) or not (lam_max > 0.0)
+    inverse = 0.0 if bad else 1.0 / det
+    y0 = (bb * d0 - ab * d1) * inverse
+    y1 = (aa * d1 - ab * d0) * inverse
+    u0 = a0 * y0 + b0 * y1
+    u1 = a1 * y0 + b1 * y1
+    u2 = a2 * y0 + b2 * y1
+    v0 = L[0, 0] * u0
+    v1 = L[1, 0] * u0 + L[1, 1] * u1
+    v2 = L[2, 0] * u0 + L[2, 1] * u1 + L[2, 2] * u2
+    return v0, v1, v2, bad
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _field_lane(links, L, Y, D, rcond, F, s, lane):
+    """The augmented field of a 3R arm for lane ``lane`` of ``Y`` into ``F[s, :, lane]``.
+
+    ``Y`` holds states ``[q, cos θ, sin θ]`` lane by lane (shape ``(9, lanes)``),
+    ``D`` the directions ``d``. The field is ``[v, −ω sin θ, ω cos θ]`` with
+    ``v = G d`` (:func:`_solve`; zero where singular) and ``ω_k = v_1 + … + v_k``,
+    the rate of the absolute link angle ``θ_k``; the Jacobian rows ``a, b`` in
+    closed form from the cosines and sines. Returns True where singular.
+    """
+    b2 = links[2] * Y[5, lane]
+    a2 = -links[2] * Y[8, lane]
+    a1 = -links[1] * Y[7, lane] + a2
+    b1 = links[1] * Y[4, lane] + b2
+    a0 = -links[0] * Y[6, lane] + a1
+    b0 = links[0] * Y[3, lane] + b1
+    v0, v1, v2, bad = _solve(L, a0, a1, a2, b0, b1, b2, D[0, lane], D[1, lane], rcond)
+    F[s, 0, lane] = v0
+    F[s, 1, lane] = v1
+    F[s, 2, lane] = v2
+    omega = v0
+    F[s, 3, lane] = -omega * Y[6, lane]
+    F[s, 6, lane] = omega * Y[3, lane]
+    omega += v1
+    F[s, 4, lane] = -omega * Y[7, lane]
+    F[s, 7, lane] = omega * Y[4, lane]
+    omega += v2
+    F[s, 5, lane] = -omega * Y[8, lane]
+    F[s, 8, lane] = omega * Y[5, lane]
+    return bad
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _lane_start(links, L, q0, d, t_out, rtol, atol, rcond, r, lane, Y, D, K, work, out):
+    """Put trajectory ``r`` into ``lane``: its state, first stage and first step.
+
+    Returns the first step length, or −1 if its start is singular (then its
+    outputs are filled in and the lane stays free).
+    """
+    theta = 0.0
+    for k in range(_JOINTS):
+        Y[k, lane] = q0[r, k]
+        theta += q0[r, k]
+        Y[_JOINTS + k, lane] = np.cos(theta)
+        Y[2 * _JOINTS + k, lane] = np.sin(theta)
+        out[r, 0, k] = q0[r, k]
+    D[0, lane] = d[r, 0]
+    D[1, lane] = d[r, 1]
+    if _field_lane(links, L, Y, D, rcond, K, 0, lane):
+        for i in range(1, t_out.shape[0]):
+            for k in range(_JOINTS):
+                out[r, i, k] = q0[r, k]
+        return -1.0
+    # Hairer's starting step, as ode._initial_step.
+    d0 = 0.0
+    d1 = 0.0
+    for j in range(_DIM):
+        scale = atol + rtol * abs(Y[j, lane])
+        d0 += (Y[j, lane] / scale) ** 2
+        d1 += (K[0, j, lane] / scale) ** 2
+    d0 = np.sqrt(d0 / _DIM)
+    d1 = np.sqrt(d1 / _DIM)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / max(d1, 1e-300)
+    for j in range(_DIM):
+        work[j, lane] = Y[j, lane] + h0 * K[0, j, lane]
+    _field_lane(links, L, work, D, rcond, K, _STAGES, lane)
+    d2 = 0.0
+    for j in range(_DIM):
+        scale = atol + rtol * abs(Y[j, lane])
+        d2 += ((K[_STAGES, j, lane] - K[0, j, lane]) / scale) ** 2
+    d2 = np.sqrt(d2 / _DIM) / h0
+    dmax = max(d1, d2)
+    h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** -_ERROR_EXPONENT
+    return min(min(100 * h0, h1), t_out[t_out.shape[0] - 1] - t_out[0])
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
+            Y, D, K, work, out, stop, row, h, t, nxt, nsteps):  # fmt: skip
+    """Give ``lane`` the next trajectory from ``following`` on; returns the new ``following``.
+
+    Trajectories with a singular start are finished on the way; with none
+    left the lane goes idle (``row[lane] = −1``).
+    """
+    while following < q0.shape[0]:
+        r = following
+        following += 1
+        h0 = _lane_start(links, L, q0, d, t_out, rtol, atol, rcond, r, lane, Y, D, K, work, out)
+        if h0 < 0.0:
+            stop[r] = 0
+            continue
+        row[lane] = r
+        h[lane] = h0
+        t[lane] = t_out[0]
+        nxt[lane] = 1
+        nsteps[lane] = 0
+        return following
+    row[lane] = -1
+    return following
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _stage_state(weights, terms, K, Y, h, out):
+    """``out = Y + h Σ weights[i] K[i]`` over ``terms`` (the nonzero weights, −1 ends them)."""
+    first = terms[0]
+    for j in range(out.shape[0]):
+        for lane in range(out.shape[1]):
+            out[j, lane] = weights[first] * K[first, j, lane]
+        for i in terms[1:]:
+            if i < 0:
+                break
+            for lane in range(out.shape[1]):
+                out[j, lane] += weights[i] * K[i, j, lane]
+        for lane in range(out.shape[1]):
+            out[j, lane] = Y[j, lane] + h[lane] * out[j, lane]
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _dense_coefficients(Y, y_new, K, h, lane, F):
+    """The coefficients ``F`` (7, 3) of DOP853's dense output of the joint angles over a step.
+
+    Those of scipy's ``Dop853DenseOutput``: ``F_0 = Δy``, ``F_1 = h f_0 − Δy``,
+    ``F_2 = 2Δy − h (f_1 + f_0)`` and ``F_3…F_6 = h D K``.
+    """
+    for j in range(_JOINTS):
+        delta = y_new[j, lane] - Y[j, lane]
+        F[0, j] = delta
+        F[1, j] = h * K[0, j, lane] - delta
+        F[2, j] = 2.0 * delta - h * (K[_STAGES, j, lane] + K[0, j, lane])
+        for k in range(_D.shape[0]):
+            dk = 0.0
+            for i in _D_TERMS:
+                dk += _D[k, i] * K[i, j, lane]
+            F[3 + k, j] = h * dk
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _dense(Y, F, x, lane, q):
+    """The dense output at ``t + x h`` into ``q``: ``F`` summed from the highest term down,
+    with the factors ``x`` and ``1 − x`` alternating (scipy's order of operations)."""
+    for j in range(_JOINTS):
+        value = 0.0
+        for k in range(F.shape[0] - 1, -1, -1):
+            value += F[k, j]
+            value *= x if (k % 2 == 0) else 1.0 - x
+        q[j] = Y[j, lane] + value
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, out, stop):
+    """Every trajectory of :func:`planar_paths`, :data:`_LANES` at a time, refilled as they end."""
+    W = _LANES
+    k_out = t_out.shape[0]
+    t_end = t_out[k_out - 1]
+    Y = np.zeros((_DIM, W))
+    Y[3, :] = 1.0  # a harmless state for an idle lane
+    D = np.zeros((2, W))
+    K = np.zeros((_EXTENDED, _DIM, W))
+    stage = np.zeros((_DIM, W))
+    y_new = np.zeros((_DIM, W))
+    row = np.full(W, -1)
+    h = np.zeros(W)
+    h_try = np.zeros(W)
+    t = np.zeros(W)
+    nxt = np.ones(W, dtype=np.int64)
+    nsteps = np.zeros(W, dtype=np.int64)
+    failed = np.zeros(W, dtype=np.bool_)
+    accept = np.zeros(W, dtype=np.bool_)
+    dense = np.zeros(W, dtype=np.bool_)
+    err5 = np.zeros(W)
+    err3 = np.zeros(W)
+    q = np.empty(_JOINTS)
+    F = np.empty((dop853.INTERPOLATOR_POWER, _JOINTS))
+    following = 0
+    for lane in range(W):
+        following = _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
+                            Y, D, K, stage, out, stop, row, h, t, nxt, nsteps)  # fmt: skip
+    live = 0
+    for lane in range(W):
+        live += row[lane] >= 0
+    while live > 0:
+        for lane in range(W):
+            h_try[lane] = min(h[lane], t_end - t[lane]) if row[lane] >= 0 else 0.0
+            failed[lane] = False
+        for s in range(1, _STAGES):
+            _stage_state(_A[s], _A_TERMS[s], K, Y, h_try, stage)
+            for lane in range(W):
+                failed[lane] |= _field_lane(links, L, stage, D, rcond, K, s, lane)
+        _stage_state(_B, _B_TERMS, K, Y, h_try, y_new)
+        for lane in range(W):
+            failed[lane] |= _field_lane(links, L, y_new, D, rcond, K, _STAGES, lane)
+        # DOP853's error norm: |h| ‖e5‖² / √((‖e5‖² + 0.01 ‖e3‖²) · dim), scaled per component.
+        for lane in range(W):
+            err5[lane] = 0.0
+            err3[lane] = 0.0
+        for j in range(_DIM):
+            for lane in range(W):
+                e5 = 0.0
+                e3 = 0.0
+                for i in _E_TERMS:
+                    e5 += _E5[i] * K[i, j, lane]
+                    e3 += _E3[i] * K[i, j, lane]
+                scale = atol + rtol * max(abs(Y[j, lane]), abs(y_new[j, lane]))
+                err5[lane] += (e5 / scale) ** 2
+                err3[lane] += (e3 / scale) ** 2
+        any_dense = False
+        for lane in range(W):
+            if row[lane] < 0:
+                accept[lane] = False
+                dense[lane] = False
+                continue
+            if err5[lane] == 0.0 and err3[lane] == 0.0:
+                err5[lane] = 0.0
+            else:
+                err5[lane] = (
+                    h_try[lane]
+                    * err5[lane]
+                    / np.sqrt((err5[lane] + _E3_WEIGHT * err3[lane]) * _DIM)
+                )
+            accept[lane] = err5[lane] <= 1.0 and not failed[lane]
+            t_new = t_end if h_try[lane] >= t_end - t[lane] else t[lane] + h_try[lane]
+            # A sample inside the step (or at its end, short of the last) needs the dense output.
+            dense[lane] = accept[lane] and t_out[nxt[lane]] <= t_new and nxt[lane] < k_out - 1
+            any_dense |= dense[lane]
+        if any_dense:
+            for s in range(_STAGES + 1, _EXTENDED):
+                _stage_state(_A[s], _A_TERMS[s], K, Y, h_try, stage)
+                for lane in range(W):
+                    if dense[lane] and _field_lane(links, L, stage, D, rcond, K, s, lane):
+                        failed[lane] = True
+                        accept[lane] = False
+        for lane in range(W):
+            r = row[lane]
+            if r < 0:
+                continue
+            err_norm = err5[lane]
+            landed = h_try[lane] >= t_end - t[lane]
+            if accept[lane]:
+                t_new = t_end if landed else t[lane] + h_try[lane]
+                if dense[lane]:
+                    _dense_coefficients(Y, y_new, K, h_try[lane], lane, F)
+                while nxt[lane] < k_out - 1 and t_out[nxt[lane]] <= t_new:
+                    x = (t_out[nxt[lane]] - t[lane]) / h_try[lane]
+                    _dense(Y, F, x, lane, q)
+                    for k in range(_JOINTS):
+                        out[r, nxt[lane], k] = q[k]
+                    nxt[lane] += 1
+                if landed:
+                    for k in range(_JOINTS):
+                        out[r, k_out - 1, k] = y_new[k, lane]
+                    nxt[lane] = k_out
+                t[lane] = t_new
+                for j in range(_DIM):
+                    Y[j, lane] = y_new[j, lane]
+                    K[0, j, lane] = K[_STAGES, j, lane]
+                nsteps[lane] += 1
+            if failed[lane]:
+                factor = _BAD_STAGE_FACTOR
+            else:
+                if err_norm == 0.0:
+                    factor = _MAX_FACTOR
+                else:
+                    factor = _SAFETY * err_norm**_ERROR_EXPONENT
+                factor = min(max(factor, _MIN_FACTOR), _MAX_FACTOR)
+                if not accept[lane]:
+                    factor = min(factor, 1.0)
+            h[lane] = h_try[lane] * factor
+            stopped = (
+                (failed[lane] and h_try[lane] < _MIN_BAD_STEP)
+                or nsteps[lane] >= max_steps
+                or h_try[lane] < _MIN_STEP
+            )
+            if not (stopped or nxt[lane] >= k_out):
+                continue
+            if stopped and nxt[lane] < k_out:
+                stop[r] = nxt[lane]
+                for i in range(nxt[lane], k_out):
+                    for k in range(_JOINTS):
+                        out[r, i, k] = out[r, nxt[lane] - 1, k]
+            else:
+                stop[r] = -1
+            following = _refill(links, L, q0, d, t_out, rtol, atol, rcond, following, lane,
+                                Y, D, K, stage, out, stop, row, h, t, nxt, nsteps)  # fmt: skip
+            live -= row[lane] < 0
+
+
+#: Below this size the correction's change of an absolute angle is rotated in by
+#: its Taylor series (error ``δ⁶/720 < 1e-26``), not by two more trigonometric calls.
+_SMALL_ROTATION = 1e-4
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _rotate(c, s, delta):
+    """``(cos, sin)`` of ``θ + δ`` from those of ``θ``."""
+    if abs(delta) < _SMALL_ROTATION:
+        d2 = delta * delta
+        cd = 1.0 - 0.5 * d2 + d2 * d2 / 24.0
+        sd = delta * (1.0 - d2 / 6.0 + d2 * d2 / 120.0)
+    else:
+        cd = np.cos(delta)
+        sd = np.sin(delta)
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _correct(links, L, q, line, rcond, y, f, e, x):
+    """One Gauss–Newton step of ``q`` onto ``f(q) = line`` in place, and ``x = f(q)`` after it.
+
+    The step is ``G (line − f(q))`` with the inverse of the field (the minimum-norm
+    one: no self-motion), skipped where ``J`` is singular. ``y`` (9, 1), ``f``
+    (1, 9, 1) and ``e`` (2, 1) are scratch in the lane layout of :func:`_field_lane`.
+    """
+    theta = 0.0
+    for k in range(_JOINTS):
+        theta += q[k]
+        y[_JOINTS + k, 0] = np.cos(theta)
+        y[2 * _JOINTS + k, 0] = np.sin(theta)
+    e[0, 0] = line[0]
+    e[1, 0] = line[1]
+    for k in range(_JOINTS):
+        e[0, 0] -= links[k] * y[_JOINTS + k, 0]
+        e[1, 0] -= links[k] * y[2 * _JOINTS + k, 0]
+    if not _field_lane(links, L, y, e, rcond, f, 0, 0):
+        delta = 0.0
+        for k in range(_JOINTS):
+            q[k] += f[0, k, 0]
+            delta += f[0, k, 0]
+            c, s = _rotate(y[_JOINTS + k, 0], y[2 * _JOINTS + k, 0], delta)
+            y[_JOINTS + k, 0] = c
+            y[2 * _JOINTS + k, 0] = s
+    x[0] = 0.0
+    x[1] = 0.0
+    for k in range(_JOINTS):
+        x[0] += links[k] * y[_JOINTS + k, 0]
+        x[1] += links[k] * y[2 * _JOINTS + k, 0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _paths(links, L, q0, x0, d, t_out, rtol, atol, rcond, max_steps, Y, X, stop):
+    _integrate_lanes(links, L, q0, d, t_out, rtol, atol, rcond, max_steps, Y, stop)
+    y = np.empty((_DIM, 1))
+    f = np.empty((1, _DIM, 1))
+    line = np.empty(2)
+    e = np.empty((2, 1))
+    for r in range(q0.shape[0]):
+        reached = t_out.shape[0] if stop[r] < 0 else stop[r]
+        for i in range(t_out.shape[0]):
+            if reached == 0:  # a singular start: the path is its start
+                X[r, i, 0] = x0[r, 0]
+                X[r, i, 1] = x0[r, 1]
+            elif i < reached:
+                line[0] = x0[r, 0] + t_out[i] * d[r, 0]
+                line[1] = x0[r, 1] + t_out[i] * d[r, 1]
+                _correct(links, L, Y[r, i], line, rcond, y, f, e, X[r, i])
+            else:  # unreached: a repeat of the last sample reached
+                for j in range(_JOINTS):
+                    Y[r, i, j] = Y[r, reached - 1, j]
+                X[r, i, 0] = X[r, reached - 1, 0]
+                X[r, i, 1] = X[r, reached - 1, 1]
+
+
+def planar_paths(links, cholesky, q0, x0, d, t_out, *, rtol, atol, rcond, max_steps=100_000):
+    """The healthy paths ``dq/ds = G(q) d`` of a planar 3R arm at ``t_out``, compiled.
+
+    What :func:`fttools.theory.motion.healthy_motion` computes for the 3R arm: DOP853
+    on the augmented state of the module docstring, the samples from its dense
+    output (the step control, singular rule and stopping of
+    :func:`fttools.engine.ode.integrate_at`), then at every sample reached one Gauss–Newton step
+    ``q ← q + G (x(s) − f(q))`` onto the line ``x(s) = x_0 + s d`` (skipped where
+    ``J`` is singular), and the positions ``f(q)`` after it.
+
+    Parameters
+    ----------
+    links : array_like, shape (3,)
+    cholesky : numpy.ndarray, shape (3, 3), or None
+        Cholesky factor of ``W⁻¹`` (``None``: the pseudoinverse).
+    q0 : array_like, shape (N, 3)
+        Start configurations.
+    x0 : array_like, shape (N, 2)
+        Their positions ``f(q0)``, the start of each line.
+    d : array_like, shape (N, 2)
+        The constant task-space direction of each row (``x_d − x_0``).
+    t_out : array_like, shape (K,)
+        Increasing output values of the path parameter, ``K >= 2``.
+    rtol, atol : float
+        Tolerances of the local error (:func:`fttools.engine.ode.error_norm`).
+    rcond : float
+        The singular rule of :class:`fttools.model.field.VelocityField`.
+    max_steps : int, optional
+        A row that takes this many accepted steps stops like a singular one.
+
+    Returns
+    -------
+    Y : numpy.ndarray, shape (N, K, 3)
+        The corrected configurations.
+    X : numpy.ndarray, shape (N, K, 2)
+        ``f(Y)``.
+    stop_index : numpy.ndarray of int, shape (N,)
+        As :func:`fttools.engine.ode.integrate_at`: the first sample a row did not
+        reach (it and the later ones repeat the last one reached), −1 if it
+        reached all.
+
+    Raises
+    ------
+    ValueError
+        For an arm without three joints.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.engine.compiled import planar_paths
+    >>> arm, q0 = PlanarArm(), np.array([[0.1, 0.8, 0.3], [0.0, 0.0, 0.0]])
+    >>> x0 = arm.fkine(q0)
+    >>> s = np.linspace(0.0, 1.0, 5)
+    >>> Y, X, stop = planar_paths(arm.links, None, q0, x0, paper.XD - x0, s,
+    ...                           rtol=1e-9, atol=1e-11, rcond=1e-4)
+    >>> stop.tolist()  # the second start is singular (the arm stretched out)
+    [-1, 0]
+    >>> line = x0[0] + s[:, None] * (paper.XD - x0[0])
+    >>> bool(np.allclose(X[0], line, rtol=0, atol=1e-15) and np.allclose(arm.fkine(Y[0]), X[0]))
+    True
+    """
+    q0 = np.ascontiguousarray(q0, dtype=np.float64)
+    x0 = np.ascontiguousarray(x0, dtype=np.float64)
+    d = np.ascontiguousarray(d, dtype=np.float64)
+    t_out = np.ascontiguousarray(t_out, dtype=np.float64)
+    links = np.ascontiguousarray(links, dtype=np.float64)
+    N, n = q0.shape
+    if n != 3 or links.shape != (3,):
+        raise ValueError(f"planar_paths is written for three joints; got {n}")
+    L = np.ascontiguousarray(np.eye(3) if cholesky is None else cholesky, dtype=np.float64)
+    Y = np.empty((N, t_out.size, n))
+    X = np.empty((N, t_out.size, 2))
+    stop = np.empty(N, dtype=np.int64)
+    _paths(links, L, q0, x0, d, t_out, float(rtol), float(atol), float(rcond),
+           int(max_steps), Y, X, stop)  # fmt: skip
+    return Y, X, stop
+
+
+# --------------------------------------------------------------------------- failed-arm motion
+#: The Dormand–Prince 5(4) tableau of :mod:`fttools.engine.ode` as square arrays, for the
+#: failed-arm motions (the numpy engine's method: the two agree step for step).
+_DP_STAGES = len(ode.A)
+_DP_A = np.zeros((_DP_STAGES, _DP_STAGES))
+for _s, _row in enumerate(ode.A):
+    _DP_A[_s, : len(_row)] = _row
+_DP_B = np.asarray(ode.B, dtype=np.float64)
+_DP_E = np.asarray(ode.E, dtype=np.float64)
+_DP_EXPONENT = float(ode.ERROR_EXPONENT)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _failed_field(links, L, q, xd0, xd1, locked, rcond, h):
+    """The gain-free field ``h = P G e`` of the failed arm at ``q`` into ``h`` (3,).
+
+    Returns ``(e0, e1, singular)`` with ``e = x_d − f(q)``; ``h`` is zero in the
+    locked joints and everywhere where ``J`` is singular (as
+    :meth:`fttools.model.field.VelocityField.gain_free`).
+    """
+    t0 = q[0]
+    t1 = t0 + q[1]
+    t2 = t1 + q[2]
+    c0, s0 = np.cos(t0), np.sin(t0)
+    c1, s1 = np.cos(t1), np.sin(t1)
+    c2, s2 = np.cos(t2), np.sin(t2)
+    b2 = links[2] * c2
+    a2 = -links[2] * s2
+    b1 = links[1] * c1 + b2
+    a1 = -links[1] * s1 + a2
+    b0 = links[0] * c0 + b1
+    a0 = -links[0] * s0 + a1
+    e0 = xd0 - b0
+    e1 = xd1 + a0
+    v0, v1, v2, bad = _solve(L, a0, a1, a2, b0, b1, b2, e0, e1, rcond)
+    h[0] = 0.0 if locked[0] else v0
+    h[1] = 0.0 if locked[1] else v1
+    h[2] = 0.0 if locked[2] else v2
+    return e0, e1, bad
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _failed_rhs(links, L, q, xd0, xd1, locked, rcond, gain, max_speed, out):
+    """``q̇ = σ(‖e‖) h`` (eq. 7 with the locked joints held) into ``out``; returns nothing useful."""
+    e0, e1, _ = _failed_field(links, L, q, xd0, xd1, locked, rcond, out)
+    sigma = min(gain, max_speed / np.sqrt(e0 * e0 + e1 * e1))
+    for k in range(_JOINTS):
+        out[k] *= sigma
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fd_jacobian(links, L, q, xd0, xd1, locked, rcond, step, A, work, hp, hm):
+    """Central differences of the gain-free field, locked rows and columns zero (into ``A``)."""
+    for k in range(_JOINTS):
+        for j in range(_JOINTS):
+            work[j] = q[j]
+        work[k] = q[k] + step
+        _failed_field(links, L, work, xd0, xd1, locked, rcond, hp)
+        work[k] = q[k] - step
+        _failed_field(links, L, work, xd0, xd1, locked, rcond, hm)
+        for i in range(_JOINTS):
+            A[i, k] = (hp[i] - hm[i]) / (2 * step)
+    for i in range(_JOINTS):
+        for k in range(_JOINTS):
+            if locked[i] or locked[k]:
+                A[i, k] = 0.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _rest_point(links, L, q, xd0, xd1, locked, rcond, tol, newton_steps, fd_step, newton_rcond,
+                max_move, stability_tol, q_star):  # fmt: skip
+    """Newton's method for the rest point near ``q`` into ``q_star``; True if it qualifies.
+
+    :func:`fttools.theory.motion.simulate_motion`'s rest test for one row: Newton on the
+    gain-free field with central differences and a least-squares step
+    (:func:`fttools.model.field.newton_rest`), then the residual at most ``tol``, a
+    move of at most ``max_move`` and no eigenvalue of the healthy block above
+    ``stability_tol`` (:func:`fttools.model.field.is_attracting`).
+    """
+    A = np.empty((_JOINTS, _JOINTS))
+    work = np.empty(_JOINTS)
+    hp = np.empty(_JOINTS)
+    hm = np.empty(_JOINTS)
+    hq = np.empty(_JOINTS)
+    for j in range(_JOINTS):
+        q_star[j] = q[j]
+    for _ in range(newton_steps):
+        _failed_field(links, L, q_star, xd0, xd1, locked, rcond, hq)
+        if np.sqrt(hq[0] ** 2 + hq[1] ** 2 + hq[2] ** 2) <= tol:
+            break
+        _fd_jacobian(links, L, q_star, xd0, xd1, locked, rcond, fd_step, A, work, hp, hm)
+        P = np.linalg.pinv(A, rcond=newton_rcond)
+        for i in range(_JOINTS):
+            if not locked[i]:
+                dq = 0.0
+                for k in range(_JOINTS):
+                    dq -= P[i, k] * hq[k]
+                q_star[i] += dq
+    _failed_field(links, L, q_star, xd0, xd1, locked, rcond, hq)
+    if not np.sqrt(hq[0] ** 2 + hq[1] ** 2 + hq[2] ** 2) <= tol:
+        return False
+    move = 0.0
+    for j in range(_JOINTS):
+        move += (q_star[j] - q[j]) ** 2
+    if not np.sqrt(move) <= max_move:
+        return False
+    _fd_jacobian(links, L, q_star, xd0, xd1, locked, rcond, fd_step, A, work, hp, hm)
+    C = np.zeros((_JOINTS, _JOINTS), dtype=np.complex128)
+    for i in range(_JOINTS):
+        for k in range(_JOINTS):
+            C[i, k] = A[i, k]
+        if locked[i]:
+            C[i, i] -= 1.0  # a locked joint's zero row and column: a harmless −1
+    return np.max(np.linalg.eigvals(C).real) <= stability_tol
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _check(links, L, q, xd0, xd1, locked, rcond, xtol, rest_tol, rest, codes, h, q_star):
+    """The stop test of :func:`fttools.theory.motion.simulate_motion` at ``q``: ``(code, ‖x_d − x‖)``.
+
+    The code is −1 to go on.
+
+    ``codes`` = (CONTINUE, CORRECT, ERRONEOUS, SINGULAR); ``rest`` the Newton
+    settings. Where the row stops at rest, ``q_star`` holds the polished point
+    (otherwise ``q``).
+    """
+    e0, e1, bad = _failed_field(links, L, q, xd0, xd1, locked, rcond, h)
+    error = np.sqrt(e0 * e0 + e1 * e1)
+    for j in range(_JOINTS):
+        q_star[j] = q[j]
+    if bad:
+        return codes[3], error
+    if error <= xtol:
+        return codes[1], error
+    if np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2) <= rest_tol:
+        tol = 1e-3 * rest_tol
+        if _rest_point(links, L, q, xd0, xd1, locked, rcond, tol, int(rest[0]), rest[1], rest[2],
+                       rest[3], rest[4], q_star):  # fmt: skip
+            t0 = q_star[0]
+            t1 = t0 + q_star[1]
+            t2 = t1 + q_star[2]
+            x0 = links[0] * np.cos(t0) + links[1] * np.cos(t1) + links[2] * np.cos(t2)
+            x1 = links[0] * np.sin(t0) + links[1] * np.sin(t1) + links[2] * np.sin(t2)
+            at_target = np.sqrt((xd0 - x0) ** 2 + (xd1 - x1) ** 2) <= xtol
+            return (codes[1] if at_target else codes[2]), error
+        for j in range(_JOINTS):
+            q_star[j] = q[j]
+    return codes[0], error
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _norm2(m00, m01, m10, m11):
+    """``(σ_max, σ_min)`` of a 2×2 matrix, in closed form."""
+    p = 0.5 * (m00 * m00 + m01 * m01 + m10 * m10 + m11 * m11)
+    d = abs(m00 * m11 - m01 * m10)
+    big = np.sqrt(p + np.sqrt(max(p * p - d * d, 0.0)))
+    return big, (d / big if big > 0.0 else 0.0)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _jacobian_rows(links, q, a, b):
+    """The rows ``a = ∂x/∂q`` and ``b = ∂y/∂q`` of a 3R arm's Jacobian at ``q`` (into ``a``, ``b``).
+
+    The end effector is ``(b[0], −a[0])``.
+    """
+    t0 = q[0]
+    t1 = t0 + q[1]
+    t2 = t1 + q[2]
+    b[2] = links[2] * np.cos(t2)
+    a[2] = -links[2] * np.sin(t2)
+    b[1] = links[1] * np.cos(t1) + b[2]
+    a[1] = -links[1] * np.sin(t1) + a[2]
+    b[0] = links[0] * np.cos(t0) + b[1]
+    a[0] = -links[0] * np.sin(t0) + a[1]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _certify(links, L, q, xd0, xd1, locked, rcond, xtol, certify, limit, q_star):
+    """:func:`fttools.model.certificate.attraction_certificate` for one row of the 3R arm.
+
+    ``certify`` = (enabled, Lipschitz constant of ``J``, ‖L‖, largest error,
+    radius factor, eigenvalue gap, largest condition number, Newton steps, retry
+    factor); tried only where ``‖e‖ ≤ limit``. Returns ``(certified, limit)``:
+    if the row provably reaches ``x_d``, ``q_star`` holds where it tends to;
+    otherwise the next try waits until ``‖e‖`` has shrunk by the retry factor.
+    """
+    lip, L_norm, radius = certify[1], certify[2], certify[4]
+    gap, max_condition, newton_steps = certify[5], certify[6], int(certify[7])
+    n_locked = 0
+    k = 0
+    for j in range(_JOINTS):
+        if locked[j]:
+            n_locked += 1
+            k = j
+    if n_locked != 1:
+        return False, -1.0
+    i0, i1 = (1, 2) if k == 0 else ((0, 2) if k == 1 else (0, 1))
+    a = np.empty(_JOINTS)
+    b = np.empty(_JOINTS)
+    _jacobian_rows(links, q, a, b)
+    e0 = xd0 - b[0]
+    e1 = xd1 + a[0]
+    error = np.sqrt(e0 * e0 + e1 * e1)
+    if not error <= limit:
+        return False, limit
+    retry = certify[8] * error
+    # J = (a; b) (rows ∂x, ∂y); the weighted J L and its Gram matrix.
+    aw = np.zeros(_JOINTS)
+    bw = np.zeros(_JOINTS)
+    for c in range(_JOINTS):
+        for r in range(_JOINTS):
+            aw[c] += a[r] * L[r, c]
+            bw[c] += b[r] * L[r, c]
+    aa = aw[0] * aw[0] + aw[1] * aw[1] + aw[2] * aw[2]
+    bb = bw[0] * bw[0] + bw[1] * bw[1] + bw[2] * bw[2]
+    ab = aw[0] * bw[0] + aw[1] * bw[1] + aw[2] * bw[2]
+    det = aa * bb - ab * ab
+    half_trace = 0.5 * (aa + bb)
+    lam_max = half_trace + np.sqrt(max(half_trace * half_trace - det, 0.0))
+    if not (det > 0.0 and lam_max > 0.0):
+        return False, retry
+    s_max = np.sqrt(lam_max)
+    s_min = np.sqrt(det / lam_max)
+    # The locked row of G = L (J L)ᵀ (J L J_Lᵀ)⁻¹ and the locked column of J: C = j gᵀ.
+    g0 = 0.0
+    g1 = 0.0
+    for c in range(_JOINTS):
+        g0 += L[k, c] * (aw[c] * bb - bw[c] * ab) / det
+        g1 += L[k, c] * (bw[c] * aa - aw[c] * ab) / det
+    j0, j1 = a[k], b[k]
+    j_norm = np.sqrt(j0 * j0 + j1 * j1)
+    g_norm = np.sqrt(g0 * g0 + g1 * g1)
+    # Coordinates in which C is diagonal: its eigenvectors j and g⊥ (C has rank 1).
+    eigen = j0 * g0 + j1 * g1
+    T00, T01, T10, T11 = 1.0, 0.0, 0.0, 1.0
+    if abs(eigen) > gap and j_norm > 0.0 and g_norm > 0.0:
+        T00, T10 = j0 / j_norm, j1 / j_norm
+        T01, T11 = -g1 / g_norm, g0 / g_norm
+        t_big, t_small = _norm2(T00, T01, T10, T11)
+        if not t_big <= max_condition * t_small:
+            T00, T01, T10, T11 = 1.0, 0.0, 0.0, 1.0
+    t_det = T00 * T11 - T01 * T10
+    I00, I01, I10, I11 = T11 / t_det, -T01 / t_det, -T10 / t_det, T00 / t_det
+    t_norm, _ = _norm2(T00, T01, T10, T11)
+    i_norm, _ = _norm2(I00, I01, I10, I11)
+    condition = t_norm * i_norm
+    # T⁻¹ C T = (T⁻¹ j)(Tᵀ g)ᵀ
+    p0, p1 = I00 * j0 + I01 * j1, I10 * j0 + I11 * j1
+    r0, r1 = T00 * g0 + T10 * g1, T01 * g0 + T11 * g1
+    kappa = np.sqrt(p0 * p0 + p1 * p1) * np.sqrt(r0 * r0 + r1 * r1)
+    u0, u1 = I00 * e0 + I01 * e1, I10 * e0 + I11 * e1
+    u = np.sqrt(u0 * u0 + u1 * u1)
+    if not kappa < 1.0:
+        return False, retry
+    rho = radius * L_norm / s_min * t_norm * u / (1.0 - kappa)
+    dJ = lip * rho
+    s_lo = s_min - dJ * L_norm
+    s_hi = s_max + dJ * L_norm
+    if not (s_lo > 0.0 and s_lo >= rcond * s_hi):
+        return False, retry
+    g_hi = L_norm / s_lo
+    dG = L_norm * (dJ * L_norm) / s_min * (1.0 / s_min + 1.0 / s_lo)
+    kappa_hi = kappa + condition * (dJ * g_hi + j_norm * dG)
+    if not kappa_hi < 1.0:
+        return False, retry
+    if not g_hi * t_norm * u / (1.0 - kappa_hi) < rho:
+        return False, retry
+    _, sF = _norm2(a[i0], a[i1], b[i0], b[i1])
+    if not dJ < sF:
+        return False, retry
+    # Newton's method for the one solution of f(q) = x_d in the ball.
+    for j in range(_JOINTS):
+        q_star[j] = q[j]
+    for _ in range(newton_steps):
+        _jacobian_rows(links, q_star, a, b)
+        r0, r1 = xd0 - b[0], xd1 + a[0]
+        d = a[i0] * b[i1] - a[i1] * b[i0]
+        q_star[i0] += (b[i1] * r0 - a[i1] * r1) / d
+        q_star[i1] += (a[i0] * r1 - b[i0] * r0) / d
+    _jacobian_rows(links, q_star, a, b)  # b[0], −a[0]: the end effector
+    move = 0.0
+    for j in range(_JOINTS):
+        move += (q_star[j] - q[j]) ** 2
+    if np.sqrt((xd0 - b[0]) ** 2 + (xd1 + a[0]) ** 2) <= xtol and np.sqrt(move) <= rho:
+        return True, limit
+    for j in range(_JOINTS):
+        q_star[j] = q[j]
+    return False, retry
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _wrapped(d):
+    """``d`` wrapped to ``[−π, π]`` (a difference of angles on the torus)."""
+    return d - 2.0 * np.pi * np.round(d / (2.0 * np.pi))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _section_crossing(y0, y1, f0, f1, h, ref, normal, crossing):
+    """Where the step from ``y0`` to ``y1`` crosses the plane through ``ref`` normal to ``normal``.
+
+    On the step's cubic Hermite interpolant (``f0``, ``f1`` the derivatives at its
+    ends: error ``O(h⁴)``), written as an offset from ``y0`` (the weights of ``y0``
+    and ``y1`` sum to one), by Newton's method from the linear guess. Returns the
+    fraction ``α`` of the step; the point is put into ``crossing``.
+    """
+    s0 = 0.0
+    s1 = 0.0
+    for j in range(_JOINTS):
+        s0 += normal[j] * _wrapped(y0[j] - ref[j])
+        s1 += normal[j] * (_wrapped(y0[j] - ref[j]) + (y1[j] - y0[j]))
+    a = -s0 / (s1 - s0)
+    for _ in range(4):
+        a2 = a * a
+        a3 = a2 * a
+        h10 = a3 - 2 * a2 + a
+        h01 = -2 * a3 + 3 * a2
+        h11 = a3 - a2
+        d10 = 3 * a2 - 4 * a + 1
+        d01 = -6 * a2 + 6 * a
+        d11 = 3 * a2 - 2 * a
+        side = 0.0
+        slope = 0.0
+        for j in range(_JOINTS):
+            base = _wrapped(y0[j] - ref[j])
+            p = base + h10 * h * f0[j] + h01 * (y1[j] - y0[j]) + h11 * h * f1[j]
+            dp = d10 * h * f0[j] + d01 * (y1[j] - y0[j]) + d11 * h * f1[j]
+            side += normal[j] * p
+            slope += normal[j] * dp
+            crossing[j] = ref[j] + p
+        if slope == 0.0:
+            break
+        a -= side / slope
+        a = min(max(a, 0.0), 1.0)
+    return a
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol, rest_tol,
+                    max_steps, rcond, field_rcond, rest, cycle, certify, arrival_tol, codes,
+                    q_out, t_out, steps_out, status, period_out, certified_out, arrival_out,
+                    error_out):  # fmt: skip
+    """Every row of :func:`planar_failed_motions`, one after the other (each to its own end)."""
+    K = np.empty((_DP_STAGES + 1, _JOINTS))
+    y = np.empty(_JOINTS)
+    stage = np.empty(_JOINTS)
+    y_new = np.empty(_JOINTS)
+    h_field = np.empty(_JOINTS)
+    q_star = np.empty(_JOINTS)
+    y_old = np.empty(_JOINTS)
+    f_old = np.empty(_JOINTS)
+    ref = np.empty(_JOINTS)
+    normal = np.empty(_JOINTS)
+    crossing = np.empty(_JOINTS)
+    cycle_start, cycle_near, cycle_tol, cycle_rtol = int(cycle[0]), cycle[1], cycle[2], cycle[3]
+    cycle_size = cycle[4]
+    for r in range(q0.shape[0]):
+        watching = False
+        period = np.nan
+        last_period = -1.0
+        xd0 = xd[r, 0]
+        xd1 = xd[r, 1]
+        lk = locked[r]
+        for j in range(_JOINTS):
+            y[j] = q0[r, j]
+        t = 0.0
+        nsteps = 0
+        code, error = _check(
+            links, L, y, xd0, xd1, lk, rcond, xtol, rest_tol, rest, codes, h_field, q_star
+        )
+        # Arrival: the time the error last entered the ball of radius arrival_tol (NaN
+        # while outside), interpolated in log(error) between the accepted steps.
+        arrival = 0.0 if error <= arrival_tol else np.nan
+        t_old = 0.0
+        certified = False
+        limit = certify[3]
+        if code == codes[0] and certify[0] and error <= limit:
+            certified, limit = _certify(links, L, y, xd0, xd1, lk, rcond, xtol, certify, limit,
+                                        q_star)  # fmt: skip
+            if certified:
+                code = codes[1]
+        if code == codes[0]:
+            _failed_rhs(links, L, y, xd0, xd1, lk, field_rcond, gain, max_speed, K[0])
+            # Hairer's starting step, as ode._initial_step.
+            d0 = 0.0
+            d1 = 0.0
+            for j in range(_JOINTS):
+                scale = atol + rtol * abs(y[j])
+                d0 += (y[j] / scale) ** 2
+                d1 += (K[0, j] / scale) ** 2
+            d0 = np.sqrt(d0 / _JOINTS)
+            d1 = np.sqrt(d1 / _JOINTS)
+            h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / max(d1, 1e-300)
+            for j in range(_JOINTS):
+                stage[j] = y[j] + h0 * K[0, j]
+            _failed_rhs(links, L, stage, xd0, xd1, lk, field_rcond, gain, max_speed, K[1])
+            d2 = 0.0
+            for j in range(_JOINTS):
+                scale = atol + rtol * abs(y[j])
+                d2 += ((K[1, j] - K[0, j]) / scale) ** 2
+            d2 = np.sqrt(d2 / _JOINTS) / h0
+            dmax = max(d1, d2)
+            h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** 0.2
+            h = min(100 * h0, h1)
+        while code == codes[0]:
+            for s in range(1, _DP_STAGES):
+                for j in range(_JOINTS):
+                    acc = _DP_A[s, 0] * K[0, j]
+                    for i in range(1, s):
+                        acc += _DP_A[s, i] * K[i, j]
+                    stage[j] = y[j] + h * acc
+                _failed_rhs(links, L, stage, xd0, xd1, lk, field_rcond, gain, max_speed, K[s])
+            for j in range(_JOINTS):
+                acc = 0.0
+                for i in range(_DP_STAGES):
+                    acc += _DP_B[i] * K[i, j]
+                y_new[j] = y[j] + h * acc
+            _failed_rhs(links, L, y_new, xd0, xd1, lk, field_rcond, gain, max_speed,
+                        K[_DP_STAGES])  # fmt: skip
+            total = 0.0
+            for j in range(_JOINTS):
+                err = 0.0
+                for i in range(_DP_STAGES + 1):
+                    err += _DP_E[i] * K[i, j]
+                scale = atol + rtol * max(abs(y[j]), abs(y_new[j]))
+                total += (h * err / scale) ** 2
+            err_norm = np.sqrt(total / _JOINTS)
+            accept = err_norm <= 1.0
+            if err_norm == 0.0:
+                factor = _MAX_FACTOR
+            else:
+                factor = min(max(_SAFETY * err_norm**_DP_EXPONENT, _MIN_FACTOR), _MAX_FACTOR)
+            if not accept:
+                factor = min(factor, 1.0)
+            if accept:
+                for j in range(_JOINTS):
+                    y_old[j] = y[j]
+                    f_old[j] = K[0, j]
+                t_old = t
+                h_old = h
+                t += h
+                for j in range(_JOINTS):
+                    y[j] = y_new[j]
+                    K[0, j] = K[_DP_STAGES, j]
+                nsteps += 1
+            h = h * factor
+            if accept:
+                error_old = error
+                code, error = _check(links, L, y, xd0, xd1, lk, rcond, xtol, rest_tol, rest,
+                                     codes, h_field, q_star)  # fmt: skip
+                if error > arrival_tol:
+                    arrival = np.nan
+                elif error_old > arrival_tol:
+                    if error > 0.0:
+                        share = np.log(error_old / arrival_tol) / np.log(error_old / error)
+                    else:
+                        share = 1.0
+                    arrival = t_old + share * (t - t_old)
+                if code == codes[0] and certify[0] and error <= limit:
+                    certified, limit = _certify(links, L, y, xd0, xd1, lk, rcond, xtol, certify,
+                                                limit, q_star)  # fmt: skip
+                    if certified:
+                        code = codes[1]
+                if code == codes[0] and nsteps >= cycle_start:
+                    # Recurrence on the torus: a plane through a point of the path,
+                    # normal to its velocity there; each forward crossing close to
+                    # the point becomes the next reference, and two consecutive
+                    # returns within cycle_tol with periods equal to cycle_rtol make
+                    # the motion periodic — if the path went at least cycle_size away
+                    # in between (smaller loops are integration noise about a rest point).
+                    if not watching:
+                        watching = True
+                        excursion = 0.0
+                        for j in range(_JOINTS):
+                            ref[j] = y[j]
+                            normal[j] = K[0, j]
+                        t_ref = t
+                    else:
+                        side_old = 0.0
+                        side_new = 0.0
+                        distance = 0.0
+                        for j in range(_JOINTS):
+                            side_old += normal[j] * _wrapped(y_old[j] - ref[j])
+                            side_new += normal[j] * _wrapped(y[j] - ref[j])
+                            distance += _wrapped(y[j] - ref[j]) ** 2
+                        excursion = max(excursion, np.sqrt(distance))
+                        if side_old < 0.0 <= side_new and np.sqrt(distance) < cycle_near:
+                            a = _section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
+                                                  crossing)  # fmt: skip
+                            t_cross = t_old + a * h_old
+                            gap = 0.0
+                            for j in range(_JOINTS):
+                                gap += _wrapped(crossing[j] - ref[j]) ** 2
+                            this_period = t_cross - t_ref
+                            returned = np.sqrt(gap) <= cycle_tol and excursion >= cycle_size
+                            if (
+                                returned
+                                and last_period > 0.0
+                                and abs(this_period - last_period) <= cycle_rtol * this_period
+                            ):
+                                code = codes[5]
+                                period = this_period
+                            last_period = this_period if returned else -1.0
+                            for j in range(_JOINTS):
+                                ref[j] = crossing[j]
+                            t_ref = t_cross
+                            excursion = 0.0
+                if code == codes[0] and nsteps >= max_steps:
+                    code = codes[4]
+        for j in range(_JOINTS):
+            q_out[r, j] = y[j] if code == codes[4] or code == codes[5] else q_star[j]
+        t_out[r] = t
+        steps_out[r] = nsteps
+        status[r] = code
+        period_out[r] = period
+        certified_out[r] = certified
+        arrival_out[r] = arrival
+        error_out[r] = error
+
+
+def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, rtol, atol, xtol,
+                          rest_tol, max_steps, rcond, field_rcond, rest, cycle, certify,
+                          codes, arrival_tol=None):  # fmt: skip
+    """The failed 3R arm's motions until they stop, compiled.
+
+    What :func:`fttools.theory.motion.simulate_motion` computes for the 3R arm.
+
+    The numpy engine's integration — Dormand–Prince 5(4), its error norm, initial
+    step and step control (:mod:`fttools.engine.ode`) — and its stop test after every
+    accepted step, row by row: singular ``J``, ``‖x_d − x‖ ≤ xtol``, or the
+    gain-free speed below ``rest_tol`` and Newton's method finding an attracting
+    equilibrium within reach (then the polished equilibrium is reported), or —
+    beyond the numpy engine — a periodic motion found by the recurrence test
+    (``cycle``), or ``max_steps`` accepted steps.
+
+    Parameters
+    ----------
+    links : array_like, shape (3,)
+    cholesky : numpy.ndarray, shape (3, 3), or None
+        Cholesky factor of ``W⁻¹`` (``None``: the pseudoinverse).
+    q0 : array_like, shape (N, 3)
+    xd : array_like, shape (N, 2)
+    locked : array_like of bool, shape (N, 3)
+    gain, max_speed : float
+        ``K_e`` and the speed cap (``inf`` for none): ``σ = min(K_e, max_speed/‖e‖)``.
+    rtol, atol, xtol, rest_tol : float
+    max_steps : int
+    rcond : float
+        The singular rule of :class:`fttools.model.field.VelocityField` for the stop test.
+    field_rcond : float
+        The same rule for the field the motion is integrated in (at most ``rcond``:
+        a field zeroed where the motion stops would make steps chatter there).
+    rest : sequence of 5 floats
+        Newton steps, finite-difference step, least-squares rcond, largest move and
+        stability tolerance of the rest test.
+    cycle : sequence of 5 floats
+        The recurrence test: the accepted steps after which it starts, the distance
+        within which a crossing of the section counts as close, the largest gap of a
+        return, the relative difference of two periods that make a cycle, and the
+        least distance the path must go away between two returns.
+    certify : sequence of 9 floats
+        The attraction certificate (:mod:`fttools.model.certificate`): whether to try it
+        (0 or 1), the Lipschitz constant of ``J``, ``‖L‖``, the largest task error
+        at which it is tried, the radius factor, the eigenvalue gap, the largest
+        condition number, the Newton steps and the retry factor. A certified row is accepted as
+        CORRECT where it is certified, with the configuration it tends to.
+    codes : sequence of 6 ints
+        The status codes CONTINUE, CORRECT, ERRONEOUS, SINGULAR, NOT_CONVERGED, CYCLING.
+
+    Returns
+    -------
+    q_final : numpy.ndarray, shape (N, 3)
+    status, steps : numpy.ndarray of int, shape (N,)
+    t : numpy.ndarray, shape (N,)
+    period : numpy.ndarray, shape (N,)
+        The period of a cycling row, NaN for the others.
+    certified : numpy.ndarray of bool, shape (N,)
+        Rows accepted by the certificate.
+    arrival : numpy.ndarray, shape (N,)
+        When ``‖x_d − x‖`` last entered the ball of radius ``arrival_tol``
+        (default ``xtol``) to stay in it until the stop; NaN if outside at the stop.
+    error : numpy.ndarray, shape (N,)
+        ``‖x_d − x‖`` at the last accepted step.
+    """
+    q0 = np.ascontiguousarray(q0, dtype=np.float64)
+    xd = np.ascontiguousarray(xd, dtype=np.float64)
+    locked = np.ascontiguousarray(locked, dtype=np.bool_)
+    links = np.ascontiguousarray(links, dtype=np.float64)
+    N, n = q0.shape
+    if n != 3 or links.shape != (3,) or xd.shape != (N, 2) or locked.shape != (N, 3):
+        raise ValueError(f"planar_failed_motions is written for three joints; got {n}")
+    L = np.ascontiguousarray(np.eye(3) if cholesky is None else cholesky, dtype=np.float64)
+    q_final = np.empty((N, 3))
+    t = np.empty(N)
+    steps = np.empty(N, dtype=np.int64)
+    status = np.empty(N, dtype=np.int64)
+    period = np.empty(N)
+    certified = np.empty(N, dtype=np.bool_)
+    arrival = np.empty(N)
+    error = np.empty(N)
+    _failed_motions(links, L, q0, xd, locked, float(gain), float(max_speed), float(rtol),
+                    float(atol), float(xtol), float(rest_tol), int(max_steps), float(rcond),
+                    float(field_rcond), np.asarray(rest, dtype=np.float64),
+                    np.asarray(cycle, dtype=np.float64), np.asarray(certify, dtype=np.float64),
+                    float(xtol if arrival_tol is None else arrival_tol),
+                    np.asarray(codes, dtype=np.int64), q_final, t, steps, status,
+                    period, certified, arrival, error)  # fmt: skip
+    return q_final, status, steps, t, period, certified, arrival, error
+
+
+@numba.njit(cache=True, error_model="numpy")
+def failed_rhs(links, L, q, xd, locked, rcond, gain, max_speed):
+    """The failed 3R arm's ``q̇ = σ(‖e‖) P G e`` at one configuration (the kernel's own field).
+
+    For an integrator stepped from Python (:func:`fttools.engine.ode.continue_stiff`):
+    ``links`` (3,), ``L`` the Cholesky factor of ``W⁻¹`` (3, 3), ``q`` (3,),
+    ``xd`` (2,), ``locked`` (3,) of bool, and the arguments of
+    :func:`planar_failed_motions`.
+    """
+    out = np.empty(_JOINTS)
+    _failed_rhs(links, L, q, xd[0], xd[1], locked, rcond, gain, max_speed, out)
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def failed_check(links, L, q, xd, locked, rcond, xtol, rest_tol, rest, codes):
+    """The kernel's stop test at one configuration: ``(code, q_reported)``.
+
+    The arguments as for :func:`failed_rhs` and :func:`planar_failed_motions`
+    (``codes[0]``, CONTINUE, to go on).
+    """
+    h = np.empty(_JOINTS)
+    q_star = np.empty(_JOINTS)
+    code, _ = _check(
+        links, L, q, xd[0], xd[1], locked, rcond, xtol, rest_tol, rest, codes, h, q_star
+    )
+    return code, q_star

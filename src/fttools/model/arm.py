@@ -1,0 +1,481 @@
+"""Planar serial arms with revolute joints: kinematics (paper §II, eqs. 1–4).
+
+The arm object follows robotics-toolbox-python: kinematics are methods that
+accept one configuration of shape ``(n,)`` or a batch of shape ``(..., n)``
+and return arrays with the same leading axes. Angles are radians, measured
+relative to the previous link (joint 1 from the base x axis).
+
+Two tasks are supported: ``"position"`` (``m = 2``, the end-effector ``x, y``,
+the paper's examples) and ``"pose"`` (``m = 3``, adding the orientation
+``φ = q₁ + … + qₙ``).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from fttools.errors import SingularConfigurationError, UnreachableTargetError
+from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
+from fttools.util.validation import as_batch, as_float_array, joint_indices
+
+__all__ = ["PlanarArm"]
+
+_TASK_DIMENSIONS = {"position": 2, "pose": 3}
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of 3-vectors along the last axis (``np.cross`` without its overhead)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+class PlanarArm:
+    """A planar serial manipulator with revolute joints.
+
+    Parameters
+    ----------
+    links : array_like of float, optional
+        Link lengths ``l₁, …, lₙ`` (positive). Default: three unit links, the
+        paper's 3-DOF arm.
+    task : {"position", "pose"}, optional
+        ``"position"`` (default) controls the end-effector position
+        (``m = 2``); ``"pose"`` adds its orientation (``m = 3``).
+
+    Raises
+    ------
+    ValueError
+        If a link length is not a positive finite number or the task is unknown.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm
+    >>> arm = PlanarArm()
+    >>> arm
+    PlanarArm(links=[1.0, 1.0, 1.0], task='position')
+    >>> arm.n, arm.m, arm.redundancy
+    (3, 2, 1)
+    >>> arm.fkine([0.0, np.pi / 2, 0.0])
+    array([1., 2.])
+    >>> arm.fkine(np.zeros((4, 3))).shape
+    (4, 2)
+    """
+
+    def __init__(self, links=(1.0, 1.0, 1.0), *, task: str = "position"):
+        links = as_float_array(links, "links")
+        if links.ndim != 1 or links.size == 0:
+            raise ValueError(f"links must be a non-empty 1-D sequence, got shape {links.shape}")
+        if np.any(links <= 0):
+            raise ValueError(f"link lengths must be positive, got {links.tolist()}")
+        if task not in _TASK_DIMENSIONS:
+            raise ValueError(f"task must be one of {sorted(_TASK_DIMENSIONS)}, got {task!r}")
+        if links.size < _TASK_DIMENSIONS[task]:
+            raise ValueError(
+                f"a {task} task needs at least {_TASK_DIMENSIONS[task]} joints, got {links.size}"
+            )
+        self._links = links
+        self._links.setflags(write=False)
+        self._task = task
+
+    # ----------------------------------------------------------- description
+    @property
+    def links(self) -> np.ndarray:
+        """Link lengths, shape ``(n,)`` (read-only)."""
+        return self._links
+
+    @property
+    def task(self) -> str:
+        """``"position"`` or ``"pose"``."""
+        return self._task
+
+    @property
+    def n(self) -> int:
+        """Number of joints (dimension of the joint space)."""
+        return self._links.size
+
+    @property
+    def m(self) -> int:
+        """Dimension of the task space (2 for position, 3 for pose)."""
+        return _TASK_DIMENSIONS[self._task]
+
+    @property
+    def redundancy(self) -> int:
+        """Degree of redundancy ``n - m`` (dimension of the self-motion manifolds)."""
+        return self.n - self.m
+
+    @property
+    def reach(self) -> float:
+        """Outer radius of the workspace, ``l₁ + … + lₙ``."""
+        return float(self._links.sum())
+
+    @property
+    def inner_radius(self) -> float:
+        """Inner radius of the workspace: positions closer to the base are unreachable.
+
+        ``max(0, 2 max(lᵢ) - Σ lᵢ)``; zero for the unit-link arm.
+        """
+        return float(max(0.0, 2.0 * self._links.max() - self._links.sum()))
+
+    def __repr__(self) -> str:
+        return f"PlanarArm(links={self._links.tolist()}, task={self._task!r})"
+
+    def __eq__(self, other) -> bool:
+        return (
+            isinstance(other, PlanarArm)
+            and self._task == other._task
+            and np.array_equal(self._links, other._links)
+        )
+
+    def __hash__(self) -> int:
+        return hash((self._task, tuple(self._links.tolist())))
+
+    def to_dict(self) -> dict:
+        """Plain-Python description for JSON."""
+        return {"links": self._links.tolist(), "task": self._task}
+
+    # ------------------------------------------------------------ kinematics
+    def _q(self, q) -> np.ndarray:
+        return as_batch(q, self.n, "q")
+
+    def absolute_angles(self, q) -> np.ndarray:
+        """Absolute link angles ``φₖ = q₁ + … + qₖ``, shape ``(..., n)``."""
+        return np.cumsum(self._q(q), axis=-1)
+
+    def joint_positions(self, q) -> np.ndarray:
+        """Positions of the base, every joint and the end effector, shape ``(..., n+1, 2)``.
+
+        Row 0 is the base (the origin), row ``k`` the end of link ``k``; the
+        last row is the end-effector position. Used to draw the arm.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> PlanarArm([1.0, 2.0]).joint_positions([0.0, 0.0])
+        array([[0., 0.],
+               [1., 0.],
+               [3., 0.]])
+        """
+        phi = self.absolute_angles(q)
+        steps = self._links * np.stack([np.cos(phi), np.sin(phi)], axis=-1).swapaxes(-1, -2)
+        points = np.cumsum(steps, axis=-1).swapaxes(-1, -2)
+        origin = np.zeros((*points.shape[:-2], 1, 2))
+        return np.concatenate([origin, points], axis=-2)
+
+    def fkine(self, q) -> np.ndarray:
+        """Forward kinematics ``x = f(q)`` (eq. 1).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (..., n)
+            Joint angles in radians.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., m)
+            End-effector position ``[x, y]`` (and orientation ``φ`` for the pose task).
+
+        Raises
+        ------
+        ValueError
+            If ``q`` does not end in an axis of length ``n`` or holds NaN/inf.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm
+        >>> PlanarArm().fkine([np.pi / 2, 0.0, 0.0])
+        array([1.8369702e-16, 3.0000000e+00])
+        """
+        phi = self.absolute_angles(q)
+        x = np.stack([np.cos(phi) @ self._links, np.sin(phi) @ self._links], axis=-1)
+        if self.m == 3:
+            x = np.concatenate([x, phi[..., -1:]], axis=-1)
+        return x
+
+    def jacob(self, q) -> np.ndarray:
+        """Jacobian ``J = ∂f/∂q`` (eq. 2), shape ``(..., m, n)``.
+
+        Column ``i`` is ``ẑ × (x − pᵢ)``, with ``pᵢ`` the position of joint
+        ``i``: ``jᵢ = Σ_{k≥i} lₖ [−sin φₖ, cos φₖ]ᵀ`` (a row of ones is
+        appended for the pose task).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm
+        >>> PlanarArm().jacob([0.0, 0.0, 0.0])
+        array([[0., 0., 0.],
+               [3., 2., 1.]])
+        """
+        phi = self.absolute_angles(q)
+        # Reverse cumulative sums give Σ_{k≥i}: each column collects the links beyond joint i.
+        dx = 0.0 - np.cumsum((self._links * np.sin(phi))[..., ::-1], axis=-1)[..., ::-1]
+        dy = np.cumsum((self._links * np.cos(phi))[..., ::-1], axis=-1)[..., ::-1]
+        rows = [dx, dy]
+        if self.m == 3:
+            rows.append(np.ones_like(dx))
+        return np.stack(rows, axis=-2)
+
+    def jacob_derivative(self, q) -> np.ndarray:
+        """Derivatives of the Jacobian, ``H[..., a, i, k] = ∂J[a, i]/∂q_k``.
+
+        Shape ``(..., m, n, n)``.
+
+        For the planar arm ``∂jᵢ/∂q_k = −Σ_{l ≥ max(i, k)} l_l [cos φ_l, sin φ_l]ᵀ``
+        (the orientation row is constant). Needed for the linearisation of eq. (17).
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> PlanarArm().jacob_derivative([0.0, 0.0, 0.0])[0]
+        array([[-3., -2., -1.],
+               [-2., -2., -1.],
+               [-1., -1., -1.]])
+        """
+        phi = self.absolute_angles(q)
+        # tail[..., l] = Σ_{l' ≥ l} l_l' [cos φ_l', sin φ_l'] for each coordinate.
+        tail_x = np.cumsum((self._links * np.cos(phi))[..., ::-1], axis=-1)[..., ::-1]
+        tail_y = np.cumsum((self._links * np.sin(phi))[..., ::-1], axis=-1)[..., ::-1]
+        idx = np.arange(self.n)
+        start = np.maximum(idx[:, None], idx[None, :])
+        rows = [-tail_x[..., start], -tail_y[..., start]]
+        if self.m == 3:
+            rows.append(np.zeros_like(rows[0]))
+        return np.stack(rows, axis=-3)
+
+    def failed_jacob(self, q, joints) -> np.ndarray:
+        """Post-failure Jacobian ``ⁱJ``: ``J`` with the columns of the locked joints zeroed (eq. 4).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+        joints : int or sequence of int
+            Locked joints, numbered from 1 as in the paper.
+
+        Raises
+        ------
+        JointNumberError
+            If a joint number is not in ``1..n``.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> PlanarArm().failed_jacob([0.0, 0.0, 0.0], joints=2)
+        array([[0., 0., 0.],
+               [3., 0., 1.]])
+        """
+        idx = joint_indices(joints, self.n)
+        J = self.jacob(q)
+        J[..., :, list(idx)] = 0.0
+        return J
+
+    def failed_workspace(self, q, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The positions the arm can still reach with ``joints`` locked at their angles in ``q``.
+
+        A locked joint welds its two links into one rigid piece; the free joints
+        turn the pieces freely, so the reachable set is an annulus
+        ``inner ≤ ‖x − center‖ ≤ outer`` with ``outer = Σ Lⱼ`` and
+        ``inner = max(0, 2 max Lⱼ − Σ Lⱼ)`` over the pieces' lengths ``Lⱼ`` (as
+        :attr:`inner_radius` for the healthy arm). Its center is the base, or,
+        where joint 1 is locked, the tip of the links fixed before the first
+        free joint. This is the post-failure reachability of §III (a ``x_d``
+        outside the annulus has no self-motion manifold point with these locked
+        angles), in closed form.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Configurations; only the locked joints' angles matter.
+        joints : int or sequence of int
+            Locked joints, numbered from 1 as in the paper.
+
+        Returns
+        -------
+        center : numpy.ndarray, shape (..., 2)
+        inner, outer : numpy.ndarray, shape (...)
+
+        Raises
+        ------
+        ValueError
+            For the pose task (the orientation is not a position in the plane).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm
+        >>> arm = PlanarArm([1.0, 0.7, 0.4])
+        >>> center, inner, outer = arm.failed_workspace(np.radians([30, 10, 40]), joints=2)
+        >>> center.tolist(), round(float(inner), 3), round(float(outer), 3)
+        ([0.0, 0.0], 1.294, 2.094)
+        """
+        if self._task != "position":
+            raise ValueError("failed_workspace is defined for the position task only")
+        q = self._q(q)
+        locked = set(joint_indices(joints, self.n))
+        free = [k for k in range(self.n) if k not in locked]
+        theta = self.absolute_angles(q)
+        tips = self._links[:, None] * np.stack(
+            [np.cos(theta), np.sin(theta)], axis=-1
+        )  # (..., n, 2)
+        first = free[0] if free else self.n
+        center = tips[..., :first, :].sum(axis=-2)
+        if not free:
+            zero = np.zeros(q.shape[:-1])
+            return center, zero, zero
+        bounds = [*free, self.n]
+        lengths = np.stack(
+            [
+                np.linalg.norm(tips[..., a:b, :].sum(axis=-2), axis=-1)
+                for a, b in itertools.pairwise(bounds)
+            ],
+            axis=-1,
+        )
+        outer = lengths.sum(axis=-1)
+        inner = np.maximum(0.0, 2.0 * lengths.max(axis=-1) - outer)
+        return center, inner, outer
+
+    def check_reachable(self, x, name: str = "x_d") -> np.ndarray:
+        """Return ``x`` as an array of shape ``(..., m)`` if the arm can reach it, else raise.
+
+        A position is reachable when its distance from the base lies in
+        ``[inner_radius, reach]``. Points on either boundary are reachable only
+        at singular configurations, where no generalized inverse exists, so
+        they are refused too (with a relative margin of ``1e-12``). For the
+        pose task the wrist point ``x − lₙ[cos φ, sin φ]`` must be reachable by
+        the first ``n − 1`` links.
+
+        Raises
+        ------
+        UnreachableTargetError
+            If any position in the batch is out of reach.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> PlanarArm().check_reachable(paper.XD)
+        array([1.5, 1.5])
+        >>> PlanarArm().check_reachable([3.0, 1.0])
+        Traceback (most recent call last):
+        ...
+        fttools.errors.UnreachableTargetError: x_d = [3.0, 1.0] is out of reach: ...
+        """
+        x = as_batch(x, self.m, name)
+        if self.m == 3:
+            point = x[..., :2] - self._links[-1] * np.stack(
+                [np.cos(x[..., 2]), np.sin(x[..., 2])], axis=-1
+            )
+            sub = PlanarArm(self._links[:-1])
+            outer, inner = sub.reach, sub.inner_radius
+        else:
+            point, outer, inner = x, self.reach, self.inner_radius
+        r = np.linalg.norm(point, axis=-1)
+        margin = 1e-12 * self.reach
+        bad = (r > outer - margin) | ((inner > 0) & (r < inner + margin))
+        if np.any(bad):
+            where = tuple(np.argwhere(np.atleast_1d(bad))[0])
+            first = x[where] if x.ndim > 1 else x
+            radius = float(np.atleast_1d(r)[where])
+            raise UnreachableTargetError(
+                f"{name} = {first.tolist()} is out of reach: its distance from the base, "
+                f"{radius:.6g}, is outside the reachable annulus {inner:.6g} < r < {outer:.6g}"
+            )
+        return x
+
+    # ------------------------------------------------------------ null space
+    def null_vector(self, q, *, normalize: bool = True, rcond: float = DEFAULT_RCOND) -> np.ndarray:
+        """The null vector of ``J`` for an arm with one degree of redundancy.
+
+        Built from the signed maximal minors of ``J`` (the generalized cross
+        product), ``n_k = (−1)^{k+1} det(J without column k)`` for joints
+        ``k = 1..n``. This vector field is smooth in ``q`` (no sign flips, unlike
+        an SVD basis), its norm is ``sqrt(det(J Jᵀ))``, and its ``i``-th
+        component vanishes exactly when ``ⁱJ`` is rank deficient (eq. 16).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+        normalize : bool, optional
+            Scale to unit length (default). The raw minors vector vanishes at
+            singular configurations, where no direction is defined.
+        rcond : float, optional
+            With ``normalize=True``, configurations with ``σ_min/σ_max < rcond``
+            raise instead of returning NaN.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., n)
+
+        Raises
+        ------
+        ValueError
+            If the degree of redundancy is not 1 (use :meth:`null_space`).
+        SingularConfigurationError
+            If ``normalize`` is True and ``J`` is rank deficient.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm
+        >>> arm = PlanarArm()
+        >>> q = np.array([0.3, 1.1, -0.7])
+        >>> n = arm.null_vector(q)
+        >>> bool(np.allclose(arm.jacob(q) @ n, 0.0)), bool(np.isclose(np.linalg.norm(n), 1.0))
+        (True, True)
+        """
+        if self.redundancy != 1:
+            raise ValueError(
+                "null_vector needs exactly one degree of redundancy, this arm has "
+                f"{self.redundancy}; use null_space"
+            )
+        J = self.jacob(q)
+        if self.m == 2:
+            r0, r1 = J[..., 0, :], J[..., 1, :]
+            v = cross3(r0, r1)
+        else:
+            cols = np.arange(self.n)
+            v = np.stack(
+                [(-1) ** k * np.linalg.det(J[..., :, cols != k]) for k in range(self.n)], axis=-1
+            )
+        if not normalize:
+            return v
+        ratio = singular_value_ratio(J)
+        if np.any(ratio < rcond):
+            raise SingularConfigurationError(
+                f"J is rank deficient at {int(np.count_nonzero(ratio < rcond))} configuration(s);"
+                " the null direction is undefined there"
+            )
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+    def null_space(self, q, *, rcond: float = DEFAULT_RCOND) -> np.ndarray:
+        """An orthonormal basis of the null space of ``J``, shape ``(..., n, n − m)``.
+
+        For one degree of redundancy the single column is :meth:`null_vector`
+        (smooth in ``q``); otherwise the basis comes from the SVD and is unique
+        only up to a rotation within the null space.
+
+        Raises
+        ------
+        SingularConfigurationError
+            If ``J`` is rank deficient (the null space then has a larger dimension).
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> PlanarArm([1, 1, 1, 1]).null_space([0.1, 0.2, 0.3, 0.4]).shape
+        (4, 2)
+        """
+        if self.redundancy == 1:
+            return self.null_vector(q, rcond=rcond)[..., None]
+        J = self.jacob(q)
+        if self.redundancy == 0:
+            return np.zeros((*J.shape[:-2], self.n, 0))
+        ratio = singular_value_ratio(J)
+        if np.any(ratio < rcond):
+            raise SingularConfigurationError(
+                f"J is rank deficient at {int(np.count_nonzero(ratio < rcond))} configuration(s)"
+            )
+        _, _, Vt = np.linalg.svd(J)
+        return np.swapaxes(Vt[..., self.m :, :], -1, -2)

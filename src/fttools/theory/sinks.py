@@ -1,0 +1,389 @@
+"""Sinks on the stationary manifolds: the zero band, sink segments and sink ranges (§IV-C).
+
+A stationary configuration is a hazard only if it is a *sink*: all
+eigenvalues of ``J̄ᵢ`` with negative real part. Along a stationary manifold
+the eigenvalues move continuously, so the classification can change only
+where an eigenvalue crosses the imaginary axis. The paper's efficient test
+follows ``det J̄ᵢ``: a real eigenvalue crossing zero changes its sign, so
+between sign changes one eigenvalue check per segment suffices.
+
+Two refinements make that test safe:
+
+* **The zero band.** Where ``det J̄ᵢ`` is small a sign change can hide
+  between samples (two crossings close together, or a tangency). The test
+  uses the scale-free determinant ``d = det J̄ᵢ / ‖J̄ᵢ‖_F²`` (for the 2×2
+  ``J̄ᵢ`` of the 3R arm ``|d| ≤ 1/2``; it does not depend on the gain and is not
+  swamped by the growth of ``J̄ᵢ`` near singular configurations). Stretches
+  with ``|d| < zero_band`` (default 0.02) are checked point by point.
+* **Complex pairs.** A complex pair crossing the imaginary axis does *not*
+  change the sign of the determinant (``det = |λ|² > 0``). For the 2×2 ``J̄ᵢ``
+  of the 3R arm its real part is ``trace/2``, so segments with ``det > 0`` are
+  also split where the trace changes sign; those points are recorded.
+
+The *sink range* of a joint is the set of its angles at which a sink exists:
+a union of arcs on the circle, consumed by the workspace sweep of §V.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fttools.model.arm import PlanarArm
+from fttools.model.field import SINGULAR_RCOND, field_jacobian
+from fttools.model.inverse import gram_inverse
+from fttools.model.law import ControlLaw
+from fttools.theory.stationary import require_diagonal_weight
+from fttools.theory.stationary_manifolds import (
+    StationaryManifolds,
+    project_to_stationary,
+    stationary_manifolds,
+)
+from fttools.util.circle import AngleSet
+from fttools.util.validation import as_unit_fraction
+
+__all__ = [
+    "DEFAULT_ZERO_BAND",
+    "DEGENERACY_TOL",
+    "ManifoldClassification",
+    "SinkAnalysis",
+    "SinkSegment",
+    "classify_dense",
+    "is_sink",
+    "restricted_jacobian",
+    "sink_analysis",
+]
+
+#: Half-width of the zero band on the scale-free determinant ``det J̄ᵢ / ‖J̄ᵢ‖_F²``.
+DEFAULT_ZERO_BAND = 0.02
+
+#: Eigenvalues whose real part is within this fraction of ``max|λ|`` of zero make a
+#: point degenerate (counted as a non-sink). Curves of stationary configurations at
+#: a single failure angle have one eigenvalue that vanishes identically.
+DEGENERACY_TOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class SinkSegment:
+    """A stretch of a stationary manifold that is all sink or all non-sink.
+
+    Attributes
+    ----------
+    manifold : int
+        Index of the manifold.
+    kind : str
+        ``"sink"`` or ``"non-sink"``.
+    indices : numpy.ndarray of int
+        Indices of its samples in the manifold's ``q`` (consecutive, possibly
+        wrapping round the end of a closed curve).
+    q : numpy.ndarray, shape (k, 3)
+        Its configurations, with continuous angles. A sink segment also carries,
+        at each end where the kind changes, the change point located by
+        bisection between the neighbouring samples, so that the sink range is
+        exact rather than limited by the sampling.
+    """
+
+    manifold: int
+    kind: str
+    indices: np.ndarray
+    q: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ManifoldClassification:
+    """Determinant, eigenvalues and sink flags along one stationary manifold."""
+
+    determinant: np.ndarray  # (k,) det J̄_i (nan at singular configurations)
+    normalized_determinant: np.ndarray  # (k,) det J̄_i / ‖J̄_i‖_F², the quantity banded
+    eigenvalues: np.ndarray  # (k, 2) complex, all points (for plots and checks)
+    sink: np.ndarray  # (k,) bool, from the efficient test
+    in_band: np.ndarray  # (k,) bool
+    band: float
+    eigen_checks: int  # points at which the efficient test computed eigenvalues
+    trace_crossings: np.ndarray  # indices where a complex pair's real part changes sign
+    singular: np.ndarray  # (k,) bool: J singular (non-sink: the law is undefined)
+
+
+@dataclass(frozen=True, eq=False)
+class SinkAnalysis:
+    """Sink and non-sink segments of every stationary manifold of one failed joint.
+
+    Attributes
+    ----------
+    manifolds : StationaryManifolds
+    classifications : tuple of ManifoldClassification
+    segments : tuple of SinkSegment
+    sink_range : AngleSet
+        Angles of the failed joint at which a sink exists.
+    zero_band : float
+    """
+
+    manifolds: StationaryManifolds
+    classifications: tuple[ManifoldClassification, ...]
+    segments: tuple[SinkSegment, ...]
+    sink_range: AngleSet
+    zero_band: float = field(default=DEFAULT_ZERO_BAND)
+
+    @property
+    def joint(self) -> int:
+        return self.manifolds.joint
+
+    def to_dict(self) -> dict:
+        from fttools.util.circle import to_degrees
+
+        return {
+            "xd": self.manifolds.xd.tolist(),
+            "links": self.manifolds.arm.links.tolist(),
+            "joint": self.joint,
+            "zero_band": self.zero_band,
+            "segments": [
+                {"kind": s.kind, "manifold": s.manifold, "q_deg": to_degrees(s.q).tolist()}
+                for s in self.segments
+            ],
+            "sink_range_deg": [list(arc) for arc in self.sink_range.to_degrees()]
+            if not self.sink_range.is_empty
+            else [],
+        }
+
+
+def restricted_jacobian(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None):
+    """``J̄ᵢ``: the field Jacobian ``J̄`` (eq. 17) without the failed joint's row and column.
+
+    Shape ``(..., n − 1, n − 1)``; ``joint`` is numbered from 1. ``q`` must be
+    nonsingular (see :func:`~fttools.model.field.field_jacobian`).
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.theory.sinks import restricted_jacobian
+    >>> restricted_jacobian(PlanarArm(), [0.1, 0.8, 0.3], paper.XD, joint=2).shape
+    (2, 2)
+    """
+    keep = [k for k in range(arm.n) if k != joint - 1]
+    Jbar = field_jacobian(arm, q, xd, joint, law)
+    return Jbar[..., keep, :][..., :, keep]
+
+
+def is_sink(eigenvalues) -> np.ndarray:
+    """The sink rule of §IV-B: all eigenvalues of ``J̄ᵢ`` with negative real part.
+
+    Real parts within :data:`DEGENERACY_TOL` ``· max|λ|`` of zero make the point
+    degenerate, a non-sink. ``eigenvalues`` of shape ``(..., n − 1)``; returns a
+    boolean array of shape ``(...)``.
+
+    Examples
+    --------
+    >>> from fttools.theory.sinks import is_sink
+    >>> is_sink([[-1.0, -0.5], [-1.0, 0.0], [-1.0 + 2j, -1.0 - 2j]]).tolist()
+    [True, False, True]
+    """
+    eigenvalues = np.asarray(eigenvalues)
+    scale = np.max(np.abs(eigenvalues), axis=-1, keepdims=True)
+    return np.all(eigenvalues.real < -DEGENERACY_TOL * scale, axis=-1)
+
+
+def classify_dense(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None):
+    """Sink flags from the eigenvalues at every point (the reference for the efficient test)."""
+    q = np.asarray(q, dtype=np.float64)
+    singular = gram_inverse(arm.jacob(q), None)[1] < SINGULAR_RCOND
+    out = np.zeros(len(q), dtype=bool)
+    ok = ~singular
+    if np.any(ok):
+        out[ok] = is_sink(np.linalg.eigvals(restricted_jacobian(arm, q[ok], xd, joint, law)))
+    return out
+
+
+def _runs(labels: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs [start, stop) of equal labels."""
+    cuts = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    bounds = np.concatenate([[0], cuts, [len(labels)]])
+    return list(itertools.pairwise(bounds))
+
+
+def _classify_manifold(arm, q, xd, joint, law, zero_band):
+    k = len(q)
+    singular = gram_inverse(arm.jacob(q), None)[1] < SINGULAR_RCOND
+    det = np.full(k, np.nan)
+    ndet = np.full(k, np.nan)
+    trace = np.full(k, np.nan)
+    eig = np.full((k, 2), np.nan + 0j)
+    ok = ~singular
+    if np.any(ok):
+        Ji = restricted_jacobian(arm, q[ok], xd, joint, law)
+        det[ok] = np.linalg.det(Ji)
+        ndet[ok] = det[ok] / np.sum(Ji * Ji, axis=(-1, -2))
+        trace[ok] = np.trace(Ji, axis1=-2, axis2=-1)
+        eig[ok] = np.linalg.eigvals(Ji)  # kept for plots and checks, not used below
+    band = zero_band
+    in_band = ok & (np.abs(ndet) < band)
+    # Labels: 0 singular, 1 in band, 2 det < 0, 3 det > 0 with trace < 0, 4 det > 0 with trace >= 0.
+    labels = np.where(
+        singular, 0, np.where(in_band, 1, np.where(det < 0, 2, np.where(trace < 0, 3, 4)))
+    )
+    crossings = np.flatnonzero((labels[:-1] >= 3) & (labels[1:] >= 3) & (labels[:-1] != labels[1:]))
+    sink = np.zeros(k, dtype=bool)
+    checks = 0
+    for start, stop in _runs(labels):
+        lab = labels[start]
+        if lab == 0:
+            continue
+        if lab == 1:
+            idx = np.arange(start, stop)
+            ev = np.linalg.eigvals(restricted_jacobian(arm, q[idx], xd, joint, law))
+            sink[idx] = is_sink(ev)
+            checks += len(idx)
+        else:
+            mid = (start + stop - 1) // 2
+            ev = np.linalg.eigvals(restricted_jacobian(arm, q[mid], xd, joint, law))
+            sink[start:stop] = bool(is_sink(ev))
+            checks += 1
+    return ManifoldClassification(
+        determinant=det,
+        normalized_determinant=ndet,
+        eigenvalues=eig,
+        sink=sink,
+        in_band=in_band,
+        band=float(band),
+        eigen_checks=checks,
+        trace_crossings=crossings,
+        singular=singular,
+    )
+
+
+def _boundary_point(arm, xd, joint, law, a, b, a_is_sink: bool, iterations: int = 40):
+    """The sink/non-sink change between neighbouring samples ``a`` and ``b``, by bisection.
+
+    Points between them are put back on the stationary curve by Newton steps;
+    the returned point is on the sink side, within ``2⁻⁴⁰`` of the step.
+    """
+    lo, hi = 0.0, 1.0
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        p = project_to_stationary(arm, a + mid * (b - a), xd, joint)
+        if bool(classify_dense(arm, p[None], xd, joint, law)[0]) == a_is_sink:
+            lo = mid
+        else:
+            hi = mid
+    return project_to_stationary(arm, a + (lo if a_is_sink else hi) * (b - a), xd, joint)
+
+
+def _segments(arm, xd, joint, law, index, manifold, sink) -> list[SinkSegment]:
+    """Split a manifold into sink / non-sink runs; sink runs get refined end points.
+
+    For a closed curve the sequence is rotated to start at a change of kind, so
+    no run wraps; angles stay continuous across the seam (``2π × winding``).
+    """
+    q, k = manifold.q, len(manifold.q)
+    order = np.arange(k)
+    shift = np.zeros(k, dtype=int)
+    closed = manifold.closed
+    changes = np.flatnonzero(sink != np.roll(sink, 1)) if closed else np.zeros(0, dtype=int)
+    if closed and changes.size:
+        b0 = int(changes[0])
+        order = (np.arange(k) + b0) % k
+        shift = (np.arange(k) + b0) // k
+    winding = manifold.winding if manifold.winding is not None else np.zeros(q.shape[1])
+    cont = q[order] + 2 * np.pi * shift[:, None] * winding
+    flags = sink[order]
+    succ_of_last = q[order[0]] + 2 * np.pi * (shift[0] + 1) * winding if closed else None
+    out = []
+    for a, b in _runs(flags):
+        pts = cont[a:b]
+        sink_run = bool(flags[a])
+        if sink_run:
+            if a > 0:
+                pts = np.vstack(
+                    [_boundary_point(arm, xd, joint, law, cont[a - 1], cont[a], False), pts]
+                )
+            elif closed and changes.size:
+                prev = cont[-1] - 2 * np.pi * winding
+                pts = np.vstack([_boundary_point(arm, xd, joint, law, prev, cont[a], False), pts])
+            if b < k:
+                pts = np.vstack(
+                    [pts, _boundary_point(arm, xd, joint, law, cont[b - 1], cont[b], True)]
+                )
+            elif closed and changes.size:
+                pts = np.vstack(
+                    [pts, _boundary_point(arm, xd, joint, law, cont[b - 1], succ_of_last, True)]
+                )
+        out.append(
+            SinkSegment(
+                manifold=index, kind="sink" if sink_run else "non-sink", indices=order[a:b], q=pts
+            )
+        )
+    return out
+
+
+def sink_analysis(
+    arm: PlanarArm,
+    xd,
+    joint: int,
+    *,
+    zero_band: float = DEFAULT_ZERO_BAND,
+    law: ControlLaw | None = None,
+    manifolds: StationaryManifolds | None = None,
+    **trace_options,
+) -> SinkAnalysis:
+    """Partition the stationary manifolds of a failed joint into sinks and non-sinks (§IV-C).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    xd : array_like, shape (2,)
+    joint : int
+        The failed joint, numbered from 1.
+    zero_band : float, optional
+        Half-width of the band around zero of the scale-free determinant
+        ``det J̄ᵢ / ‖J̄ᵢ‖_F²`` inside which every point is checked by its
+        eigenvalues (default 0.02). Must lie in ``[0, 1)``.
+    law : ControlLaw, optional
+        A gain or cap scales ``J̄ᵢ`` and never changes the result.
+    manifolds : StationaryManifolds, optional
+        Already traced manifolds; traced here when omitted.
+    **trace_options
+        Passed to :func:`~fttools.theory.stationary_manifolds.stationary_manifolds`.
+
+    Returns
+    -------
+    SinkAnalysis
+
+    Raises
+    ------
+    ValueError
+        If ``zero_band`` is not in ``[0, 1)``.
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.theory.sinks import sink_analysis
+    >>> result = sink_analysis(PlanarArm(), paper.XD, joint=1)
+    >>> {s.kind for s in result.segments} == {"sink", "non-sink"}
+    True
+    """
+    zero_band = as_unit_fraction(zero_band, "zero_band")
+    xd = arm.check_reachable(xd, "x_d")
+    require_diagonal_weight(law)
+    if manifolds is None:
+        manifolds = stationary_manifolds(arm, xd, joint, **trace_options)
+    classifications, segments = [], []
+    sink_range = AngleSet.empty()
+    i = manifolds.joint - 1
+    for k, m in enumerate(manifolds):
+        c = _classify_manifold(arm, m.q, xd, manifolds.joint, law, zero_band)
+        classifications.append(c)
+        for seg in _segments(arm, xd, manifolds.joint, law, k, m, c.sink):
+            segments.append(seg)
+            if seg.kind == "sink":
+                values = seg.q[:, i]
+                lo, hi = float(values.min()), float(values.max())
+                span = AngleSet.full() if hi - lo >= 2 * np.pi - 1e-9 else AngleSet.arc(lo, hi)
+                sink_range = sink_range | span
+    return SinkAnalysis(
+        manifolds=manifolds,
+        classifications=tuple(classifications),
+        segments=tuple(segments),
+        sink_range=sink_range,
+        zero_band=float(zero_band),
+    )
