@@ -13,6 +13,7 @@ __all__ = [
     "MissingMainGuardError",
     "SingularConfigurationError",
     "UnreachableTargetError",
+    "UnsupportedArmError",
 ]
 
 
@@ -29,6 +30,14 @@ class SingularConfigurationError(ValueError):
 
 class UnreachableTargetError(ValueError):
     """A task position the arm cannot reach."""
+
+
+class UnsupportedArmError(ValueError):
+    """An analysis asked of an arm it is not implemented for (``PlanarArm.require``).
+
+    The message names the analysis, what it needs and what the arm is, so that
+    every such refusal reads the same wherever it comes from.
+    """
 
 
 class MemoryLimitError(ValueError):

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import check_target
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.selfmotion import ReachabilityBoxes, bounding_boxes
 from fttools.theory.sink_scan import scan_sink_range
@@ -134,14 +135,14 @@ def analyse_target(
     >>> target.overlap(1).is_empty
     True
     """
-    xd = arm.check_reachable(xd, "x_d")
+    target = check_target(arm, xd)
     law = as_control_law(law)
-    boxes = bounding_boxes(arm, xd)
+    boxes = bounding_boxes(arm, target)
     joints = range(1, arm.n + 1)
-    sinks = [scan_sink_range(arm, xd, j, law=law, zero_band=zero_band) for j in joints]
+    sinks = [scan_sink_range(arm, target, j, law=law, zero_band=zero_band) for j in joints]
     return TargetAnalysis(
         arm=arm,
-        xd=np.array(xd, dtype=np.float64),
+        xd=np.array(target.xd, dtype=np.float64),
         boxes=boxes,
         reachable=tuple(boxes.reachable_angles(j) for j in joints),
         sink_ranges=tuple(sinks),
@@ -241,19 +242,18 @@ def analyse_targets(
     True
     """
     law = as_control_law(law)
-    xds = np.asarray(xds, dtype=np.float64).reshape(-1, 2)
-    for xd in xds:
-        arm.check_reachable(xd, "x_d")
+    checked = check_target(arm, np.asarray(xds, dtype=np.float64).reshape(-1, 2))
+    xds = checked.xd
     radii = np.hypot(xds[:, 0], xds[:, 1])
     if sink_ranges is None:
         sink_ranges = radial_sink_ranges(
             arm, radii, law=law, zero_band=zero_band, executor=executor
         )
     out = []
-    for xd, r in zip(xds, radii, strict=True):
+    for row, xd, r in zip(checked.rows(), xds, radii, strict=True):
         ranges = sink_ranges[round(float(r), RADIUS_DIGITS)]
         turn = float(np.arctan2(xd[1], xd[0]))
-        boxes = bounding_boxes(arm, xd)
+        boxes = bounding_boxes(arm, row)
         out.append(
             TargetAnalysis(
                 arm=arm,

@@ -16,13 +16,23 @@ import itertools
 
 import numpy as np
 
-from fttools.errors import SingularConfigurationError, UnreachableTargetError
+from fttools.errors import SingularConfigurationError, UnreachableTargetError, UnsupportedArmError
 from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
-__all__ = ["PlanarArm"]
+__all__ = ["CLOSED_FORM_3R", "PlanarArm"]
 
 _TASK_DIMENSIONS = {"position": 2, "pose": 3}
+
+#: The capability of the planar 3R positioner (three links, the position task): the
+#: closed forms of §III–§IV (inverse kinematics, self-motion manifolds, the rest
+#: configurations of Theorem 1, the sink scan, the post-failure solutions) and the
+#: compiled kernels written for it. The analyses that need it ask the arm
+#: (:meth:`PlanarArm.require`); the arms of later issues will report their own.
+CLOSED_FORM_3R = "closed_form_3r"
+
+#: What an arm must have, for each capability, in words (the one message of a refusal).
+_CAPABILITY_NEEDS = {CLOSED_FORM_3R: "the planar 3R positioner (3 links, the position task)"}
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -118,6 +128,54 @@ class PlanarArm:
         ``max(0, 2 max(lᵢ) - Σ lᵢ)``; zero for the unit-link arm.
         """
         return float(max(0.0, 2.0 * self._links.max() - self._links.sum()))
+
+    @property
+    def capabilities(self) -> frozenset[str]:
+        """What this arm offers beyond its kinematics (:data:`CLOSED_FORM_3R`, …).
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> sorted(PlanarArm().capabilities), sorted(PlanarArm([1, 1, 1, 1]).capabilities)
+        (['closed_form_3r'], [])
+        """
+        if self._task == "position" and self.n == 3:
+            return frozenset({CLOSED_FORM_3R})
+        return frozenset()
+
+    def require(self, capability: str, what: str) -> None:
+        """Refuse, with the one message for it, an analysis that needs a capability this arm lacks.
+
+        Parameters
+        ----------
+        capability : str
+            One of the capabilities an arm can report (:data:`CLOSED_FORM_3R`).
+        what : str
+            The analysis asked for, as the user would name it (``"the sink scan"``).
+
+        Raises
+        ------
+        UnsupportedArmError
+            If the arm does not report ``capability``.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> PlanarArm().require("closed_form_3r", "the sink scan")
+        >>> PlanarArm([1, 1, 1, 1]).require("closed_form_3r", "the sink scan")
+        Traceback (most recent call last):
+        ...
+        fttools.errors.UnsupportedArmError: the sink scan is implemented for the planar 3R ...
+        """
+        if capability not in _CAPABILITY_NEEDS:
+            raise ValueError(
+                f"unknown capability {capability!r}; known: {sorted(_CAPABILITY_NEEDS)}"
+            )
+        if capability not in self.capabilities:
+            raise UnsupportedArmError(
+                f"{what} is implemented for {_CAPABILITY_NEEDS[capability]} only; this arm "
+                f"has {self.n} links and the {self._task} task"
+            )
 
     def __repr__(self) -> str:
         return f"PlanarArm(links={self._links.tolist()}, task={self._task!r})"

@@ -26,6 +26,7 @@ from collections.abc import Callable
 import numpy as np
 
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import target_position
 from fttools.model.inverse import gram_inverse
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.util.validation import as_batch, joint_indices
@@ -285,7 +286,7 @@ def field_jacobian(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None)
     """
     law = as_control_law(law)
     q = as_batch(q, arm.n, "q")
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     mask = locked_mask(failed, arm.n, q.shape[:-1])
     W_inv = law.weight_inverse(arm.n)
     W_inv = np.eye(arm.n) if W_inv is None else W_inv

@@ -18,6 +18,7 @@ import numpy as np
 
 from fttools.engine import ode
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import target_position
 from fttools.model.field import VelocityField
 from fttools.theory.motion import ControlLaw, simulate_motion
 from fttools.theory.stability import StationaryPoint, stationary_points
@@ -76,7 +77,7 @@ def separatrices(
         Two branches per saddle.
     """
     i, healthy = _healthy(arm, joint)
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     points = stationary_points(arm, xd, joint, angle) if points is None else points
     starts, owners = [], []
     for k, p in enumerate(points):
@@ -182,7 +183,7 @@ def basin_map(
     """
     i, healthy = _healthy(arm, joint)
     grid = as_int(grid, "grid", minimum=2)
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     points = stationary_points(arm, xd, joint, angle, law) if points is None else points
     axis = -np.pi + (np.arange(grid) + 0.5) * (2 * np.pi / grid)
     A, B = np.meshgrid(axis, axis, indexing="ij")

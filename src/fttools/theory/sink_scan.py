@@ -56,7 +56,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.checked import CheckedTarget, check_target
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
 from fttools.model.law import ControlLaw, as_control_law
@@ -64,7 +65,13 @@ from fttools.theory.sinks import DEFAULT_ZERO_BAND, is_sink, restricted_jacobian
 from fttools.theory.stationary import SLOTS, erroneous_configurations, require_diagonal_weight
 from fttools.theory.stationary_manifolds import require_off_base
 from fttools.util.circle import AngleSet
-from fttools.util.validation import as_float_array, as_int, as_positive_scalar, as_unit_fraction
+from fttools.util.validation import (
+    as_float_array,
+    as_int,
+    as_positive_scalar,
+    as_unit_fraction,
+    joint_indices,
+)
 
 __all__ = [
     "AT_TARGET_TOL",
@@ -167,19 +174,22 @@ def _pivot(joint: int, q: np.ndarray) -> np.ndarray:
 class _Slices:
     """The failed arm of one joint, classified at batches of lock angles."""
 
-    def __init__(self, arm: PlanarArm, xd: np.ndarray, joint: int, law: ControlLaw, band: float):
-        self.arm, self.xd, self.joint, self.law, self.band = arm, xd, joint, law, band
+    def __init__(self, arm: PlanarArm, xd: CheckedTarget, joint: int, law: ControlLaw, band: float):
+        # The checked target goes to every slice's solver (checked once, here); the
+        # array is for the arithmetic.
+        self.arm, self.target, self.joint, self.law, self.band = arm, xd, joint, law, band
+        self.xd = xd.xd
 
     def ratio(self, theta: np.ndarray, slot: np.ndarray) -> np.ndarray:
         """``σ_min/σ_max`` of ``J`` at one slot per angle (``inf`` where it does not exist)."""
-        found = erroneous_configurations(self.arm, self.xd, self.joint, theta)
+        found = erroneous_configurations(self.arm, self.target, self.joint, theta)
         rows = np.arange(theta.shape[0])
         q = np.nan_to_num(found.q[rows, slot])
         ratio = gram_inverse(self.arm.jacob(q), None)[1]
         return np.where(found.exists[rows, slot], ratio, np.inf)
 
     def states(self, theta: np.ndarray) -> _States:
-        found = erroneous_configurations(self.arm, self.xd, self.joint, theta)
+        found = erroneous_configurations(self.arm, self.target, self.joint, theta)
         K = theta.shape[0]
         valid = found.exists.copy()
         q = found.q[valid]
@@ -194,7 +204,7 @@ class _Slices:
         in_band = np.zeros((K, SLOTS), dtype=bool)
         sink = np.zeros((K, SLOTS), dtype=bool)
         if np.any(keep):
-            Ji = restricted_jacobian(self.arm, q[keep], self.xd, self.joint, self.law)
+            Ji = restricted_jacobian(self.arm, q[keep], self.target, self.joint, self.law)
             det = Ji[:, 0, 0] * Ji[:, 1, 1] - Ji[:, 0, 1] * Ji[:, 1, 0]
             trace = Ji[:, 0, 0] + Ji[:, 1, 1]
             det_sign[valid] = np.sign(det)
@@ -343,19 +353,18 @@ def _bisect(slices: _Slices, inside, outside, tol: float):
 
 
 def _validated(arm, xd, joint, law, zero_band, samples, tol):
-    if not (arm.task == "position" and arm.n == 3):
-        raise ValueError(
-            "the sink scan is implemented for the planar 3R arm (position task); "
-            f"this arm has n = {arm.n}, m = {arm.m}"
-        )
+    arm.require(CLOSED_FORM_3R, "the sink scan")
     zero_band = as_unit_fraction(zero_band, "zero_band")
     samples = as_int(samples, "samples", minimum=3)
     tol = as_positive_scalar(tol, "tol")
     law = as_control_law(law)
     require_diagonal_weight(law)
-    # Checks the joint number and x_d, with the package's errors and messages.
-    erroneous_configurations(arm, xd, joint, np.zeros(0))
-    return require_off_base(arm, xd), law, zero_band, samples, tol
+    joint_indices(joint, arm.n)
+    xd = check_target(arm, xd)
+    if xd.xd.ndim != 1:
+        raise ValueError(f"x_d must have shape (2,), got {xd.xd.shape}")
+    require_off_base(arm, xd)
+    return xd, law, zero_band, samples, tol
 
 
 def sink_exists(arm: PlanarArm, xd, joint: int, angles, *, law: ControlLaw | None = None):

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import target_position
 from fttools.model.field import SINGULAR_RCOND, field_jacobian
 from fttools.model.inverse import gram_inverse
 from fttools.model.law import ControlLaw
@@ -363,7 +364,7 @@ def sink_analysis(
     True
     """
     zero_band = as_unit_fraction(zero_band, "zero_band")
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     require_diagonal_weight(law)
     if manifolds is None:
         manifolds = stationary_manifolds(arm, xd, joint, **trace_options)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import target_position
 from fttools.model.field import VelocityField, field_jacobian, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.stationary import RestPoint, require_diagonal_weight, rest_configurations
@@ -61,7 +62,7 @@ def velocity_field(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None)
     0.0
     """
     q = as_batch(q, arm.n, "q")
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     mask = locked_mask(failed, arm.n, q.shape[:-1])
     return VelocityField(arm, law)(q, xd, mask)
 
@@ -242,7 +243,7 @@ def failed_arm_system(
     """
     (i,) = joint_indices(joint, arm.n)
     theta = float(as_float_array(angle, "failure angle"))
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     law = as_control_law(law)
     healthy = [k for k in range(arm.n) if k != i]
     labels = [f"q{k + 1}" for k in healthy]

@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.checked import target_position
 from fttools.model.field import SINGULAR_RCOND, VelocityField, locked_mask, newton_rest
 from fttools.model.inverse import gram_inverse
 from fttools.model.law import ControlLaw
@@ -166,7 +167,7 @@ def stationarity_residuals(arm: PlanarArm, q, xd, joint: int) -> np.ndarray:
     """
     (i,) = joint_indices(joint, arm.n)
     q = as_batch(q, arm.n, "q")
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     pts = arm.joint_positions(q)
     x = pts[..., -1, :]
     p_i = x - pts[..., i, :]
@@ -505,14 +506,10 @@ def require_diagonal_weight(law) -> None:
 
 
 def _check_failure(arm: PlanarArm, xd, joint: int, angle: float):
-    if not (arm.task == "position" and arm.n == 3):
-        raise ValueError(
-            "rest configurations are implemented for the planar 3R arm (position task); "
-            f"this arm has n = {arm.n}, m = {arm.m}"
-        )
+    arm.require(CLOSED_FORM_3R, "the rest configurations in closed form")
     (i,) = joint_indices(joint, arm.n)
     theta = float(as_angles(angle, "failure angle"))
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     if xd.ndim != 1:
         raise ValueError(f"x_d must have shape (2,), got {xd.shape}")
     return i, theta, xd

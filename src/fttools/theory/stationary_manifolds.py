@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.model.arm import PlanarArm, cross3
+from fttools.model.checked import target_position
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
 from fttools.theory.selfmotion import CRITICAL_MARGIN, extremum_configurations, resample_polyline
@@ -59,7 +60,7 @@ def conditions(arm: PlanarArm, q, xd, joint: int) -> np.ndarray:
     """``[c₁, c₂]`` of eqs. (14) and (16) with the raw null vector, shape ``(..., 2)``."""
     (i,) = joint_indices(joint, arm.n)
     q = as_batch(q, arm.n, "q")
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     pts = arm.joint_positions(q)
     x = pts[..., -1, :]
     c1 = np.sum((xd - x) * (x - pts[..., i, :]), axis=-1)
@@ -76,7 +77,7 @@ def condition_gradients(arm: PlanarArm, q, xd, joint: int) -> np.ndarray:
     """
     (i,) = joint_indices(joint, arm.n)
     q = as_batch(q, arm.n, "q")
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     pts = arm.joint_positions(q)
     x = pts[..., -1, :]
     e = xd - x
@@ -126,7 +127,7 @@ def require_off_base(arm: PlanarArm, xd) -> np.ndarray:
     (14) and (16) wander without closing, and neither the traced manifolds nor
     the scan of :mod:`fttools.theory.sink_scan` is validated there.
     """
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     if np.linalg.norm(xd) < CRITICAL_MARGIN * arm.reach:
         raise ValueError(
             f"x_d = {xd.tolist()} is at the base of the arm, where the stationary manifolds "

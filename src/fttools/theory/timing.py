@@ -26,7 +26,7 @@ import warnings
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.field import SINGULAR_RCOND, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.motion import slowest_eigenvalues
@@ -48,11 +48,7 @@ PREDICTION_RANGE = (0.4, 1.8)
 
 
 def _require_3r(arm: PlanarArm) -> None:
-    if arm.n != 3 or arm.task != "position":
-        raise ValueError(
-            f"the closed-form post-failure solutions are for a planar 3R arm with the position "
-            f"task (n = {arm.n}, task = {arm.task!r})"
-        )
+    arm.require(CLOSED_FORM_3R, "the closed-form post-failure solutions")
 
 
 def post_failure_solutions(arm: PlanarArm, q, xd, failed) -> tuple[np.ndarray, np.ndarray]:
