@@ -39,12 +39,12 @@ def test_analytic_jacobian_matches_finite_differences(q, joint, law_index):
     # A selection: near singularities |g'''| ~ 1/σ_min⁴ swamps any fixed difference step.
     assume(float(singular_value_ratio(ARM.jacob(q))) > 0.05)
     law = LAWS[law_index]
-    analytic = field_jacobian(ARM, q, paper.XD, joint, law)
+    analytic = field_jacobian(ARM, q, paper.XD, joint, law=law)
     h = 1e-6
     numerical = np.stack(
         [
-            (velocity_field(ARM, q + h * e, paper.XD, joint, law)
-             - velocity_field(ARM, q - h * e, paper.XD, joint, law)) / (2 * h)
+            (velocity_field(ARM, q + h * e, paper.XD, joint, law=law)
+             - velocity_field(ARM, q - h * e, paper.XD, joint, law=law)) / (2 * h)
             for e in np.eye(3)
         ],
         axis=-1,
@@ -67,7 +67,7 @@ def test_classification_does_not_depend_on_the_gain(joint, angle_deg):
     base = stationary_points(ARM, paper.XD, joint, np.radians(angle_deg))
     for gain in (0.2, 7.0):
         scaled = stationary_points(
-            ARM, paper.XD, joint, np.radians(angle_deg), ControlLaw(gain=gain)
+            ARM, paper.XD, joint, np.radians(angle_deg), law=ControlLaw(gain=gain)
         )
         assert [p.stability for p in scaled] == [p.stability for p in base]
         for p, b in zip(scaled, base, strict=True):
@@ -75,7 +75,7 @@ def test_classification_does_not_depend_on_the_gain(joint, angle_deg):
             # Eigensolver round-off: measured 2.0e-15 relative; 2e-14 allowed.
             np.testing.assert_allclose(p.linearization.eigenvalues, expected, rtol=2e-14, atol=0)
     capped = stationary_points(
-        ARM, paper.XD, joint, np.radians(angle_deg), ControlLaw(gain=4.0, max_speed=0.2)
+        ARM, paper.XD, joint, np.radians(angle_deg), law=ControlLaw(gain=4.0, max_speed=0.2)
     )
     assert [p.stability for p in capped] == [p.stability for p in base]
 
@@ -104,9 +104,9 @@ def test_classify():
 
 
 def test_nlsys_matches_the_library():
-    sys = failed_arm_system(ARM, paper.XD, JOINT, ANGLE, ControlLaw(gain=2.0))
+    sys = failed_arm_system(ARM, paper.XD, JOINT, ANGLE, law=ControlLaw(gain=2.0))
     assert sys.nstates == 2 and sys.ninputs == 0
-    for p in stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(gain=2.0)):
+    for p in stationary_points(ARM, paper.XD, JOINT, ANGLE, law=ControlLaw(gain=2.0)):
         start = p.q[[0, 2]] + 1e-3
         op = control.find_operating_point(sys, start)
         # scipy.optimize.root (hybr) stops at xtol = 1.49e-8 relative, its documented
@@ -130,13 +130,13 @@ def test_singular_configuration_rejected():
 
 
 def test_weights_diagonal_accepted_full_refused():
-    pts = stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(weight=[1.0, 2.0, 3.0]))
+    pts = stationary_points(ARM, paper.XD, JOINT, ANGLE, law=ControlLaw(weight=[1.0, 2.0, 3.0]))
     for p in pts:
-        v = velocity_field(ARM, p.q, paper.XD, JOINT, ControlLaw(weight=[1.0, 2.0, 3.0]))
+        v = velocity_field(ARM, p.q, paper.XD, JOINT, law=ControlLaw(weight=[1.0, 2.0, 3.0]))
         np.testing.assert_allclose(v, 0.0, atol=2e-14)  # round-off: measured 2.1e-15
     W = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.3], [0.0, 0.3, 1.5]])
     with pytest.raises(ValueError, match="diagonal"):
-        stationary_points(ARM, paper.XD, JOINT, ANGLE, ControlLaw(weight=W))
+        stationary_points(ARM, paper.XD, JOINT, ANGLE, law=ControlLaw(weight=W))
 
 
 @pytest.mark.parametrize(

@@ -40,6 +40,7 @@ top
 
 from importlib.metadata import PackageNotFoundError, version
 
+from fttools.compat import MOVED_MODULES, REMOVED_IN, install
 from fttools.util.lazy import attach
 
 #: The public API: each name → the module that defines it, imported on first use
@@ -111,7 +112,14 @@ _SUBMODULES = (
     "theory", "util",
 )  # fmt: skip
 
-__getattr__, __dir__, __all__ = attach(__name__, _SUBMODULES, _NAMES)
+#: Old names, kept for one release (``CHANGELOG.md``): the flat module paths of 0.1
+#: as attributes (``ft.motion``; their imports are kept by :mod:`fttools.compat`).
+_DEPRECATED = {
+    old.rpartition(".")[2]: (targets[0], REMOVED_IN) for old, targets in MOVED_MODULES.items()
+}
+
+install()
+__getattr__, __dir__, __all__ = attach(__name__, _SUBMODULES, _NAMES, _DEPRECATED)
 __all__ = [*__all__, "__version__"]
 
 try:

@@ -408,7 +408,7 @@ def _cmd_stationary(args) -> int:
     _off_base(arm, args.xd)
     law = _law(args)
     angle = float(to_radians(args.angle))
-    points = stationary_points(arm, args.xd, args.joint, angle, law)
+    points = stationary_points(arm, args.xd, args.joint, angle, law=law)
 
     def document():
         return {

@@ -29,6 +29,7 @@ from fttools.model.arm import PlanarArm
 from fttools.model.checked import target_position
 from fttools.model.inverse import gram_inverse
 from fttools.model.law import ControlLaw, as_control_law
+from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_batch, joint_indices
 
 __all__ = [
@@ -268,7 +269,8 @@ class VelocityField:
         return self.law.speed_factor(np.linalg.norm(error, axis=-1))[..., None] * h
 
 
-def field_jacobian(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None) -> np.ndarray:
+@keyword_only("law")
+def field_jacobian(arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = None) -> np.ndarray:
     """Analytic ``J̄ = ∂g/∂q`` of the failed arm's velocity field (eq. 17), shape ``(..., n, n)``.
 
     With ``B = W⁻¹Jᵀ``, ``A = J W⁻¹ Jᵀ`` and ``λ = A⁻¹ e``, ``G e = B λ`` and

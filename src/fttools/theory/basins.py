@@ -184,7 +184,7 @@ def basin_map(
     i, healthy = _healthy(arm, joint)
     grid = as_int(grid, "grid", minimum=2)
     xd = target_position(arm, xd)
-    points = stationary_points(arm, xd, joint, angle, law) if points is None else points
+    points = stationary_points(arm, xd, joint, angle, law=law) if points is None else points
     axis = -np.pi + (np.arange(grid) + 0.5) * (2 * np.pi / grid)
     A, B = np.meshgrid(axis, axis, indexing="ij")
     q0 = np.zeros((grid, grid, arm.n))

@@ -204,7 +204,7 @@ class _Slices:
         in_band = np.zeros((K, SLOTS), dtype=bool)
         sink = np.zeros((K, SLOTS), dtype=bool)
         if np.any(keep):
-            Ji = restricted_jacobian(self.arm, q[keep], self.target, self.joint, self.law)
+            Ji = restricted_jacobian(self.arm, q[keep], self.target, self.joint, law=self.law)
             det = Ji[:, 0, 0] * Ji[:, 1, 1] - Ji[:, 0, 1] * Ji[:, 1, 0]
             trace = Ji[:, 0, 0] + Ji[:, 1, 1]
             det_sign[valid] = np.sign(det)

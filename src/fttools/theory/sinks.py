@@ -43,6 +43,7 @@ from fttools.theory.stationary_manifolds import (
     stationary_manifolds,
 )
 from fttools.util.circle import AngleSet
+from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_unit_fraction
 
 __all__ = [
@@ -149,7 +150,8 @@ class SinkAnalysis:
         }
 
 
-def restricted_jacobian(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None):
+@keyword_only("law")
+def restricted_jacobian(arm: PlanarArm, q, xd, joint: int, *, law: ControlLaw | None = None):
     """``J̄ᵢ``: the field Jacobian ``J̄`` (eq. 17) without the failed joint's row and column.
 
     Shape ``(..., n − 1, n − 1)``; ``joint`` is numbered from 1. ``q`` must be
@@ -163,7 +165,7 @@ def restricted_jacobian(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | Non
     (2, 2)
     """
     keep = [k for k in range(arm.n) if k != joint - 1]
-    Jbar = field_jacobian(arm, q, xd, joint, law)
+    Jbar = field_jacobian(arm, q, xd, joint, law=law)
     return Jbar[..., keep, :][..., :, keep]
 
 
@@ -185,14 +187,15 @@ def is_sink(eigenvalues) -> np.ndarray:
     return np.all(eigenvalues.real < -DEGENERACY_TOL * scale, axis=-1)
 
 
-def classify_dense(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None):
+@keyword_only("law")
+def classify_dense(arm: PlanarArm, q, xd, joint: int, *, law: ControlLaw | None = None):
     """Sink flags from the eigenvalues at every point (the reference for the efficient test)."""
     q = np.asarray(q, dtype=np.float64)
     singular = gram_inverse(arm.jacob(q), None)[1] < SINGULAR_RCOND
     out = np.zeros(len(q), dtype=bool)
     ok = ~singular
     if np.any(ok):
-        out[ok] = is_sink(np.linalg.eigvals(restricted_jacobian(arm, q[ok], xd, joint, law)))
+        out[ok] = is_sink(np.linalg.eigvals(restricted_jacobian(arm, q[ok], xd, joint, law=law)))
     return out
 
 
@@ -212,7 +215,7 @@ def _classify_manifold(arm, q, xd, joint, law, zero_band):
     eig = np.full((k, 2), np.nan + 0j)
     ok = ~singular
     if np.any(ok):
-        Ji = restricted_jacobian(arm, q[ok], xd, joint, law)
+        Ji = restricted_jacobian(arm, q[ok], xd, joint, law=law)
         det[ok] = np.linalg.det(Ji)
         ndet[ok] = det[ok] / np.sum(Ji * Ji, axis=(-1, -2))
         trace[ok] = np.trace(Ji, axis1=-2, axis2=-1)
@@ -232,12 +235,12 @@ def _classify_manifold(arm, q, xd, joint, law, zero_band):
             continue
         if lab == 1:
             idx = np.arange(start, stop)
-            ev = np.linalg.eigvals(restricted_jacobian(arm, q[idx], xd, joint, law))
+            ev = np.linalg.eigvals(restricted_jacobian(arm, q[idx], xd, joint, law=law))
             sink[idx] = is_sink(ev)
             checks += len(idx)
         else:
             mid = (start + stop - 1) // 2
-            ev = np.linalg.eigvals(restricted_jacobian(arm, q[mid], xd, joint, law))
+            ev = np.linalg.eigvals(restricted_jacobian(arm, q[mid], xd, joint, law=law))
             sink[start:stop] = bool(is_sink(ev))
             checks += 1
     return ManifoldClassification(
@@ -263,7 +266,7 @@ def _boundary_point(arm, xd, joint, law, a, b, a_is_sink: bool, iterations: int 
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
         p = project_to_stationary(arm, a + mid * (b - a), xd, joint)
-        if bool(classify_dense(arm, p[None], xd, joint, law)[0]) == a_is_sink:
+        if bool(classify_dense(arm, p[None], xd, joint, law=law)[0]) == a_is_sink:
             lo = mid
         else:
             hi = mid

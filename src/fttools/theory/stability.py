@@ -30,6 +30,7 @@ from fttools.model.checked import target_position
 from fttools.model.field import VelocityField, field_jacobian, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.stationary import RestPoint, require_diagonal_weight, rest_configurations
+from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
 __all__ = [
@@ -46,7 +47,8 @@ __all__ = [
 STABILITY_KINDS = ("sink", "saddle", "source", "degenerate")
 
 
-def velocity_field(arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None) -> np.ndarray:
+@keyword_only("law")
+def velocity_field(arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = None) -> np.ndarray:
     """The failed arm's joint velocity ``g(q) = σ P G (x_d − f(q))``, shape ``(..., n)``.
 
     Zero where ``J`` is singular (``σ_min/σ_max`` below
@@ -122,7 +124,8 @@ class Linearization:
     stability: str
 
 
-def linearize(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None) -> Linearization:
+@keyword_only("law")
+def linearize(arm: PlanarArm, q, xd, joint: int, *, law: ControlLaw | None = None) -> Linearization:
     """Linearise the failed arm's motion about ``q`` with ``joint`` locked (eq. 17).
 
     Examples
@@ -140,7 +143,7 @@ def linearize(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None) 
     q = as_batch(q, arm.n, "q")
     if q.ndim != 1:
         raise ValueError(f"linearize takes one configuration of shape ({arm.n},), got {q.shape}")
-    Jbar = field_jacobian(arm, q, xd, joint, law)
+    Jbar = field_jacobian(arm, q, xd, joint, law=law)
     keep = [k for k in range(arm.n) if k != i]
     Ji = Jbar[np.ix_(keep, keep)]
     ev = np.linalg.eigvals(Ji)
@@ -190,8 +193,9 @@ class StationaryPoint:
         return out
 
 
+@keyword_only("law")
 def stationary_points(
-    arm: PlanarArm, xd, joint: int, angle: float, law: ControlLaw | None = None
+    arm: PlanarArm, xd, joint: int, angle: float, *, law: ControlLaw | None = None
 ) -> tuple[StationaryPoint, ...]:
     """All rest configurations with ``joint`` locked at ``angle``, each classified (§IV-A, IV-B).
 
@@ -212,13 +216,14 @@ def stationary_points(
     """
     require_diagonal_weight(law)
     return tuple(
-        StationaryPoint(rest=p, linearization=linearize(arm, p.q, xd, joint, law))
+        StationaryPoint(rest=p, linearization=linearize(arm, p.q, xd, joint, law=law))
         for p in rest_configurations(arm, xd, joint, angle)
     )
 
 
+@keyword_only("law")
 def failed_arm_system(
-    arm: PlanarArm, xd, joint: int, angle: float, law: ControlLaw | None = None, name=None
+    arm: PlanarArm, xd, joint: int, angle: float, *, law: ControlLaw | None = None, name=None
 ):
     """The failed arm as a python-control nonlinear system in its healthy joints.
 
@@ -252,7 +257,7 @@ def failed_arm_system(
         q = np.empty(arm.n)
         q[i] = theta
         q[healthy] = x
-        return velocity_field(arm, q, xd, joint, law)[healthy]
+        return velocity_field(arm, q, xd, joint, law=law)[healthy]
 
     # python-control (and the scipy.signal and matplotlib it loads) costs about a
     # second to import: only where the system is built, not for every sweep.

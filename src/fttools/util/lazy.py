@@ -65,8 +65,11 @@ def attach(
                 DeprecationWarning,
                 stacklevel=2,
             )
-            module, _, attribute = new.rpartition(".")
-            return getattr(importlib.import_module(module), attribute)
+            try:  # a module (an old module path) ...
+                return importlib.import_module(new)
+            except ModuleNotFoundError:  # ... or a name in one
+                module, _, attribute = new.rpartition(".")
+                return getattr(importlib.import_module(module), attribute)
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
 
     def __dir__() -> list[str]:
