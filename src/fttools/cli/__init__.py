@@ -1,0 +1,87 @@
+"""The ``fttools`` command line: answers for your own arm without writing code.
+
+Each subcommand parses, calls the library and prints; ``--json`` writes a JSON
+document to stdout (``--json PATH``: to a file, beside the printed summary) and
+``--plot PATH`` the subcommand's figure of the paper (Figs. 1-4). Bad input
+prints one line on stderr and exits with status 2; outputs are checked before
+anything is computed. Angles on the command line and in the output are
+degrees, lengths are in the units of ``--links``, rates in 1/s; joints are
+numbered from 1, as in the paper.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+
+from fttools import __version__
+from fttools.cli import analysis, theory
+from fttools.cli.options import Parser
+from fttools.errors import MemoryLimitError
+
+__all__ = ["INTERRUPTED", "build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for the documentation and the tests)."""
+    parser = Parser(
+        prog="fttools",
+        description=(
+            "Failure-tolerance analysis of redundant planar arms with undetected "
+            "locked-joint failures (Goel, Maciejewski & Balakrishnan). Angles are in "
+            "degrees, lengths in the unit of --links, rates in 1/s; joints are numbered "
+            "from 1."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"fttools {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    sub.required = True
+    theory.add_commands(sub)
+    analysis.add_commands(sub)
+    return parser
+
+
+#: The exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
+INTERRUPTED = 130
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+
+    def one_line(message, category, *_):
+        # A warning (e.g. a stale result in --cache, recomputed) as one line, without
+        # the source path and line that Python's default format adds.
+        print(f"fttools {args.command}: warning: {message}", file=sys.stderr)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = one_line
+            return args.func(args)
+    except BrokenPipeError:
+        # Output piped into e.g. `head`, which closed early: what was asked for has been
+        # read. Point stdout at /dev/null so that flushing it at exit cannot fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except MemoryLimitError as exc:
+        # Named as the options that ask for the memory, not as the library's keywords.
+        named = " with ".join(f"--{k} {v}" for k, v in exc.parameters.items())
+        print(f"fttools {args.command}: error: {named}: {exc.detail}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        cache = getattr(args, "cache", None)
+        hint = (
+            f"; run the same command again to resume from the chunks saved in {cache}"
+            if cache
+            else ""
+        )
+        print(f"fttools {args.command}: interrupted{hint}", file=sys.stderr)
+        return INTERRUPTED
+    except (ValueError, OSError) as exc:
+        # OSError: a file that cannot be written, a cluster that cannot be reached.
+        print(f"fttools {args.command}: error: {exc}", file=sys.stderr)
+        return 2

@@ -1,0 +1,396 @@
+"""The subcommands over many positions: ``sweep`` (``--xd`` or ``--xi``), ``truth``, ``sequence``.
+
+``sweep`` is the workspace analysis of section V (the six measures at every
+initial position of a grid, Fig. 4), or with ``--xi`` the paper's analogous
+procedure for a given initial position; ``truth`` adds every lock simulated
+(beyond the paper); ``sequence`` is the paper's task class, a path of
+point-to-point moves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from fttools import paper
+from fttools.analysis.measures import MEASURES
+from fttools.analysis.procedure import SweepSettings
+from fttools.cli.options import (
+    DEFAULT_SETTINGS,
+    SETTING_OPTIONS,
+    THREE_LINKS,
+    control_law,
+    law_options,
+    links_option,
+    output_options,
+    time_budget_option,
+    xd_option,
+    zero_band_option,
+)
+from fttools.cli.output import (
+    check_outputs,
+    finish_outputs,
+    format_vector,
+    json_to_stdout,
+    print_json,
+)
+from fttools.model.arm import PlanarArm
+from fttools.util.circle import to_radians
+from fttools.util.validation import as_angles
+
+__all__ = ["add_commands"]
+
+
+def add_commands(sub) -> None:
+    """Add ``sweep``, ``truth`` and ``sequence`` to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "sweep",
+        parents=[output_options("the panels of Fig. 4")],
+        help="the workspace analysis of section V: the six measures at every initial position",
+        description=(
+            "For the desired position x_d, evaluate every initial position of a square "
+            "grid over the workspace (paper section V): the configurations on its "
+            "self-motion manifolds, their nominal trajectories to x_d, where a locked "
+            "joint leaves x_d reachable (the box B_xd) and where the arm also converges "
+            "to it (sink ranges, brute-force checks). Prints a summary; --json writes "
+            "R100, Ravg, Rsens, F100, Favg, Fsens per sample for an arbitrary joint and "
+            "for each joint, --plot the panels of Fig. 4. The memory it needs is "
+            "estimated first: a grid or discretisation that would not fit is refused."
+        ),
+    )
+    _grid_run_options(p, initial=True)
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "truth",
+        parents=[output_options("the maps of Ravg, Favg and Tavg")],
+        help="beyond the paper: every lock at every trajectory point simulated, next to R and F",
+        description=(
+            "The sweep of section V, and in addition the brute-force truth: a lock of "
+            "every joint at every point of every nominal trajectory, simulated until the "
+            "failed arm stops (an x_d out of the failed arm's reach is decided without "
+            "simulating). Prints the workspace means of the families R (reachability), "
+            "G (the convergence guarantee alone), F (the section V procedure) and T (the "
+            "truth), and the findings: false claims (the guarantee holds, the arm fails) "
+            "and false unreachables. --json writes every measure per sample, the counts "
+            "and the findings. G, F and T are shares of the whole trajectory here "
+            "(--convergence-base trajectory), so that every family compares with R. "
+            "Expect about n x points times the time of the sweep."
+        ),
+    )
+    _grid_run_options(p, convergence_base="trajectory")
+    p.set_defaults(func=_cmd_truth)
+
+    p = sub.add_parser(
+        "sequence",
+        parents=[output_options("the path and where along it failures break the task")],
+        help="a task of several point-to-point moves: its guarantees and measures",
+        description=(
+            "The paper's task class: a path x_0 -> x_1 -> ... -> x_k of point-to-point "
+            "moves, each executed by the controller from where the previous one arrived. A "
+            "joint may lock at any point of any move; the task is completed if the failed "
+            "arm reaches every remaining position in turn. Prints the six measures of the "
+            "whole task (over the configurations of x_0; the guaranteed share of the "
+            "task's length) and, per move and joint, which failures break it."
+        ),
+    )
+    p.add_argument(
+        "--path",
+        nargs="+",
+        type=float,
+        required=True,
+        metavar="X Y",
+        help="the positions x_0 x_1 ... as pairs X Y, at least two, in the length unit of --links",
+    )
+    links_option(p, THREE_LINKS)
+    p.add_argument(
+        "--q0",
+        nargs=3,
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="the one start configuration at x_0, in degrees (default: every configuration "
+        "of x_0's self-motion manifolds)",
+    )
+    for flag, name, choices, text in SETTING_OPTIONS:
+        default = getattr(DEFAULT_SETTINGS, name)
+        kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
+        p.add_argument(flag, default=default, help=f"{text} (default {default})", **kind)
+    zero_band_option(p)
+    law_options(p, gain="; it only rescales time and changes no measure without --time-budget")
+    p.add_argument(
+        "--truth",
+        action="store_true",
+        help="also simulate every reachable lock through the remaining moves (the task's truth T)",
+    )
+    p.set_defaults(func=_cmd_sequence)
+
+
+def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **defaults) -> None:
+    """The options of a grid analysis (sweep, truth): target, resolution, law, where to run.
+
+    ``initial`` adds ``--xi`` and ``--q0`` (the sweep over candidate targets from one
+    initial position) as the alternative to ``--xd``; ``defaults`` overrides the
+    defaults of :class:`SweepSettings` fields.
+    """
+    if initial:
+        xd_option(p, required=False, extra="; or give --xi")
+        p.add_argument(
+            "--xi",
+            nargs=2,
+            type=float,
+            default=None,
+            metavar=("X", "Y"),
+            help="instead of --xd: the initial position, and every grid position is a "
+            "candidate x_d (the paper's analogous procedure for a given initial position)",
+        )
+        p.add_argument(
+            "--q0",
+            nargs=3,
+            type=float,
+            default=None,
+            metavar="DEG",
+            help="with or instead of --xi: the one start configuration at x_i, in degrees "
+            "(default: every configuration of x_i's self-motion manifolds)",
+        )
+    else:
+        xd_option(p)
+    links_option(p, THREE_LINKS)
+    p.add_argument(
+        "--grid",
+        type=int,
+        default=paper.GRID_SIZE,
+        metavar="N",
+        help=f"grid points per side of [-reach, reach]^2 (default {paper.GRID_SIZE}: "
+        f"the paper's {paper.GRID_SAMPLES} samples for 1 1 1)",
+    )
+    for flag, name, choices, text in SETTING_OPTIONS:
+        default = defaults.get(name, getattr(DEFAULT_SETTINGS, name))
+        kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
+        p.add_argument(flag, default=default, help=f"{text} (default {default})", **kind)
+    zero_band_option(p)
+    law_options(p, gain="; it only rescales time and changes no measure without --time-budget")
+    time_budget_option(p)
+    p.add_argument(
+        "--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="run on a Dask cluster at this scheduler address (needs fttools[dask])",
+    )
+    p.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="save results here, reuse them for the same parameters, resume interrupted sweeps",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _run_grid_analysis(args, analyse, position=None, **extra):
+    """``(arm, result)`` of ``analyse`` (sweep, truth_sweep, initial_sweep) with the grid options.
+
+    ``position`` is the fixed position (default ``--xd``); ``extra`` more keywords.
+    """
+    check_outputs(args)
+    arm = PlanarArm(args.links)
+    settings = SweepSettings(
+        **{name: getattr(args, name) for _, name, _, _ in SETTING_OPTIONS},
+        zero_band=args.zero_band,
+        law=control_law(args),
+        time_budget=args.time_budget,
+    )
+    result = analyse(
+        arm,
+        args.xd if position is None else position,
+        **extra,
+        grid=args.grid,
+        settings=settings,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        cache=args.cache,
+        progress=not args.quiet and sys.stderr.isatty(),
+    )
+    return arm, result
+
+
+def _timing(result) -> str:
+    """What this run did, in its own time: a rerun from --cache says it loaded or resumed."""
+    return result.run.describe(result.elapsed) if result.run else f"{result.elapsed:.1f} s"
+
+
+def _print_means(result, names) -> None:
+    """The workspace mean of each measure, for an arbitrary joint and for each joint."""
+    print("  case    " + "".join(f"{m:>8}" for m in names))
+    for case, means in result.means(names).items():
+        label = "any" if case == "any" else f"joint {case}"
+        print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in names))
+
+
+def _cmd_sweep(args) -> int:
+    from fttools.analysis.workspace import sweep
+
+    if args.xi is not None or args.q0 is not None:
+        return _cmd_initial_sweep(args)
+    if args.xd is None:
+        raise ValueError(
+            "sweep needs --xd (the desired position), or --xi / --q0 (the initial one)"
+        )
+    arm, result = _run_grid_analysis(args, sweep)
+
+    def headline():
+        return (
+            f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
+            f"(grid {result.grid.size} x {result.grid.size}), "
+            f"{int(result.configurations.sum())} configurations, "
+            f"{int(result.brute_force.sum())} brute-force checks, {_timing(result)}"
+        )
+
+    return _report_sweep(args, result, headline, ("the workspace", "initial positions"),
+                         "Fig. 4 panels")  # fmt: skip
+
+
+def _report_sweep(args, result, headline, nouns, what) -> int:
+    """A sweep's text (``headline()``, the means, the share with R100 = 100 %), JSON and maps.
+
+    ``nouns``: what the means run over, and what the samples are.
+    """
+
+    def figure():
+        from fttools.plotting import plot_workspace_measures
+
+        return plot_workspace_measures(result)
+
+    if json_to_stdout(args):
+        print_json(result.to_dict(), indent=None)
+        return finish_outputs(args, result.to_dict, figure=figure)
+    print(headline())
+    print(f"mean over {nouns[0]}, % (NaN-free samples):")
+    _print_means(result, MEASURES)
+    full = np.mean(result.measure("R100") == 100.0) * 100
+    print(f"{nouns[1]} with R100 = 100 % for an arbitrary joint: {full:.1f} %")
+    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what=what)
+
+
+def _cmd_initial_sweep(args) -> int:
+    from fttools.analysis.initial import initial_sweep
+
+    if args.xd is not None:
+        raise ValueError("give either --xd (every initial position) or --xi / --q0, not both")
+    q0 = None
+    if args.q0 is not None:
+        as_angles(args.q0, "--q0", degrees=True)
+        q0 = to_radians(args.q0)
+    arm, result = _run_grid_analysis(args, initial_sweep, position=args.xi, q0=q0)
+
+    def headline():
+        start = (
+            "every configuration"
+            if q0 is None
+            else f"q0 = {format_vector(np.asarray(args.q0))} deg"
+        )
+        return (
+            f"x_i = {format_vector(result.xi)} ({start}), links {arm.links.tolist()}: "
+            f"{len(result)} candidate targets x_d (grid {result.grid.size} x "
+            f"{result.grid.size}), {int(result.configurations.sum())} trajectories, "
+            f"{int(result.brute_force.sum())} brute-force checks, {_timing(result)}"
+        )
+
+    return _report_sweep(args, result, headline, ("the candidate targets", "candidate targets"),
+                         "maps")  # fmt: skip
+
+
+def _cmd_sequence(args) -> int:
+    from fttools.analysis.sequence import sequence_analysis
+
+    check_outputs(args)
+    if len(args.path) % 2:
+        raise ValueError(f"--path needs pairs X Y, got {len(args.path)} numbers")
+    path = np.asarray(args.path).reshape(-1, 2)
+    q0 = None
+    if args.q0 is not None:
+        as_angles(args.q0, "--q0", degrees=True)
+        q0 = to_radians(args.q0)
+    arm = PlanarArm(args.links)
+    settings = SweepSettings(
+        **{name: getattr(args, name) for _, name, _, _ in SETTING_OPTIONS},
+        zero_band=args.zero_band,
+        law=control_law(args),
+    )
+    result = sequence_analysis(arm, path, q0=q0, settings=settings, truth=args.truth)
+
+    def figure():
+        from fttools.plotting import plot_sequence
+
+        return plot_sequence(result)
+
+    if json_to_stdout(args):
+        print_json(result.to_dict(), indent=None)
+        return finish_outputs(args, result.to_dict, figure=figure)
+    points = " -> ".join(format_vector(x).strip() for x in path)
+    start = (
+        "every configuration" if q0 is None else f"q0 = {format_vector(np.asarray(args.q0))} deg"
+    )
+    print(
+        f"task {points}, links {arm.links.tolist()}: {result.n_moves} moves from {start} of x_0 "
+        f"({result.valid} of {result.configurations} configurations free of singularities), "
+        f"{result.elapsed:.1f} s"
+    )
+    print("measures of the whole task, %:")
+    names = [*MEASURES, *(result.truth or {})]
+    print("  case    " + "".join(f"{m:>8}" for m in names))
+    for case in result.cases:
+        label = "any" if case == "any" else f"joint {case}"
+        print(f"  {label:<8}" + "".join(f"{result.measure(m, case):8.2f}" for m in names))
+    print(
+        "per move and joint: locks out of reach of a remaining target; brute-force chains, missed:"
+    )
+    for j in range(result.n_moves):
+        for i in range(arm.n):
+            locks = int(result.moves["locks"][j, i])
+            share = 100.0 * result.moves["unreachable"][j, i] / max(locks, 1)
+            line = (
+                f"  move {j + 1} joint {i + 1}: {share:6.2f} % out of reach, "
+                f"{int(result.moves['simulated'][j, i])} simulated, "
+                f"{int(result.moves['failed'][j, i])} missed"
+            )
+            if "truth_failed" in result.moves:
+                line += f"; every lock simulated: {int(result.moves['truth_failed'][j, i])} missed"
+            print(line)
+    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="figure")
+
+
+def _cmd_truth(args) -> int:
+    from fttools.analysis.truth import FALSE_CLAIM, FALSE_UNREACHABLE, FAMILIES, truth_sweep
+
+    arm, result = _run_grid_analysis(args, truth_sweep)
+
+    def figure():
+        from fttools.plotting import plot_workspace_measures
+
+        return plot_workspace_measures(result, ("Ravg", "Favg", "Tavg"))
+
+    if json_to_stdout(args):
+        print_json(result.to_dict(), indent=None)
+        return finish_outputs(args, result.to_dict, figure=figure)
+    timing = _timing(result)
+    print(
+        f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
+        f"(grid {result.grid.size} x {result.grid.size}), {result.simulations} simulated "
+        f"locks, {timing}"
+    )
+    print("mean over the workspace, % (NaN-free samples); R reachable, G guaranteed, "
+          "F the procedure, T the truth:")  # fmt: skip
+    names = [f"{family}{suffix}" for suffix in ("100", "avg") for family in FAMILIES]
+    _print_means(result, names)
+    claims = len(result.findings(FALSE_CLAIM))
+    unreachable = len(result.findings(FALSE_UNREACHABLE))
+    print(
+        f"false claims (guaranteed, but the failed arm misses x_d): {claims}; "
+        f"false unreachables (R says no, the arm reaches x_d): {unreachable}"
+    )
+    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="maps")

@@ -1,0 +1,219 @@
+"""The command line's shared options: the parser class, the arm, the target, the law, the outputs.
+
+Every subcommand of ``fttools`` builds its options from these, so that one option
+reads and is checked the same everywhere: ``--links``, ``--xd``, ``--json [PATH]``
+and ``--plot PATH`` (the figures of the paper, Figs. 1-4), the control law of
+eqs. (5)-(6) and (10) (``--gain``, ``--max-speed``, ``--weight``), the sweep's
+settings of section V, ``--zero-band`` of the sink test (section IV-C) and
+``--time-budget``. The defaults come from the library's own defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+
+from fttools import paper
+from fttools.analysis.measures import CONVERGENCE_BASES, LENGTHS
+from fttools.analysis.procedure import REACHABILITY_TESTS, SweepSettings
+from fttools.model.law import RATE_LIMITS, ControlLaw
+from fttools.theory.sinks import DEFAULT_ZERO_BAND
+
+__all__ = [
+    "ANY_LINKS",
+    "DEFAULT_LAW",
+    "DEFAULT_SETTINGS",
+    "PAPER_LINKS",
+    "RATES",
+    "SETTING_OPTIONS",
+    "STDOUT",
+    "THREE_LINKS",
+    "Parser",
+    "common_options",
+    "control_law",
+    "failed_joint_option",
+    "law_options",
+    "links_option",
+    "output_options",
+    "time_budget_option",
+    "xd_option",
+    "zero_band_option",
+]
+
+#: The defaults of every option come from the library's own defaults.
+DEFAULT_LAW = ControlLaw()
+DEFAULT_SETTINGS = SweepSettings()
+PAPER_LINKS = paper.LINKS.tolist()
+
+#: The sweep's settings as options: flag, field of SweepSettings, choices, help.
+SETTING_OPTIONS = (
+    ("--configs", "configs", None, "configurations per self-motion manifold"),
+    ("--points", "points", None, "points per nominal trajectory"),
+    (
+        "--reachability",
+        "reachability",
+        REACHABILITY_TESTS,
+        "reachability test: each joint's range (joint) or the whole box B_xd (box)",
+    ),
+    (
+        "--length",
+        "length",
+        LENGTHS,
+        "percentage length measured along the task-space line (task) or in joint space (joint)",
+    ),
+    (
+        "--convergence-base",
+        "convergence_base",
+        CONVERGENCE_BASES,
+        "F measures as a percentage of the reachable portion of a trajectory (reachable) "
+        "or of the whole trajectory (trajectory)",
+    ),
+)
+
+
+#: What counts as a negative number among the arguments: argparse's own rule knows
+#: only ``-1`` and ``-0.5``, so ``--xd 1 -inf`` or ``-1e-3`` read as an unknown option
+#: instead of reaching the value checks (which give the NaN/inf message).
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE
+)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error in one line (and exits 2)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+#: The value of ``--json`` without a path (or with ``-``): stdout.
+STDOUT = "-"
+#: The range of the gain and the speed cap (fttools.model.law.RATE_LIMITS), for the help texts.
+RATES = "[{:g}, {:g}]".format(*RATE_LIMITS)
+#: What ``--links`` accepts, per subcommand: only ``simulate`` takes any number of links.
+ANY_LINKS = "any number of links n >= 2"
+THREE_LINKS = "exactly 3 links: this analysis is implemented for the planar 3R arm"
+
+
+def links_option(parser: argparse.ArgumentParser, which: str) -> None:
+    """``--links L ...``: the arm's link lengths; ``which`` says how many the subcommand takes."""
+    parser.add_argument(
+        "--links",
+        nargs="+",
+        type=float,
+        default=PAPER_LINKS,
+        metavar="L",
+        help=f"link lengths of the planar arm, in any length unit ({which}; "
+        "default: 1 1 1, the paper's arm)",
+    )
+
+
+def xd_option(parser: argparse.ArgumentParser, *, required: bool = True, extra: str = "") -> None:
+    """``--xd X Y``: the desired position; ``extra`` ends its help (e.g. an alternative)."""
+    parser.add_argument(
+        "--xd",
+        nargs=2,
+        type=float,
+        required=required,
+        metavar=("X", "Y"),
+        help=f"desired (target) end-effector position, in the length unit of --links{extra}",
+    )
+
+
+def output_options(figure: str | None) -> argparse.ArgumentParser:
+    """``--json [PATH]`` (and ``--plot PATH`` for a subcommand with a figure), one definition."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument(
+        "--json",
+        nargs="?",
+        const=STDOUT,
+        default=None,
+        metavar="PATH",
+        help="write the result as JSON: to stdout without PATH (or with -), instead of the "
+        "text; to the file PATH beside the text",
+    )
+    if figure is not None:
+        parent.add_argument("--plot", default=None, metavar="PATH", help=f"write {figure}")
+    return parent
+
+
+def common_options(figure: str | None, links: str) -> argparse.ArgumentParser:
+    """Options every subcommand shares: the arm, the target and the outputs."""
+    parent = argparse.ArgumentParser(add_help=False, parents=[output_options(figure)])
+    links_option(parent, links)
+    xd_option(parent)
+    return parent
+
+
+def law_options(
+    parser: argparse.ArgumentParser, *, gain: str | None = "", max_speed: bool = True
+) -> None:
+    """``--gain``, ``--max-speed`` and ``--weight``: the control law's options (eqs. 5-6, 10)."""
+    if gain is not None:
+        parser.add_argument(
+            "--gain",
+            type=float,
+            default=DEFAULT_LAW.gain,
+            metavar="K",
+            help=f"gain K_e in 1/s, within {RATES} (default {DEFAULT_LAW.gain:g}){gain}",
+        )
+    if max_speed:
+        parser.add_argument(
+            "--max-speed",
+            type=float,
+            default=None,
+            metavar="V",
+            help="cap on the commanded end-effector speed, in length units of --links per "
+            f"second, within {RATES} (default: none)",
+        )
+    parser.add_argument(
+        "--weight",
+        nargs="+",
+        type=float,
+        default=None,
+        metavar="W",
+        help="the diagonal of the weighting matrix W of the generalized inverse (Theorem 1): "
+        "one positive, dimensionless number per joint (default: W = I, the pseudoinverse)",
+    )
+
+
+def control_law(args) -> ControlLaw:
+    """The control law of the options :func:`law_options` added."""
+    return ControlLaw(
+        gain=getattr(args, "gain", DEFAULT_LAW.gain),
+        max_speed=getattr(args, "max_speed", None),
+        weight=args.weight,
+    )
+
+
+def failed_joint_option(parser: argparse.ArgumentParser, text: str) -> None:
+    """``--joint I``: the one failed joint (from 1), required; ``text`` is its help."""
+    parser.add_argument("--joint", type=int, required=True, metavar="I", help=text)
+
+
+def time_budget_option(parser: argparse.ArgumentParser) -> None:
+    """``--time-budget T``: converging counts only within ``T`` seconds (default: eventually)."""
+    parser.add_argument(
+        "--time-budget",
+        type=float,
+        default=None,
+        metavar="T",
+        help="count a failed arm as converging only if it reaches x_d within T seconds (times "
+        "scale as 1/K_e; default: eventually, as the paper)",
+    )
+
+
+def zero_band_option(parser: argparse.ArgumentParser) -> None:
+    """``--zero-band B``: the half-width of the sink test's zero band (section IV-C)."""
+    parser.add_argument(
+        "--zero-band",
+        type=float,
+        default=DEFAULT_ZERO_BAND,
+        metavar="B",
+        help="half-width of the zero band of the sink test, on the dimensionless "
+        f"det(J_bar_i) / |J_bar_i|_F^2, in [0, 1) (default {DEFAULT_ZERO_BAND})",
+    )

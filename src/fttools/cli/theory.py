@@ -1,0 +1,325 @@
+"""The subcommands on one target and one failure: ``simulate``, ``box``, ``stationary``, ``sinks``.
+
+``simulate`` runs a point-to-point move after an undetected locked-joint failure
+(section II, eqs. 5-7); ``box`` gives the bounding boxes of the self-motion
+manifolds (section III, eqs. 8-9, Fig. 1); ``stationary`` the rest configurations
+of the arm with one joint locked and their stability (Theorem 1, eqs. 14-17,
+Fig. 2); ``sinks`` the sink and non-sink segments of the stationary manifolds of a
+failed joint (section IV-C, Fig. 3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fttools.cli.options import (
+    ANY_LINKS,
+    THREE_LINKS,
+    common_options,
+    control_law,
+    failed_joint_option,
+    law_options,
+    time_budget_option,
+    zero_band_option,
+)
+from fttools.cli.output import (
+    check_outputs,
+    finish_outputs,
+    format_vector,
+    json_to_stdout,
+    print_json,
+)
+from fttools.model.arm import PlanarArm
+from fttools.theory.motion import Outcome, simulate_motion
+from fttools.theory.selfmotion import bounding_boxes
+from fttools.theory.sinks import sink_analysis
+from fttools.theory.stability import stationary_points
+from fttools.theory.stationary_manifolds import require_off_base
+from fttools.util.circle import to_degrees, to_radians
+from fttools.util.validation import as_angles
+
+__all__ = ["add_commands"]
+
+
+def add_commands(sub) -> None:
+    """Add ``simulate``, ``box``, ``stationary`` and ``sinks`` to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "simulate",
+        parents=[common_options(None, ANY_LINKS)],
+        help="simulate a point-to-point move after an undetected locked-joint failure",
+        description=(
+            "Lock the given joints at their angles in the start configuration and run "
+            "the pseudoinverse point-to-point controller (eqs. 5-7) until the arm comes "
+            "to rest; report where it stopped and whether it reached x_d."
+        ),
+    )
+    p.add_argument(
+        "--q0",
+        nargs="+",
+        type=float,
+        required=True,
+        metavar="DEG",
+        help="start configuration, where the failure occurs: one joint angle per link, in "
+        "degrees (|angle| up to ten thousand turns; give them within a turn)",
+    )
+    p.add_argument(
+        "--joint",
+        nargs="*",
+        type=int,
+        default=[],
+        metavar="I",
+        help="locked joint number(s), from 1 (default: none, the healthy arm)",
+    )
+    law_options(p, gain="; it only rescales time")
+    time_budget_option(p)
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser(
+        "box",
+        parents=[common_options("Fig. 1: the manifolds and their boxes", THREE_LINKS)],
+        help="bounding boxes of the self-motion manifolds of a target (post-failure reachability)",
+        description=(
+            "The range of every joint over each self-motion manifold of x_d, by the "
+            "extremum equations (8)-(9) of the paper: if a joint locks inside its range, "
+            "x_d remains reachable."
+        ),
+    )
+    p.set_defaults(func=_cmd_box)
+
+    p = sub.add_parser(
+        "stationary",
+        parents=[
+            common_options(
+                "Fig. 2: basins, separatrices and rest points in the locked slice", THREE_LINKS
+            )
+        ],
+        help="rest configurations of the arm with one joint locked, and their stability",
+        description=(
+            "All configurations at which the pseudoinverse-controlled arm with joint I "
+            "locked at DEG comes to rest (Theorem 1, eqs. 14-16): the post-failure "
+            "solutions at x_d and the erroneous stationary configurations, each classified "
+            "as sink, saddle, source or degenerate from the eigenvalues of J_bar_i (eq. 17)."
+        ),
+    )
+    failed_joint_option(p, "the locked joint, numbered from 1")
+    p.add_argument(
+        "--angle",
+        type=float,
+        required=True,
+        metavar="DEG",
+        help="the angle at which it is locked, in degrees",
+    )
+    law_options(p, gain="; it scales the eigenvalues, never their signs")
+    p.set_defaults(func=_cmd_stationary)
+
+    p = sub.add_parser(
+        "sinks",
+        parents=[common_options("Fig. 3: the sink and non-sink segments", THREE_LINKS)],
+        help="stationary manifolds of a failed joint, split into sink and non-sink segments",
+        description=(
+            "Trace every stationary manifold of the arm with joint I failed at any angle "
+            "(paper section IV-C), partition it into sink and non-sink segments by the "
+            "determinant of J_bar_i with a zero band, and report the sink range: the "
+            "angles of joint I at which an erroneous sink exists."
+        ),
+    )
+    failed_joint_option(p, "the failed joint, numbered from 1 (its angle is free)")
+    zero_band_option(p)
+    law_options(p, gain=None, max_speed=False)  # gain and cap scale J_bar_i only
+    p.set_defaults(func=_cmd_sinks)
+
+
+def _off_base(arm: PlanarArm, xd) -> np.ndarray:
+    """``x_d``, refused at the base of the arm with the message ``sinks`` and ``sweep`` give.
+
+    At the base joint 1 is free on every self-motion manifold, so the failed arm's
+    rest points are not isolated: no answer there would agree with the other subcommands.
+    """
+    return require_off_base(arm, xd)
+
+
+def _cmd_simulate(args) -> int:
+    check_outputs(args)
+    arm = PlanarArm(args.links)
+    if len(args.q0) != arm.n:
+        raise ValueError(f"--q0 needs {arm.n} angles for a {arm.n}-link arm, got {len(args.q0)}")
+    as_angles(args.q0, "--q0", degrees=True)
+    _off_base(arm, args.xd)
+    law = control_law(args)
+    q0 = to_radians(args.q0)
+    budget = args.time_budget
+    if budget is not None and not budget > 0:
+        raise ValueError(f"--time-budget must be a positive time, got {budget:g}")
+    result = simulate_motion(arm, q0, args.xd, failed=args.joint, law=law)
+    within = bool(result.time_to_converge <= budget) if budget is not None else None
+
+    reach = arm.failed_workspace(q0, args.joint) if args.joint else None
+
+    def document():
+        out = result.to_dict()
+        out["outcome"] = Outcome(int(result.outcome)).name.lower()
+        out["x0"] = arm.fkine(q0).tolist()
+        out["time_budget"] = budget
+        out["within_budget"] = within
+        if reach is not None:
+            center, inner, outer = reach
+            out["failed_workspace"] = {
+                "center": center.tolist(), "inner": float(inner), "outer": float(outer)
+            }  # fmt: skip
+        return out
+
+    if json_to_stdout(args):
+        return print_json(document())
+    locked = ", ".join(f"{j} at {args.q0[j - 1]:.2f}°" for j in args.joint) or "none"
+    print(f"arm: {arm.n} links {arm.links.tolist()}; locked joints: {locked}")
+    print(
+        f"start  q = {format_vector(np.asarray(args.q0))} deg  x = {format_vector(arm.fkine(q0))}"
+    )
+    print(
+        f"final  q = {format_vector(to_degrees(result.q_final))} deg"
+        f"  x = {format_vector(result.x_final)}"
+    )
+    if reach is not None and not bool(result.target_reachable):
+        center, inner, outer = reach
+        around = "|x|" if np.allclose(center, 0.0) else f"|x - {format_vector(center).strip()}|"
+        print(
+            f"x_d is out of reach with these locked angles: the failed arm reaches only "
+            f"{float(inner):.4f} <= {around} <= {float(outer):.4f}"
+        )
+    outcome = Outcome(int(result.outcome))
+    words = {
+        Outcome.CORRECT: "correct convergence: came to rest at x_d",
+        Outcome.ERRONEOUS: "erroneous convergence: came to rest away from x_d",
+        Outcome.NOT_CONVERGED: "no convergence within the step budget",
+        Outcome.SINGULAR: "stopped at a singular configuration",
+        Outcome.CYCLING: (
+            f"no convergence: the arm never comes to rest, it moves periodically "
+            f"(period {float(result.period):.4g})"
+        ),
+        Outcome.UNREACHABLE: "x_d out of reach (not simulated)",
+    }[outcome]
+    print(
+        f"outcome: {words} (|x_d - x| = {float(result.distance):.2e}) "
+        f"at t = {float(result.time):.4g} with K_e = {law.gain:g}"
+    )
+    if outcome == Outcome.CORRECT and float(result.slowest_eigenvalue) < 0:
+        rate = -float(result.slowest_eigenvalue)
+        line = (
+            f"time to converge: {float(result.time_to_converge):.4g} (within "
+            f"{1e-8 * arm.reach:.1e} of x_d); slowest eigenvalue at the solution "
+            f"{-rate:.3g} (time constant {1 / rate:.3g})"
+        )
+        if budget is not None:
+            line += f"; {'within' if within else 'beyond'} the time budget {budget:g}"
+        print(line)
+    elif budget is not None:
+        print(f"not within the time budget {budget:g}: the arm does not reach x_d")
+    return finish_outputs(args, document)
+
+
+def _cmd_box(args) -> int:
+    check_outputs(args)
+    arm = PlanarArm(args.links)
+    boxes = bounding_boxes(arm, args.xd)
+    if json_to_stdout(args):
+        print_json(boxes.to_dict())
+        return finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes))
+    print(
+        f"x_d = {args.xd}, links {arm.links.tolist()}: {len(boxes)} self-motion manifold(s);"
+        " joint ranges in degrees (lo > hi wraps through 180)"
+    )
+    for k, box in enumerate(boxes, start=1):
+        print(f"manifold {k}:")
+        for j, (lo, hi) in enumerate(box.bounds_deg(), start=1):
+            free = "  (unconstrained)" if box.interval(j).is_full else ""
+            print(f"  joint {j}: [{lo:9.4f}, {hi:9.4f}]{free}")
+    return finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes), what="Fig. 1")
+
+
+def _fig1(boxes):
+    from fttools.plotting import plot_reachability
+
+    return plot_reachability(boxes)
+
+
+def _cmd_stationary(args) -> int:
+    check_outputs(args)
+    arm = PlanarArm(args.links)
+    as_angles([args.angle], "--angle", degrees=True)
+    _off_base(arm, args.xd)
+    law = control_law(args)
+    angle = float(to_radians(args.angle))
+    points = stationary_points(arm, args.xd, args.joint, angle, law)
+
+    def document():
+        return {
+            "xd": list(args.xd),
+            "links": arm.links.tolist(),
+            "joint": args.joint,
+            "angle_deg": args.angle,
+            "gain": law.gain,
+            "law": law.to_dict(),
+            "points": [p.to_dict() for p in points],
+        }
+
+    def figure():
+        # Fig. 2: the basins by brute force (a 90 x 90 grid of runs) and the traced separatrices.
+        import matplotlib.pyplot as plt
+
+        from fttools.plotting import plot_phase_portrait
+        from fttools.theory.basins import basin_map, separatrices
+
+        bmap = basin_map(arm, args.xd, args.joint, angle, law=law, points=points)
+        curves = separatrices(arm, args.xd, args.joint, angle, points=points)
+        fig, ax = plt.subplots(figsize=(6.4, 6.2))
+        plot_phase_portrait(bmap, curves, ax, title=f"joint {args.joint} locked at {args.angle:g}°")
+        fig.tight_layout()
+        return fig
+
+    if json_to_stdout(args):
+        print_json(document())
+        return finish_outputs(args, document, figure=figure)
+    print(
+        f"joint {args.joint} locked at {args.angle:g} deg, x_d = {args.xd}: "
+        f"{len(points)} rest configuration(s) (eigenvalues of J_bar_i with K_e = {law.gain:g})"
+    )
+    for p in points:
+        kind = "at x_d    " if p.at_target else "erroneous "
+        ev = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in p.linearization.eigenvalues)
+        print(
+            f"  {kind} q = {format_vector(to_degrees(p.q))} deg  x = {format_vector(p.rest.x)}"
+            f"  {p.stability:<10} eigenvalues {ev}"
+        )
+    return finish_outputs(args, document, figure=figure, what="Fig. 2")
+
+
+def _cmd_sinks(args) -> int:
+    check_outputs(args)
+    arm = PlanarArm(args.links)
+    result = sink_analysis(
+        arm, args.xd, args.joint, zero_band=args.zero_band, law=control_law(args)
+    )
+
+    def figure():
+        import matplotlib.pyplot as plt
+
+        from fttools.plotting import plot_sink_segments
+
+        fig = plt.figure(figsize=(6.4, 5.6))
+        plot_sink_segments(result, fig.add_subplot(projection="3d"))
+        return fig
+
+    if json_to_stdout(args):
+        print_json(result.to_dict(), indent=None)  # long point lists: compact
+        return finish_outputs(args, result.to_dict, figure=figure)
+    n_sink = sum(s.kind == "sink" for s in result.segments)
+    print(
+        f"joint {args.joint} failures, x_d = {args.xd}: {len(result.manifolds)} stationary "
+        f"manifold(s), {len(result.segments)} segment(s), {n_sink} of them sinks"
+    )
+    if result.sink_range.is_empty:
+        print("sink range: empty (no failure angle of this joint has an erroneous sink)")
+    else:
+        arcs = ", ".join(f"[{lo:.2f}, {hi:.2f}]" for lo, hi in result.sink_range.to_degrees())
+        print(f"sink range of joint {args.joint} (deg): {arcs}")
+    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 3")
