@@ -1,0 +1,87 @@
+"""Drawing a task of point-to-point moves: its path, and where along it failures break it.
+
+The paper's task class (a path ``x_0 -> x_1 -> ... -> x_k``, each move run from
+where the previous one arrived) as :func:`~fttools.analysis.sequence.sequence_analysis`
+evaluates it.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from fttools.plotting.axes import require_type
+
+__all__ = ["plot_sequence"]
+
+
+def plot_sequence(result, *, figsize=(8.5, 3.6)):
+    """A task of moves: its path in the workspace, and where along it failures break it.
+
+    Left, the positions ``x_0 … x_k`` and the moves between them inside the
+    arm's workspace; right, for each point of the task (by its share of the
+    task's length), the percentage of the initial configurations at which a
+    lock there breaks the task's convergence guarantee, for an arbitrary joint
+    and for each joint.
+
+    Parameters
+    ----------
+    result : fttools.analysis.sequence.SequenceResult
+    figsize : (float, float)
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from fttools.analysis.sequence import SequenceResult
+
+    require_type(result, SequenceResult, "result", "sequence_analysis")
+    fig, (left, right) = plt.subplots(1, 2, figsize=figsize, width_ratios=(1, 1.6))
+    theta = np.linspace(0, 2 * np.pi, 361)
+    for radius in {float(result.arm.reach), float(result.arm.inner_radius)} - {0.0}:
+        left.plot(radius * np.cos(theta), radius * np.sin(theta), color="0.6", lw=0.8)
+    path = result.path
+    for j in range(result.n_moves):
+        left.annotate(
+            "", xy=path[j + 1], xytext=path[j],
+            arrowprops={"arrowstyle": "-|>", "color": "tab:blue", "lw": 1.4},
+        )  # fmt: skip
+    labelled = set()
+    for x in path:
+        key = tuple(np.round(x, 9))
+        names = [
+            f"$\\mathbf{{x}}_{{{k}}}$" for k, y in enumerate(path) if tuple(np.round(y, 9)) == key
+        ]
+        left.plot(*x, "o", color="tab:red", ms=5)
+        if key not in labelled:
+            left.annotate(" = ".join(names), x, textcoords="offset points", xytext=(5, 5))
+            labelled.add(key)
+    reach = result.arm.reach
+    left.set_xlim(-1.05 * reach, 1.05 * reach)
+    left.set_ylim(-1.05 * reach, 1.05 * reach)
+    left.set_aspect("equal")
+    left.set_xlabel("$x_1$")
+    left.set_ylabel("$x_2$")
+    left.set_title("the task")
+
+    lengths = np.linalg.norm(np.diff(path, axis=0), axis=-1)
+    edges = np.concatenate([[0.0], np.cumsum(lengths)]) / lengths.sum()
+    points = result.breaks.shape[1]
+    for c, case in enumerate(result.cases):
+        label = "arbitrary joint" if case == "any" else f"joint {case}"
+        style = {"color": "k", "lw": 1.8} if case == "any" else {"color": f"C{c - 1}", "lw": 1.2}
+        for j in range(result.n_moves):
+            s = np.linspace(edges[j], edges[j + 1], points)
+            right.plot(s, 100.0 * result.breaks[j, :, c], label=label if j == 0 else None, **style)
+    for j, edge in enumerate(edges):
+        right.axvline(edge, color="0.8", lw=0.8, zorder=0)
+        right.annotate(f"$\\mathbf{{x}}_{{{j}}}$", (edge, 1.0), xycoords=("data", "axes fraction"),
+                       textcoords="offset points", xytext=(2, -12))  # fmt: skip
+    right.set_xlim(0.0, 1.0)
+    right.set_ylim(-2.0, 102.0)
+    right.set_xlabel("share of the task's length (task space)")
+    right.set_ylabel("initial configurations broken by a lock there (%)")
+    right.set_title("where a failure breaks the task")
+    right.legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    return fig
