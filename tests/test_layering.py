@@ -3,6 +3,8 @@
 * The layers are subpackages, ranked by package prefix (:data:`LAYERS`): no
   import runs upward, and a module inside a layer never goes through the
   package's public facade (``from fttools import PlanarArm``) to reach a lower one.
+  One exception: a result's ``plot`` method imports :mod:`fttools.plotting` in its
+  body, to delegate its figure there (as python-control's ``.plot()`` does).
 * No module imports or accesses another module's ``_private`` names (nor a
   private module): every name used across modules is public and documented.
 * The independent reference (``fttools.reference``) reaches none of the code it
@@ -119,6 +121,40 @@ def _imports(module: str, tree: ast.Module):
                     yield node.lineno, a.name, []
 
 
+def _is_plotting(target: str) -> bool:
+    return target == "fttools.plotting" or target.startswith("fttools.plotting.")
+
+
+def _plot_delegations(module: str, tree: ast.Module) -> set[int]:
+    """Lines of the imports of :mod:`fttools.plotting` in the body of a function named ``plot``.
+
+    The one import that may run upward: a result drawing itself by delegating to
+    its plotting function, imported when called, so that no lower layer loads the
+    top when it is imported. An import of anything else there counts as usual.
+    """
+    lines = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name == "plot":
+            body = ast.Module(body=node.body, type_ignores=[])
+            by_line = {}
+            for line, target, _ in _imports(module, body):
+                by_line.setdefault(line, []).append(target)
+            lines |= {line for line, targets in by_line.items() if all(map(_is_plotting, targets))}
+    return lines
+
+
+def _upward_imports(module: str, tree: ast.Module) -> list[str]:
+    """The imports of ``module`` from a higher layer (but a ``plot`` method's of plotting)."""
+    delegations = _plot_delegations(module, tree)
+    upward = []
+    for line, target, names in _imports(module, tree):
+        if names == ["__version__"]:
+            continue  # the package's version, read where a result records it
+        if rank(target) > rank(module) and not (_is_plotting(target) and line in delegations):
+            upward.append(f"line {line}: {target}")
+    return upward
+
+
 def _bound_names(tree: ast.Module) -> set[str]:
     """Local names bound to fttools modules or to names imported from them."""
     names = set()
@@ -164,12 +200,7 @@ def test_every_module_has_a_layer():
 
 @pytest.mark.parametrize("module", MODULES)
 def test_no_import_runs_upward(module):
-    upward = []
-    for line, target, names in _imports(module, _tree(module)):
-        if names == ["__version__"]:
-            continue  # the package's version, read where a result records it
-        if rank(target) > rank(module):
-            upward.append(f"line {line}: {target}")
+    upward = _upward_imports(module, _tree(module))
     assert not upward, f"{module} imports from a higher layer: " + "; ".join(upward)
 
 
@@ -261,3 +292,25 @@ def test_the_checks_see_a_violation():
     )
     found = _reference_violations(sneaky, "fttools.reference")
     assert len(found) == 5, found
+    # A result may draw itself: plotting imported in the body of its plot method, and only there.
+    drawing = ast.parse(
+        "from fttools.plotting import plot_sequence\n"  # line 1: at module level
+        "class Result:\n"
+        "    def plot(self, ax=None):\n"
+        "        from fttools.plotting import plot_joint_path\n"  # line 4: accepted
+        "        import fttools.plotting.arm\n"  # line 5: accepted
+        "        from fttools.cli import main\n"  # line 6: not plotting
+        "        from fttools.plotting import arm; from fttools.cli import options\n"  # line 7
+        "    def draw(self):\n"
+        "        from fttools.plotting import plot_arm\n"  # line 9: not a plot method
+        "def plot():\n"
+        "    def inner():\n"
+        "        from fttools import plotting\n"  # line 12: accepted, within plot's body
+    )
+    assert _upward_imports(module, drawing) == [
+        "line 1: fttools.plotting",
+        "line 6: fttools.cli",
+        "line 7: fttools.plotting.arm",
+        "line 7: fttools.cli.options",
+        "line 9: fttools.plotting",
+    ]
