@@ -130,9 +130,10 @@ def test_fig1_shows_each_manifold_and_its_box():
         plot_reachability(boxes[0])
 
 
-def test_fig2_shades_the_basins_and_marks_the_rest_points(ax):
+@pytest.fixture(scope="module")
+def fig2_inputs():
+    """The rest points, a 16 x 16 basin map and the separatrices of the paper's Fig. 2."""
     from fttools import paper
-    from fttools.plotting import plot_phase_portrait
     from fttools.theory.basins import basin_map, separatrices
     from fttools.theory.stability import stationary_points
 
@@ -140,6 +141,22 @@ def test_fig2_shades_the_basins_and_marks_the_rest_points(ax):
     points = stationary_points(arm, paper.XD, paper.FIG2_JOINT, angle)
     bmap = basin_map(arm, paper.XD, paper.FIG2_JOINT, angle, grid=16, points=points)
     curves = separatrices(arm, paper.XD, paper.FIG2_JOINT, angle, points=points)
+    return points, bmap, curves
+
+
+@pytest.fixture(scope="module")
+def fig3_analysis():
+    """The sink analysis of the paper's Fig. 3."""
+    from fttools import paper
+    from fttools.theory.sinks import sink_analysis
+
+    return sink_analysis(PlanarArm(), paper.XD, paper.FIG3_JOINT)
+
+
+def test_fig2_shades_the_basins_and_marks_the_rest_points(ax, fig2_inputs):
+    from fttools.plotting import plot_phase_portrait
+
+    points, bmap, curves = fig2_inputs
     image = plot_phase_portrait(bmap, curves, ax)
     rgb = image.get_array()
     assert rgb.shape == (16, 16, 3)
@@ -157,12 +174,10 @@ def test_fig2_shades_the_basins_and_marks_the_rest_points(ax):
         plot_phase_portrait(bmap, [points[0]], ax)
 
 
-def test_fig3_draws_every_segment_by_kind():
-    from fttools import paper
+def test_fig3_draws_every_segment_by_kind(fig3_analysis):
     from fttools.plotting import plot_sink_segments
-    from fttools.theory.sinks import sink_analysis
 
-    analysis = sink_analysis(PlanarArm(), paper.XD, paper.FIG3_JOINT)
+    analysis = fig3_analysis
     lines = plot_sink_segments(analysis)
     assert len(lines) == len(analysis.segments)
     widths = {
@@ -176,3 +191,130 @@ def test_fig3_draws_every_segment_by_kind():
     plt.close(fig)
     with pytest.raises(TypeError, match="analysis must be a SinkAnalysis"):
         plot_sink_segments(analysis.segments)
+
+
+# ------------------------------------ results draw themselves: .plot() delegates to plotting
+def _picture(ax):
+    """What an Axes shows, to compare two drawings: kind, texts, artists and their data."""
+    legend = ax.get_legend()
+    return {
+        "name": ax.name,
+        "texts": [
+            ax.get_title(),
+            ax.get_xlabel(),
+            ax.get_ylabel(),
+            *(t.get_text() for t in ax.texts),
+        ],
+        "legend": [t.get_text() for t in legend.get_texts()] if legend else [],
+        "lines": [np.asarray(line.get_data(), dtype=float) for line in ax.lines],
+        "patches": [type(p).__name__ for p in ax.patches],
+        "images": [np.ma.filled(image.get_array().astype(float), np.nan) for image in ax.images],
+    }
+
+
+def _same_picture(first, second):
+    a, b = _picture(first), _picture(second)
+    for key in ("name", "texts", "legend", "patches"):
+        assert a[key] == b[key], key
+    for key in ("lines", "images"):
+        assert len(a[key]) == len(b[key]), key
+        for x, y in zip(a[key], b[key], strict=True):
+            np.testing.assert_array_equal(x, y)  # NaN equals NaN here
+
+
+def _same_figure(first, second):
+    assert len(first.axes) == len(second.axes)
+    assert first.get_suptitle() == second.get_suptitle()
+    for a, b in zip(first.axes, second.axes, strict=True):
+        _same_picture(a, b)
+    plt.close(first)
+    plt.close(second)
+
+
+def test_a_sweep_draws_its_maps(tiny_sweep):
+    from fttools.plotting import plot_workspace_measures
+
+    _same_figure(tiny_sweep.plot(), plot_workspace_measures(tiny_sweep))
+    _same_figure(
+        tiny_sweep.plot(["Ravg", "Fsens"], 2, ncols=1),
+        plot_workspace_measures(tiny_sweep, ["Ravg", "Fsens"], 2, ncols=1),
+    )
+
+
+def test_reachability_boxes_draw_fig1():
+    from fttools import bounding_boxes, paper
+    from fttools.plotting import plot_reachability
+
+    boxes = bounding_boxes(PlanarArm(), paper.FIG1_XD)
+    _same_figure(boxes.plot(), plot_reachability(boxes))
+    _same_figure(boxes.plot(joints=(1, 2)), plot_reachability(boxes, joints=(1, 2)))
+
+
+def test_a_basin_map_draws_fig2(fig2_inputs):
+    from fttools.plotting import plot_phase_portrait
+
+    _, bmap, curves = fig2_inputs
+    fig, (left, right) = plt.subplots(1, 2)
+    image = bmap.plot(curves, left, title="Fig. 2")
+    assert image.axes is left and left.get_title() == "Fig. 2"
+    plot_phase_portrait(bmap, curves, right, title="Fig. 2")
+    _same_picture(left, right)
+    plt.close(fig)
+    alone = bmap.plot()  # no separatrices, axes of its own
+    _same_picture(alone.axes, plot_phase_portrait(bmap).axes)
+    plt.close("all")
+
+
+def test_a_sink_analysis_draws_fig3(fig3_analysis):
+    from fttools.plotting import plot_sink_segments
+
+    lines = fig3_analysis.plot()
+    assert len(lines) == len(fig3_analysis.segments)
+    _same_picture(lines[0].axes, plot_sink_segments(fig3_analysis)[0].axes)
+    plt.close("all")
+    fig, flat = plt.subplots()
+    with pytest.raises(ValueError, match="3-D axes"):
+        fig3_analysis.plot(flat)
+    plt.close(fig)
+
+
+def test_a_task_draws_its_path_and_breaks():
+    from fttools.analysis.sequence import sequence_analysis
+    from fttools.plotting import plot_sequence
+
+    task = sequence_analysis(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, points=5)
+    _same_figure(task.plot(), plot_sequence(task))
+    assert tuple(task.plot(figsize=(5, 2)).get_size_inches()) == (5, 2)
+    plt.close("all")
+
+
+def test_a_motion_draws_its_recorded_joint_path(ax):
+    from fttools import paper
+    from fttools.plotting import plot_joint_path
+    from fttools.theory.motion import simulate_motion
+
+    arm = PlanarArm()
+    q0 = [[0.3, 0.6, -0.4], [2.0, -1.0, 0.5]]
+    motion = simulate_motion(arm, q0, paper.XD, failed=2, record=True)
+    line = motion.plot(1, ax, joints=(1, 3), color="C3")
+    assert line.axes is ax and line.get_color() == "C3"
+    expected = plot_joint_path(motion.path(1)[1], joints=(1, 3))
+    np.testing.assert_array_equal(line.get_xydata(), expected.get_xydata())
+    plt.close(expected.figure)
+    with pytest.raises(ValueError, match="record=True"):
+        simulate_motion(arm, q0[0], paper.XD, failed=2).plot()
+
+
+def test_a_healthy_motion_draws_one_trajectory(ax):
+    from fttools import healthy_motion, paper
+    from fttools.plotting import plot_joint_path
+
+    traj = healthy_motion(PlanarArm(), [[0.0, 1.0, 1.0], [1.0, -1.0, -1.0]], paper.XD, n_points=11)
+    line = traj.plot(1, ax, joints=(2, 3))
+    expected = plot_joint_path(traj.q[1], joints=(2, 3))
+    np.testing.assert_array_equal(line.get_xydata(), expected.get_xydata())
+    plt.close(expected.figure)
+    with pytest.raises(
+        ValueError, match=r"index must pick one trajectory of the batch of shape \(2,\)"
+    ):
+        traj.plot()

@@ -295,3 +295,33 @@ class GridResult:
             m: {c: stacked[k][:, j] for j, c in enumerate(cases)}
             for k, m in enumerate(cls.MEASURE_NAMES)
         }
+
+    def plot(self, *args, **kwargs):
+        """Panels of workspace maps of the measures, by default the paper's Fig. 4 (§V).
+
+        Delegates to :func:`fttools.plotting.plot_workspace_measures`, with this result.
+
+        Parameters
+        ----------
+        *args, **kwargs
+            ``names`` (default R100, F100, Ravg, Rsens), ``joint`` (default ``"any"``),
+            ``ncols``, ``figsize``: those of
+            :func:`~fttools.plotting.plot_workspace_measures`.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.analysis.workspace import sweep, workspace_grid
+        >>> arm = PlanarArm(paper.LINKS)
+        >>> grid = workspace_grid(arm, 12).subset([10, 20])
+        >>> fig = sweep(arm, paper.XD, grid=grid, configs=2, points=5).plot(["Ravg", "Favg"])
+        >>> len(fig.axes)  # two maps and their colour bars
+        4
+        """
+        from fttools.plotting import plot_workspace_measures
+
+        return plot_workspace_measures(self, *args, **kwargs)

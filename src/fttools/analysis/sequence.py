@@ -257,6 +257,32 @@ class SequenceResult:
             "elapsed": self.elapsed,
         }
 
+    def plot(self, **kwargs):
+        """The task's path, and where along it a failure breaks the task.
+
+        Delegates to :func:`fttools.plotting.plot_sequence`, with this result.
+
+        Parameters
+        ----------
+        **kwargs
+            ``figsize``: that of :func:`~fttools.plotting.plot_sequence`.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> from fttools.analysis.sequence import sequence_analysis
+        >>> task = sequence_analysis(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, points=5)
+        >>> [ax.get_title() for ax in task.plot().axes]
+        ['the task', 'where a failure breaks the task']
+        """
+        from fttools.plotting import plot_sequence
+
+        return plot_sequence(self, **kwargs)
+
 
 def _point(x) -> str:
     return f"({x[0]:.3g}, {x[1]:.3g})"

@@ -140,6 +140,37 @@ class BasinMap:
         """Fraction of the grid in the basin of point ``k``."""
         return float(np.mean(self.labels == k))
 
+    def plot(self, curves=(), ax=None, **kwargs):
+        """The paper's Fig. 2: these basins, the separatrices and the rest points (§IV-B).
+
+        Delegates to :func:`fttools.plotting.plot_phase_portrait`, with this map.
+
+        Parameters
+        ----------
+        curves : tuple of Separatrix, optional
+            From :func:`separatrices`, drawn in black.
+        ax : matplotlib.axes.Axes, optional
+            A new figure's axes when omitted.
+        **kwargs
+            ``title``: that of :func:`~fttools.plotting.plot_phase_portrait`.
+
+        Returns
+        -------
+        matplotlib.image.AxesImage
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.basins import basin_map
+        >>> bmap = basin_map(PlanarArm(), paper.XD, 2, np.radians(45.0), grid=8)
+        >>> bmap.plot().get_array().shape
+        (8, 8, 3)
+        """
+        from fttools.plotting import plot_phase_portrait
+
+        return plot_phase_portrait(self, curves, ax, **kwargs)
+
 
 def basin_map(
     arm: PlanarArm,

@@ -284,6 +284,42 @@ class HealthyMotion:
             t = np.where(D == 0.0, 0.0, t)
         return t
 
+    def plot(self, index=(), ax=None, **kwargs):
+        """One nominal trajectory in the plane of two joints, in degrees.
+
+        Delegates to :func:`fttools.plotting.plot_joint_path`, with ``q[index]``.
+
+        Parameters
+        ----------
+        index : int or tuple of int
+            The trajectory's position in the batch (``()`` for an unbatched call).
+        ax : matplotlib.axes.Axes, optional
+            A new figure's axes when omitted.
+        **kwargs
+            ``joints`` (default ``(1, 2)``) and the line's style: those of
+            :func:`~fttools.plotting.plot_joint_path`.
+
+        Returns
+        -------
+        matplotlib.lines.Line2D
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, healthy_motion, paper
+        >>> traj = healthy_motion(PlanarArm(), [[0.0, 1.0, 1.0], [1.0, -1.0, -1.0]], paper.XD)
+        >>> traj.plot(1, joints=(2, 3)).get_xdata().shape
+        (101,)
+        """
+        from fttools.plotting import plot_joint_path
+
+        q = self.q[index]
+        if q.ndim != 2:
+            raise ValueError(
+                f"index must pick one trajectory of the batch of shape {self.q.shape[:-2]}, "
+                f"got {index!r}"
+            )
+        return plot_joint_path(q, ax, **kwargs)
+
 
 def healthy_motion(
     arm: PlanarArm,
@@ -530,6 +566,38 @@ class MotionResult:
             ).tolist(),
             "control": self.law.to_dict(),
         }
+
+    def plot(self, index=(), ax=None, **kwargs):
+        """One recorded motion (``record=True``) in the plane of two joints, in degrees.
+
+        Delegates to :func:`fttools.plotting.plot_joint_path`, with the configurations
+        of :meth:`path` ``(index)``.
+
+        Parameters
+        ----------
+        index : int or tuple of int
+            Position in the batch (``()`` for an unbatched call).
+        ax : matplotlib.axes.Axes, optional
+            A new figure's axes when omitted.
+        **kwargs
+            ``joints`` (default ``(1, 2)``) and the line's style: those of
+            :func:`~fttools.plotting.plot_joint_path`.
+
+        Returns
+        -------
+        matplotlib.lines.Line2D
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.motion import simulate_motion
+        >>> motion = simulate_motion(PlanarArm(), [0.3, 0.6, -0.4], paper.XD, failed=2, record=True)
+        >>> motion.plot(joints=(1, 3)).get_xdata().shape == motion.path()[0].shape
+        True
+        """
+        from fttools.plotting import plot_joint_path
+
+        return plot_joint_path(self.path(index)[1], ax, **kwargs)
 
 
 #: Newton's method polishes a near-rest configuration with these finite-difference

@@ -992,6 +992,33 @@ class ReachabilityBoxes(SequenceOf):
             "manifolds": [box.to_dict() for box in self.boxes],
         }
 
+    def plot(self, **kwargs):
+        """The paper's Fig. 1: the manifolds of the target and their bounding boxes (§III).
+
+        Delegates to :func:`fttools.plotting.plot_reachability`, with these boxes.
+
+        Parameters
+        ----------
+        **kwargs
+            ``joints`` (of the right panel), ``figsize``: those of
+            :func:`~fttools.plotting.plot_reachability`.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.selfmotion import bounding_boxes
+        >>> fig = bounding_boxes(PlanarArm(), paper.FIG1_XD).plot()
+        >>> [ax.name for ax in fig.axes]
+        ['3d', 'rectilinear']
+        """
+        from fttools.plotting import plot_reachability
+
+        return plot_reachability(self, **kwargs)
+
 
 def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **trace_options):
     """Bounding boxes of the self-motion manifolds of ``x`` by the extremum equations (§III).

@@ -147,6 +147,33 @@ class SinkAnalysis:
             else [],
         }
 
+    def plot(self, ax=None):
+        """The paper's Fig. 3: the stationary manifolds, in sink and non-sink segments (§IV-C).
+
+        Delegates to :func:`fttools.plotting.plot_sink_segments`, with this analysis.
+
+        Parameters
+        ----------
+        ax : 3-D matplotlib axes, optional
+            ``projection="3d"``; a new figure's when omitted.
+
+        Returns
+        -------
+        list of matplotlib.lines.Line2D
+            One line per segment.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.sinks import sink_analysis
+        >>> analysis = sink_analysis(PlanarArm(), paper.XD, joint=1)
+        >>> len(analysis.plot()) == len(analysis.segments)
+        True
+        """
+        from fttools.plotting import plot_sink_segments
+
+        return plot_sink_segments(self, ax)
+
 
 def restricted_jacobian(arm: PlanarArm, q, xd, joint: int, law: ControlLaw | None = None):
     """``J̄ᵢ``: the field Jacobian ``J̄`` (eq. 17) without the failed joint's row and column.
