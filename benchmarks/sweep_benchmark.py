@@ -58,7 +58,9 @@ from fttools.analysis.workspace import (
     workspace_grid,
 )
 from fttools.reference import reference_evaluate
-from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
+from fttools.theory.healthy import healthy_motion
+from fttools.theory.motion import simulate_motion
+from fttools.theory.outcomes import Outcome
 from fttools.theory.selfmotion import self_motion_samples, self_motion_samples_many
 
 RESULTS = Path(__file__).resolve().parent / "results"

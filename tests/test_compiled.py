@@ -1,4 +1,4 @@
-"""The compiled healthy-path kernel (fttools.engine.compiled) against the numpy engine and scipy.
+"""The compiled kernels (fttools.engine.healthy_kernel, failed_kernel) against numpy and scipy.
 
 The kernel integrates an augmented state (``q`` and the cosines and sines of
 the absolute link angles) where the numpy engine integrates ``q``: the two are
@@ -15,18 +15,20 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from fttools import PlanarArm, paper
-from fttools.engine import dop853, ode
 from fttools.analysis.workspace import workspace_grid
-from fttools.engine.compiled import planar_paths
+from fttools.engine import dop853, ode
+from fttools.engine.healthy_kernel import planar_paths
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw
-from fttools.theory.motion import HEALTHY_ATOL, HEALTHY_RTOL, Outcome, simulate_motion
+from fttools.theory.healthy import HEALTHY_ATOL, HEALTHY_RTOL
+from fttools.theory.motion import simulate_motion
+from fttools.theory.outcomes import Outcome
 from fttools.theory.selfmotion import self_motion_samples_many
 
 RTOL, ATOL = HEALTHY_RTOL, HEALTHY_ATOL
 S = np.linspace(0.0, 1.0, 51)
 #: The largest error against DOP853 at rtol 1e-13 measured on 500 start
-#: configurations of the paper's sweep was 3.3e-10 rad (fttools.theory.motion.HEALTHY_RTOL).
+#: configurations of the paper's sweep was 3.3e-10 rad (fttools.theory.healthy.HEALTHY_RTOL).
 PATH_ERROR_BOUND = 1e-9
 
 

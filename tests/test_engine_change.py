@@ -1,6 +1,6 @@
 """Issue 14 made the engine faster, not different: the full default sweep against the old one.
 
-The compiled kernel (:mod:`fttools.engine.compiled`, paths at ``HEALTHY_RTOL``), the sink
+The compiled kernel (:mod:`fttools.engine.healthy_kernel`, paths at ``HEALTHY_RTOL``), the sink
 ranges by scan (:mod:`fttools.theory.sink_scan`), the vectorised sampler and the faster
 range tests compute the paper's whole Fig. 4 sweep. Its workspace means must stay
 within :data:`MEAN_TOL` of those of the engine before the change, recorded in

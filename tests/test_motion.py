@@ -22,7 +22,7 @@ from fttools import (
     pinv,
     simulate_motion,
 )
-from fttools.theory.motion import locked_mask
+from fttools.model.field import locked_mask
 
 # Start configurations used throughout (degrees); none meets a singularity on its way to x_d.
 STARTS_DEG = np.array([[0.0, 90.0, 45.0], [-60.0, 120.0, 30.0], [120.0, -90.0, -60.0]])

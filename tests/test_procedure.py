@@ -23,7 +23,9 @@ from fttools.analysis.procedure import (
     procedure_flags,
 )
 from fttools.analysis.target import TargetAnalysis
-from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
+from fttools.theory.healthy import healthy_motion
+from fttools.theory.motion import simulate_motion
+from fttools.theory.outcomes import Outcome
 from fttools.theory.selfmotion import bounding_boxes, self_motion_samples_many
 
 ARM = PlanarArm()

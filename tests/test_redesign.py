@@ -9,7 +9,7 @@ give the same bits. Since issue 14 two things are computed differently on
 purpose, and are compared to what the new method promises instead:
 
 * the healthy paths of the 3R arm come from the compiled kernel
-  (:mod:`fttools.engine.compiled`): configurations the truth records, taken from
+  (:mod:`fttools.engine.healthy_kernel`): configurations the truth records, taken from
   them, agree to round-off (:data:`CONFIGURATION_TOL`), the ends the failed
   arms come to rest at to the rest test's residual (:data:`REST_TOL`);
 * the sink ranges come from a scan of the lock angle (:mod:`fttools.theory.sink_scan`),
@@ -18,7 +18,7 @@ purpose, and are compared to what the new method promises instead:
   :data:`SINK_END_TOL`.
 
 Since issue 16 the failed arms are integrated in a field without the singular
-band (:data:`fttools.theory.motion.FIELD_RCOND_RATIO`): a motion that meets a singularity
+band (:data:`fttools.theory.options.FIELD_RCOND_RATIO`): a motion that meets a singularity
 stops at its first accepted step past the threshold, now taken in a continuous
 field, so those ends (outcome SINGULAR, the same as recorded) move along the
 singular passage by :data:`SINGULAR_END_TOL`.

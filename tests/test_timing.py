@@ -11,7 +11,8 @@ from fttools.analysis.sequence import sequence_analysis
 from fttools.analysis.target import analyse_target
 from fttools.analysis.workspace import SweepSettings, sweep, workspace_grid
 from fttools.model.inverse import generalized_inverse
-from fttools.theory.motion import slowest_eigenvalues, target_reachable
+from fttools.theory.convergence import slowest_eigenvalues
+from fttools.theory.reachable import target_reachable
 from fttools.theory.timing import (
     PREDICTION_RANGE,
     post_failure_solutions,

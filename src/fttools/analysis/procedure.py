@@ -5,7 +5,7 @@ For some initial positions (:func:`procedure_flags`):
 1. their self-motion manifolds, discretised into configurations
    (:func:`~fttools.theory.selfmotion.self_motion_samples_many`);
 2. from each, the nominal trajectory of the healthy arm to ``x_d``
-   (:func:`~fttools.theory.motion.healthy_motion`), sampled evenly along the
+   (:func:`~fttools.theory.healthy.healthy_motion`), sampled evenly along the
    task-space line;
 3. at every sample point and for every joint, the *reachability guarantee*:
    a lock there leaves ``x_d`` reachable (:func:`point_guarantees`: the
@@ -44,7 +44,9 @@ from fttools.analysis.measures import (
 from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
 from fttools.model.law import ControlLaw, as_control_law
-from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
+from fttools.theory.healthy import healthy_motion
+from fttools.theory.motion import simulate_motion
+from fttools.theory.outcomes import Outcome
 from fttools.theory.selfmotion import self_motion_samples_many
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
@@ -271,7 +273,7 @@ class PointFlags:
         guaranteed; in a sink range too, so simulated; the convergence
         guarantee after the brute-force check.
     outcome : numpy.ndarray of int, shape (M, k, n)
-        The simulated :class:`~fttools.theory.motion.Outcome` where ``check``,
+        The simulated :class:`~fttools.theory.outcomes.Outcome` where ``check``,
         :data:`NOT_SIMULATED` elsewhere.
     time : numpy.ndarray, shape (M, k, n), or None
         The simulated time to converge where a simulation reached ``x_d``

@@ -61,7 +61,9 @@ from fttools.analysis.procedure import PointFlags, SweepSettings, case_measures,
 from fttools.analysis.target import TargetAnalysis, analyse_target
 from fttools.analysis.workspace import check_sweep_arm, sweep_settings
 from fttools.model.arm import PlanarArm
-from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
+from fttools.theory.healthy import healthy_motion
+from fttools.theory.motion import simulate_motion
+from fttools.theory.outcomes import Outcome
 from fttools.theory.selfmotion import CRITICAL_MARGIN, self_motion_samples_many
 from fttools.util.report import MarkdownTable, markdown_table
 from fttools.util.validation import as_angles, as_float_array
@@ -269,7 +271,7 @@ def _chains(arm, path, q_lock, joint, first_move, law):
     ``first_move[r]`` (from 1); each move starts where the failed arm came to rest
     at the previous target. Returns ``ok`` and, for the rows that missed a target,
     the move that failed (0 for none), the configuration it started from, its
-    :class:`~fttools.theory.motion.Outcome` and where it stopped.
+    :class:`~fttools.theory.outcomes.Outcome` and where it stopped.
     """
     n = len(q_lock)
     ok = np.ones(n, dtype=bool)

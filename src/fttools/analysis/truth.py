@@ -53,7 +53,8 @@ from fttools.analysis.results import GridResult
 from fttools.analysis.target import TargetAnalysis
 from fttools.analysis.workspace import analyse_grid
 from fttools.model.arm import PlanarArm
-from fttools.theory.motion import Outcome, simulate_motion
+from fttools.theory.motion import simulate_motion
+from fttools.theory.outcomes import Outcome
 
 __all__ = [
     "COUNTS",
@@ -130,7 +131,7 @@ def evaluate_truth(
         Each of :data:`TRUTH_MEASURES`, shape ``(N, n + 1)`` (any joint, joint
         1, …); ``"configurations"`` and ``"valid"``, shape ``(N,)``; each of
         :data:`COUNTS` (points per joint), shape ``(N, n)``; ``"outcomes"``,
-        shape ``(N, n, 4)``, simulated :class:`~fttools.theory.motion.Outcome`
+        shape ``(N, n, 4)``, simulated :class:`~fttools.theory.outcomes.Outcome`
         counts; ``"records_*"``: one row per finding.
     """
     flags = procedure_flags(arm, xd, x, target, settings)
@@ -187,7 +188,8 @@ class TruthResult(GridResult):
     counts : dict
         Per-sample point counts (:data:`COUNTS`, shape ``(N, n)``),
         ``"configurations"`` and ``"valid"`` (shape ``(N,)``) and
-        ``"outcomes"`` (shape ``(N, n, len(Outcome))``, by :class:`~fttools.theory.motion.Outcome`).
+        ``"outcomes"`` (shape ``(N, n, len(Outcome))``, by
+        :class:`~fttools.theory.outcomes.Outcome`).
     records : dict
         The findings, one row each: ``x`` (its initial position), ``q`` (the
         configuration at the lock), ``joint`` (from 1), ``point`` (index on the
@@ -196,7 +198,7 @@ class TruthResult(GridResult):
         failed arm stopped); in the files of ``make truth`` also
         ``reference_reaches``, the verdict of the reference's independent LSODA
         integration (:func:`fttools.reference.reference_reaches`).
-        ``counts["outcomes"]`` has one column per :class:`~fttools.theory.motion.Outcome`.
+        ``counts["outcomes"]`` has one column per :class:`~fttools.theory.outcomes.Outcome`.
 
     The other attributes are those of :class:`~fttools.analysis.results.GridResult`.
     """

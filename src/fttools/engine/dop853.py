@@ -3,13 +3,13 @@
 Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*, §II.5 and
 §II.6 (the code DOP853): an explicit Runge–Kutta method of order 8 with 12
 stages, a 5th- and a 3rd-order error estimator combined into one error norm
-(:func:`fttools.engine.compiled` writes it out), and a continuous extension of order 7
+(:mod:`fttools.engine.healthy_kernel` writes it out), and a continuous extension of order 7
 that costs three more stages per step. The coefficients are those of scipy's
 ``DOP853`` (``scipy/integrate/_ivp/dop853_coefficients.py``, BSD-3-Clause,
 itself from Hairer's Fortran code), copied digit for digit so that fttools
 depends on no private scipy module; a test compares them with scipy's.
 
-The healthy paths of the 3R arm (:mod:`fttools.engine.compiled`) use it: at the
+The healthy paths of the 3R arm (:mod:`fttools.engine.healthy_kernel`) use it: at the
 tolerances of a sweep it takes about a quarter of the steps of the
 Dormand–Prince 5(4) pair, and its dense output reaches the output points
 without landing on them.
@@ -187,7 +187,7 @@ E5[10] = 0.8192320648511571246570742613e-1
 E5[11] = -0.2235530786388629525884427845e-1
 
 #: The dense output's four highest coefficients over the 16 stages; the first three
-#: come from the ends of the step (see :mod:`fttools.engine.compiled`).
+#: come from the ends of the step (see :mod:`fttools.engine.healthy_kernel`).
 D = np.zeros((INTERPOLATOR_POWER - 3, N_STAGES_EXTENDED))
 D[0, 0] = -0.84289382761090128651353491142e1
 D[0, 5] = 0.56671495351937776962531783590

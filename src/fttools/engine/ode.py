@@ -10,11 +10,11 @@ Two drivers share one step (:func:`dp_step`) and one step-size controller
 (:func:`step_factor`):
 
 * :func:`integrate` runs each row until a per-row stop test ``check`` returns
-  a status code (the failed-arm simulations of :mod:`fttools.theory.motion` and the
+  a status code (the failed-arm simulations of :mod:`fttools.theory.numpy_engine` and the
   separatrices of :mod:`fttools.theory.basins`);
 * :func:`integrate_at` reports each row at given output times, landing on
   them exactly, and stops a row whose right-hand side reports it ``bad``
-  (the healthy-arm straight-line motions of :mod:`fttools.theory.motion`).
+  (the healthy-arm straight-line motions of :mod:`fttools.theory.healthy`).
 
 The right-hand sides are autonomous (``y' = f(y)``, the analyses have no
 explicit time), so the stage nodes :data:`C` are never evaluated. The

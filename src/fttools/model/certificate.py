@@ -29,7 +29,7 @@ so ``f(q') = x_d`` has one solution there: the motion's limit, which Newton's
 method finds.
 
 :func:`attraction_certificate` is the batched numpy form; the compiled 3R
-kernel (:func:`fttools.engine.compiled.planar_failed_motions`) computes the same
+kernel (:func:`fttools.engine.failed_kernel.planar_failed_motions`) computes the same
 bounds with the constants here (:data:`CERTIFY_FROM`, :data:`CERTIFY_RADIUS`,
 :data:`CERTIFY_NEWTON_STEPS`).
 """

@@ -7,12 +7,12 @@ With the joints of a mask ``P`` locked, the arm moves by
 where ``G`` is the pseudoinverse or the ``W``-weighted inverse of the *full*
 Jacobian (the controller does not know of the failure) and ``σ`` the gain, or
 the capped gain (:meth:`~fttools.model.law.ControlLaw.speed_factor`). Everything that
-evaluates this field — the healthy trajectories and the failed-arm simulations
-(:mod:`fttools.theory.motion`), the linearisation (:mod:`fttools.theory.stability`), the
-separatrices (:mod:`fttools.theory.basins`) and the numerical rest points
-(:mod:`fttools.theory.stationary`) — evaluates it here, with one rule for where it is
-undefined (:data:`SINGULAR_RCOND`), and polishes rest points with one Newton
-solver (:func:`newton_rest`).
+evaluates this field — the healthy trajectories (:mod:`fttools.theory.healthy`), the
+failed-arm engines (:mod:`fttools.theory.engines`), the linearisation
+(:mod:`fttools.theory.stability`), the separatrices (:mod:`fttools.theory.basins`) and
+the numerical rest points (:mod:`fttools.theory.stationary`) — evaluates it here, with
+one rule for where it is undefined (:data:`SINGULAR_RCOND`), and polishes rest points
+with one Newton solver (:func:`newton_rest`).
 
 For planar arms with the position task the field is computed joint by joint in
 closed form (:func:`planar_solve`), the hot loop of the sweep; other arms go
@@ -200,7 +200,7 @@ class VelocityField:
     ``(..., n)``, ``xd`` of shape ``(..., m)`` and ``locked`` a boolean mask of
     shape ``(..., n)`` (True = locked; all False for the healthy arm), all
     broadcast together. No input checks: the public functions of
-    :mod:`fttools.theory.motion` and :mod:`fttools.theory.stability` check and call this.
+    :mod:`fttools.theory` (motion, healthy, stability) check and call this.
 
     Parameters
     ----------

@@ -19,7 +19,8 @@ import numpy as np
 from fttools.engine import ode
 from fttools.model.arm import PlanarArm
 from fttools.model.field import VelocityField
-from fttools.theory.motion import ControlLaw, simulate_motion
+from fttools.model.law import ControlLaw
+from fttools.theory.motion import simulate_motion
 from fttools.theory.stability import StationaryPoint, stationary_points
 from fttools.util.circle import wrap
 from fttools.util.validation import as_int, joint_indices

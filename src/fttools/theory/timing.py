@@ -3,7 +3,7 @@
 The paper's convergence guarantee says that the failed arm reaches ``x_d``
 *eventually*. Near a post-failure solution the motion is the linearised one
 (eq. 17): the task error decays like ``exp(λ t)``, with ``λ`` the slowest
-eigenvalue at the solution (:func:`fttools.theory.motion.slowest_eigenvalues`), so the
+eigenvalue at the solution (:func:`fttools.theory.convergence.slowest_eigenvalues`), so the
 arm needs about
 
     ``T ≈ ln(‖e₀‖ / tol) / |λ|``
@@ -29,7 +29,7 @@ import numpy as np
 from fttools.model.arm import PlanarArm
 from fttools.model.field import SINGULAR_RCOND, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
-from fttools.theory.motion import slowest_eigenvalues
+from fttools.theory.convergence import slowest_eigenvalues
 from fttools.theory.selfmotion import two_link_ik
 from fttools.util.validation import as_batch, as_positive_scalar
 

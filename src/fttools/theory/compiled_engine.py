@@ -1,0 +1,126 @@
+"""The compiled engine of the failed-arm motions: the planar 3R arm (paper §II eqs. 3, 5–7, §IV).
+
+An adaptor of :func:`fttools.engine.failed_kernel.planar_failed_motions`: the
+numpy engine's method and stop test, compiled, one motion after another, each
+to its own end, plus the recurrence test (:attr:`Outcome.CYCLING`). The rows its
+explicit budget leaves moving are integrated again by the implicit method of
+:func:`fttools.theory.engine_base.continue_stiff_rows` with the kernel's own
+field and stop test (:func:`~fttools.engine.failed_kernel.failed_rhs`,
+:func:`~fttools.engine.failed_kernel.failed_check`), which do not certify.
+It refuses other arms and ``record=True``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fttools.engine import ode
+from fttools.model.arm import PlanarArm
+from fttools.model.certificate import (
+    CERTIFY_EIGEN_GAP,
+    CERTIFY_MAX_CONDITION,
+    CERTIFY_NEWTON_STEPS,
+    CERTIFY_RADIUS,
+    CERTIFY_RETRY,
+    jacobian_lipschitz,
+)
+from fttools.theory.engine_base import (
+    CYCLE_MIN_SIZE,
+    CYCLE_NEAR,
+    CYCLE_PERIOD_RTOL,
+    CYCLE_START_STEPS,
+    CYCLE_TOL,
+    REST_FD_STEP,
+    REST_MAX_MOVE,
+    REST_NEWTON_STEPS,
+    REST_RCOND,
+    REST_STABILITY_TOL,
+    ArrivalWatch,
+    EngineRun,
+    MotionEngine,
+    MotionProblem,
+    continue_stiff_rows,
+)
+from fttools.theory.options import MotionOptions
+from fttools.theory.outcomes import Outcome
+
+__all__ = ["CompiledEngine", "is_planar_3r"]
+
+#: The settings and status codes the compiled kernel takes, in its order.
+_KERNEL_REST = (REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL)
+_KERNEL_CYCLE = (CYCLE_START_STEPS, CYCLE_NEAR, CYCLE_TOL, CYCLE_PERIOD_RTOL, CYCLE_MIN_SIZE)
+_KERNEL_CODES = (ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
+                 Outcome.NOT_CONVERGED, Outcome.CYCLING)  # fmt: skip
+
+
+def is_planar_3r(arm: PlanarArm) -> bool:
+    """Whether ``arm`` is the planar 3R arm in a position task (the kernels' arm)."""
+    return arm.m == 2 and arm.n == 3
+
+
+class CompiledEngine(MotionEngine):
+    """The compiled 3R kernel, row by row, with the recurrence test.
+
+    Refuses arms other than the planar 3R arm in a position task and
+    ``record=True``. Lacks the certificate in its implicit continuation (item 8
+    of the contract): a row continued implicitly stops by the other rules.
+    """
+
+    name = "compiled"
+    lacks = ("certificate in the implicit continuation",)
+
+    def refusal(self, arm: PlanarArm, options: MotionOptions) -> str | None:
+        if not is_planar_3r(arm):
+            return (
+                f"an arm of {arm.n} joints in a {arm.m}-dimensional task"
+                " (it runs only the planar 3R arm in a position task)"
+            )
+        if options.record:
+            return "record=True (recording the paths)"
+        return None
+
+    def run(self, problem: MotionProblem) -> EngineRun:
+        # numba: imported (and its kernels loaded) on first use
+        from fttools.engine import failed_kernel
+
+        arm, law, opts = problem.arm, problem.law, problem.options
+        field = problem.field
+        run = EngineRun.start(problem)
+        kernel_certify = (
+            float(opts.certify), jacobian_lipschitz(arm.links),
+            1.0 if field.cholesky is None else float(np.linalg.norm(field.cholesky, 2)),
+            problem.certify_from, CERTIFY_RADIUS, CERTIFY_EIGEN_GAP, CERTIFY_MAX_CONDITION,
+            CERTIFY_NEWTON_STEPS, CERTIFY_RETRY,
+        )  # fmt: skip
+        max_speed = np.inf if law.max_speed is None else law.max_speed
+        (run.q_final[:], run.status[:], run.steps[:], run.time[:], run.period[:],
+         run.certified[:], run.arrival[:], run.error[:]) = failed_kernel.planar_failed_motions(
+            arm.links, field.cholesky, problem.q0, problem.xd, problem.locked,
+            gain=law.gain, max_speed=max_speed,
+            rtol=opts.rtol, atol=opts.atol, xtol=opts.xtol, rest_tol=opts.rest_tol,
+            max_steps=opts.max_steps, rcond=opts.singular_rcond, field_rcond=opts.field_rcond,
+            rest=_KERNEL_REST, cycle=_KERNEL_CYCLE, certify=kernel_certify,
+            codes=_KERNEL_CODES, arrival_tol=opts.arrival_tol,
+        )  # fmt: skip
+
+        # The kernel's field and stop test, one configuration at a time.
+        L = np.eye(3) if field.cholesky is None else field.cholesky
+        rest, codes = np.array(_KERNEL_REST), np.array(_KERNEL_CODES)
+        xds, locks = problem.xd, problem.locked
+
+        def row_rhs(q, rows):
+            i = rows[0]
+            return failed_kernel.failed_rhs(
+                arm.links, L, q[0], xds[i], locks[i], opts.field_rcond, law.gain, max_speed
+            )[None]
+
+        def row_check(q, f, rows):
+            i = rows[0]
+            code, q_star = failed_kernel.failed_check(
+                arm.links, L, q[0], xds[i], locks[i], opts.singular_rcond, opts.xtol,
+                opts.rest_tol, rest, codes,
+            )  # fmt: skip
+            return np.array([code]), q_star[None]
+
+        continue_stiff_rows(problem, run, ArrivalWatch(problem, run), row_rhs, row_check)
+        return run

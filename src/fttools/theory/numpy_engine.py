@@ -1,0 +1,116 @@
+"""The numpy engine of the failed-arm motions: batched, for every arm (paper §II eqs. 3, 5–7, §IV).
+
+All rows at once with the batched adaptive Dormand–Prince 5(4) method of
+:func:`fttools.engine.ode.integrate` (one step size per row), the stop test of
+the contract (:mod:`fttools.theory.engines`) in numpy after every accepted step,
+the attraction certificate (:func:`fttools.model.certificate.attraction_certificate`,
+one locked joint of the 3R arm) and the implicit continuation
+(:func:`fttools.theory.engine_base.continue_stiff_rows`), whose stop test certifies
+too. It alone can record the paths (``record=True``; then no continuation). It
+lacks the recurrence test: a motion that never rests ends NOT_CONVERGED.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fttools.engine import ode
+from fttools.model.certificate import CERTIFY_RETRY, attraction_certificate
+from fttools.theory.engine_base import (
+    CERTIFIED,
+    ArrivalWatch,
+    EngineRun,
+    MotionEngine,
+    MotionProblem,
+    continue_stiff_rows,
+    rest_point,
+)
+from fttools.theory.outcomes import Outcome
+
+__all__ = ["NumpyEngine"]
+
+
+class NumpyEngine(MotionEngine):
+    """Batched numpy integration and stop test, for any arm; it alone records paths.
+
+    Lacks the recurrence test (item 7 of the contract): a motion that never
+    rests is integrated to its budgets and ends NOT_CONVERGED.
+    """
+
+    name = "numpy"
+    lacks = ("recurrence test",)
+
+    def run(self, problem: MotionProblem) -> EngineRun:
+        arm, law, opts = problem.arm, problem.law, problem.options
+        xds, locks = problem.xd, problem.locked
+        xtol, rest_tol, singular_rcond = opts.xtol, opts.rest_tol, opts.singular_rcond
+        run = EngineRun.start(problem)
+        watch = ArrivalWatch(problem, run)
+        certify_limit = np.full(problem.size, problem.certify_from)
+        lockf_free = (~locks).sum(axis=-1) == arm.m
+
+        def check(q, f, rows):
+            h, error, ratio = problem.unit_gain_field(q, rows)
+            code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
+            code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
+            code = np.where(ratio < singular_rcond, Outcome.SINGULAR, code)
+            q_out = q
+            near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
+            if np.any(near_rest):
+                idx = np.flatnonzero(near_rest)
+                sub_rows = rows[idx]
+                q_star, ok = rest_point(
+                    lambda qq: problem.unit_gain_field(qq, sub_rows)[0],
+                    q[idx],
+                    locks[sub_rows],
+                    rest_tol,
+                )
+                at_target = np.linalg.norm(xds[sub_rows] - arm.fkine(q_star), axis=-1) <= xtol
+                code[idx] = np.where(
+                    ok, np.where(at_target, Outcome.CORRECT, Outcome.ERRONEOUS), code[idx]
+                )
+                q_out = q.copy()
+                q_out[idx] = q_star
+            distance = np.linalg.norm(error, axis=-1)
+            near = (code == ode.CONTINUE) & (distance <= certify_limit[rows])
+            if opts.certify and np.any(near):
+                idx = np.flatnonzero(near)
+                ok, q_limit = attraction_certificate(
+                    arm, q[idx], xds[rows[idx]], locks[rows[idx]], law, rcond=singular_rcond,
+                    xtol=xtol,
+                )  # fmt: skip
+                # As the compiled kernel: the next try once the error has shrunk by CERTIFY_RETRY.
+                certify_limit[rows[idx]] = np.where(
+                    lockf_free[rows[idx]], CERTIFY_RETRY * distance[idx], -1.0
+                )
+                code[idx[ok]] = CERTIFIED
+                q_out = q_out.copy() if q_out is q else q_out
+                q_out[idx[ok]] = q_limit[ok]
+            return code, q_out
+
+        sol = ode.integrate(
+            problem.rhs,
+            problem.q0,
+            check,
+            rtol=opts.rtol,
+            atol=opts.atol,
+            max_steps=opts.max_steps,
+            max_steps_status=int(Outcome.NOT_CONVERGED),
+            record=opts.record,
+            observe=watch,
+        )
+        run.q_final[:], run.status[:], run.time[:], run.steps[:] = (
+            sol.y, sol.status, sol.t, sol.steps,
+        )  # fmt: skip
+        run.certified[:] = sol.status == CERTIFIED
+        run.status[run.certified] = Outcome.CORRECT
+        if opts.record:
+            run.paths = list(sol.paths)
+
+        def restart(crawling):
+            certify_limit[crawling] = problem.certify_from  # integrated again from the start
+
+        continue_stiff_rows(
+            problem, run, watch, problem.rhs, lambda q, f, k: check(q, f, k), on_restart=restart
+        )
+        return run

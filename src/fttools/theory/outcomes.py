@@ -1,0 +1,178 @@
+"""How simulated motions of the failed arm end, and what is kept of them (paper §IV).
+
+:class:`Outcome` names the behaviours of §IV — correct and erroneous
+convergence, no convergence, a singular configuration — plus a motion that
+never rests (a cycle) and a target out of the failed arm's reach (§III);
+:class:`MotionResult` is what :func:`fttools.theory.motion.simulate_motion`
+returns, every engine of :mod:`fttools.theory.engines` alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from fttools.model.arm import PlanarArm
+from fttools.model.law import ControlLaw
+
+__all__ = ["MotionResult", "Outcome"]
+
+
+class Outcome(IntEnum):
+    """How a simulated motion ended (the behaviours of paper §IV)."""
+
+    #: Came to rest at ``x_d`` ("correct convergence").
+    CORRECT = 0
+    #: Came to rest at a stationary configuration away from ``x_d`` ("erroneous convergence").
+    ERRONEOUS = 1
+    #: Still moving after the step budget ("no convergence").
+    NOT_CONVERGED = 2
+    #: Reached a singular configuration of ``J``, where ``G`` does not exist.
+    SINGULAR = 3
+    #: Never comes to rest: the motion is periodic on the torus of joint angles
+    #: (:attr:`MotionResult.period`), e.g. the arm turning about its base forever.
+    CYCLING = 4
+    #: ``x_d`` lies outside what the arm reaches with its locked angles
+    #: (:meth:`PlanarArm.failed_workspace`): decided without simulating, where
+    #: ``simulate_motion(..., unreachable="stop")`` asks for it.
+    UNREACHABLE = 5
+
+
+@dataclass(frozen=True, eq=False)
+class MotionResult:
+    """Where simulated arms came to rest, and how.
+
+    Attributes
+    ----------
+    arm : PlanarArm
+    law : ControlLaw
+    xd : numpy.ndarray, shape (..., m)
+    locked : numpy.ndarray of bool, shape (..., n)
+        Which joints were locked (joint ``i`` is column ``i − 1``).
+    q0, q_final : numpy.ndarray, shape (..., n)
+        Start and final configurations (continuous angles, not wrapped).
+    x_final : numpy.ndarray, shape (..., m)
+    outcome : numpy.ndarray of int, shape (...)
+        :class:`Outcome` codes.
+    time : numpy.ndarray, shape (...)
+        Time at which each motion was stopped (in the units of ``1/K_e``).
+    steps : numpy.ndarray of int, shape (...)
+        Accepted integration steps.
+    period : numpy.ndarray, shape (...)
+        The period of a :attr:`Outcome.CYCLING` motion (time units of ``1/K_e``),
+        NaN for the others.
+    target_reachable : numpy.ndarray of bool, shape (...)
+        Whether ``x_d`` lies in what the arm reaches with its locked angles
+        (:meth:`PlanarArm.failed_workspace`; True for the pose task), decided
+        before simulating.
+    stiff : numpy.ndarray of bool, shape (...)
+        Where the explicit step budget ran out and the implicit method
+        (:data:`fttools.theory.options.STIFF_MAX_STEPS`) integrated the motion
+        again from its start (``steps`` then counts both).
+    certified : numpy.ndarray of bool, shape (...)
+        Where the motion was accepted as :attr:`Outcome.CORRECT` by the
+        attraction certificate (``certify=True``; :mod:`fttools.model.certificate`):
+        ``q_final`` is then the configuration it tends to, ``time`` and
+        ``steps`` those at the certificate.
+    time_to_converge : numpy.ndarray, shape (...)
+        For :attr:`Outcome.CORRECT`: when ``‖x_d − x‖`` entered the ball of
+        radius ``arrival_tol`` to stay in it (interpolated between accepted
+        steps), in seconds (times scale as ``1/K_e``); NaN for the other outcomes. A
+        motion stopped outside the ball — certified, or found at rest at
+        ``x_d`` while still creeping toward it — adds the time its linearised
+        motion takes from there (``ln(‖e‖/arrival_tol)/|λ|``, with
+        :attr:`slowest_eigenvalue`). A speed limit slows the motion only while
+        ``‖x_d − x‖ > v_max/K_e``: it lengthens the first part of the move, not
+        the final convergence.
+    slowest_eigenvalue : numpy.ndarray, shape (...)
+        At the rest point reached (:attr:`Outcome.CORRECT` or
+        :attr:`Outcome.ERRONEOUS`), the eigenvalue of the linearised motion
+        (eq. 17, the healthy joints) with the largest real part (its real part;
+        negative at a sink, in units of ``K_e``): how fast the last stretch
+        converges. NaN elsewhere.
+    """
+
+    arm: PlanarArm
+    law: ControlLaw
+    xd: np.ndarray
+    locked: np.ndarray
+    q0: np.ndarray
+    q_final: np.ndarray
+    x_final: np.ndarray
+    outcome: np.ndarray
+    time: np.ndarray
+    steps: np.ndarray
+    period: np.ndarray
+    target_reachable: np.ndarray
+    stiff: np.ndarray
+    certified: np.ndarray
+    time_to_converge: np.ndarray
+    slowest_eigenvalue: np.ndarray
+    _paths: list | None = field(default=None, repr=False)
+
+    @property
+    def reached(self) -> np.ndarray:
+        """True where the arm came to rest at ``x_d`` (correct convergence)."""
+        return self.outcome == Outcome.CORRECT
+
+    @property
+    def at_rest(self) -> np.ndarray:
+        """True where the arm came to rest (at ``x_d`` or at an erroneous stationary point)."""
+        return (self.outcome == Outcome.CORRECT) | (self.outcome == Outcome.ERRONEOUS)
+
+    @property
+    def distance(self) -> np.ndarray:
+        """Final task error ``‖x_d − f(q_final)‖``."""
+        return np.linalg.norm(self.xd - self.x_final, axis=-1)
+
+    def path(self, index=()) -> tuple[np.ndarray, np.ndarray]:
+        """Times and configurations along one recorded motion (``record=True``).
+
+        Parameters
+        ----------
+        index : int or tuple of int
+            Position in the batch (``()`` for an unbatched call).
+
+        Returns
+        -------
+        t : numpy.ndarray, shape (k,)
+        q : numpy.ndarray, shape (k, n)
+        """
+        if self._paths is None:
+            raise ValueError("paths were not recorded: call simulate_motion(..., record=True)")
+        shape = self.outcome.shape
+        flat = int(np.ravel_multi_index(np.atleast_1d(index), shape)) if shape else 0
+        return self._paths[flat]
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary, joint numbers from 1 and angles in degrees."""
+        from fttools.util.circle import to_degrees
+
+        return {
+            "links": self.arm.links.tolist(),
+            "xd": self.xd.tolist(),
+            "failed_joints": [
+                (np.flatnonzero(row) + 1).tolist() for row in self.locked.reshape(-1, self.arm.n)
+            ]
+            if self.locked.ndim > 1
+            else (np.flatnonzero(self.locked) + 1).tolist(),
+            "q0_deg": to_degrees(self.q0).tolist(),
+            "q_final_deg": to_degrees(self.q_final).tolist(),
+            "x_final": self.x_final.tolist(),
+            "outcome": np.vectorize(lambda c: Outcome(c).name.lower(), otypes=[object])(
+                self.outcome
+            ).tolist(),
+            "reached": self.reached.tolist(),
+            "target_reachable": self.target_reachable.tolist(),
+            "time": self.time.tolist(),
+            "period": np.where(np.isnan(self.period), None, self.period).tolist(),
+            "time_to_converge": np.where(
+                np.isnan(self.time_to_converge), None, self.time_to_converge
+            ).tolist(),
+            "slowest_eigenvalue": np.where(
+                np.isnan(self.slowest_eigenvalue), None, self.slowest_eigenvalue
+            ).tolist(),
+            "control": self.law.to_dict(),
+        }
