@@ -1,0 +1,247 @@
+"""The engine contract (fttools.theory.engines), run against each engine by parameter.
+
+The same test bodies for ``"numpy"`` and ``"compiled"`` on the planar 3R arm:
+the outcomes and stop rules (item 5 of the contract), the certificate (item 6),
+the recurrence test (item 7, or its stated lack), the time to converge and the
+slowest eigenvalue (item 9), and agreement with ``scipy.integrate.solve_ivp``
+(DOP853, a field written here with ``numpy.linalg.pinv``) on a handful of locks.
+Then the registry: unknown names, refused features, what ``"auto"`` picks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from fttools import PlanarArm, paper
+from fttools.model.field import SINGULAR_RCOND
+from fttools.model.law import ControlLaw
+from fttools.theory.engines import ENGINES, choose_engine
+from fttools.theory.motion import simulate_motion
+from fttools.theory.options import MotionOptions
+from fttools.theory.outcomes import Outcome
+
+ARM = PlanarArm()
+XD = paper.XD
+#: The stop codes an engine may return (UNREACHABLE is the dispatcher's).
+ENGINE_OUTCOMES = {Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR, Outcome.CYCLING,
+                   Outcome.NOT_CONVERGED}  # fmt: skip
+
+
+def _batch(size, seed):
+    rng = np.random.default_rng(seed)
+    q0 = rng.uniform(-np.pi, np.pi, (size, 3))
+    locked = np.zeros((size, 3), dtype=bool)
+    locked[np.arange(size), rng.integers(0, 3, size)] = True
+    return q0, locked
+
+
+#: Six locks of the paper's arm (seed 5): four correct convergences (one at rest at
+#: x_d before it enters the ball) and two erroneous ones, all in under 60 s of motion.
+LOCKS = [1, 3, 6, 7, 10, 11]
+
+
+def _wrapped(d):
+    return np.angle(np.exp(1j * d))
+
+
+def _scipy_field(t, q, locked):
+    """``q̇ = P J⁺ e`` at unit gain: eq. 7 written again, sharing no code with the engines."""
+    v = np.linalg.pinv(ARM.jacob(q)) @ (XD - ARM.fkine(q))
+    v[locked] = 0.0
+    return v
+
+
+@pytest.fixture(scope="module")
+def runs():
+    q0, locked = _batch(60, 3)
+    return q0, locked, {name: simulate_motion(ARM, q0, XD, failed=locked, max_steps=5000,
+                                               engine=name) for name in ENGINES}  # fmt: skip
+
+
+@pytest.mark.parametrize("engine", sorted(ENGINES))
+def test_outcomes_and_stop_rules(runs, engine):
+    """Item 5: every row stops by one of the rules, and its end shows which."""
+    q0, locked, results = runs
+    res = results[engine]
+    assert set(res.outcome.tolist()) <= ENGINE_OUTCOMES
+    assert {Outcome.CORRECT, Outcome.ERRONEOUS} <= set(res.outcome.tolist())
+    xtol = 1e-8 * ARM.reach
+    correct = res.outcome == Outcome.CORRECT
+    erroneous = res.outcome == Outcome.ERRONEOUS
+    # CORRECT: within xtol of x_d (the polished rest point, or the integrated state).
+    assert np.all(res.distance[correct] <= xtol)
+    assert np.all(res.distance[erroneous] > xtol)
+    # At rest: the gain-free field vanishes at the reported point (the rest test's residual).
+    at_rest = correct | erroneous
+    sv = np.linalg.svd(ARM.jacob(res.q_final), compute_uv=False)
+    singular = res.outcome == Outcome.SINGULAR
+    assert np.all(sv[singular, -1] / sv[singular, 0] < SINGULAR_RCOND)
+    assert np.all(sv[at_rest, -1] / sv[at_rest, 0] >= SINGULAR_RCOND)
+    # A locked joint keeps its angle; period only for a cycle; steps within the budget.
+    np.testing.assert_array_equal(res.q_final[locked], q0[locked])
+    assert np.all(np.isnan(res.period[res.outcome != Outcome.CYCLING]))
+    assert np.all(res.steps[~res.stiff] <= 5000) and np.all(res.time >= 0)
+
+
+@pytest.mark.parametrize("engine", sorted(ENGINES))
+def test_time_to_converge_and_slowest_eigenvalue(runs, engine):
+    """Item 9: both for the rows at x_d (and the eigenvalue at every rest point), NaN elsewhere."""
+    _, _, results = runs
+    res = results[engine]
+    correct = res.outcome == Outcome.CORRECT
+    at_rest = correct | (res.outcome == Outcome.ERRONEOUS)
+    assert np.all(np.isfinite(res.time_to_converge[correct]))
+    assert np.all(np.isnan(res.time_to_converge[~correct]))
+    assert np.all(res.slowest_eigenvalue[at_rest] < 0)  # sinks: every rest point attracts
+    assert np.all(np.isnan(res.slowest_eigenvalue[~at_rest]))
+
+
+def test_the_engines_agree(runs):
+    """The same method and stop test: the same outcomes and (rows at rest) the same ends."""
+    _, _, results = runs
+    a, b = results["numpy"], results["compiled"]
+    np.testing.assert_array_equal(a.outcome, b.outcome)
+    rest = a.at_rest
+    np.testing.assert_allclose(a.q_final[rest], b.q_final[rest], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(
+        a.time_to_converge[a.reached], b.time_to_converge[a.reached], rtol=1e-6
+    )
+
+
+@pytest.mark.parametrize("engine", sorted(ENGINES))
+def test_agreement_with_solve_ivp(engine):
+    """Six locks against scipy's DOP853 at rtol 1e-11 on a field written with ``pinv``.
+
+    Tolerances: the engines integrate at rtol 1e-8, a global error below 1e-6 rad
+    over these moves; a row stopped at rest reports the polished equilibrium, up to
+    ``rest_tol/|λ|`` (1e-6 over the slowest eigenvalue) from the integrated state,
+    so the end is compared within ``2 rest_tol/|λ| + 1e-6``. The time to converge is
+    the event ``‖x_d − x‖ = arrival_tol`` of scipy's integration within 1 %: a motion
+    that enters the ball while integrated is interpolated between steps (measured
+    1.5e-4), one found at rest at ``x_d`` short of the ball adds its linearised
+    remainder, which leaves out the faster modes (measured 4.4e-3).
+    """
+    q0, locked = _batch(12, 5)
+    q0, locked = q0[LOCKS], locked[LOCKS]
+    res = simulate_motion(ARM, q0, XD, failed=locked, engine=engine)
+    assert sorted(set(res.outcome.tolist())) == [Outcome.CORRECT, Outcome.ERRONEOUS]
+    arrival_tol = 1e-8 * ARM.reach
+    for i in range(len(q0)):
+
+        def entered(t, q, lk=locked[i]):
+            return np.linalg.norm(XD - ARM.fkine(q)) - arrival_tol
+
+        entered.terminal, entered.direction = True, -1
+        reached = res.outcome[i] == Outcome.CORRECT
+        end = 2 * res.time_to_converge[i] if reached else res.time[i]
+        sol = solve_ivp(_scipy_field, (0.0, end), q0[i], method="DOP853", rtol=1e-11, atol=1e-13,
+                        args=(locked[i],), events=entered, dense_output=True)  # fmt: skip
+        at_stop = sol.sol(res.time[i])
+        tol = 2 * 1e-6 / abs(res.slowest_eigenvalue[i]) + 1e-6
+        assert np.abs(_wrapped(at_stop - res.q_final[i])).max() <= tol, i
+        if reached:
+            (t_event,) = sol.t_events[0]
+            np.testing.assert_allclose(res.time_to_converge[i], t_event, rtol=1e-2)
+        else:
+            assert sol.t_events[0].size == 0  # never enters the ball: erroneous
+
+
+@pytest.mark.parametrize("engine", sorted(ENGINES))
+def test_certificate(engine):
+    """Item 6: the same outcomes, certified rows a subset of the correct ones, reached
+    sooner, ending where the whole motion tends to (within the certificate test's 1e-5)."""
+    q0, locked = _batch(40, 11)
+    plain = simulate_motion(ARM, q0, XD, failed=locked, engine=engine)
+    fast = simulate_motion(ARM, q0, XD, failed=locked, engine=engine, certify=True)
+    np.testing.assert_array_equal(fast.outcome, plain.outcome)
+    correct = plain.outcome == Outcome.CORRECT
+    assert fast.certified[correct].mean() > 0.7 and not fast.certified[~correct].any()
+    assert not plain.certified.any()
+    done = fast.certified
+    assert np.all(fast.steps[done] <= plain.steps[done]) and np.all(
+        fast.time[done] <= plain.time[done]
+    )
+    np.testing.assert_allclose(fast.q_final[correct], plain.q_final[correct], rtol=0, atol=1e-5)
+    # The time to converge from the certificate (its linearised tail) within 1 %.
+    np.testing.assert_allclose(
+        fast.time_to_converge[correct], plain.time_to_converge[correct], rtol=1e-2
+    )
+
+
+@pytest.mark.parametrize("engine", sorted(ENGINES))
+def test_recurrence_or_its_stated_lack(engine):
+    """Item 7: the tapered arm turning about its base forever (x_d out of reach) is
+    CYCLING where the engine runs the test; an engine that lacks it says so and
+    leaves the motion NOT_CONVERGED (never a silent other answer)."""
+    arm = PlanarArm([1.0, 0.7, 0.4])
+    q0 = np.radians([30.0, 10.0, 40.0])
+    res = simulate_motion(arm, q0, [0.735, 0.735], failed=2, engine=engine, max_steps=3000,
+                          stiff_steps=0)  # fmt: skip
+    if "recurrence test" in ENGINES[engine].lacks:
+        assert res.outcome == Outcome.NOT_CONVERGED and np.isnan(res.period)
+    else:
+        assert res.outcome == Outcome.CYCLING and 0.0 < res.period < 100.0
+
+
+# --------------------------------------------------------------------------- the registry
+def test_an_unknown_engine_names_the_choices():
+    with pytest.raises(ValueError, match="engine must be one of 'auto', 'numpy', 'compiled'"):
+        simulate_motion(ARM, [0.1, 1.2, 0.4], XD, failed=3, engine="scipy")
+
+
+@pytest.mark.parametrize(
+    ("arm", "options", "feature"),
+    [
+        (ARM, {"record": True}, "record=True"),
+        (PlanarArm([1.0, 1.0, 1.0, 1.0]), {}, "an arm of 4 joints"),
+        (PlanarArm([1.0, 1.0, 1.0, 1.0], task="pose"), {}, "3-dimensional task"),
+    ],
+)
+def test_a_refused_feature_names_the_engine_and_the_feature(arm, options, feature):
+    q = np.full(arm.n, 0.4)
+    with pytest.raises(ValueError, match=f"engine 'compiled' does not do .*{feature}"):
+        simulate_motion(arm, q, arm.fkine(q) * 0.9, failed=1, engine="compiled", **options)
+
+
+def test_auto_picks_what_it_picked_before():
+    """Compiled for the planar 3R arm in a position task when not recording, numpy otherwise."""
+    four = PlanarArm([1.0, 1.0, 1.0, 1.0])
+    pose = PlanarArm([1.0, 1.0, 1.0, 1.0], task="pose")
+    assert choose_engine("auto", ARM, MotionOptions()).name == "compiled"
+    assert choose_engine("auto", ARM, MotionOptions(record=True)).name == "numpy"
+    assert choose_engine("auto", four, MotionOptions()).name == "numpy"
+    assert choose_engine("auto", pose, MotionOptions()).name == "numpy"
+    # And the results are those of the engine picked, to the bit.
+    q0, locked = _batch(8, 2)
+    law = ControlLaw(gain=2.0, max_speed=0.5)
+    auto = simulate_motion(ARM, q0, XD, failed=locked, law=law)
+    compiled = simulate_motion(ARM, q0, XD, failed=locked, law=law, engine="compiled")
+    for name in ("outcome", "q_final", "time", "steps", "time_to_converge"):
+        np.testing.assert_array_equal(getattr(auto, name), getattr(compiled, name))
+    recorded = simulate_motion(ARM, q0[:3], XD, failed=locked[:3], record=True)
+    numpy = simulate_motion(ARM, q0[:3], XD, failed=locked[:3], record=True, engine="numpy")
+    np.testing.assert_array_equal(recorded.q_final, numpy.q_final)
+    np.testing.assert_array_equal(recorded.path(1)[1], numpy.path(1)[1])
+
+
+# --------------------------------------------------------------------------- the options
+def test_options_and_flat_keywords():
+    q = [0.1, 1.2, 0.4]
+    a = simulate_motion(ARM, q, XD, failed=3, options=MotionOptions(rtol=1e-9, certify=True))
+    b = simulate_motion(ARM, q, XD, failed=3, rtol=1e-9, certify=True)
+    c = simulate_motion(ARM, q, XD, failed=3, options=MotionOptions(rtol=1e-9), certify=True)
+    for other in (b, c):
+        np.testing.assert_array_equal(a.q_final, other.q_final)
+        assert a.time == other.time
+    with pytest.raises(ValueError, match="rtol is given twice"):
+        simulate_motion(ARM, q, XD, failed=3, options=MotionOptions(rtol=1e-9), rtol=1e-10)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'rtoll'"):
+        simulate_motion(ARM, q, XD, failed=3, rtoll=1e-9)
+    with pytest.raises(TypeError, match="options must be a MotionOptions"):
+        simulate_motion(ARM, q, XD, failed=3, options={"rtol": 1e-9})
+    with pytest.raises(ValueError, match="max_steps"):
+        MotionOptions(max_steps=0)
+    with pytest.raises(TypeError, match="record"):
+        MotionOptions(record="yes")
