@@ -30,7 +30,8 @@ from fttools.cli.output import (
     print_json,
 )
 from fttools.model.arm import PlanarArm
-from fttools.theory.motion import Outcome, simulate_motion
+from fttools.theory.motion import simulate_motion
+from fttools.theory.outcomes import Outcome
 from fttools.theory.selfmotion import bounding_boxes
 from fttools.theory.sinks import sink_analysis
 from fttools.theory.stability import stationary_points
