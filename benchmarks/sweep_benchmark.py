@@ -59,7 +59,7 @@ from fttools.analysis.workspace import (
 )
 from fttools.reference import reference_evaluate
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
-from fttools.theory.selfmotion import self_motion_samples, self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples, self_motion_samples_many
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

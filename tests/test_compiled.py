@@ -15,13 +15,13 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from fttools import PlanarArm, paper
-from fttools.engine import dop853, ode
 from fttools.analysis.workspace import workspace_grid
+from fttools.engine import dop853, ode
 from fttools.engine.compiled import planar_paths
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw
 from fttools.theory.motion import HEALTHY_ATOL, HEALTHY_RTOL, Outcome, simulate_motion
-from fttools.theory.selfmotion import self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 
 RTOL, ATOL = HEALTHY_RTOL, HEALTHY_ATOL
 S = np.linspace(0.0, 1.0, 51)

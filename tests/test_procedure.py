@@ -23,8 +23,9 @@ from fttools.analysis.procedure import (
     procedure_flags,
 )
 from fttools.analysis.target import TargetAnalysis
+from fttools.theory.boxes import bounding_boxes
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
-from fttools.theory.selfmotion import bounding_boxes, self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 
 ARM = PlanarArm()
 XD = np.asarray(paper.XD, dtype=float)

@@ -37,7 +37,7 @@ from fttools.reference import (
     reference_samples,
     reference_target,
 )
-from fttools.theory.selfmotion import self_motion_samples
+from fttools.theory.sampling import self_motion_samples
 from fttools.util.circle import wrap
 
 COUNTS = ("configurations", "valid", "brute_force", "brute_force_failed")

@@ -7,15 +7,13 @@ import pytest
 from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
 
-import fttools.theory.selfmotion as sm
+import fttools.model.ik3r as ik3r
+import fttools.theory.sampling as sampling
 from fttools import PlanarArm, SingularConfigurationError, UnreachableTargetError, paper
-from fttools.theory.selfmotion import (
-    bounding_boxes,
-    critical_radii,
-    extremum_configurations,
-    inverse_kinematics_3r,
-    self_motion_manifolds,
-)
+from fttools.model.ik3r import critical_radii, inverse_kinematics_3r
+from fttools.theory.boxes import bounding_boxes, extremum_configurations
+from fttools.theory.manifolds import CRITICAL_MARGIN, self_motion_manifolds
+from fttools.theory.tracing import resample_polyline
 from fttools.util.circle import wrap
 
 #: Both ways of finding the manifolds: the tracer (the reference) and the closed form of
@@ -294,7 +292,7 @@ def test_workspace_centre_has_constant_joints(method):
 @settings(max_examples=10, phases=[Phase.explicit, Phase.reuse, Phase.generate])
 @given(arms_and_targets(shortest=0.4))
 def test_fast_samples_lie_on_the_traced_manifolds(arm_and_target):
-    from fttools.theory.selfmotion import self_motion_samples
+    from fttools.theory.sampling import self_motion_samples
 
     arm, x = arm_and_target
     samples = self_motion_samples(arm, x, 12)
@@ -325,14 +323,14 @@ def test_workspace_grid_has_the_papers_2032_samples():
 
 
 # --------------------------------------------------------------------------- batched fast sampler
-def _reference_samples_near(arm, x, n_points, resolution=sm.SAMPLING_RESOLUTION):
+def _reference_samples_near(arm, x, n_points, resolution=sampling.SAMPLING_RESOLUTION):
     """The per-target sampler before it was batched (commit 2657b26), up to the projection.
 
     Kept verbatim as the reference: the batched code must give the same bits.
     """
     l1, l2, l3 = arm.links
     polylines = []
-    extrema = sm._extrema_3r(arm, x, 0)
+    extrema = ik3r.extrema_3r(arm, x, 0)
     if len(extrema) == 0:
         q1 = np.linspace(-np.pi, np.pi, resolution, endpoint=False)
         q, _ = inverse_kinematics_3r(arm, x, q1)
@@ -356,13 +354,13 @@ def _reference_samples_near(arm, x, n_points, resolution=sm.SAMPLING_RESOLUTION)
             poly = np.vstack([up, down[::-1][1:-1]])
             turns = np.round((down[0] - up[0]) / (2 * np.pi))
             polylines.append((poly, up[0] + 2 * np.pi * turns))
-    return [sm.resample_polyline(p, n_points, closing=c)[0] for p, c in polylines]
+    return [resample_polyline(p, n_points, closing=c)[0] for p, c in polylines]
 
 
 def _accepted(arm, x):
     """The targets of ``x`` that the samplers accept (reachable, off the critical radii)."""
     r = np.linalg.norm(x, axis=-1)
-    margin = sm.CRITICAL_MARGIN * arm.reach
+    margin = CRITICAL_MARGIN * arm.reach
     ok = (r > arm.inner_radius + 1e-9 * arm.reach) & (r < arm.reach * (1 - 1e-9))
     ok &= np.min(np.abs(critical_radii(arm)[None, :] - r[:, None]), axis=1) > 1.001 * margin
     return x[ok]
@@ -377,7 +375,7 @@ def arms_and_target_batches(draw):
     x = [workspace_grid(arm, draw(st.integers(3, 8))).x, np.zeros((1, 2))]
     for rc in critical_radii(arm):
         for side in (-1.0, 1.0):
-            r = rc + side * draw(st.floats(1.01, 100.0)) * sm.CRITICAL_MARGIN * arm.reach
+            r = rc + side * draw(st.floats(1.01, 100.0)) * CRITICAL_MARGIN * arm.reach
             angle = draw(st.floats(-np.pi, np.pi))
             x.append(r * np.array([[np.cos(angle), np.sin(angle)]]))
     x = _accepted(arm, np.concatenate(x))
@@ -404,7 +402,7 @@ def _batch_of(links):
 
     arm = PlanarArm(links)
     angles = np.linspace(-np.pi, np.pi, 7)
-    offsets = np.array([1.001, 1.01, 10.0]) * sm.CRITICAL_MARGIN * arm.reach
+    offsets = np.array([1.001, 1.01, 10.0]) * CRITICAL_MARGIN * arm.reach
     radii = (critical_radii(arm)[:, None] + np.concatenate([offsets, -offsets])).ravel()
     near = radii[:, None, None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
     x = np.concatenate([workspace_grid(arm, 14).x, near.reshape(-1, 2), np.zeros((1, 2))])
@@ -419,7 +417,7 @@ class TestBatchedSampler:
     @pytest.mark.parametrize("links", BATCH_ARMS)
     def test_samples_are_the_per_target_references_bit_for_bit(self, links):
         arm, x = _batch_of(links)
-        near, owner = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
+        near, owner = sampling._samples_near_many(arm, x, self.N, sampling.SAMPLING_RESOLUTION)
         expected = [np.concatenate(_reference_samples_near(arm, xk, self.N)) for xk in x]
         np.testing.assert_array_equal(
             owner, np.repeat(np.arange(len(x)), [len(e) for e in expected])
@@ -430,8 +428,8 @@ class TestBatchedSampler:
     @given(arms_and_target_batches())
     def test_batch_equals_the_per_target_sampler(self, arm_and_x):
         arm, x = arm_and_x
-        q, owner = sm.self_motion_samples_many(arm, x, self.N)
-        per_target = [sm.self_motion_samples(arm, xk, self.N) for xk in x]
+        q, owner = sampling.self_motion_samples_many(arm, x, self.N)
+        per_target = [sampling.self_motion_samples(arm, xk, self.N) for xk in x]
         counts = [self.N * len(s) for s in per_target]
         np.testing.assert_array_equal(owner, np.repeat(np.arange(len(x)), counts))
         # One projection of the batch against one per manifold: each stops when all of its
@@ -440,9 +438,10 @@ class TestBatchedSampler:
         expected = np.concatenate([np.concatenate(s) for s in per_target])
         np.testing.assert_allclose(q, expected, rtol=0, atol=1e-10)
         # Before the projection, batching changes no bit (blocks and groups are per row).
-        near, _ = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
+        near, _ = sampling._samples_near_many(arm, x, self.N, sampling.SAMPLING_RESOLUTION)
         alone = [
-            sm._samples_near_many(arm, xk[None], self.N, sm.SAMPLING_RESOLUTION)[0] for xk in x
+            sampling._samples_near_many(arm, xk[None], self.N, sampling.SAMPLING_RESOLUTION)[0]
+            for xk in x
         ]
         np.testing.assert_array_equal(near, np.concatenate(alone))
         # And it is the reference's arithmetic.
@@ -451,9 +450,11 @@ class TestBatchedSampler:
 
     def test_block_boundaries_change_nothing(self, monkeypatch):
         arm, x = _batch_of([1.0, 0.7, 0.4])
-        near, owner = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
-        monkeypatch.setattr(sm, "_CURVES_PER_BLOCK", 6)
-        near_small, owner_small = sm._samples_near_many(arm, x, self.N, sm.SAMPLING_RESOLUTION)
+        near, owner = sampling._samples_near_many(arm, x, self.N, sampling.SAMPLING_RESOLUTION)
+        monkeypatch.setattr(sampling, "_CURVES_PER_BLOCK", 6)
+        near_small, owner_small = sampling._samples_near_many(
+            arm, x, self.N, sampling.SAMPLING_RESOLUTION
+        )
         np.testing.assert_array_equal(owner_small, owner)
         np.testing.assert_array_equal(near_small, near)
 
@@ -461,7 +462,7 @@ class TestBatchedSampler:
         arm = PlanarArm([0.9, 1.1, 0.6])
         x = rng.uniform(-1.5, 1.5, size=(5, 2))
         q1 = rng.uniform(-4.0, 4.0, size=(5, 301))
-        branches = sm._ik_3r_branches(arm, x, q1, np.cos(q1), np.sin(q1))
+        branches = ik3r.ik_3r_branches(arm, x, q1, np.cos(q1), np.sin(q1))
         for k in range(len(x)):
             q, _ = inverse_kinematics_3r(arm, x[k], q1[k])
             for b, (q2, q3) in enumerate(branches):
@@ -471,9 +472,9 @@ class TestBatchedSampler:
     @pytest.mark.parametrize("links", BATCH_ARMS)
     def test_batched_extremum_angles_are_the_scalar_ones(self, links):
         arm, x = _batch_of(links)
-        ends, count = sm._q1_extremum_angles_many(arm, x)
+        ends, count = ik3r.q1_extremum_angles_many(arm, x)
         for k, xk in enumerate(x):
-            extrema = sm._extrema_3r(arm, xk, 0)
+            extrema = ik3r.extrema_3r(arm, xk, 0)
             expected = np.sort(np.unique(np.round(wrap(extrema[:, 0]), 13)))
             assert count[k] == len(expected)
             np.testing.assert_array_equal(ends[k, : count[k]], expected)
@@ -485,7 +486,7 @@ class TestBatchedSampler:
         steps[0, ::7], steps[1, ::5], steps[2, ::9] = np.pi, -np.pi, 2 * np.pi
         steps[3] *= 1e-3  # a row without jumps
         p = np.cumsum(steps, axis=1)
-        np.testing.assert_array_equal(sm._unwrap_rows(p), np.unwrap(p, axis=1))
+        np.testing.assert_array_equal(sampling._unwrap_rows(p), np.unwrap(p, axis=1))
 
     @pytest.mark.parametrize("n_points", [1, 5, 48])
     def test_resampling_is_resample_polyline(self, rng, n_points):
@@ -493,9 +494,9 @@ class TestBatchedSampler:
         poly[1, 10:13] = poly[1, 10]  # zero-length segments
         closing = poly[:, 0] + 2 * np.pi * rng.integers(-1, 2, size=(4, 3))
         points = [np.concatenate([poly[..., j], closing[:, j : j + 1]], axis=1) for j in range(3)]
-        got = sm._resample_closed_rows(points, n_points)
+        got = sampling._resample_closed_rows(points, n_points)
         for k in range(len(poly)):
-            expected, _ = sm.resample_polyline(poly[k], n_points, closing=closing[k])
+            expected, _ = resample_polyline(poly[k], n_points, closing=closing[k])
             np.testing.assert_array_equal(got[k], expected)
 
     def test_a_single_extremum_angle_spans_the_whole_circle(self):
@@ -504,7 +505,7 @@ class TestBatchedSampler:
         x = np.array([[1.2, 0.3]])
         # Half a turn on, link 1 points at x: links 2 and 3 reach it from there.
         ends = np.array([[np.arctan2(0.3, 1.2) - np.pi, np.inf, np.inf, np.inf]])
-        target, slot, start, span = sm._feasible_arcs(arm, x, ends, np.array([1]))
+        target, slot, start, span = ik3r.feasible_arcs(arm, x, ends, np.array([1]))
         assert target.tolist() == [0] and slot.tolist() == [0]
         assert start.tolist() == [ends[0, 0]] and span.tolist() == [2 * np.pi]
 
@@ -512,13 +513,13 @@ class TestBatchedSampler:
         # Two extremum angles bound two arcs of q1; links 2 and 3 reach x over one only.
         arm = PlanarArm()
         x = np.array([paper.XD])
-        ends, count = sm._q1_extremum_angles_many(arm, x)
+        ends, count = ik3r.q1_extremum_angles_many(arm, x)
         assert count.tolist() == [2]
-        target, _, _, _ = sm._feasible_arcs(arm, x, ends, count)
+        target, _, _, _ = ik3r.feasible_arcs(arm, x, ends, count)
         assert len(target) == 1
 
     def test_no_targets(self):
-        q, owner = sm.self_motion_samples_many(PlanarArm(), np.zeros((0, 2)), 4)
+        q, owner = sampling.self_motion_samples_many(PlanarArm(), np.zeros((0, 2)), 4)
         assert q.shape == (0, 3) and owner.shape == (0,)
 
     @pytest.mark.parametrize(
@@ -527,23 +528,23 @@ class TestBatchedSampler:
             ([3.5, 0.0], UnreachableTargetError),
             ([0.0, 3.0 * (1 - 1e-13)], UnreachableTargetError),
             ([1.0, 0.0], SingularConfigurationError),
-            ([0.0, -1.0 - 0.5 * sm.CRITICAL_MARGIN * 3.0], SingularConfigurationError),
+            ([0.0, -1.0 - 0.5 * CRITICAL_MARGIN * 3.0], SingularConfigurationError),
         ],
     )
     def test_the_first_bad_target_raises_as_alone(self, bad, error):
         arm = PlanarArm()
         with pytest.raises(error) as alone:
-            sm.self_motion_samples(arm, bad, 4)
+            sampling.self_motion_samples(arm, bad, 4)
         # Behind a good target, and ahead of a bad one of the other kind.
         other = [1.0, 1e-9] if error is UnreachableTargetError else [4.0, 0.0]
         with pytest.raises(error) as batch:
-            sm.self_motion_samples_many(arm, [paper.XD, bad, other], 4)
+            sampling.self_motion_samples_many(arm, [paper.XD, bad, other], 4)
         assert str(batch.value) == str(alone.value)
 
     def test_a_target_just_beyond_the_margin_is_accepted(self):
         arm = PlanarArm()
-        x = np.array([[0.0, 1.0 + 1.01 * sm.CRITICAL_MARGIN * arm.reach]])
-        q, owner = sm.self_motion_samples_many(arm, x, 4)
+        x = np.array([[0.0, 1.0 + 1.01 * CRITICAL_MARGIN * arm.reach]])
+        q, owner = sampling.self_motion_samples_many(arm, x, 4)
         assert len(q) == 4 and owner.tolist() == [0] * 4
 
     @pytest.mark.parametrize(
@@ -552,7 +553,7 @@ class TestBatchedSampler:
     )
     def test_other_arms_are_refused(self, links, task):
         with pytest.raises(ValueError, match="needs a planar 3R arm with the position task"):
-            sm.self_motion_samples_many(PlanarArm(links, task=task), [[1.0, 1.0]], 4)
+            sampling.self_motion_samples_many(PlanarArm(links, task=task), [[1.0, 1.0]], 4)
 
     @pytest.mark.parametrize(
         "x, n, match",
@@ -564,7 +565,7 @@ class TestBatchedSampler:
     )
     def test_bad_input(self, x, n, match):
         with pytest.raises(ValueError, match=match):
-            sm.self_motion_samples_many(PlanarArm(), x, n)
+            sampling.self_motion_samples_many(PlanarArm(), x, n)
 
 
 def test_boxes_refuse_the_manifolds_of_another_target():

@@ -16,17 +16,13 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-import fttools.theory.selfmotion as sm
+import fttools.theory.sampling as sampling
 from fttools import PlanarArm, paper
-from fttools.theory.selfmotion import (
-    CLOSED_FORM_CHORD,
-    bounding_boxes,
-    critical_radii,
-    extremum_configurations,
-    inverse_kinematics_3r,
-    self_motion_manifolds,
-    self_motion_samples,
-)
+from fttools.model.ik3r import critical_radii, inverse_kinematics_3r
+from fttools.theory.boxes import bounding_boxes, extremum_configurations
+from fttools.theory.manifolds import CLOSED_FORM_CHORD, CRITICAL_MARGIN, self_motion_manifolds
+from fttools.theory.sampling import self_motion_samples
+from fttools.theory.tracing import project_to_target
 from fttools.util.circle import wrap
 
 #: The tracer's q differ from the closed form's by its own discretisation: its polyline
@@ -191,7 +187,7 @@ def test_next_to_the_critical_radii(links, side):
     # The manifolds pinch next to a critical radius: neither way may jump across the neck.
     arm = PlanarArm(links)
     for k, rc in enumerate(critical_radii(arm)):
-        r = rc + side * NEAR_CRITICAL * sm.CRITICAL_MARGIN * arm.reach
+        r = rc + side * NEAR_CRITICAL * CRITICAL_MARGIN * arm.reach
         if not arm.inner_radius < r < arm.reach:
             continue
         angle = 0.3 + 1.1 * k
@@ -266,7 +262,7 @@ def test_projection_is_the_reference_one_to_round_off(links, task, rng):
     arm = PlanarArm(links, task=task)
     q0 = rng.uniform(-np.pi, np.pi, size=(4000, arm.n))
     x = arm.fkine(q0 + rng.normal(scale=0.02, size=q0.shape))
-    q, ok = sm.project_to_target(arm, q0, x)
+    q, ok = project_to_target(arm, q0, x)
     q_ref, ok_ref = _reference_projection(arm, q0, x)
     np.testing.assert_array_equal(ok, ok_ref)
     # The same steps, each in another order of operations: round-off amplified by the
@@ -280,8 +276,8 @@ def test_projection_of_the_sweep_samples_is_the_reference_one():
     arm = PlanarArm()
     x = workspace_grid(arm, 24).x
     x = x[np.min(np.abs(np.linalg.norm(x, axis=-1)[:, None] - critical_radii(arm)), axis=1) > 0.01]
-    near, owner = sm._samples_near_many(arm, x, 16, sm.SAMPLING_RESOLUTION)
-    q, ok = sm.project_to_target(arm, near, x[owner])
+    near, owner = sampling._samples_near_many(arm, x, 16, sampling.SAMPLING_RESOLUTION)
+    q, ok = project_to_target(arm, near, x[owner])
     q_ref, ok_ref = _reference_projection(arm, near, x[owner])
     assert ok.all() and ok_ref.all()
     # Measured 1.0e-14 rad on the paper's full grid; 1e-13 allowed.
@@ -290,14 +286,14 @@ def test_projection_of_the_sweep_samples_is_the_reference_one():
 
 def test_projection_shapes_and_singular_rows():
     arm = PlanarArm()
-    q, ok = sm.project_to_target(arm, [0.1, 0.5, 0.5], paper.XD)
+    q, ok = project_to_target(arm, [0.1, 0.5, 0.5], paper.XD)
     assert q.shape == (3,) and ok.shape == () and bool(ok)
     # A stretched arm is singular: it stays put, unconverged; the other row converges.
-    q, ok = sm.project_to_target(arm, [[0.0, 0.0, 0.0], [0.1, 0.5, 0.5]], [1.0, 1.0])
+    q, ok = project_to_target(arm, [[0.0, 0.0, 0.0], [0.1, 0.5, 0.5]], [1.0, 1.0])
     assert ok.tolist() == [False, True]
     np.testing.assert_array_equal(q[0], 0.0)
     # One configuration towards many targets broadcasts.
-    q, ok = sm.project_to_target(arm, [0.1, 0.5, 0.5], [paper.XD, paper.FIG1_XD])
+    q, ok = project_to_target(arm, [0.1, 0.5, 0.5], [paper.XD, paper.FIG1_XD])
     assert q.shape == (2, 3) and ok.all()
-    q, ok = sm.project_to_target(arm, np.zeros((0, 3)), paper.XD)
+    q, ok = project_to_target(arm, np.zeros((0, 3)), paper.XD)
     assert q.shape == (0, 3) and ok.shape == (0,)

@@ -15,8 +15,8 @@ from fttools import ControlLaw, PlanarArm, paper
 from fttools.analysis.target import analyse_target
 from fttools.errors import JointNumberError, UnreachableTargetError
 from fttools.model.field import SINGULAR_RCOND
+from fttools.model.ik3r import critical_radii
 from fttools.model.inverse import gram_inverse
-from fttools.theory.selfmotion import critical_radii
 from fttools.theory.sink_scan import DEFAULT_TOL, scan_sink_range, sink_exists
 from fttools.theory.sinks import sink_analysis
 from fttools.theory.stationary import _erroneous_3r, erroneous_configurations, rest_configurations

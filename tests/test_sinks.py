@@ -222,7 +222,7 @@ def test_branch_search_finds_the_curve_on_a_small_circle():
 
 
 def test_curves_stop_at_the_targets_own_solutions():
-    from fttools.theory.selfmotion import extremum_configurations
+    from fttools.theory.boxes import extremum_configurations
 
     curves = paper_analysis(1).manifolds
     extrema = extremum_configurations(ARM, paper.XD, 1)

@@ -184,7 +184,7 @@ def test_the_truth_of_one_sample_by_an_independent_integrator(paper_target):
     configurations is the paper's avg measure, here of the whole trajectory (SMALL's base).
     """
     from fttools.theory.motion import healthy_motion
-    from fttools.theory.selfmotion import self_motion_samples
+    from fttools.theory.sampling import self_motion_samples
 
     arm, x = PlanarArm(), np.array([1.0, 1.0])
     out = evaluate_truth(arm, PAPER_XD, [x], paper_target, SMALL)

@@ -22,7 +22,8 @@ from fttools.analysis.workspace import (
     sweep,
     workspace_grid,
 )
-from fttools.theory.selfmotion import bounding_boxes, self_motion_samples
+from fttools.theory.boxes import bounding_boxes
+from fttools.theory.sampling import self_motion_samples
 
 COARSE = SweepSettings(configs=4, points=11)
 

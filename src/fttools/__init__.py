@@ -8,6 +8,7 @@ own layer and those below; ``tests/test_layering.py`` checks it):
 core
   ``arm``       kinematics, Jacobian, null vectors, post-failure Jacobian (eqs. 1–4)
   ``inverse``   pseudoinverse and weighted generalized inverse (eq. 5, Theorem 1)
+  ``ik3r``      closed-form inverse kinematics and extremum configurations of the 3R arm
   ``law``       the control law: gain, speed limit, weight W (eqs. 5–6, 10)
   ``field``     the one velocity field σ P G (x_d − f(q)), its Jacobian, the Newton rest solver
   ``ode``       batched Dormand–Prince integrators
@@ -17,7 +18,10 @@ core
                 keyed result files, sequence results, small tables
 theory
   ``motion``    batched healthy and failed-arm simulation and its outcomes (eqs. 3, 5–7)
-  ``selfmotion`` self-motion manifolds, extremum equations, bounding boxes (§III, eqs. 8–9)
+  ``manifolds`` self-motion manifolds, in closed form or traced (§III, Fig. 1)
+  ``tracing``   the tracer: numeric continuation of self-motion manifolds (§III)
+  ``boxes``     extremum equations and bounding boxes (§III, eqs. 8–9)
+  ``sampling``  batched samples of the 3R arm's self-motion manifolds (§III, §V)
   ``stationary`` Theorem 1 and the rest configurations of a failed arm (§IV-A, eqs. 10–16)
   ``stability``  linearisation, sinks and saddles, a python-control system (§IV-B, eq. 17)
   ``basins``    separatrices and brute-force basin maps (§IV-B, Fig. 2)
@@ -63,12 +67,12 @@ _NAMES = {
     "MotionResult": "fttools.theory.motion",
     "Outcome": "fttools.theory.motion",
     # self-motion manifolds and boxes (§III, Fig. 1)
-    "self_motion_manifolds": "fttools.theory.selfmotion",
-    "SelfMotion": "fttools.theory.selfmotion",
-    "SelfMotionManifold": "fttools.theory.selfmotion",
-    "bounding_boxes": "fttools.theory.selfmotion",
-    "ReachabilityBoxes": "fttools.theory.selfmotion",
-    "ManifoldBox": "fttools.theory.selfmotion",
+    "self_motion_manifolds": "fttools.theory.manifolds",
+    "SelfMotion": "fttools.theory.manifolds",
+    "SelfMotionManifold": "fttools.theory.manifolds",
+    "bounding_boxes": "fttools.theory.boxes",
+    "ReachabilityBoxes": "fttools.theory.boxes",
+    "ManifoldBox": "fttools.theory.boxes",
     # Theorem 1, stability, sinks, basins, time (§IV, Figs. 2–3)
     "theorem1": "fttools.theory.stationary",
     "rest_configurations": "fttools.theory.stationary",

@@ -26,8 +26,8 @@ from fttools.analysis.measures import CONVERGENCE_BASES, LENGTHS, MEASURES
 from fttools.analysis.procedure import REACHABILITY_TESTS, SweepSettings
 from fttools.model.arm import PlanarArm
 from fttools.model.law import RATE_LIMITS
+from fttools.theory.boxes import bounding_boxes
 from fttools.theory.motion import ControlLaw, Outcome, simulate_motion
-from fttools.theory.selfmotion import bounding_boxes
 from fttools.theory.sinks import DEFAULT_ZERO_BAND, sink_analysis
 from fttools.theory.stability import stationary_points
 from fttools.theory.stationary_manifolds import require_off_base

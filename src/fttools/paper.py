@@ -11,7 +11,7 @@ Arrays are read-only, so that no caller can change a fact for everybody else.
 Examples
 --------
 >>> from fttools import PlanarArm, paper
->>> from fttools.theory.selfmotion import bounding_boxes
+>>> from fttools.theory.boxes import bounding_boxes
 >>> box = bounding_boxes(PlanarArm(paper.LINKS), paper.XD)[0]
 >>> bool(abs(box.bounds_deg() - paper.BOX_BOUNDS_DEG).max() <= paper.BOX_BOUNDS_TOL_DEG)
 True

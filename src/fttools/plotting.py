@@ -262,7 +262,7 @@ def plot_box(box, ax=None, *, joints=(2, 3), **patch_kw):
 
     Parameters
     ----------
-    box : fttools.theory.selfmotion.ManifoldBox
+    box : fttools.theory.boxes.ManifoldBox
     joints : tuple of two int
         Joint numbers (from 1).
 
@@ -517,8 +517,8 @@ def plot_reachability(boxes, *, joints=(2, 3), figsize=(11, 5)):
 
     Parameters
     ----------
-    boxes : fttools.theory.selfmotion.ReachabilityBoxes
-        From :func:`~fttools.theory.selfmotion.bounding_boxes` (a 3-joint arm).
+    boxes : fttools.theory.boxes.ReachabilityBoxes
+        From :func:`~fttools.theory.boxes.bounding_boxes` (a 3-joint arm).
     joints : tuple of two int
         Joint numbers (from 1) of the right panel.
     figsize : (float, float)
@@ -541,7 +541,7 @@ def plot_reachability(boxes, *, joints=(2, 3), figsize=(11, 5)):
     >>> len(fig.axes)
     2
     """
-    from fttools.theory.selfmotion import ReachabilityBoxes
+    from fttools.theory.boxes import ReachabilityBoxes
 
     _require(boxes, ReachabilityBoxes, "boxes", "fttools.bounding_boxes")
     if boxes.arm.n != 3:

@@ -16,7 +16,8 @@ import numpy as np
 
 from fttools import paper
 from fttools.model.arm import PlanarArm
-from fttools.theory.selfmotion import CRITICAL_MARGIN, critical_radii
+from fttools.model.ik3r import critical_radii
+from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.util.validation import as_int
 
 __all__ = ["WorkspaceGrid", "workspace_grid"]

@@ -41,7 +41,7 @@ from fttools.analysis.procedure import SweepSettings, sample_measures, trajector
 from fttools.analysis.target import analyse_targets, radial_sink_ranges
 from fttools.analysis.workspace import SweepResult, check_memory, check_sweep_arm, sweep_settings
 from fttools.model.arm import PlanarArm
-from fttools.theory.selfmotion import self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 from fttools.util import store
 from fttools.util.validation import as_angles
 

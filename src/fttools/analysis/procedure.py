@@ -3,7 +3,7 @@
 For some initial positions (:func:`procedure_flags`):
 
 1. their self-motion manifolds, discretised into configurations
-   (:func:`~fttools.theory.selfmotion.self_motion_samples_many`);
+   (:func:`~fttools.theory.sampling.self_motion_samples_many`);
 2. from each, the nominal trajectory of the healthy arm to ``x_d``
    (:func:`~fttools.theory.motion.healthy_motion`), sampled evenly along the
    task-space line;
@@ -45,7 +45,7 @@ from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
-from fttools.theory.selfmotion import self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 from fttools.util.circle import wrap

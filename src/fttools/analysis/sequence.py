@@ -61,8 +61,9 @@ from fttools.analysis.procedure import PointFlags, SweepSettings, case_measures,
 from fttools.analysis.target import TargetAnalysis, analyse_target
 from fttools.analysis.workspace import check_sweep_arm, sweep_settings
 from fttools.model.arm import PlanarArm
+from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
-from fttools.theory.selfmotion import CRITICAL_MARGIN, self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 from fttools.util.report import MarkdownTable, markdown_table
 from fttools.util.validation import as_angles, as_float_array
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from fttools.model.arm import PlanarArm
 from fttools.model.law import ControlLaw, as_control_law
-from fttools.theory.selfmotion import ReachabilityBoxes, bounding_boxes
+from fttools.theory.boxes import ReachabilityBoxes, bounding_boxes
 from fttools.theory.sink_scan import scan_sink_range
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.util.circle import AngleSet

@@ -463,7 +463,7 @@ def erroneous_configurations(arm: PlanarArm, xd, joint: int, angles) -> Erroneou
 
 
 def _correct_3r(arm: PlanarArm, xd: np.ndarray, i: int, theta: float) -> list[np.ndarray]:
-    from fttools.theory.selfmotion import inverse_kinematics_3r, two_link_ik
+    from fttools.model.ik3r import inverse_kinematics_3r, two_link_ik
 
     l1, l2, l3 = arm.links
     out = []

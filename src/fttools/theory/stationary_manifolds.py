@@ -38,8 +38,10 @@ import numpy as np
 from fttools.model.arm import PlanarArm, cross3
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
-from fttools.theory.selfmotion import CRITICAL_MARGIN, extremum_configurations, resample_polyline
+from fttools.theory.boxes import extremum_configurations
+from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.stationary import rest_configurations
+from fttools.theory.tracing import resample_polyline
 from fttools.util.circle import wrap
 from fttools.util.containers import SequenceOf
 from fttools.util.validation import as_batch, joint_indices

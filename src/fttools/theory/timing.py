@@ -28,9 +28,9 @@ import numpy as np
 
 from fttools.model.arm import PlanarArm
 from fttools.model.field import SINGULAR_RCOND, locked_mask
+from fttools.model.ik3r import two_link_ik
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.motion import slowest_eigenvalues
-from fttools.theory.selfmotion import two_link_ik
 from fttools.util.validation import as_batch, as_positive_scalar
 
 __all__ = ["PREDICTION_RANGE", "post_failure_solutions", "predicted_time_to_converge"]

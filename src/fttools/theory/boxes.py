@@ -1,0 +1,257 @@
+"""Bounding boxes of self-motion manifolds by the extremum equations (paper §III, eqs. 8–9).
+
+If joint ``i`` locks at an angle that some configuration of a self-motion
+manifold of ``x`` takes, ``x`` stays reachable by moving the other joints along
+that manifold; the ranges of all joints over the manifold make its *bounding
+box* (Lewis & Maciejewski [12]), and the union of the boxes of all manifolds is
+the ``B_xd`` of §V.
+
+:func:`bounding_boxes` follows the paper: at an extremum of joint ``i`` the
+manifold is tangent to the hyperplane ``qᵢ = const``, so the ``i``-th component
+of the null vector vanishes (eqs. 8–9; :func:`extremum_configurations`). For the
+planar 3R arm these equations have closed-form solutions (two links collinear
+with the end effector, :func:`fttools.model.ik3r.extrema_3r`); for other arms
+the tracer's refined turning points solve them numerically. The extrema
+partition each joint's circle, and the segments whose midpoint the manifold
+attains make up the box (the midpoint test).
+
+Angles are radians; joints are numbered from 1 wherever a user names one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fttools.model.arm import PlanarArm
+from fttools.model.ik3r import extrema_3r, is_planar_3r
+from fttools.theory.manifolds import (
+    SelfMotion,
+    SelfMotionManifold,
+    check_self_motion_target,
+    self_motion_manifolds,
+)
+from fttools.util.circle import AngleSet, to_degrees, unique_on_torus, wrap
+from fttools.util.containers import SequenceOf
+from fttools.util.validation import as_batch, joint_indices
+
+__all__ = [
+    "ManifoldBox",
+    "ReachabilityBoxes",
+    "bounding_boxes",
+    "extremum_configurations",
+]
+
+
+def extremum_configurations(arm: PlanarArm, x, joint: int, *, motion: SelfMotion | None = None):
+    """Configurations with ``f(q) = x`` and ``n_J(i) = 0`` (eqs. 8–9) for a joint numbered from 1.
+
+    For the planar 3R arm the solutions are in closed form (see the module
+    notes); for other arms they are the tracer's refined turning points, a
+    numerical solution of the same equations.
+
+    Returns
+    -------
+    numpy.ndarray, shape (k, n)
+        Angles wrapped to ``(-π, π]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.theory.boxes import extremum_configurations
+    >>> q = extremum_configurations(PlanarArm(), paper.XD, joint=1)
+    >>> np.degrees(np.sort(q[:, 0])).round(2).tolist()
+    [-24.3, 114.3]
+    """
+    (i,) = joint_indices(joint, arm.n)
+    x = check_self_motion_target(arm, x)
+    if is_planar_3r(arm):
+        return extrema_3r(arm, x, i)
+    motion = self_motion_manifolds(arm, x) if motion is None else motion
+    pts = [m.turning_points[i] for m in motion]
+    return unique_on_torus(wrap(np.vstack(pts))) if pts else np.zeros((0, arm.n))
+
+
+@dataclass(frozen=True, eq=False)
+class ManifoldBox:
+    """The bounding box of one self-motion manifold: the range of every joint on it.
+
+    Attributes
+    ----------
+    manifold : SelfMotionManifold
+    intervals : tuple of AngleSet
+        Range of each joint (index 0 is joint 1); a full circle for a joint
+        that is unconstrained on this manifold.
+    extrema : tuple of numpy.ndarray
+        For each joint, the configurations on this manifold where it takes
+        its extreme values (solutions of eqs. 8–9), shape ``(k, n)``.
+    """
+
+    manifold: SelfMotionManifold
+    intervals: tuple[AngleSet, ...]
+    extrema: tuple[np.ndarray, ...] = field(repr=False)
+
+    def interval(self, joint: int) -> AngleSet:
+        """Range of a joint numbered from 1."""
+        (i,) = joint_indices(joint, self.manifold.arm.n)
+        return self.intervals[i]
+
+    def contains(self, q, tol: float = 1e-9) -> np.ndarray:
+        """True where every joint of ``q`` (..., n) lies within its range.
+
+        Angles within ``tol`` (radians) of a range count as inside; the default
+        absorbs round-off in the computed extremes (a range may be a single angle).
+        """
+        q = as_batch(q, self.manifold.arm.n, "q")
+        inside = np.ones(q.shape[:-1], dtype=bool)
+        for i, interval in enumerate(self.intervals):
+            inside &= interval.contains(q[..., i], tol)
+        return inside
+
+    def bounds_deg(self) -> list[list[float]]:
+        """``[lo, hi]`` per joint in degrees.
+
+        ``lo > hi`` is a range through 180°; ``[-180, 180]`` an unconstrained joint.
+        """
+        out = []
+        for j, interval in enumerate(self.intervals, start=1):
+            arcs = interval.to_degrees()
+            if len(arcs) != 1:
+                raise ValueError(
+                    f"the range of joint {j} on this manifold is not a single arc ({interval!r})"
+                )
+            out.append([arcs[0][0], arcs[0][1]])
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "bounds_deg": self.bounds_deg(),
+            "unconstrained": [bool(s.is_full) for s in self.intervals],
+            "extrema_q_deg": {
+                str(i + 1): to_degrees(e).tolist() for i, e in enumerate(self.extrema)
+            },
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class ReachabilityBoxes(SequenceOf):
+    """The bounding boxes of all self-motion manifolds of a target (``B_xd`` of §V)."""
+
+    arm: PlanarArm
+    x: np.ndarray
+    motion: SelfMotion
+    boxes: tuple[ManifoldBox, ...]
+
+    _sequence_field = "boxes"
+
+    def reachable_angles(self, joint: int) -> AngleSet:
+        """Angles at which a lock of ``joint`` (from 1) leaves ``x`` reachable.
+
+        The union over the manifolds of that joint's range.
+        """
+        out = AngleSet.empty()
+        for box in self.boxes:
+            out = out | box.interval(joint)
+        return out
+
+    def contains(self, q, tol: float = 1e-9) -> np.ndarray:
+        """True where ``q`` lies inside the box of at least one manifold (the union ``B_xd``)."""
+        q = as_batch(q, self.arm.n, "q")
+        inside = np.zeros(q.shape[:-1], dtype=bool)
+        for box in self.boxes:
+            inside |= box.contains(q, tol)
+        return inside
+
+    def to_dict(self) -> dict:
+        return {
+            "xd": self.x.tolist(),
+            "links": self.arm.links.tolist(),
+            "manifolds": [box.to_dict() for box in self.boxes],
+        }
+
+
+def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **trace_options):
+    """Bounding boxes of the self-motion manifolds of ``x`` by the extremum equations (§III).
+
+    For every joint: solve eqs. (8)–(9) for the configurations where it is at
+    an extremum (:func:`extremum_configurations`), assign each to the manifold
+    it lies on, cut the joint's circle at the extremal angles of that
+    manifold and keep the segments whose midpoint the manifold attains. A
+    joint with no extremum on a manifold spans the whole circle there.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    x : array_like, shape (2,)
+    motion : SelfMotion, optional
+        The manifolds of ``x``
+        (:func:`~fttools.theory.manifolds.self_motion_manifolds`); found here when
+        omitted, in closed form for the planar 3R arm. They only decide which
+        extrema and which segments belong to which box, so the bounds are those
+        of the extremum equations either way. Manifolds of another target or
+        arm raise ``ValueError``.
+    **trace_options
+        Passed to :func:`~fttools.theory.manifolds.self_motion_manifolds` (e.g. ``method="trace"``).
+
+    Returns
+    -------
+    ReachabilityBoxes
+
+    References
+    ----------
+    Goel, Maciejewski & Balakrishnan, §III eqs. (8)–(9) and §V.
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm, paper
+    >>> from fttools.theory.boxes import bounding_boxes
+    >>> boxes = bounding_boxes(PlanarArm(), paper.XD)
+    >>> [[round(v, 2) for v in b] for b in boxes[0].bounds_deg()]
+    [[-24.3, 114.3], [-111.8, 111.8], [-111.8, 111.8]]
+    """
+    x = check_self_motion_target(arm, x)
+    if motion is None:
+        motion = self_motion_manifolds(arm, x, **trace_options)
+    elif not isinstance(motion, SelfMotion):
+        raise TypeError(
+            f"motion must be the SelfMotion of self_motion_manifolds, got {type(motion).__name__}"
+        )
+    elif not (
+        np.array_equal(motion.arm.links, arm.links) and np.allclose(motion.x, x, rtol=0, atol=1e-12)
+    ):
+        # Boxes built from another target's manifolds would silently be that target's.
+        raise ValueError(
+            f"motion holds the manifolds of x = {motion.x.tolist()} for links "
+            f"{motion.arm.links.tolist()}, not of x = {x.tolist()} for links "
+            f"{arm.links.tolist()}; pass self_motion_manifolds(arm, x) or omit it"
+        )
+    per_joint = [extremum_configurations(arm, x, j + 1, motion=motion) for j in range(arm.n)]
+    owner = [motion.which(e) if len(e) else np.zeros(0, dtype=int) for e in per_joint]
+    boxes = []
+    for k, manifold in enumerate(motion):
+        intervals, extrema = [], []
+        for i in range(arm.n):
+            mine = per_joint[i][owner[i] == k]
+            extrema.append(mine)
+            if manifold.unconstrained[i] or len(mine) == 0:
+                intervals.append(AngleSet.full())
+                continue
+            cuts = np.unique(np.round(wrap(mine[:, i]), 12))
+            if len(cuts) == 1:
+                # One extremal value only: the joint is constant on the manifold (e.g. q2, q3
+                # at the centre of the unit arm's workspace), or it sweeps the circle.
+                a = float(cuts[0])
+                attained = manifold.attains(i + 1, a + np.pi)
+                intervals.append(AngleSet.full() if attained else AngleSet.arc(a, a))
+                continue
+            kept = AngleSet.empty()
+            for a, b in zip(cuts, np.roll(cuts, -1), strict=True):
+                if manifold.attains(i + 1, a + 0.5 * np.mod(b - a, 2 * np.pi)):
+                    kept = kept | AngleSet.arc(a, b)
+            intervals.append(kept)
+        boxes.append(
+            ManifoldBox(manifold=manifold, intervals=tuple(intervals), extrema=tuple(extrema))
+        )
+    return ReachabilityBoxes(arm=arm, x=x, motion=motion, boxes=tuple(boxes))
