@@ -61,7 +61,7 @@ from fttools.reference import reference_evaluate
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
-from fttools.theory.selfmotion import self_motion_samples, self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples, self_motion_samples_many
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

@@ -23,7 +23,7 @@ from fttools.model.law import ControlLaw
 from fttools.theory.healthy import HEALTHY_ATOL, HEALTHY_RTOL
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
-from fttools.theory.selfmotion import self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 
 RTOL, ATOL = HEALTHY_RTOL, HEALTHY_ATOL
 S = np.linspace(0.0, 1.0, 51)

@@ -3,7 +3,7 @@
 For some initial positions (:func:`procedure_flags`):
 
 1. their self-motion manifolds, discretised into configurations
-   (:func:`~fttools.theory.selfmotion.self_motion_samples_many`);
+   (:func:`~fttools.theory.sampling.self_motion_samples_many`);
 2. from each, the nominal trajectory of the healthy arm to ``x_d``
    (:func:`~fttools.theory.healthy.healthy_motion`), sampled evenly along the
    task-space line;
@@ -47,7 +47,7 @@ from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
-from fttools.theory.selfmotion import self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 from fttools.util.circle import wrap

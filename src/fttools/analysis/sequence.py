@@ -62,9 +62,10 @@ from fttools.analysis.target import TargetAnalysis, analyse_target
 from fttools.analysis.workspace import check_sweep_arm, sweep_settings
 from fttools.model.arm import PlanarArm
 from fttools.theory.healthy import healthy_motion
+from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
-from fttools.theory.selfmotion import CRITICAL_MARGIN, self_motion_samples_many
+from fttools.theory.sampling import self_motion_samples_many
 from fttools.util.report import MarkdownTable, markdown_table
 from fttools.util.validation import as_angles, as_float_array
 

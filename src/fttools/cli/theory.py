@@ -32,7 +32,7 @@ from fttools.cli.output import (
 from fttools.model.arm import PlanarArm
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
-from fttools.theory.selfmotion import bounding_boxes
+from fttools.theory.boxes import bounding_boxes
 from fttools.theory.sinks import sink_analysis
 from fttools.theory.stability import stationary_points
 from fttools.theory.stationary_manifolds import require_off_base
