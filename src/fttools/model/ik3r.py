@@ -22,7 +22,7 @@ import itertools
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.util.circle import unique_on_torus, wrap
 
 __all__ = [
@@ -31,7 +31,6 @@ __all__ = [
     "feasible_arcs",
     "ik_3r_branches",
     "inverse_kinematics_3r",
-    "is_planar_3r",
     "q1_extremum_angles_many",
     "two_link_ik",
 ]
@@ -98,11 +97,6 @@ def two_link_ik(a: float, b: float, target: np.ndarray):
     return np.stack(sols_1), np.stack(sols_2), np.stack([valid, valid])
 
 
-def is_planar_3r(arm: PlanarArm) -> bool:
-    """Whether ``arm`` is a planar 3R arm with the position task, where these closed forms hold."""
-    return arm.task == "position" and arm.n == 3
-
-
 def inverse_kinematics_3r(arm: PlanarArm, x, q1) -> tuple[np.ndarray, np.ndarray]:
     """All configurations of a planar 3R arm with joint 1 at ``q1`` that reach ``x``.
 
@@ -130,8 +124,7 @@ def inverse_kinematics_3r(arm: PlanarArm, x, q1) -> tuple[np.ndarray, np.ndarray
     >>> bool(ok.all()), bool(np.allclose(arm.fkine(q[ok]), paper.XD))
     (True, True)
     """
-    if not is_planar_3r(arm):
-        raise ValueError("inverse_kinematics_3r needs a planar 3R arm with the position task")
+    arm.require(CLOSED_FORM_3R, "inverse_kinematics_3r")
     x = np.asarray(x, dtype=np.float64)
     q1 = np.atleast_1d(np.asarray(q1, dtype=np.float64))
     l1, l2, l3 = arm.links

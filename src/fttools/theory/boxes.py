@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
-from fttools.model.ik3r import extrema_3r, is_planar_3r
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.ik3r import extrema_3r
 from fttools.theory.manifolds import (
     SelfMotion,
     SelfMotionManifold,
@@ -67,7 +67,7 @@ def extremum_configurations(arm: PlanarArm, x, joint: int, *, motion: SelfMotion
     """
     (i,) = joint_indices(joint, arm.n)
     x = check_self_motion_target(arm, x)
-    if is_planar_3r(arm):
+    if CLOSED_FORM_3R in arm.capabilities:
         return extrema_3r(arm, x, i)
     motion = self_motion_manifolds(arm, x) if motion is None else motion
     pts = [m.turning_points[i] for m in motion]
@@ -170,6 +170,7 @@ class ReachabilityBoxes(SequenceOf):
             "links": self.arm.links.tolist(),
             "manifolds": [box.to_dict() for box in self.boxes],
         }
+
     def plot(self, **kwargs):
         """The paper's Fig. 1: the manifolds of the target and their bounding boxes (§III).
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.engine import ode
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.certificate import (
     CERTIFY_EIGEN_GAP,
     CERTIFY_MAX_CONDITION,
@@ -44,18 +44,13 @@ from fttools.theory.engine_base import (
 from fttools.theory.options import MotionOptions
 from fttools.theory.outcomes import Outcome
 
-__all__ = ["CompiledEngine", "is_planar_3r"]
+__all__ = ["CompiledEngine"]
 
 #: The settings and status codes the compiled kernel takes, in its order.
 _KERNEL_REST = (REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL)
 _KERNEL_CYCLE = (CYCLE_START_STEPS, CYCLE_NEAR, CYCLE_TOL, CYCLE_PERIOD_RTOL, CYCLE_MIN_SIZE)
 _KERNEL_CODES = (ode.CONTINUE, Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.SINGULAR,
                  Outcome.NOT_CONVERGED, Outcome.CYCLING)  # fmt: skip
-
-
-def is_planar_3r(arm: PlanarArm) -> bool:
-    """Whether ``arm`` is the planar 3R arm in a position task (the kernels' arm)."""
-    return arm.m == 2 and arm.n == 3
 
 
 class CompiledEngine(MotionEngine):
@@ -70,7 +65,7 @@ class CompiledEngine(MotionEngine):
     lacks = ("certificate in the implicit continuation",)
 
     def refusal(self, arm: PlanarArm, options: MotionOptions) -> str | None:
-        if not is_planar_3r(arm):
+        if CLOSED_FORM_3R not in arm.capabilities:
             return (
                 f"an arm of {arm.n} joints in a {arm.m}-dimensional task"
                 " (it runs only the planar 3R arm in a position task)"

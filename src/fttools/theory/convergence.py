@@ -68,7 +68,7 @@ def slowest_eigenvalues(
     out = np.full(batch, np.nan)
     if not np.any(ok):
         return out
-    A = field_jacobian(arm, q[ok], xd[ok], locked[ok], law)
+    A = field_jacobian(arm, q[ok], xd[ok], locked[ok], law=law)
     # The locked joints' zero rows and columns would add eigenvalues 0: push them far down.
     scale = 1.0 + np.abs(A).sum(axis=(-2, -1))
     A = A - np.eye(arm.n) * (locked[ok] * 1e6 * scale[:, None])[:, None, :]

@@ -257,7 +257,7 @@ def continue_stiff_rows(problem, run, watch, row_rhs, row_check, on_restart=None
     def jacobian(q, k):
         i = crawling[k]
         try:
-            return field_jacobian(arm, q, problem.xd[i], problem.locked[i], law)
+            return field_jacobian(arm, q, problem.xd[i], problem.locked[i], law=law)
         except ValueError:  # J singular at this stage: central differences of the field
             eye = np.eye(arm.n) * STIFF_FD_STEP
             f = [problem.rhs(np.stack([q + e, q - e]), np.array([i, i])) for e in eye]

@@ -84,8 +84,8 @@ when not recording, the numpy engine otherwise.
 
 from __future__ import annotations
 
-from fttools.model.arm import PlanarArm
-from fttools.theory.compiled_engine import CompiledEngine, is_planar_3r
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.theory.compiled_engine import CompiledEngine
 from fttools.theory.engine_base import MotionEngine
 from fttools.theory.numpy_engine import NumpyEngine
 from fttools.theory.options import MotionOptions
@@ -120,7 +120,8 @@ def choose_engine(engine: str, arm: PlanarArm, options: MotionOptions) -> Motion
     ValueError: engine 'compiled' does not do record=True (recording the paths)
     """
     if engine == "auto":
-        engine = "compiled" if is_planar_3r(arm) and not options.record else "numpy"
+        compiled = CLOSED_FORM_3R in arm.capabilities
+        engine = "compiled" if compiled and not options.record else "numpy"
     if not isinstance(engine, str) or engine not in ENGINES:
         choices = ", ".join(repr(name) for name in ("auto", *ENGINES))
         raise ValueError(f"engine must be one of {choices}, got {engine!r}")

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fttools.engine import ode
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.velocities import broadcast_inputs
@@ -99,6 +99,7 @@ class HealthyMotion:
                 t = np.where(remaining > r_c, capped, expo)
             t = np.where(D == 0.0, 0.0, t)
         return t
+
     def plot(self, index=(), ax=None, **kwargs):
         """One nominal trajectory in the plane of two joints, in degrees.
 
@@ -208,7 +209,7 @@ def healthy_motion(
     s = np.linspace(0.0, 1.0, int(n_points))
 
     field = VelocityField(arm, law, rcond=singular_rcond)
-    if arm.m == 2 and arm.n == 3:
+    if CLOSED_FORM_3R in arm.capabilities:
         # numba: imported (and its kernel loaded) on first use
         from fttools.engine import healthy_kernel
 

@@ -31,7 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.errors import SingularConfigurationError
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.checked import target_position
 from fttools.model.ik3r import (
     EXTREMUM_DECIMALS,
     critical_radii,
@@ -39,7 +40,6 @@ from fttools.model.ik3r import (
     feasible_arcs,
     ik_3r_branches,
     inverse_kinematics_3r,
-    is_planar_3r,
     q1_extremum_angles_many,
 )
 from fttools.theory.tracing import (
@@ -86,12 +86,8 @@ def check_self_motion_target(arm: PlanarArm, x) -> np.ndarray:
     of reach and ``SingularConfigurationError`` within :data:`CRITICAL_MARGIN` of a
     critical radius (:func:`~fttools.model.ik3r.critical_radii`).
     """
-    if arm.task != "position" or arm.redundancy != 1:
-        raise ValueError(
-            "self-motion manifolds are implemented for planar arms with one degree of "
-            f"redundancy (n = 3 for the position task); this arm has n = {arm.n}, m = {arm.m}"
-        )
-    x = arm.check_reachable(x, "x")
+    arm.require(CLOSED_FORM_3R, "the self-motion manifolds")
+    x = target_position(arm, x, "x")
     if x.ndim != 1:
         raise ValueError(f"x must be one position of shape (2,), got shape {x.shape}")
     r = float(np.linalg.norm(x))
@@ -458,7 +454,7 @@ def self_motion_manifolds(
     if method == "auto":
         # The closed form where the arm has one: every arm check_self_motion_target admits
         # (the planar 3R arm) has.
-        method = "closed_form" if is_planar_3r(arm) else "trace"
+        method = "closed_form" if CLOSED_FORM_3R in arm.capabilities else "trace"
     find = _FINDERS[method]
     return find(
         arm, x, n_points, step=step, n_random_seeds=n_random_seeds, rng=rng, max_length=max_length

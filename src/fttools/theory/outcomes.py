@@ -176,6 +176,7 @@ class MotionResult:
             ).tolist(),
             "control": self.law.to_dict(),
         }
+
     def plot(self, index=(), ax=None, **kwargs):
         """One recorded motion (``record=True``) in the plane of two joints, in degrees.
 

@@ -19,13 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.ik3r import (
     RECHECK_MARGIN,
     critical_radii,
     feasible_arcs,
     ik_3r_branches,
-    is_planar_3r,
     q1_extremum_angles_many,
 )
 from fttools.theory.manifolds import CRITICAL_MARGIN, check_self_motion_target
@@ -94,8 +93,7 @@ def self_motion_samples(
     >>> bool(np.allclose(arm.fkine(samples[0]), paper.XD, atol=1e-12))
     True
     """
-    if not is_planar_3r(arm):
-        raise ValueError("self_motion_samples needs a planar 3R arm with the position task")
+    arm.require(CLOSED_FORM_3R, "self_motion_samples")
     x = check_self_motion_target(arm, x)
     n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
     resolution = as_int(resolution, "resolution", minimum=2)
@@ -324,8 +322,7 @@ def self_motion_samples_many(
     >>> bool(np.allclose(q[16:], self_motion_samples(arm, paper.XD, 8)[0], atol=1e-12))
     True
     """
-    if not is_planar_3r(arm):
-        raise ValueError("self_motion_samples needs a planar 3R arm with the position task")
+    arm.require(CLOSED_FORM_3R, "self_motion_samples_many")
     x = as_batch(x, 2, "x").reshape(-1, 2)
     n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
     x = _check_targets(arm, x)

@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.errors import SingularConfigurationError
-from fttools.model.arm import PlanarArm
-from fttools.model.ik3r import critical_radii, extrema_3r, inverse_kinematics_3r, is_planar_3r
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.ik3r import critical_radii, extrema_3r, inverse_kinematics_3r
 from fttools.model.inverse import gram_inverse
 from fttools.util.circle import wrap
 from fttools.util.validation import as_batch
@@ -358,7 +358,7 @@ def _turning_points(arm, x, poly, winding):
 
 def _seeds(arm, x, rng, n_random):
     seeds = []
-    if is_planar_3r(arm):
+    if CLOSED_FORM_3R in arm.capabilities:
         # Every component either has extrema of joint 1 or takes every q1, q1 = 0 included.
         seeds.append(extrema_3r(arm, x, 0))
         q, ok = inverse_kinematics_3r(arm, x, np.array([0.0]))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import target_position
 from fttools.model.field import locked_mask
 from fttools.model.inverse import generalized_inverse
 from fttools.model.law import ControlLaw, as_control_law
@@ -56,7 +57,7 @@ def broadcast_inputs(arm: PlanarArm, q, xd):
         If the two do not broadcast.
     """
     q = as_batch(as_angles(q, "q"), arm.n, "q")
-    xd = arm.check_reachable(xd, "x_d")
+    xd = target_position(arm, xd)
     try:
         batch = np.broadcast_shapes(q.shape[:-1], xd.shape[:-1])
     except ValueError:
