@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from fttools import __version__, paper
-from fttools.analysis.measures import CONVERGENCE_BASES, LENGTHS, MEASURES
-from fttools.analysis.procedure import REACHABILITY_TESTS, SweepSettings
+from fttools.analysis.measures import MEASURES
+from fttools.analysis.settings import CONVERGENCE_BASES, LENGTHS, REACHABILITY_TESTS, SweepSettings
 from fttools.model.arm import PlanarArm
 from fttools.model.law import RATE_LIMITS
 from fttools.theory.motion import ControlLaw, Outcome, simulate_motion
@@ -524,7 +524,7 @@ def _print_means(result, names) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from fttools.analysis.workspace import sweep
+    from fttools.analysis.sweep import sweep
 
     if args.xi is not None or args.q0 is not None:
         return _cmd_initial_sweep(args)

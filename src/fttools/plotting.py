@@ -56,7 +56,7 @@ def _require_grid_result(result) -> None:
 
     if not isinstance(result, GridResult):
         raise TypeError(
-            "result must be the result of a sweep (fttools.analysis.workspace.sweep or "
+            "result must be the result of a sweep (fttools.analysis.sweep.sweep or "
             f"fttools.analysis.truth.truth_sweep), got {type(result).__name__}"
         )
 
@@ -344,7 +344,7 @@ def plot_measure_map(
 
     Parameters
     ----------
-    result : fttools.analysis.workspace.SweepResult
+    result : fttools.analysis.sweep.SweepResult
     name : str
         ``"R100"``, ``"Ravg"``, ``"Rsens"``, ``"F100"``, ``"Favg"`` or ``"Fsens"``.
     joint : "any" or int
@@ -391,7 +391,7 @@ def plot_measure_difference(
 
     Parameters
     ----------
-    result : fttools.analysis.workspace.SweepResult or fttools.analysis.truth.TruthResult
+    result : fttools.analysis.sweep.SweepResult or fttools.analysis.truth.TruthResult
     minuend, subtrahend : str
         Measure names, e.g. ``"Tavg"`` and ``"Gavg"`` of a truth sweep.
     joint : "any" or int
@@ -463,7 +463,7 @@ def plot_workspace_measures(
 
     Parameters
     ----------
-    result : fttools.analysis.workspace.SweepResult or fttools.analysis.truth.TruthResult
+    result : fttools.analysis.sweep.SweepResult or fttools.analysis.truth.TruthResult
     names : sequence of str
         Measures, one panel each.
     joint : "any" or int

@@ -63,8 +63,9 @@ class RunOptions:
         Address of a Dask scheduler (``tcp://host:8786``) to run on instead.
     executor : concurrent.futures.Executor, optional
         Any executor to run on instead (not shut down here).
-    chunk_size : int
-        Samples per task.
+    chunk_size : int, optional
+        Samples per task; default (``None``): the analysis's own
+        (:data:`DEFAULT_CHUNK_SIZE`, fewer for the truth, whose samples cost more).
     cache : str or Path, optional
         Directory for the finished result and the chunks of an unfinished one.
     progress : bool
@@ -82,23 +83,58 @@ class RunOptions:
     workers: int = 1
     scheduler: str | None = None
     executor: Executor | None = None
-    chunk_size: int = DEFAULT_CHUNK_SIZE
+    chunk_size: int | None = None
     cache: str | Path | None = None
     progress: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "workers", as_int(self.workers, "workers", minimum=1))
-        object.__setattr__(self, "chunk_size", as_int(self.chunk_size, "chunk_size", minimum=1))
+        if self.chunk_size is not None:
+            size = as_int(self.chunk_size, "chunk_size", minimum=1)
+            object.__setattr__(self, "chunk_size", size)
         places = sum(x is not None for x in (self.scheduler, self.executor)) + (self.workers > 1)
         if places > 1:
             raise ValueError("choose one of workers > 1, scheduler and executor")
 
+    @property
+    def local_workers(self) -> int:
+        """The worker processes on this machine (1 on a scheduler or an executor passed in)."""
+        return self.workers if self.scheduler is None and self.executor is None else 1
+
     @classmethod
-    def from_keywords(cls, keywords: dict) -> tuple[RunOptions, dict]:
-        """The run options among ``keywords``, and the other keywords."""
+    def from_keywords(
+        cls, keywords: dict, run: RunOptions | None = None
+    ) -> tuple[RunOptions, dict]:
+        """The run options — ``run``, or its fields among ``keywords`` — and the other keywords.
+
+        The fields as keywords (``workers=2``) are a convenience beside ``run``;
+        ``ValueError`` if both are given, naming the clash, ``TypeError`` if ``run``
+        is not a :class:`RunOptions`.
+
+        Examples
+        --------
+        >>> from fttools.analysis.chunked import RunOptions
+        >>> run, rest = RunOptions.from_keywords({"workers": 2, "configs": 4})
+        >>> run.workers, rest
+        (2, {'configs': 4})
+        >>> RunOptions.from_keywords({"workers": 2}, RunOptions(cache="results"))
+        Traceback (most recent call last):
+        ...
+        ValueError: pass either run or its fields, not both (workers)
+        """
         names = {f.name for f in fields(cls)}
         mine = {k: v for k, v in keywords.items() if k in names}
-        return cls(**mine), {k: v for k, v in keywords.items() if k not in names}
+        rest = {k: v for k, v in keywords.items() if k not in names}
+        if run is None:
+            return cls(**mine), rest
+        if mine:
+            raise ValueError(f"pass either run or its fields, not both ({', '.join(mine)})")
+        if not isinstance(run, RunOptions):
+            raise TypeError(
+                f"run must be a RunOptions (or pass its fields as keywords), "
+                f"got {type(run).__name__} {run!r}"
+            )
+        return run, rest
 
 
 @dataclass(frozen=True)
@@ -338,8 +374,9 @@ def run_chunks(
         ``load(key, meta, arrays, record) -> result``: a finished result from its
         file, with the :class:`RunRecord` of this call.
     run : RunOptions, optional
-        Where to run (:func:`executor_for`), the chunk size, the cache directory
-        and the progress bar; default: this process, no cache.
+        Where to run (:func:`executor_for`), the chunk size (default
+        :data:`DEFAULT_CHUNK_SIZE`), the cache directory and the progress bar;
+        default: this process, no cache.
     prepare_step : str, optional
         If ``prepare`` does real work (e.g. ``"analysing x_d"``), its name: the
         progress bar then counts it as a first step, shown by this name, before
@@ -350,7 +387,8 @@ def run_chunks(
     The result of ``finish`` (or of ``load`` for a saved result).
     """
     run = RunOptions() if run is None else run
-    chunk_size, cache = run.chunk_size, run.cache
+    chunk_size = DEFAULT_CHUNK_SIZE if run.chunk_size is None else run.chunk_size
+    cache = run.cache
     start = time.perf_counter()
     name, key = cache_keys(parameters)
     final = chunk_dir = None

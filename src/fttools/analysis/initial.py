@@ -28,24 +28,24 @@ Goel, Maciejewski & Balakrishnan, §V (the procedure; "an analogous procedure").
 
 from __future__ import annotations
 
-from concurrent.futures import Executor
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from fttools import paper
-from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions, run_chunks
-from fttools.analysis.grid import WorkspaceGrid, workspace_grid
-from fttools.analysis.procedure import SweepSettings, sample_measures, trajectory_flags
+from fttools.analysis.chunked import RunOptions
+from fttools.analysis.driver import GridAnalysis, grid_options, run_grid
+from fttools.analysis.grid import WorkspaceGrid
+from fttools.analysis.measures import sample_measures
+from fttools.analysis.procedure import check_sweep_arm, trajectory_flags
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import SweepResult
 from fttools.analysis.target import analyse_targets, radial_sink_ranges
-from fttools.analysis.workspace import SweepResult, check_memory, check_sweep_arm, sweep_settings
 from fttools.model.arm import PlanarArm
 from fttools.theory.selfmotion import self_motion_samples_many
-from fttools.util import store
 from fttools.util.validation import as_angles
 
-__all__ = ["SAME_POSITION_TOL", "InitialSweepResult", "evaluate_targets", "initial_sweep"]
+__all__ = ["InitialSweepResult", "evaluate_targets", "initial_sweep"]
 
 #: A candidate within this distance of ``x_i`` (a fraction of the reach) is ``x_i``
 #: itself: its trajectories have no length, and its measures are the empty value.
@@ -56,11 +56,11 @@ SAME_POSITION_TOL = 1e-12
 class InitialSweepResult(SweepResult):
     """The six measures for every candidate ``x_d`` of a grid, from one initial position.
 
-    A :class:`~fttools.analysis.workspace.SweepResult` whose samples are the candidate
+    A :class:`~fttools.analysis.sweep.SweepResult` whose samples are the candidate
     desired positions (``x`` and ``xd``: the grid's positions) and whose fixed
     position is the initial one, ``xi`` (with ``q0``, the one configuration
     the trajectories start from, or ``None`` for all of ``x_i``'s
-    configurations). Counts as for :class:`~fttools.analysis.workspace.SweepResult`.
+    configurations). Counts as for :class:`~fttools.analysis.sweep.SweepResult`.
     ``target`` summarises the analyses of the candidates.
     """
 
@@ -105,7 +105,15 @@ def _start_configurations(arm, xi, q0, configs):
 
 
 def evaluate_targets(
-    arm: PlanarArm, xi, xds, settings: SweepSettings, *, q0=None, targets=None, sink_ranges=None
+    arm: PlanarArm,
+    xi,
+    xds,
+    settings: SweepSettings,
+    *,
+    q0=None,
+    targets=None,
+    sink_ranges=None,
+    validate=True,
 ) -> dict[str, np.ndarray]:
     """The procedure of §V from ``x_i`` toward every candidate ``x_d``, in one batch.
 
@@ -125,11 +133,14 @@ def evaluate_targets(
     sink_ranges : dict, optional
         :func:`~fttools.analysis.target.radial_sink_ranges` for the candidates, from
         which ``targets`` are made when not given.
+    validate : bool, optional
+        Check the candidates (default); ``False`` for inputs checked already
+        (the grid driver's chunks).
 
     Returns
     -------
     dict of numpy.ndarray
-        As :func:`fttools.analysis.procedure.sample_measures`, one row per candidate.
+        As :func:`fttools.analysis.measures.sample_measures`, one row per candidate.
     """
     xds = np.asarray(xds, dtype=np.float64).reshape(-1, 2)
     xi = np.asarray(xi, dtype=np.float64)
@@ -144,7 +155,7 @@ def evaluate_targets(
     starts = _start_configurations(arm, xi, q0, settings.configs)
     q_start = np.tile(starts, (len(aim), 1))
     owner = np.repeat(np.arange(len(aim)), len(starts))
-    flags = trajectory_flags(arm, q_start, owner, xds[aim], targets, settings)
+    flags = trajectory_flags(arm, q_start, owner, xds[aim], targets, settings, validate=validate)
     part = sample_measures(flags, settings)
     out = {}
     for name, values in part.items():
@@ -157,8 +168,8 @@ def evaluate_targets(
 
 
 def _evaluate_chunk(xds, arm, xi, q0, sink_ranges, settings):
-    # Module level, so that worker processes can unpickle it.
-    return evaluate_targets(arm, xi, xds, settings, q0=q0, sink_ranges=sink_ranges)
+    # Module level, so that worker processes can unpickle it; the driver checked the inputs.
+    return evaluate_targets(arm, xi, xds, settings, q0=q0, sink_ranges=sink_ranges, validate=False)
 
 
 def initial_sweep(
@@ -168,20 +179,16 @@ def initial_sweep(
     q0=None,
     grid: int | WorkspaceGrid = paper.GRID_SIZE,
     settings: SweepSettings | None = None,
-    workers: int = 1,
-    scheduler: str | None = None,
-    executor: Executor | None = None,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
-    cache: str | Path | None = None,
-    progress: bool = False,
+    run: RunOptions | None = None,
     **options,
 ) -> InitialSweepResult:
     """Which desired positions are safe to aim at from ``x_i``: the six measures per candidate.
 
     The analogous procedure of §V for a given initial position: every position
     of the grid is a candidate ``x_d``; the measures of each are those the
-    sweep over initial positions (:func:`fttools.analysis.workspace.sweep`) gives at
-    ``x_i`` for that ``x_d``.
+    sweep over initial positions (:func:`fttools.analysis.sweep.sweep`) gives at
+    ``x_i`` for that ``x_d``. It runs on the grid driver
+    (:mod:`fttools.analysis.driver`), as the sweep does.
 
     Parameters
     ----------
@@ -193,8 +200,8 @@ def initial_sweep(
         One configuration to start from (radians); it must place the end
         effector at ``x_i``. Default: every configuration of ``x_i``
         (``settings.configs`` per self-motion manifold).
-    grid, settings, workers, scheduler, executor, chunk_size, cache, progress, **options
-        As for :func:`fttools.analysis.workspace.sweep`; the grid's positions are the
+    grid, settings, run, **options
+        As for :func:`fttools.analysis.sweep.sweep`; the grid's positions are the
         candidates.
 
     Returns
@@ -211,8 +218,8 @@ def initial_sweep(
     --------
     >>> import numpy as np
     >>> from fttools import PlanarArm, paper
+    >>> from fttools.analysis.grid import workspace_grid
     >>> from fttools.analysis.initial import initial_sweep
-    >>> from fttools.analysis.workspace import workspace_grid
     >>> arm = PlanarArm(paper.LINKS)
     >>> grid = workspace_grid(arm, 12).subset([10, 40, 60])
     >>> result = initial_sweep(arm, [1.0, 0.5], grid=grid, configs=4, points=11)
@@ -221,8 +228,7 @@ def initial_sweep(
     >>> result.xi.tolist()
     [1.0, 0.5]
     """
-    run = RunOptions(workers, scheduler, executor, chunk_size, cache, progress)
-    settings = sweep_settings(settings, options)
+    settings, run = grid_options(settings, run, options)
     check_sweep_arm(arm)
     if q0 is not None:
         q0 = as_angles(q0, "q0")
@@ -241,61 +247,35 @@ def initial_sweep(
     xi = arm.check_reachable(xi, "x_i")
     if xi.shape != (2,):
         raise ValueError(f"x_i must be one position of shape (2,), got shape {xi.shape}")
-    local_workers = run.workers if run.scheduler is None and run.executor is None else 1
-    check_memory(arm, grid, settings, chunk_size=run.chunk_size, workers=local_workers)
-    if not isinstance(grid, WorkspaceGrid):
-        grid = workspace_grid(arm, grid)
-    if len(grid) == 0:
-        raise ValueError("the grid has no samples")
     _start_configurations(arm, xi, q0, settings.configs)  # a singular x_i fails here, early
-    from fttools import __version__
 
-    parameters = {
-        "links": arm.links.tolist(),
-        "task": arm.task,
-        "xi": xi.tolist(),
-        "q0": None if q0 is None else q0.tolist(),
-        "grid": {**grid.to_dict(), "samples": len(grid)},
-        "samples_digest": store.parameters_key({"x": grid.x.tolist()}),
-        "settings": settings.to_dict(),
-        "fttools": __version__,
-        "code": store.code_digest(),
-        "analysis": "initial",
-    }
-
-    def prepare(ex):
+    def prepare(executor, grid):
         radii = np.hypot(grid.x[:, 0], grid.x[:, 1])
         ranges = radial_sink_ranges(
-            arm, radii, law=settings.law, zero_band=settings.zero_band, executor=ex
+            arm, radii, law=settings.law, zero_band=settings.zero_band, executor=executor
         )
         return (arm, xi, q0, ranges, settings)
 
-    def finish(arrays, context, key, elapsed, record):
-        return InitialSweepResult(
-            arm=arm,
-            xd=grid.x.copy(),
-            grid=grid,
-            settings=settings,
-            measures=InitialSweepResult.measures_from(arrays, arm.n),
-            counts={k: arrays[k] for k in InitialSweepResult.COUNT_NAMES},
-            target={"sink_scans": len(context[3]), "rotational_symmetry": True},
-            key=key,
-            elapsed=elapsed,
-            version=__version__,
-            parameters=parameters,
-            run=record,
-            xi=np.array(xi),
-            q0=None if q0 is None else np.array(q0),
-        )
+    def fields(context, grid):
+        return {
+            "xd": grid.x.copy(),
+            "target": {"sink_scans": len(context[3]), "rotational_symmetry": True},
+            "xi": np.array(xi),
+            "q0": None if q0 is None else np.array(q0),
+        }
 
-    return run_chunks(
-        _evaluate_chunk,
-        grid.x,
-        parameters=parameters,
-        prefix=InitialSweepResult.KIND.removeprefix("fttools."),
-        prepare=prepare,
-        finish=finish,
-        load=InitialSweepResult.from_file,
-        run=run,
-        prepare_step="sink ranges of the candidates",
+    keys = {"xi": xi.tolist(), "q0": None if q0 is None else q0.tolist(), "analysis": "initial"}
+    return run_grid(
+        GridAnalysis(
+            result_type=InitialSweepResult,
+            evaluate=_evaluate_chunk,
+            keys=keys,
+            prepare=prepare,
+            fields=fields,
+            prepare_step="sink ranges of the candidates",
+        ),
+        arm,
+        grid,
+        settings,
+        run,
     )

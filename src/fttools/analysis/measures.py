@@ -39,6 +39,13 @@ Two choices the paper leaves open are parameters here:
 A sample with no valid configuration (every nominal trajectory meets a
 singularity) gets ``empty_value`` (default NaN; ``null`` in JSON).
 
+Per failure case — an arbitrary joint, then each joint — :func:`case_measures`
+turns any pair of point flags (one for R, one for F) of the procedure
+(:class:`~fttools.analysis.procedure.PointFlags`) into the six measures, and
+:func:`sample_measures` gives those of §V with the sample's counts. The readings
+come from :class:`~fttools.analysis.settings.SweepSettings`, checked when it was
+made: on this path they are not checked again.
+
 References
 ----------
 Goel, Maciejewski & Balakrishnan, §V (the measures and their definitions).
@@ -46,24 +53,28 @@ Goel, Maciejewski & Balakrishnan, §V (the measures and their definitions).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from fttools.analysis.settings import CONVERGENCE_BASES, LENGTHS, SweepSettings
 from fttools.util.validation import as_choice
 
+if TYPE_CHECKING:
+    from fttools.analysis.procedure import PointFlags
+
 __all__ = [
-    "CONVERGENCE_BASES",
-    "LENGTHS",
     "MEASURES",
+    "case_measures",
     "configuration_fractions",
     "joint_labels",
     "measures_from_fractions",
+    "sample_measures",
     "trajectory_weights",
 ]
 
 #: The measures, in the paper's order.
 MEASURES = ("R100", "Ravg", "Rsens", "F100", "Favg", "Fsens")
-LENGTHS = ("task", "joint")
-CONVERGENCE_BASES = ("trajectory", "reachable")
 
 
 def joint_labels(n: int) -> tuple[str, ...]:
@@ -98,6 +109,12 @@ def trajectory_weights(q, length: str = "task") -> np.ndarray:
     k = q.shape[-2]
     if k < 2:
         raise ValueError(f"a trajectory needs at least 2 samples, got {k}")
+    return _weights(q, length)
+
+
+def _weights(q: np.ndarray, length: str) -> np.ndarray:
+    """:func:`trajectory_weights` of checked ``q`` (float64, ≥ 2 samples) and ``length``."""
+    k = q.shape[-2]
     if length == "task":
         seg = np.ones((*q.shape[:-2], k - 1))
     else:
@@ -188,6 +205,14 @@ def measures_from_fractions(
     [0.0, 25.0, 50.0]
     """
     as_choice(convergence_base, "convergence_base", CONVERGENCE_BASES)
+    fractions = (reach_fraction, reach_full, conv_fraction, conv_full)
+    return _measures(sample, n_samples, *fractions, convergence_base, empty_value)
+
+
+def _measures(
+    sample, n_samples, reach_fraction, reach_full, conv_fraction, conv_full, base, empty_value
+) -> dict[str, np.ndarray]:
+    """:func:`measures_from_fractions` with a checked ``convergence_base``."""
     sample = np.asarray(sample, dtype=np.int64)
     rf = np.asarray(reach_fraction, dtype=np.float64)
     cf = np.asarray(conv_fraction, dtype=np.float64)
@@ -219,7 +244,7 @@ def measures_from_fractions(
         "Ravg": mean(rf),
         "Rsens": spread(rf),
     }
-    if convergence_base == "trajectory":
+    if base == "trajectory":
         out["F100"] = mean(cfull.astype(np.float64))
         out["Favg"] = mean(cf)
         out["Fsens"] = spread(cf)
@@ -233,3 +258,84 @@ def measures_from_fractions(
     for name in MEASURES:
         out[name] = np.where(has, 100.0 * out[name], empty_value)
     return {name: out[name] for name in MEASURES}
+
+
+# ------------------------------------------------------------------ per failure case
+def _with_any_joint(flags) -> np.ndarray:
+    """``flags`` (M, k, n) with the arbitrary-joint case (all joints) in front: (M, k, n + 1)."""
+    out = np.empty((*flags.shape[:-1], flags.shape[-1] + 1), dtype=bool)
+    # Joint by joint: an AND over a short last axis is slow in numpy.
+    every = out[..., 0]
+    every[...] = flags[..., 0]
+    for i in range(1, flags.shape[-1]):
+        every &= flags[..., i]
+    out[..., 1:] = flags
+    return out
+
+
+def case_measures(
+    flags: PointFlags, reach, achieve, settings: SweepSettings, weights=None
+) -> dict[str, np.ndarray]:
+    """The six measures per initial position with ``reach`` for R and ``achieve`` for F.
+
+    Parameters
+    ----------
+    flags : PointFlags
+        The trajectories and their owners (:mod:`fttools.analysis.procedure`).
+    reach, achieve : numpy.ndarray of bool, shape (M, k, n)
+        Point flags: where ``x_d`` counts as reachable, and as achieved (e.g.
+        ``flags.reach`` and ``flags.converge`` for the measures of §V).
+    settings : SweepSettings
+        Its readings (checked when it was made) are used as they are.
+    weights : numpy.ndarray, shape (M, k), optional
+        The points' shares of their trajectory's length; default
+        :func:`trajectory_weights` of ``flags.q`` with ``settings.length`` (a
+        sequence of moves weighs each move by its share).
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        Each of :data:`MEASURES`, shape ``(N, n + 1)``: columns an arbitrary
+        joint, then joints 1 … n.
+    """
+    reach_cases, conv_cases = _with_any_joint(reach), _with_any_joint(achieve)
+    if weights is None:
+        weights = _weights(np.asarray(flags.q, dtype=np.float64), settings.length)
+    w = weights
+    r_frac, r_full = configuration_fractions(reach_cases, w)
+    c_frac, c_full = configuration_fractions(conv_cases, w)
+    return _measures(
+        flags.owner,
+        flags.n_samples,
+        r_frac,
+        r_full,
+        c_frac,
+        c_full,
+        settings.convergence_base,
+        settings.empty_value,
+    )
+
+
+def sample_measures(flags: PointFlags, settings: SweepSettings) -> dict[str, np.ndarray]:
+    """The six measures of §V per sample and case, and the sample's counts.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``"<measure>"`` of shape ``(N, n + 1)`` (columns: any joint, joint 1,
+        …, joint n) for each of the six measures (:func:`case_measures` of the
+        reachability and convergence guarantees); ``"configurations"`` and
+        ``"valid"`` (configurations, and those whose nominal trajectory is free
+        of singularities) of shape ``(N,)``; ``"brute_force"`` and
+        ``"brute_force_failed"`` of shape ``(N, n)``: checks simulated per joint,
+        and those that did not reach ``x_d`` (within the time budget, if any);
+        ``"time_checks"``, shape ``(N, n)``: the simulations a time budget added.
+    """
+    out = case_measures(flags, flags.reach, flags.converge, settings)
+    out["configurations"] = flags.configurations
+    out["valid"] = flags.valid
+    out["brute_force"] = flags.per_sample(flags.check)
+    out["brute_force_failed"] = flags.per_sample(flags.check & ~flags.converge)
+    checks = flags.time_check
+    out["time_checks"] = flags.per_sample(np.zeros_like(flags.check) if checks is None else checks)
+    return out

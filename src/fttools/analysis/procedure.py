@@ -1,4 +1,4 @@
-"""The procedure of §V at the points of the nominal trajectories, and the six measures per case.
+"""The procedure of §V at the points of the nominal trajectories: typed point flags.
 
 For some initial positions (:func:`procedure_flags`):
 
@@ -17,55 +17,45 @@ For some initial positions (:func:`procedure_flags`):
    ``x_d``; elsewhere reachability implies convergence (§IV-C).
 
 The result is a :class:`PointFlags`: per point and joint, typed arrays of what
-holds there. :func:`case_measures` turns any pair of point flags (one for R,
-one for F) into the six measures of :mod:`fttools.analysis.measures` per failure case
-(an arbitrary joint, then each joint). :class:`SweepSettings` holds the
-discretisation and the readings of the paper's definitions.
+holds there. The measures per failure case are made from them in
+:mod:`fttools.analysis.measures` (:func:`~fttools.analysis.measures.case_measures`);
+the discretisation and the readings are a
+:class:`~fttools.analysis.settings.SweepSettings`. The procedure needs a planar
+3R arm with the position task (:func:`check_sweep_arm`).
+
+The public functions check their inputs; a caller that has checked them once
+for a whole grid (the grid driver, :mod:`fttools.analysis.driver`) passes
+``validate=False`` and the chunks are not checked again.
 
 References
 ----------
-Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode, measures).
+Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode).
 """
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from fttools.analysis.measures import (
-    CONVERGENCE_BASES,
-    LENGTHS,
-    configuration_fractions,
-    measures_from_fractions,
-    trajectory_weights,
-)
+from fttools.analysis.settings import REACHABILITY_TESTS, SweepSettings
 from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
-from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
 from fttools.theory.selfmotion import self_motion_samples_many
-from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 from fttools.util.circle import wrap
-from fttools.util.validation import as_choice, as_float_array, as_int, as_real, as_unit_fraction
+from fttools.util.validation import as_choice, as_float_array
 
 __all__ = [
     "NOT_SIMULATED",
-    "RANGE_TOL",
-    "REACHABILITY_TESTS",
     "PointFlags",
-    "SweepSettings",
-    "case_measures",
+    "check_sweep_arm",
     "point_guarantees",
     "procedure_flags",
-    "sample_measures",
     "trajectory_flags",
 ]
 
-#: The two readings of the reachability guarantee (see :class:`SweepSettings`).
-REACHABILITY_TESTS = ("joint", "box")
 #: Angles within this distance (radians) of a range count as inside: the
 #: nominal trajectory ends on x_d's own manifold, at its box's edge when a
 #: joint ends at an extreme, and round-off must not push it out.
@@ -74,112 +64,23 @@ RANGE_TOL = 1e-9
 NOT_SIMULATED = -1
 
 
-@dataclass(frozen=True, eq=False)
-class SweepSettings:
-    """The discretisation and the interpretations of a sweep (see :mod:`fttools.analysis.measures`).
+def check_sweep_arm(arm: PlanarArm) -> None:
+    """``ValueError`` unless ``arm`` is a planar 3R arm with the position task (as §V needs).
 
-    Attributes
-    ----------
-    configs : int
-        Configurations per self-motion manifold of an initial position (default
-        48: doubling it changes no measure by one percentage point on average over
-        the paper's workspace; Chapter 5 measures it).
-    points : int
-        Sample points per nominal trajectory (default 51).
-    reachability : {"joint", "box"}
-        ``"joint"`` (default): a lock of joint ``i`` is guaranteed to leave
-        ``x_d`` reachable where ``qᵢ`` lies in the range of ``B_xd`` for joint
-        ``i`` — the exact condition. ``"box"``: the paper's pseudocode read
-        literally — only on ``T_in``, the portion of the trajectory inside
-        ``B_xd`` in all joints, for every joint. For a target with one
-        self-motion manifold both give the same arbitrary-joint measures.
-    length : {"task", "joint"}
-        How the percentage length of a trajectory is measured.
-    convergence_base : {"reachable", "trajectory"}
-        What the F measures are a percentage of: the reachable portion of the
-        trajectory (default) or the whole trajectory (then ``F ≤ R``).
-    empty_value : float
-        Measures of a sample without a valid configuration (default NaN).
-    zero_band : float
-        Zero band of the sink test (§IV-C).
-    law : ControlLaw
-        Gain, speed limit and weight. The guarantees do not depend on the
-        gain or the speed limit (unless ``time_budget`` is set); the weight
-        changes the paths.
-    time_budget : float or None
-        ``None`` (default): the paper's eventual convergence. A time ``T`` in
-        seconds (times scale as ``1/K_e``, so with a budget the gain and the
-        speed limit change the F measures): a lock counts as converging only if
-        the failed arm comes within ``1e-8 × reach`` of ``x_d`` within ``T`` —
-        decided by the predicted time where it is clear (:mod:`fttools.theory.timing`;
-        a lock whose move starts under the speed cap is always simulated),
-        else by simulation (the ``time_checks`` count).
+    Examples
+    --------
+    >>> from fttools import PlanarArm
+    >>> from fttools.analysis.procedure import check_sweep_arm
+    >>> check_sweep_arm(PlanarArm([1.0, 1.0, 1.0, 1.0]))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: the workspace sweep needs a planar 3R arm with the position task (n = 4, ...)
     """
-
-    configs: int = 48
-    points: int = 51
-    reachability: str = "joint"
-    length: str = "task"
-    convergence_base: str = "reachable"
-    empty_value: float = float("nan")
-    zero_band: float = DEFAULT_ZERO_BAND
-    law: ControlLaw = field(default_factory=ControlLaw)
-    time_budget: float | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "configs", as_int(self.configs, "configs", minimum=1))
-        object.__setattr__(self, "points", as_int(self.points, "points", minimum=2))
-        for name, allowed in (
-            ("reachability", REACHABILITY_TESTS),
-            ("length", LENGTHS),
-            ("convergence_base", CONVERGENCE_BASES),
-        ):
-            as_choice(getattr(self, name), name, allowed)
-        try:
-            empty = as_real(self.empty_value, "empty_value")
-        except ValueError:
-            raise ValueError(
-                f"empty_value must be a number or NaN, got {self.empty_value!r}"
-            ) from None
-        object.__setattr__(self, "empty_value", empty)
-        band = as_unit_fraction(self.zero_band, "zero_band")
-        object.__setattr__(self, "zero_band", band)
-        object.__setattr__(self, "law", as_control_law(self.law))
-        if self.time_budget is not None:
-            budget = as_real(self.time_budget, "time_budget")
-            if not budget > 0:
-                raise ValueError(f"time_budget must be a positive time, got {self.time_budget!r}")
-            object.__setattr__(self, "time_budget", budget)
-
-    def __eq__(self, other) -> bool:
-        # NaN (the default empty value) must equal itself for settings to compare by value.
-        if not isinstance(other, SweepSettings):
-            return NotImplemented
-        return self.to_dict() == other.to_dict() and self.law == other.law
-
-    def __hash__(self) -> int:
-        return hash(json.dumps(self.to_dict(), sort_keys=True))
-
-    def to_dict(self) -> dict:
-        return {
-            "configs": self.configs,
-            "points": self.points,
-            "reachability": self.reachability,
-            "length": self.length,
-            "convergence_base": self.convergence_base,
-            "empty_value": None if np.isnan(self.empty_value) else self.empty_value,
-            "zero_band": self.zero_band,
-            "law": self.law.to_dict(),
-            "time_budget": self.time_budget,
-        }
-
-    @classmethod
-    def from_dict(cls, data: dict) -> SweepSettings:
-        """The settings of :meth:`to_dict` (``None`` as the empty value is NaN)."""
-        data = dict(data)
-        law = ControlLaw.from_dict(data.pop("law"))
-        empty = data.pop("empty_value")
-        return cls(**data, law=law, empty_value=float("nan") if empty is None else empty)
+    if arm.task != "position" or arm.n != 3:
+        raise ValueError(
+            f"the workspace sweep needs a planar 3R arm with the position task "
+            f"(n = {arm.n}, task = {arm.task!r})"
+        )
 
 
 def point_guarantees(target: TargetAnalysis, q, reachability: str = "joint"):
@@ -216,8 +117,12 @@ def point_guarantees(target: TargetAnalysis, q, reachability: str = "joint"):
     ([[True, True, True], [False, True, True]], False)
     """
     as_choice(reachability, "reachability", REACHABILITY_TESTS)
+    return _guarantees(target, as_float_array(q, "q"), reachability)
+
+
+def _guarantees(target: TargetAnalysis, q: np.ndarray, reachability: str):
+    """:func:`point_guarantees` of checked ``q`` (float64, finite) and ``reachability``."""
     n = target.arm.n
-    q = as_float_array(q, "q")
     if reachability == "box":
         inside = target.boxes.contains(q, RANGE_TOL)
         reach = np.repeat(inside[..., None], n, axis=-1)
@@ -305,7 +210,9 @@ class PointFlags:
         return out
 
 
-def procedure_flags(arm: PlanarArm, xd, x, target: TargetAnalysis, settings) -> PointFlags:
+def procedure_flags(
+    arm: PlanarArm, xd, x, target: TargetAnalysis, settings: SweepSettings, *, validate: bool = True
+) -> PointFlags:
     """Steps 1–4 of §V for initial positions ``x`` (N, 2), all in one batch.
 
     Parameters
@@ -316,19 +223,28 @@ def procedure_flags(arm: PlanarArm, xd, x, target: TargetAnalysis, settings) -> 
     target : TargetAnalysis
         From :func:`~fttools.analysis.target.analyse_target` for ``arm`` and ``xd``.
     settings : SweepSettings
+    validate : bool, optional
+        Check that ``target`` is the analysis of ``arm`` and ``xd`` and that
+        ``x`` is finite (default). ``False``: the caller has checked them
+        (``xd`` and ``x`` float64 arrays), once for all its calls.
 
     Returns
     -------
     PointFlags
     """
-    xd = np.asarray(xd, dtype=np.float64)
-    target.check_matches(arm, xd, zero_band=settings.zero_band, law=settings.law)
-    x = as_float_array(x, "x").reshape(-1, 2)
+    if validate:
+        xd = np.asarray(xd, dtype=np.float64)
+        target.check_matches(arm, xd, zero_band=settings.zero_band, law=settings.law)
+        x = as_float_array(x, "x")
+    x = x.reshape(-1, 2)
     q0, owner = self_motion_samples_many(arm, x, settings.configs)
-    return trajectory_flags(arm, q0, owner, np.broadcast_to(xd, x.shape), target, settings)
+    xds = np.broadcast_to(xd, x.shape)
+    return trajectory_flags(arm, q0, owner, xds, target, settings, validate=False)
 
 
-def trajectory_flags(arm: PlanarArm, q0, owner, xds, targets, settings) -> PointFlags:
+def trajectory_flags(
+    arm: PlanarArm, q0, owner, xds, targets, settings: SweepSettings, *, validate: bool = True
+) -> PointFlags:
     """Steps 2–4 of §V from given start configurations, each toward the target of its sample.
 
     The one procedure behind the sweep over initial positions for one ``x_d``
@@ -349,32 +265,40 @@ def trajectory_flags(arm: PlanarArm, q0, owner, xds, targets, settings) -> Point
         The analysis of ``x_d`` for every sample (one for all, or one per sample,
         each matching its row of ``xds``).
     settings : SweepSettings
+    validate : bool, optional
+        Check ``xds``, the order of ``owner`` and the number of ``targets``
+        (default). ``False``: the caller has (``xds`` a float64 array of shape
+        ``(N, 2)``, ``owner`` in increasing order).
 
     Returns
     -------
     PointFlags
     """
-    xds = as_float_array(xds, "xds").reshape(-1, 2)
     owner = np.asarray(owner, dtype=np.int64)
-    if np.any(np.diff(owner) < 0):
-        raise ValueError("owner must be in increasing order (the configurations sample by sample)")
+    if validate:
+        xds = as_float_array(xds, "xds").reshape(-1, 2)
+        if np.any(np.diff(owner) < 0):
+            raise ValueError(
+                "owner must be in increasing order (the configurations sample by sample)"
+            )
+        if not isinstance(targets, TargetAnalysis) and len(targets) != len(xds):
+            raise ValueError(f"{len(targets)} target analyses for {len(xds)} samples")
     n = arm.n
     nominal = healthy_motion(arm, q0, xds[owner], n_points=settings.points, law=settings.law)
     valid = ~nominal.singular
     configurations = np.bincount(owner, minlength=len(xds))
     q, owner = nominal.q[valid], owner[valid]
+    # The settings were checked when made, and q comes from the engine: no checks here.
     if isinstance(targets, TargetAnalysis):
-        reach, check = point_guarantees(targets, q, settings.reachability)
+        reach, check = _guarantees(targets, q, settings.reachability)
     else:
-        if len(targets) != len(xds):
-            raise ValueError(f"{len(targets)} target analyses for {len(xds)} samples")
         reach = np.zeros(q.shape, dtype=bool)
         check = np.zeros(q.shape, dtype=bool)
         bounds = np.searchsorted(owner, np.arange(len(xds) + 1))
         for k, target in enumerate(targets):
             rows = slice(bounds[k], bounds[k + 1])
             if rows.start < rows.stop:
-                reach[rows], check[rows] = point_guarantees(target, q[rows], settings.reachability)
+                reach[rows], check[rows] = _guarantees(target, q[rows], settings.reachability)
     converge = reach.copy()
     outcome = np.full(reach.shape, NOT_SIMULATED, dtype=np.int64)
     time = np.full(reach.shape, np.nan)
@@ -440,80 +364,3 @@ def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law):
         within[where[0], where[1], i] = ok
         simulated[where[0][rows], where[1][rows], i] = True
     return within, simulated
-
-
-def _with_any_joint(flags) -> np.ndarray:
-    """``flags`` (M, k, n) with the arbitrary-joint case (all joints) in front: (M, k, n + 1)."""
-    out = np.empty((*flags.shape[:-1], flags.shape[-1] + 1), dtype=bool)
-    # Joint by joint: an AND over a short last axis is slow in numpy.
-    every = out[..., 0]
-    every[...] = flags[..., 0]
-    for i in range(1, flags.shape[-1]):
-        every &= flags[..., i]
-    out[..., 1:] = flags
-    return out
-
-
-def case_measures(
-    flags: PointFlags, reach, achieve, settings, weights=None
-) -> dict[str, np.ndarray]:
-    """The six measures per initial position with ``reach`` for R and ``achieve`` for F.
-
-    Parameters
-    ----------
-    flags : PointFlags
-        The trajectories and their owners.
-    reach, achieve : numpy.ndarray of bool, shape (M, k, n)
-        Point flags: where ``x_d`` counts as reachable, and as achieved (e.g.
-        ``flags.reach`` and ``flags.converge`` for the measures of §V).
-    settings : SweepSettings
-    weights : numpy.ndarray, shape (M, k), optional
-        The points' shares of their trajectory's length; default
-        :func:`~fttools.analysis.measures.trajectory_weights` of ``flags.q`` with
-        ``settings.length`` (a sequence of moves weighs each move by its share).
-
-    Returns
-    -------
-    dict of numpy.ndarray
-        Each of :data:`~fttools.analysis.measures.MEASURES`, shape ``(N, n + 1)``:
-        columns an arbitrary joint, then joints 1 … n.
-    """
-    reach_cases, conv_cases = _with_any_joint(reach), _with_any_joint(achieve)
-    w = trajectory_weights(flags.q, settings.length) if weights is None else weights
-    r_frac, r_full = configuration_fractions(reach_cases, w)
-    c_frac, c_full = configuration_fractions(conv_cases, w)
-    return measures_from_fractions(
-        flags.owner,
-        flags.n_samples,
-        r_frac,
-        r_full,
-        c_frac,
-        c_full,
-        convergence_base=settings.convergence_base,
-        empty_value=settings.empty_value,
-    )
-
-
-def sample_measures(flags: PointFlags, settings) -> dict[str, np.ndarray]:
-    """The six measures of §V per sample and case, and the sample's counts.
-
-    Returns
-    -------
-    dict of numpy.ndarray
-        ``"<measure>"`` of shape ``(N, n + 1)`` (columns: any joint, joint 1,
-        …, joint n) for each of the six measures (:func:`case_measures` of the
-        reachability and convergence guarantees); ``"configurations"`` and
-        ``"valid"`` (configurations, and those whose nominal trajectory is free
-        of singularities) of shape ``(N,)``; ``"brute_force"`` and
-        ``"brute_force_failed"`` of shape ``(N, n)``: checks simulated per joint,
-        and those that did not reach ``x_d`` (within the time budget, if any);
-        ``"time_checks"``, shape ``(N, n)``: the simulations a time budget added.
-    """
-    out = case_measures(flags, flags.reach, flags.converge, settings)
-    out["configurations"] = flags.configurations
-    out["valid"] = flags.valid
-    out["brute_force"] = flags.per_sample(flags.check)
-    out["brute_force_failed"] = flags.per_sample(flags.check & ~flags.converge)
-    checks = flags.time_check
-    out["time_checks"] = flags.per_sample(np.zeros_like(flags.check) if checks is None else checks)
-    return out

@@ -1,6 +1,6 @@
 """One base for results over a grid of initial positions: measures per case, files, tables.
 
-The sweep of §V (:class:`~fttools.analysis.workspace.SweepResult`) and the truth
+The sweep of §V (:class:`~fttools.analysis.sweep.SweepResult`) and the truth
 (:class:`~fttools.analysis.truth.TruthResult`) both hold, for one arm, one ``x_d``, one
 grid and one set of settings: measures per sample and failure case, per-sample
 counts, and possibly rows of findings. :class:`GridResult` gives them one way
@@ -23,7 +23,7 @@ import numpy as np
 from fttools.analysis.chunked import RunRecord
 from fttools.analysis.grid import WorkspaceGrid
 from fttools.analysis.measures import MEASURES, joint_labels
-from fttools.analysis.procedure import SweepSettings
+from fttools.analysis.settings import SweepSettings
 from fttools.model.arm import PlanarArm
 from fttools.util import store
 from fttools.util.report import MarkdownTable, markdown_table
@@ -162,7 +162,8 @@ class GridResult:
         --------
         >>> import numpy as np
         >>> from fttools import PlanarArm, paper
-        >>> from fttools.analysis.workspace import sweep, workspace_grid
+        >>> from fttools.analysis.grid import workspace_grid
+        >>> from fttools.analysis.sweep import sweep
         >>> arm = PlanarArm(paper.LINKS)
         >>> grid = workspace_grid(arm, 12).subset([10, 20])
         >>> result = sweep(arm, paper.XD, grid=grid, configs=2, points=5)

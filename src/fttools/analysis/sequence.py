@@ -41,7 +41,7 @@ of initial configurations with :math:`f_R = 1`, :math:`R_{avg}` the mean of
 :math:`F_{100}, F_{avg}, F_{sens}` the same for :math:`f_F`, relative to the
 reachable portion or to the whole task (``settings.convergence_base``), as in
 §V (:func:`~fttools.analysis.measures.measures_from_fractions`). A task of one move gives
-exactly the measures of the sweep (:func:`fttools.analysis.workspace.sweep`) at
+exactly the measures of the sweep (:func:`fttools.analysis.sweep.sweep`) at
 :math:`\mathbf{x}_0` for :math:`\mathbf{x}_d = \mathbf{x}_1` (a test shows it).
 
 ``truth=True`` simulates every reachable lock through the remaining moves, not
@@ -56,10 +56,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fttools.analysis.measures import MEASURES, joint_labels, trajectory_weights
-from fttools.analysis.procedure import PointFlags, SweepSettings, case_measures, point_guarantees
+from fttools.analysis.measures import MEASURES, case_measures, joint_labels, trajectory_weights
+from fttools.analysis.procedure import PointFlags, check_sweep_arm, point_guarantees
+from fttools.analysis.settings import SweepSettings, sweep_settings
 from fttools.analysis.target import TargetAnalysis, analyse_target
-from fttools.analysis.workspace import check_sweep_arm, sweep_settings
 from fttools.model.arm import PlanarArm
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
 from fttools.theory.selfmotion import CRITICAL_MARGIN, self_motion_samples_many

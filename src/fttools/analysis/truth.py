@@ -40,18 +40,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from fttools import paper
 from fttools.analysis.chunked import RunOptions
-from fttools.analysis.measures import MEASURES
-from fttools.analysis.procedure import (
-    NOT_SIMULATED,
-    PointFlags,
-    SweepSettings,
-    case_measures,
-    procedure_flags,
-)
+from fttools.analysis.grid import WorkspaceGrid
+from fttools.analysis.measures import MEASURES, case_measures
+from fttools.analysis.procedure import NOT_SIMULATED, PointFlags, procedure_flags
 from fttools.analysis.results import GridResult
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import analyse_positions
 from fttools.analysis.target import TargetAnalysis
-from fttools.analysis.workspace import analyse_grid
 from fttools.model.arm import PlanarArm
 from fttools.theory.motion import Outcome, simulate_motion
 
@@ -117,12 +114,13 @@ def _simulated_outcomes(arm, xd, flags: PointFlags, law, timed=False):
 
 
 def evaluate_truth(
-    arm: PlanarArm, xd, x, target: TargetAnalysis, settings: SweepSettings
+    arm: PlanarArm, xd, x, target: TargetAnalysis, settings: SweepSettings, *, validate=True
 ) -> dict[str, np.ndarray]:
     """The guarantees and the truth for some initial positions, all in one batch.
 
-    Takes the arguments of :func:`~fttools.analysis.workspace.evaluate_samples` (``x`` the
-    initial positions, shape ``(N, 2)``; ``target`` the analysis of ``x_d``).
+    Takes the arguments of :func:`~fttools.analysis.sweep.evaluate_samples` (``x`` the
+    initial positions, shape ``(N, 2)``; ``target`` the analysis of ``x_d``;
+    ``validate=False`` for inputs checked already).
 
     Returns
     -------
@@ -133,7 +131,7 @@ def evaluate_truth(
         shape ``(N, n, 4)``, simulated :class:`~fttools.theory.motion.Outcome`
         counts; ``"records_*"``: one row per finding.
     """
-    flags = procedure_flags(arm, xd, x, target, settings)
+    flags = procedure_flags(arm, xd, x, target, settings, validate=validate)
     budget = settings.time_budget
     outcome, q_final, time = _simulated_outcomes(
         arm, np.asarray(xd, float), flags, settings.law, timed=budget is not None
@@ -250,27 +248,34 @@ class TruthResult(GridResult):
 
 
 def truth_sweep(
-    arm: PlanarArm, xd, *, chunk_size: int = TRUTH_CHUNK_SIZE, **keywords
+    arm: PlanarArm,
+    xd,
+    *,
+    grid: int | WorkspaceGrid = paper.GRID_SIZE,
+    settings: SweepSettings | None = None,
+    target: TargetAnalysis | None = None,
+    run: RunOptions | None = None,
+    **options,
 ) -> TruthResult:
     """The guarantees of §V and the brute-force truth at every initial position of a grid.
 
-    Runs like :func:`~fttools.analysis.workspace.sweep` (same arguments, executors,
-    cache and resume), but also simulates a lock of every joint at every
-    sample point of every nominal trajectory: ``n × points`` simulations
-    per configuration, so expect it to take roughly ``n × points`` times
-    longer than the sweep where the sweep needs no brute force.
+    Runs like :func:`~fttools.analysis.sweep.sweep` (same arguments, executors,
+    cache and resume: the grid driver), but also simulates a lock of every
+    joint at every sample point of every nominal trajectory: ``n × points``
+    simulations per configuration, so expect it to take roughly ``n × points``
+    times longer than the sweep where the sweep needs no brute force.
 
     Parameters
     ----------
-    arm, xd
-        As for :func:`~fttools.analysis.workspace.sweep`.
-    chunk_size : int, optional
-        Initial positions per task (default :data:`TRUTH_CHUNK_SIZE`: a chunk is
-        already tens of thousands of simulations).
-    **keywords
-        ``grid``, ``settings``, ``target``, ``workers``, ``scheduler``,
-        ``executor``, ``cache``, ``progress`` and the fields of
-        :class:`~fttools.analysis.procedure.SweepSettings`, as for :func:`~fttools.analysis.workspace.sweep`.
+    arm, xd, grid, settings, target
+        As for :func:`~fttools.analysis.sweep.sweep`.
+    run : RunOptions, optional
+        As for :func:`~fttools.analysis.sweep.sweep`, but chunks of
+        :data:`TRUTH_CHUNK_SIZE` initial positions unless it gives a chunk size
+        (a chunk is already tens of thousands of simulations).
+    **options
+        The fields of ``settings`` and of ``run`` as keywords, as for
+        :func:`~fttools.analysis.sweep.sweep`.
 
     Returns
     -------
@@ -279,13 +284,13 @@ def truth_sweep(
     Raises
     ------
     ValueError
-        As :func:`~fttools.analysis.workspace.sweep`.
+        As :func:`~fttools.analysis.sweep.sweep`.
 
     Examples
     --------
     >>> import numpy as np
     >>> from fttools import PlanarArm, paper
-    >>> from fttools.analysis.workspace import workspace_grid
+    >>> from fttools.analysis.grid import workspace_grid
     >>> arm = PlanarArm()
     >>> grid = workspace_grid(arm, 26).subset([100, 300])
     >>> truth = truth_sweep(arm, paper.XD, grid=grid, configs=3, points=5)
@@ -300,5 +305,16 @@ def truth_sweep(
     >>> [(f["kind"], f["joint"], f["outcome"]) for f in truth.findings()]
     [('false claim', 3, 'singular')]
     """
-    run, rest = RunOptions.from_keywords({"chunk_size": chunk_size, **keywords})
-    return analyse_grid(evaluate_truth, TruthResult, arm, xd, analysis="truth", run=run, **rest)
+    return analyse_positions(
+        evaluate_truth,
+        TruthResult,
+        arm,
+        xd,
+        analysis="truth",
+        chunk_size=TRUTH_CHUNK_SIZE,
+        grid=grid,
+        settings=settings,
+        target=target,
+        run=run,
+        **options,
+    )

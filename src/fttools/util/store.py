@@ -48,7 +48,7 @@ def code_digest() -> str:
 def default_cache_dir(start: str | Path | None = None) -> Path | None:
     """The result cache that scripts and notebooks of one project share, or ``None`` for none.
 
-    Pass it as ``cache=`` to :func:`fttools.analysis.workspace.sweep` or
+    Pass it as ``cache=`` to :func:`fttools.analysis.sweep.sweep` or
     :func:`fttools.analysis.truth.truth_sweep`: a result asked for again with the same
     parameters and the same fttools code (its key, see
     :func:`code_digest`) is then loaded instead of recomputed, whichever

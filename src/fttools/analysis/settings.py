@@ -1,0 +1,187 @@
+"""The settings of a §V analysis: the discretisation and the readings of the paper's definitions.
+
+The paper fixes neither how finely the self-motion manifolds and the nominal
+trajectories are sampled nor several readings of its definitions (the
+pseudocode's box test, "percentage length", what the F measures are a
+percentage of). :class:`SweepSettings` holds them, checked once when made;
+its named choices are :data:`REACHABILITY_TESTS`, :data:`LENGTHS` and
+:data:`CONVERGENCE_BASES` (the measures read them, :mod:`fttools.analysis.measures`).
+:func:`sweep_settings` takes the settings of an analysis either as an object or
+as its fields given as keywords.
+
+References
+----------
+Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode, measures).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fttools.model.law import ControlLaw, as_control_law
+from fttools.theory.sinks import DEFAULT_ZERO_BAND
+from fttools.util.validation import as_choice, as_int, as_real, as_unit_fraction
+
+__all__ = [
+    "CONVERGENCE_BASES",
+    "LENGTHS",
+    "REACHABILITY_TESTS",
+    "SweepSettings",
+    "sweep_settings",
+]
+
+#: The two readings of the reachability guarantee (see :class:`SweepSettings`).
+REACHABILITY_TESTS = ("joint", "box")
+#: How the percentage length of a trajectory is measured (see :class:`SweepSettings`).
+LENGTHS = ("task", "joint")
+#: What the F measures are a percentage of (see :class:`SweepSettings`).
+CONVERGENCE_BASES = ("trajectory", "reachable")
+
+
+@dataclass(frozen=True, eq=False)
+class SweepSettings:
+    """The discretisation and the interpretations of a sweep (see :mod:`fttools.analysis.measures`).
+
+    Attributes
+    ----------
+    configs : int
+        Configurations per self-motion manifold of an initial position (default
+        48: doubling it changes no measure by one percentage point on average over
+        the paper's workspace; Chapter 5 measures it).
+    points : int
+        Sample points per nominal trajectory (default 51).
+    reachability : {"joint", "box"}
+        ``"joint"`` (default): a lock of joint ``i`` is guaranteed to leave
+        ``x_d`` reachable where ``qᵢ`` lies in the range of ``B_xd`` for joint
+        ``i`` — the exact condition. ``"box"``: the paper's pseudocode read
+        literally — only on ``T_in``, the portion of the trajectory inside
+        ``B_xd`` in all joints, for every joint. For a target with one
+        self-motion manifold both give the same arbitrary-joint measures.
+    length : {"task", "joint"}
+        How the percentage length of a trajectory is measured.
+    convergence_base : {"reachable", "trajectory"}
+        What the F measures are a percentage of: the reachable portion of the
+        trajectory (default) or the whole trajectory (then ``F ≤ R``).
+    empty_value : float
+        Measures of a sample without a valid configuration (default NaN).
+    zero_band : float
+        Zero band of the sink test (§IV-C).
+    law : ControlLaw
+        Gain, speed limit and weight. The guarantees do not depend on the
+        gain or the speed limit (unless ``time_budget`` is set); the weight
+        changes the paths.
+    time_budget : float or None
+        ``None`` (default): the paper's eventual convergence. A time ``T`` in
+        seconds (times scale as ``1/K_e``, so with a budget the gain and the
+        speed limit change the F measures): a lock counts as converging only if
+        the failed arm comes within ``1e-8 × reach`` of ``x_d`` within ``T`` —
+        decided by the predicted time where it is clear (:mod:`fttools.theory.timing`;
+        a lock whose move starts under the speed cap is always simulated),
+        else by simulation (the ``time_checks`` count).
+
+    Examples
+    --------
+    >>> from fttools.analysis.settings import SweepSettings
+    >>> SweepSettings(configs=4, points=11).to_dict()["points"]
+    11
+    >>> SweepSettings(length="time")
+    Traceback (most recent call last):
+    ...
+    ValueError: length must be one of 'task', 'joint', got 'time'
+    """
+
+    configs: int = 48
+    points: int = 51
+    reachability: str = "joint"
+    length: str = "task"
+    convergence_base: str = "reachable"
+    empty_value: float = float("nan")
+    zero_band: float = DEFAULT_ZERO_BAND
+    law: ControlLaw = field(default_factory=ControlLaw)
+    time_budget: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "configs", as_int(self.configs, "configs", minimum=1))
+        object.__setattr__(self, "points", as_int(self.points, "points", minimum=2))
+        for name, allowed in (
+            ("reachability", REACHABILITY_TESTS),
+            ("length", LENGTHS),
+            ("convergence_base", CONVERGENCE_BASES),
+        ):
+            as_choice(getattr(self, name), name, allowed)
+        try:
+            empty = as_real(self.empty_value, "empty_value")
+        except ValueError:
+            raise ValueError(
+                f"empty_value must be a number or NaN, got {self.empty_value!r}"
+            ) from None
+        object.__setattr__(self, "empty_value", empty)
+        band = as_unit_fraction(self.zero_band, "zero_band")
+        object.__setattr__(self, "zero_band", band)
+        object.__setattr__(self, "law", as_control_law(self.law))
+        if self.time_budget is not None:
+            budget = as_real(self.time_budget, "time_budget")
+            if not budget > 0:
+                raise ValueError(f"time_budget must be a positive time, got {self.time_budget!r}")
+            object.__setattr__(self, "time_budget", budget)
+
+    def __eq__(self, other) -> bool:
+        # NaN (the default empty value) must equal itself for settings to compare by value.
+        if not isinstance(other, SweepSettings):
+            return NotImplemented
+        return self.to_dict() == other.to_dict() and self.law == other.law
+
+    def __hash__(self) -> int:
+        return hash(json.dumps(self.to_dict(), sort_keys=True))
+
+    def to_dict(self) -> dict:
+        return {
+            "configs": self.configs,
+            "points": self.points,
+            "reachability": self.reachability,
+            "length": self.length,
+            "convergence_base": self.convergence_base,
+            "empty_value": None if np.isnan(self.empty_value) else self.empty_value,
+            "zero_band": self.zero_band,
+            "law": self.law.to_dict(),
+            "time_budget": self.time_budget,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SweepSettings:
+        """The settings of :meth:`to_dict` (``None`` as the empty value is NaN)."""
+        data = dict(data)
+        law = ControlLaw.from_dict(data.pop("law"))
+        empty = data.pop("empty_value")
+        return cls(**data, law=law, empty_value=float("nan") if empty is None else empty)
+
+
+def sweep_settings(settings: SweepSettings | None, options: dict) -> SweepSettings:
+    """The settings of an analysis: ``settings``, or its fields given as keyword ``options``.
+
+    Raises ``ValueError`` if both are given, ``TypeError`` if ``settings`` is not a
+    :class:`SweepSettings`.
+
+    Examples
+    --------
+    >>> from fttools.analysis.settings import SweepSettings, sweep_settings
+    >>> sweep_settings(None, {"configs": 4}) == SweepSettings(configs=4)
+    True
+    >>> sweep_settings(SweepSettings(), {"configs": 4})
+    Traceback (most recent call last):
+    ...
+    ValueError: pass either settings or its fields, not both (configs)
+    """
+    if settings is None:
+        return SweepSettings(**options)
+    if options:
+        raise ValueError(f"pass either settings or its fields, not both ({', '.join(options)})")
+    if not isinstance(settings, SweepSettings):
+        raise TypeError(
+            f"settings must be a SweepSettings (or pass its fields as keywords), "
+            f"got {type(settings).__name__} {settings!r}"
+        )
+    return settings
