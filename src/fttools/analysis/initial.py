@@ -64,7 +64,7 @@ class InitialSweepResult(SweepResult):
     ``target`` summarises the analyses of the candidates.
     """
 
-    KIND = "fttools.analysis.initial"
+    KIND = "fttools.initial"
 
     xi: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     q0: np.ndarray | None = None

@@ -199,7 +199,7 @@ class TruthResult(GridResult):
     The other attributes are those of :class:`~fttools.analysis.results.GridResult`.
     """
 
-    KIND = "fttools.analysis.truth"
+    KIND = "fttools.truth"
     MEASURE_NAMES = TRUTH_MEASURES
     COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes")
 
