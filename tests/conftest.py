@@ -45,7 +45,7 @@ def unit_arm() -> PlanarArm:
 @pytest.fixture(scope="session")
 def paper_target():
     """The analysis of the paper's x_d (boxes and sink ranges), computed once."""
-    from fttools.analysis.workspace import analyse_target
+    from fttools.analysis.target import analyse_target
 
     return analyse_target(PlanarArm(), paper.XD)
 
@@ -53,7 +53,7 @@ def paper_target():
 @pytest.fixture(scope="session")
 def unequal_target():
     """The analysis of :data:`UNEQUAL_XD` for the arm with :data:`UNEQUAL_LINKS`."""
-    from fttools.analysis.workspace import analyse_target
+    from fttools.analysis.target import analyse_target
 
     return analyse_target(PlanarArm(UNEQUAL_LINKS), UNEQUAL_XD)
 

@@ -32,9 +32,9 @@ def analysed_once(monkeypatch, request):
     """
     if "sweep" not in request.node.name:
         return
-    import fttools.analysis.workspace as ws
+    import fttools.analysis.sweep as sweep_module
 
-    real = ws.analyse_target
+    real = sweep_module.analyse_target
 
     def memo(arm, xd, *, law=None, zero_band=DEFAULT_ZERO_BAND, executor=None):
         weight = None if law is None or law.weight is None else law.weight.tobytes()
@@ -47,7 +47,7 @@ def analysed_once(monkeypatch, request):
     _ANALYSED.setdefault(
         (tuple(paper_target.arm.links), tuple(paper.XD), DEFAULT_ZERO_BAND, None), paper_target
     )
-    monkeypatch.setattr(ws, "analyse_target", memo)
+    monkeypatch.setattr(sweep_module, "analyse_target", memo)
 
 
 _ANALYSED: dict = {}
@@ -353,7 +353,8 @@ def test_sweep_bad_input(capsys, argv, message):
 
 def test_sweep_cli_equals_the_library(capsys, tmp_path):
     from fttools import PlanarArm
-    from fttools.analysis.workspace import SweepSettings, sweep
+    from fttools.analysis.settings import SweepSettings
+    from fttools.analysis.sweep import sweep
 
     out = tmp_path / "s.json"
     argv = ["sweep", "--xd", *XD_ARGS, "--grid", "7", "--configs", "3", "--points", "6"]
@@ -565,12 +566,12 @@ def test_a_rerun_from_the_cache_says_it_loaded(capsys, tmp_path):
 
 
 def test_a_resumed_sweep_says_how_many_chunks_it_reused(capsys, monkeypatch, tmp_path):
-    import fttools.analysis.workspace as ws
+    import fttools.analysis.sweep as sweep_module
 
     # 15 points per side: 144 samples, two chunks of up to 128; Ctrl-C in the second.
     argv = ["sweep", "--xd", *XD_ARGS, "--grid", "15", "--configs", "2", "--points", "5"]
     argv += ["--cache", str(tmp_path)]
-    real, calls = ws.evaluate_samples, []
+    real, calls = sweep_module.evaluate_samples, []
 
     def interrupted(*args, **kw):
         calls.append(1)
@@ -578,10 +579,10 @@ def test_a_resumed_sweep_says_how_many_chunks_it_reused(capsys, monkeypatch, tmp
             raise KeyboardInterrupt
         return real(*args, **kw)
 
-    monkeypatch.setattr(ws, "evaluate_samples", interrupted)
+    monkeypatch.setattr(sweep_module, "evaluate_samples", interrupted)
     status, out, err = run(capsys, *argv)
     assert status == 130 and out == "" and err.count("\n") == 1
-    monkeypatch.setattr(ws, "evaluate_samples", real)
+    monkeypatch.setattr(sweep_module, "evaluate_samples", real)
     status, out, _ = run(capsys, *argv)
     assert status == 0
     assert re.search(r"brute-force checks, resumed 1 of 2 chunks from the cache, \d+\.\d s$",
@@ -651,7 +652,8 @@ def test_json_paths_are_checked_before_computing(capsys, command):
 
 def test_sweep_takes_the_law_and_the_zero_band(capsys, tmp_path):
     from fttools import ControlLaw, PlanarArm
-    from fttools.analysis.workspace import SweepSettings, sweep
+    from fttools.analysis.settings import SweepSettings
+    from fttools.analysis.sweep import sweep
 
     out = tmp_path / "s.json"
     law = ["--weight", "1", "2", "2", "--gain", "2", "--max-speed", "0.5", "--zero-band", "0.03"]
@@ -737,7 +739,7 @@ def test_sweep_from_an_initial_position(capsys, tmp_path):
     assert out_png.stat().st_size > 0
     from fttools import PlanarArm
     from fttools.analysis.initial import initial_sweep
-    from fttools.analysis.workspace import SweepSettings
+    from fttools.analysis.settings import SweepSettings
 
     library = initial_sweep(
         PlanarArm(), [1.0, 0.5], grid=8, settings=SweepSettings(configs=3, points=7)

@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from fttools import PlanarArm, paper
+from fttools.analysis.grid import workspace_grid
 from fttools.engine import dop853, ode
-from fttools.analysis.workspace import workspace_grid
 from fttools.engine.compiled import planar_paths
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from fttools import PlanarArm, paper
-from fttools.analysis.workspace import sweep
+from fttools.analysis.sweep import sweep
 
 RECORDED = Path(__file__).parent / "data" / "before_issue14_means.json"
 #: The issue's bound on a workspace mean, in percentage points: a few points of the

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from fttools import PlanarArm, paper
+from fttools.analysis.grid import workspace_grid
 from fttools.analysis.initial import InitialSweepResult, evaluate_targets, initial_sweep
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import evaluate_samples
 from fttools.analysis.target import analyse_target, analyse_targets
-from fttools.analysis.workspace import SweepSettings, evaluate_samples, workspace_grid
 from fttools.errors import UnreachableTargetError
 
 ARM = PlanarArm(paper.LINKS)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fttools import ControlLaw
-from fttools.analysis.workspace import SweepSettings
+from fttools.analysis.settings import SweepSettings
 from fttools.model.law import as_control_law
 
 

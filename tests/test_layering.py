@@ -200,14 +200,19 @@ def _reference_violations(tree: ast.Module, module: str) -> list[str]:
             and isinstance(node.value, ast.Name)
             and node.value.id in package_names
         ):
-            found.append(f"line {node.lineno}: reaches {node.value.id}.{node.attr} through the package")
+            found.append(
+                f"line {node.lineno}: reaches {node.value.id}.{node.attr} through the package"
+            )
         if isinstance(node, ast.Call):
             func = node.func
             name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
             if name in {"import_module", "__import__", "getattr"}:
                 for arg in node.args:
                     if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
-                        if arg.value.startswith("fttools") and arg.value not in REFERENCE_MAY_IMPORT:
+                        if (
+                            arg.value.startswith("fttools")
+                            and arg.value not in REFERENCE_MAY_IMPORT
+                        ):
                             found.append(f"line {node.lineno}: {name}({arg.value!r})")
                     if isinstance(arg, ast.Name) and arg.id in package_names:
                         found.append(f"line {node.lineno}: {name} on the package")

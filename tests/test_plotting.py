@@ -77,7 +77,8 @@ def test_markdown_table_checks_row_lengths():
 @pytest.fixture(scope="module")
 def tiny_sweep():
     from fttools import paper
-    from fttools.analysis.workspace import sweep, workspace_grid
+    from fttools.analysis.grid import workspace_grid
+    from fttools.analysis.sweep import sweep
 
     arm = PlanarArm()
     grid = workspace_grid(arm, 8)

@@ -13,15 +13,15 @@ import numpy as np
 import pytest
 
 from fttools import AngleSet, ControlLaw, PlanarArm, paper
+from fttools.analysis.measures import case_measures
 from fttools.analysis.procedure import (
     NOT_SIMULATED,
     RANGE_TOL,
     PointFlags,
-    SweepSettings,
-    case_measures,
     point_guarantees,
     procedure_flags,
 )
+from fttools.analysis.settings import SweepSettings
 from fttools.analysis.target import TargetAnalysis
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
 from fttools.theory.selfmotion import bounding_boxes, self_motion_samples_many

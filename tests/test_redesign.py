@@ -32,8 +32,9 @@ import numpy as np
 import pytest
 
 from fttools import Outcome, PlanarArm, paper
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import evaluate_samples
 from fttools.analysis.truth import evaluate_truth
-from fttools.analysis.workspace import SweepSettings, evaluate_samples
 from fttools.model.field import SINGULAR_RCOND
 
 RECORDED = Path(__file__).parent / "data" / "before_redesign.npz"

@@ -28,8 +28,10 @@ from conftest import UNEQUAL_LINKS, UNEQUAL_XD
 
 import fttools.reference as ref
 from fttools import AngleSet, PlanarArm, paper
+from fttools.analysis.grid import workspace_grid
 from fttools.analysis.measures import MEASURES
-from fttools.analysis.workspace import SweepSettings, evaluate_samples, workspace_grid
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import evaluate_samples
 from fttools.errors import JointNumberError, SingularConfigurationError, UnreachableTargetError
 from fttools.reference import (
     reference_evaluate,

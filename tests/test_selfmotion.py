@@ -314,7 +314,7 @@ def test_fast_samples_lie_on_the_traced_manifolds(arm_and_target):
 
 
 def test_workspace_grid_has_the_papers_2032_samples():
-    from fttools.analysis.workspace import workspace_grid
+    from fttools.analysis.grid import workspace_grid
 
     grid = workspace_grid(PlanarArm())
     assert len(grid) == paper.GRID_SAMPLES and grid.excluded == 0
@@ -371,7 +371,7 @@ def _accepted(arm, x):
 @st.composite
 def arms_and_target_batches(draw):
     """A 3R arm, a coarse grid of its workspace, and targets just off each critical radius."""
-    from fttools.analysis.workspace import workspace_grid
+    from fttools.analysis.grid import workspace_grid
 
     arm = PlanarArm(draw(st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3)))
     x = [workspace_grid(arm, draw(st.integers(3, 8))).x, np.zeros((1, 2))]
@@ -400,7 +400,7 @@ BATCH_ARMS = [
 
 def _batch_of(links):
     """A grid of the arm's workspace and targets at 1.001 to 10 margins off its critical radii."""
-    from fttools.analysis.workspace import workspace_grid
+    from fttools.analysis.grid import workspace_grid
 
     arm = PlanarArm(links)
     angles = np.linspace(-np.pi, np.pi, 7)

@@ -275,7 +275,7 @@ def test_projection_is_the_reference_one_to_round_off(links, task, rng):
 
 
 def test_projection_of_the_sweep_samples_is_the_reference_one():
-    from fttools.analysis.workspace import workspace_grid
+    from fttools.analysis.grid import workspace_grid
 
     arm = PlanarArm()
     x = workspace_grid(arm, 24).x

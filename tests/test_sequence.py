@@ -10,8 +10,9 @@ import pytest
 from fttools import PlanarArm, paper
 from fttools.analysis.measures import MEASURES
 from fttools.analysis.sequence import sequence_analysis, task_path
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import evaluate_samples
 from fttools.analysis.target import analyse_target
-from fttools.analysis.workspace import SweepSettings, evaluate_samples
 from fttools.errors import UnreachableTargetError
 
 UNIT = PlanarArm(paper.LINKS)

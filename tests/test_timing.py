@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
+from fttools.analysis.grid import workspace_grid
 from fttools.analysis.procedure import procedure_flags
 from fttools.analysis.sequence import sequence_analysis
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import sweep
 from fttools.analysis.target import analyse_target
-from fttools.analysis.workspace import SweepSettings, sweep, workspace_grid
 from fttools.model.inverse import generalized_inverse
 from fttools.theory.motion import slowest_eigenvalues, target_reachable
 from fttools.theory.timing import (

@@ -5,6 +5,10 @@ import pytest
 from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
 from fttools import JointNumberError, Outcome, PlanarArm, UnreachableTargetError
+from fttools.analysis.chunked import RunOptions
+from fttools.analysis.grid import workspace_grid
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import sweep
 from fttools.analysis.truth import (
     COUNTS,
     FALSE_CLAIM,
@@ -13,7 +17,6 @@ from fttools.analysis.truth import (
     evaluate_truth,
     truth_sweep,
 )
-from fttools.analysis.workspace import SweepSettings, sweep, workspace_grid
 from fttools.reference import reference_reaches
 
 SMALL = SweepSettings(configs=3, points=6, convergence_base="trajectory")
@@ -145,7 +148,9 @@ class TestFiles:
             back.arm, PAPER_XD, grid=back.grid, settings=SMALL, target=paper_target, cache=cache
         )
         assert first.key == paper_truth.key and len(list(cache.glob("truth-*.npz"))) == 1
-        monkeypatch.setattr("fttools.analysis.truth.evaluate_truth", None)  # a recomputation would fail
+        monkeypatch.setattr(
+            "fttools.analysis.truth.evaluate_truth", None
+        )  # a recomputation would fail
         again = truth_sweep(
             back.arm, PAPER_XD, grid=back.grid, settings=SMALL, target=paper_target, cache=cache
         )
@@ -173,6 +178,8 @@ def test_bad_input(paper_target):
         truth_sweep(arm, PAPER_XD, grid=10, chunk_size=0, target=paper_target)
     with pytest.raises(ValueError, match="configs"):
         truth_sweep(arm, PAPER_XD, grid=10, configs=0, target=paper_target)
+    with pytest.raises(ValueError, match=r"either run or its fields, not both \(workers\)"):
+        truth_sweep(arm, PAPER_XD, grid=10, run=RunOptions(), workers=2, target=paper_target)
 
 
 def test_the_truth_of_one_sample_by_an_independent_integrator(paper_target):
@@ -262,11 +269,11 @@ def test_an_interrupted_truth_sweep_resumes_with_its_findings(
     real = truth_module.evaluate_truth
     calls = []
 
-    def stops_on_the_second_chunk(*args):
+    def stops_on_the_second_chunk(*args, **kw):
         calls.append(1)
         if len(calls) == 2:
             raise KeyboardInterrupt
-        return real(*args)
+        return real(*args, **kw)
 
     def run():
         return truth_sweep(
@@ -283,7 +290,9 @@ def test_an_interrupted_truth_sweep_resumes_with_its_findings(
     with pytest.raises(KeyboardInterrupt):
         run()
     calls.clear()
-    monkeypatch.setattr(truth_module, "evaluate_truth", lambda *a: calls.append(1) or real(*a))
+    monkeypatch.setattr(
+        truth_module, "evaluate_truth", lambda *a, **kw: calls.append(1) or real(*a, **kw)
+    )
     resumed = run()
     assert len(calls) == 1  # only the unfinished chunk
     for name, value in paper_truth.records.items():

@@ -6,7 +6,7 @@ import pytest
 from fttools import PlanarArm, healthy_motion, paper, simulate_motion
 from fttools.analysis.chunked import RunOptions, process_pool
 from fttools.analysis.grid import workspace_grid
-from fttools.analysis.workspace import SweepSettings
+from fttools.analysis.settings import SweepSettings
 from fttools.theory.selfmotion import self_motion_manifolds, self_motion_samples
 from fttools.theory.sinks import sink_analysis
 from fttools.util.validation import as_choice, as_int, as_real, as_unit_fraction

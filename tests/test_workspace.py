@@ -1,4 +1,4 @@
-"""The §V workspace sweep: grid, engine, reference, executors, result files (fttools.analysis.workspace)."""
+"""The §V workspace sweep: grid, engine, executors, result files (analysis.sweep, .driver)."""
 
 import dataclasses
 import json
@@ -9,20 +9,19 @@ import numpy as np
 import pytest
 from conftest import PAPER_XD, UNEQUAL_LINKS, UNEQUAL_XD
 
-import fttools.analysis.workspace as ws
+import fttools.analysis.driver as driver
+import fttools.analysis.memory as memory_module
+import fttools.analysis.sweep as sweep_module
 from fttools import AngleSet, ControlLaw, PlanarArm, UnreachableTargetError, paper
-from fttools.analysis.chunked import cache_keys
+from fttools.analysis.chunked import RunOptions, cache_keys
+from fttools.analysis.grid import workspace_grid
 from fttools.analysis.measures import MEASURES
-from fttools.analysis.workspace import (
-    StaleResultWarning,
-    SweepResult,
-    SweepSettings,
-    TargetAnalysis,
-    evaluate_samples,
-    sweep,
-    workspace_grid,
-)
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import SweepResult, evaluate_samples, sweep
+from fttools.analysis.target import TargetAnalysis
 from fttools.theory.selfmotion import bounding_boxes, self_motion_samples
+from fttools.util import store
+from fttools.util.store import StaleResultWarning
 
 COARSE = SweepSettings(configs=4, points=11)
 
@@ -47,10 +46,10 @@ def fake_target(arm, xd, reachable, sinks=None):
     )
 
 
-_REAL_EVALUATE = ws.evaluate_samples
+_REAL_EVALUATE = sweep_module.evaluate_samples
 
 
-def _dies_on_the_second_chunk(arm, xd, x, target, settings):
+def _dies_on_the_second_chunk(arm, xd, x, target, settings, **kw):
     """Stands in for evaluate_samples in a worker, which it kills at a marked sample.
 
     The marker comes through the environment, which a spawned worker inherits.
@@ -60,7 +59,7 @@ def _dies_on_the_second_chunk(arm, xd, x, target, settings):
     marker = json.loads(os.environ["FTTOOLS_TEST_KILL_AT"])
     if len(x) and np.allclose(x[0], marker):
         os._exit(1)
-    return _REAL_EVALUATE(arm, xd, x, target, settings)
+    return _REAL_EVALUATE(arm, xd, x, target, settings, **kw)
 
 
 def _interrupt_after_two_chunks(monkeypatch, arm, grid, target, chunk_size, cache):
@@ -73,7 +72,7 @@ def _interrupt_after_two_chunks(monkeypatch, arm, grid, target, chunk_size, cach
         done.append(1)
         return _REAL_EVALUATE(*args, **kw)
 
-    monkeypatch.setattr(ws, "evaluate_samples", interrupted)
+    monkeypatch.setattr(sweep_module, "evaluate_samples", interrupted)
     with pytest.raises(KeyboardInterrupt):
         sweep(
             arm, PAPER_XD, grid=grid, settings=COARSE, target=target,
@@ -278,6 +277,32 @@ class TestSweep:
                     dask.measures[name][case], serial.measures[name][case]
                 )
 
+    def test_run_options_as_an_object_or_as_keywords(
+        self, unit_arm, paper_target, paper_subset, tmp_path
+    ):
+        kw = dict(grid=paper_subset, settings=COARSE, target=paper_target)
+        flat = sweep(unit_arm, PAPER_XD, chunk_size=3, cache=tmp_path, **kw)
+        boxed = sweep(unit_arm, PAPER_XD, run=RunOptions(chunk_size=3, cache=tmp_path), **kw)
+        assert boxed.key == flat.key and boxed.run.source == "loaded"
+        with pytest.raises(ValueError, match=r"either run or its fields, not both \(cache\)"):
+            sweep(unit_arm, PAPER_XD, run=RunOptions(), cache=tmp_path, **kw)
+        with pytest.raises(TypeError, match="run must be a RunOptions"):
+            sweep(unit_arm, PAPER_XD, run={"workers": 2}, **kw)
+
+    def test_the_target_is_checked_once_not_per_chunk(
+        self, unit_arm, paper_target, paper_subset, monkeypatch
+    ):
+        calls, real = [], TargetAnalysis.check_matches
+
+        def counted(self, *args, **kw):
+            calls.append(1)
+            return real(self, *args, **kw)
+
+        monkeypatch.setattr(TargetAnalysis, "check_matches", counted)
+        kw = dict(grid=paper_subset, settings=COARSE, target=paper_target, chunk_size=3)
+        assert sweep(unit_arm, PAPER_XD, **kw).run.chunks == 3
+        assert len(calls) == 1
+
     def test_result_matches_evaluate_samples(self, unit_arm, paper_target, paper_subset):
         result = sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, target=paper_target)
         direct = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, COARSE)
@@ -319,14 +344,14 @@ class TestResultFiles:
     @pytest.fixture
     def run(self, unit_arm, paper_target, paper_subset, tmp_path):
         calls = []
-        real = ws.evaluate_samples
+        real = sweep_module.evaluate_samples
 
         def counted(*args, **kw):
             calls.append(len(args[2]))
             return real(*args, **kw)
 
         def run(monkeypatch, **kw):
-            monkeypatch.setattr(ws, "evaluate_samples", counted)
+            monkeypatch.setattr(sweep_module, "evaluate_samples", counted)
             return sweep(
                 unit_arm,
                 PAPER_XD,
@@ -380,7 +405,7 @@ class TestResultFiles:
         # The stand-in travels to the worker by reference (this test module); a spawned
         # worker is clean (no fork of this process's threads) and dies at chunk 2.
         monkeypatch.setenv("FTTOOLS_TEST_KILL_AT", json.dumps(paper_subset.x[3].tolist()))
-        monkeypatch.setattr(ws, "evaluate_samples", _dies_on_the_second_chunk)
+        monkeypatch.setattr(sweep_module, "evaluate_samples", _dies_on_the_second_chunk)
         pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
         with pool, pytest.raises(BrokenProcessPool) as exc:
             sweep(
@@ -403,8 +428,8 @@ class TestResultFiles:
         elif damage == "foreign":
             np.savez(path, data=np.arange(3))
         else:
-            _, meta, arrays = ws.store.read_arrays(path)
-            ws.store.save_arrays(path, "0" * 64, arrays, meta)
+            _, meta, arrays = store.read_arrays(path)
+            store.save_arrays(path, "0" * 64, arrays, meta)
         with pytest.warns(StaleResultWarning):
             again = run(monkeypatch)
         assert len(run.calls) == 6
@@ -463,7 +488,9 @@ class TestResultFiles:
     def test_damaged_chunk_is_recomputed(
         self, run, monkeypatch, tmp_path, unit_arm, paper_subset, paper_target
     ):
-        params = ws.grid_parameters(unit_arm, PAPER_XD, paper_subset, COARSE, paper_target)
+        params = sweep_module.sweep_parameters(
+            unit_arm, PAPER_XD, paper_subset, COARSE, paper_target
+        )
         name, _ = cache_keys(params)
         chunk = tmp_path / f"sweep-{name[:16]}.chunks" / "chunk-00001.npz"
         chunk.parent.mkdir()
@@ -474,15 +501,15 @@ class TestResultFiles:
 
     def test_a_failed_write_leaves_the_old_file(self, tmp_path, monkeypatch):
         path = tmp_path / "r.npz"
-        ws.store.save_arrays(path, "k1", {"a": np.arange(3)}, {})
+        store.save_arrays(path, "k1", {"a": np.arange(3)}, {})
 
         def broken(*args, **kw):
             raise OSError("disk full")
 
         monkeypatch.setattr(np, "savez_compressed", broken)
         with pytest.raises(OSError, match="disk full"):
-            ws.store.save_arrays(path, "k2", {"a": np.arange(4)}, {})
-        key, _, arrays = ws.store.read_arrays(path)
+            store.save_arrays(path, "k2", {"a": np.arange(4)}, {})
+        key, _, arrays = store.read_arrays(path)
         assert key == "k1" and arrays["a"].tolist() == [0, 1, 2]
         assert list(tmp_path.iterdir()) == [path]
 
@@ -491,7 +518,7 @@ class TestResultFiles:
 
         umask = os.umask(0o022)
         try:
-            ws.store.save_arrays(tmp_path / "r.npz", "k", {"a": np.arange(2)}, {})
+            store.save_arrays(tmp_path / "r.npz", "k", {"a": np.arange(2)}, {})
         finally:
             os.umask(umask)
         assert (tmp_path / "r.npz").stat().st_mode & 0o777 == 0o644
@@ -529,8 +556,8 @@ class TestUserFacingChecks:
         def never(*args, **kwargs):
             raise AssertionError("computed before the memory check")
 
-        monkeypatch.setattr(ws, "workspace_grid", never)
-        monkeypatch.setattr(ws, "analyse_target", never)
+        monkeypatch.setattr(driver, "workspace_grid", never)
+        monkeypatch.setattr(sweep_module, "analyse_target", never)
         with pytest.raises(MemoryLimitError, match="would need about") as exc:
             sweep(unit_arm, PAPER_XD, **kw)
         assert exc.value.parameters == parameters
@@ -540,30 +567,30 @@ class TestUserFacingChecks:
         from fttools.errors import MemoryLimitError
 
         settings = SweepSettings()
-        paper_case = ws.memory_estimate(unit_arm, paper.GRID_SIZE, settings)
+        paper_case = memory_module.memory_estimate(unit_arm, paper.GRID_SIZE, settings)
         # The paper's sweep is far inside any machine's budget; its chunks dominate.
         assert paper_case.total < 1e9 and paper_case.chunks > paper_case.grid
         assert paper_case.samples >= paper.GRID_SAMPLES
         # Linear in what it counts: the grid's square, the trajectories' points, the workers.
-        assert ws.memory_estimate(unit_arm, 104, settings).grid == 4 * paper_case.grid
-        finer = ws.memory_estimate(unit_arm, 52, SweepSettings(configs=96, points=51))
+        assert memory_module.memory_estimate(unit_arm, 104, settings).grid == 4 * paper_case.grid
+        finer = memory_module.memory_estimate(unit_arm, 52, SweepSettings(configs=96, points=51))
         assert finer.chunks == 2 * paper_case.chunks
-        pooled = ws.memory_estimate(unit_arm, 52, settings, workers=2)
+        pooled = memory_module.memory_estimate(unit_arm, 52, settings, workers=2)
         assert pooled.chunks == 2 * paper_case.chunks
         grid = workspace_grid(unit_arm).subset([0, 1])
-        assert ws.memory_estimate(unit_arm, grid, settings).grid == 0
+        assert memory_module.memory_estimate(unit_arm, grid, settings).grid == 0
         # Against a budget: refused above it, passed below it.
-        monkeypatch.setattr(ws, "memory_budget", lambda: (paper_case.total - 1, 10**12))
+        monkeypatch.setattr(memory_module, "memory_budget", lambda: (paper_case.total - 1, 10**12))
         with pytest.raises(MemoryLimitError, match="configs=48 and points=51"):
-            ws.check_memory(unit_arm, paper.GRID_SIZE, settings)
-        monkeypatch.setattr(ws, "memory_budget", lambda: (paper_case.total, 10**12))
-        assert ws.check_memory(unit_arm, paper.GRID_SIZE, settings) == paper_case
+            memory_module.check_memory(unit_arm, paper.GRID_SIZE, settings)
+        monkeypatch.setattr(memory_module, "memory_budget", lambda: (paper_case.total, 10**12))
+        assert memory_module.check_memory(unit_arm, paper.GRID_SIZE, settings) == paper_case
 
     def test_the_memory_budget_is_a_share_of_this_machine(self):
-        budget = ws.memory_budget()
+        budget = memory_module.memory_budget()
         assert budget is not None  # Linux: sysconf gives the physical memory
         limit, memory = budget
-        assert limit == int(ws.MEMORY_FRACTION * memory) and memory > 2**28
+        assert limit == int(memory_module.MEMORY_FRACTION * memory) and memory > 2**28
 
     def test_the_run_record_says_computed_loaded_or_resumed(
         self, unit_arm, paper_target, paper_subset, monkeypatch, tmp_path
@@ -577,7 +604,7 @@ class TestUserFacingChecks:
         assert loaded.run.describe(loaded.elapsed).startswith("loaded from the cache in ")
         other = tmp_path / "other"
         _interrupt_after_two_chunks(monkeypatch, unit_arm, paper_subset, paper_target, 3, other)
-        monkeypatch.setattr(ws, "evaluate_samples", _REAL_EVALUATE)
+        monkeypatch.setattr(sweep_module, "evaluate_samples", _REAL_EVALUATE)
         resumed = sweep(unit_arm, PAPER_XD, cache=other, **kw)
         assert (resumed.run.source, resumed.run.chunks, resumed.run.reused_chunks) == (
             "resumed", 3, 2,
@@ -588,7 +615,7 @@ class TestUserFacingChecks:
     def test_the_target_analysis_is_a_step_of_the_progress_bar(
         self, unit_arm, paper_target, paper_subset, monkeypatch, capsys
     ):
-        monkeypatch.setattr(ws, "analyse_target", lambda *args, **kw: paper_target)
+        monkeypatch.setattr(sweep_module, "analyse_target", lambda *args, **kw: paper_target)
         sweep(unit_arm, PAPER_XD, grid=paper_subset, settings=COARSE, chunk_size=4, progress=True)
         err = capsys.readouterr().err
         assert "sweep: analysing x_d" in err and "0/3" in err and "3/3" in err
@@ -596,7 +623,7 @@ class TestUserFacingChecks:
 
 _UNGUARDED = """
 from fttools import PlanarArm, paper
-from fttools.analysis.workspace import sweep
+from fttools.analysis.sweep import sweep
 
 result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)
 print("done", len(result))
@@ -644,7 +671,7 @@ def test_a_guarded_script_edited_while_it_runs_is_not_refused(tmp_path):
     script.write_text(
         "import pathlib\n"
         "from fttools import PlanarArm, paper\n"
-        "from fttools.analysis.workspace import sweep\n"
+        "from fttools.analysis.sweep import sweep\n"
         "def main():\n"
         "    pathlib.Path(__file__).write_text('def main():\\n' + '    pass\\n' * 40)\n"
         "    result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)\n"

@@ -10,13 +10,11 @@ from pathlib import Path
 import numpy as np
 
 from fttools import PlanarArm
+from fttools.analysis.grid import workspace_grid
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import evaluate_samples
+from fttools.analysis.target import analyse_target
 from fttools.analysis.truth import evaluate_truth
-from fttools.analysis.workspace import (
-    SweepSettings,
-    analyse_target,
-    evaluate_samples,
-    workspace_grid,
-)
 
 CASES = {
     # benchmarks/sweep_benchmark.py: the paper's case and the brute-force case
