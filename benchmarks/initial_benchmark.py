@@ -31,8 +31,8 @@ import numpy as np
 
 import fttools
 from fttools import PlanarArm, paper
+from fttools.analysis.grid import workspace_grid
 from fttools.analysis.target import RADIUS_DIGITS, analyse_target, analyse_targets
-from fttools.analysis.workspace import workspace_grid
 
 RESULTS = Path(__file__).resolve().parent / "results"
 XI = (1.0, 0.5)

@@ -6,7 +6,7 @@ One run measures
     ``scipy.integrate.solve_ivp`` call per nominal trajectory and per
     brute-force failure, scalar range tests; fed the engine's start
     configurations and analysis of x_d, so both evaluate the same points) and
-(b) the batched engine (:func:`fttools.analysis.workspace.evaluate_samples`)
+(b) the batched engine (:func:`fttools.analysis.sweep.evaluate_samples`)
 
 on the same subset of initial positions, checks that both give the same
 measures and prints the speed ratio — for the paper's case (unit arm,
@@ -49,14 +49,12 @@ import numpy as np
 import fttools
 from fttools import PlanarArm, paper
 from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE
-from fttools.analysis.measures import MEASURES
-from fttools.analysis.procedure import NOT_SIMULATED, PointFlags, case_measures, point_guarantees
-from fttools.analysis.workspace import (
-    SweepSettings,
-    analyse_target,
-    evaluate_samples,
-    workspace_grid,
-)
+from fttools.analysis.grid import workspace_grid
+from fttools.analysis.measures import MEASURES, case_measures
+from fttools.analysis.procedure import NOT_SIMULATED, PointFlags, point_guarantees
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import evaluate_samples
+from fttools.analysis.target import analyse_target
 from fttools.reference import reference_evaluate
 from fttools.theory.motion import Outcome, healthy_motion, simulate_motion
 from fttools.theory.selfmotion import self_motion_samples, self_motion_samples_many

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from fttools import PlanarArm, paper
+from fttools.analysis.settings import SweepSettings
 from fttools.analysis.truth import truth_sweep
-from fttools.analysis.workspace import SweepSettings
 from fttools.reference import reference_reaches
 
 ROOT = Path(__file__).resolve().parents[1]
