@@ -282,7 +282,7 @@ def analyse_positions(
     xd,
     *,
     analysis: str | None = None,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    default_chunk_size: int = DEFAULT_CHUNK_SIZE,
     grid: int | WorkspaceGrid = paper.GRID_SIZE,
     settings: SweepSettings | None = None,
     target: TargetAnalysis | None = None,
@@ -295,11 +295,12 @@ def analyse_positions(
     checks the inputs as :func:`sweep` documents them, once, keys the result by
     :func:`sweep_parameters` (with ``analysis`` naming the kind, ``None`` for
     the sweep) and runs it on the grid driver
-    (:func:`~fttools.analysis.driver.run_grid`), with chunks of ``chunk_size``
-    unless ``run`` gives one. ``evaluate`` returns, per chunk, the measures of
-    ``result_type.MEASURE_NAMES`` (shape ``(N, n + 1)``), its counts and any
-    ``records_*``; the chunks call it with ``validate=False`` (their inputs are
-    checked here), and it is sent to them, so it must be a module-level function.
+    (:func:`~fttools.analysis.driver.run_grid`), with chunks of
+    ``default_chunk_size`` unless the run options give one. ``evaluate``
+    returns, per chunk, the measures of ``result_type.MEASURE_NAMES`` (shape
+    ``(N, n + 1)``), its counts and any ``records_*``; the chunks call it with
+    ``validate=False`` (their inputs are checked here), and it is sent to them,
+    so it must be a module-level function.
     """
     settings, run = grid_options(settings, run, options)
     if target is not None and not isinstance(target, TargetAnalysis):
@@ -332,7 +333,7 @@ def analyse_positions(
             prepare=prepare,
             fields=fields,
             prepare_step="analysing x_d" if target is None else None,
-            chunk_size=chunk_size,
+            chunk_size=default_chunk_size,
         ),
         arm,
         grid,

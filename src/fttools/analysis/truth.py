@@ -311,7 +311,7 @@ def truth_sweep(
         arm,
         xd,
         analysis="truth",
-        chunk_size=TRUTH_CHUNK_SIZE,
+        default_chunk_size=TRUTH_CHUNK_SIZE,
         grid=grid,
         settings=settings,
         target=target,
