@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from fttools import PlanarArm, paper
-from fttools.analysis.workspace import workspace_grid
+from fttools.analysis.grid import workspace_grid
 from fttools.engine import dop853, ode
 from fttools.engine.healthy_kernel import planar_paths
 from fttools.model.field import SINGULAR_RCOND, VelocityField

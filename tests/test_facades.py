@@ -13,7 +13,7 @@ import pytest
 import fttools as ft
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
-import write_facades  # noqa: E402
+import write_facades
 
 LAYERS = sorted(write_facades.LAYERS)
 

@@ -13,15 +13,15 @@ import numpy as np
 import pytest
 
 from fttools import AngleSet, ControlLaw, PlanarArm, paper
+from fttools.analysis.measures import case_measures
 from fttools.analysis.procedure import (
     NOT_SIMULATED,
     RANGE_TOL,
     PointFlags,
-    SweepSettings,
-    case_measures,
     point_guarantees,
     procedure_flags,
 )
+from fttools.analysis.settings import SweepSettings
 from fttools.analysis.target import TargetAnalysis
 from fttools.theory.boxes import bounding_boxes
 from fttools.theory.healthy import healthy_motion

@@ -49,7 +49,11 @@ MOVED_MODULES = {
         "fttools.model.field",
     ),
     "fttools.ode": ("fttools.engine.ode",),
-    "fttools.procedure": ("fttools.analysis.procedure",),
+    "fttools.procedure": (
+        "fttools.analysis.procedure",
+        "fttools.analysis.settings",
+        "fttools.analysis.measures",
+    ),
     "fttools.report": ("fttools.util.report",),
     "fttools.results": ("fttools.analysis.results",),
     "fttools.selfmotion": (
@@ -70,7 +74,15 @@ MOVED_MODULES = {
     "fttools.timing": ("fttools.theory.timing",),
     "fttools.truth": ("fttools.analysis.truth",),
     "fttools.validation": ("fttools.util.validation",),
-    "fttools.workspace": ("fttools.analysis.workspace",),
+    "fttools.workspace": (
+        "fttools.analysis.sweep",
+        "fttools.analysis.settings",
+        "fttools.analysis.memory",
+        "fttools.analysis.driver",
+        "fttools.analysis.grid",
+        "fttools.analysis.target",
+        "fttools.util.store",
+    ),
 }
 
 

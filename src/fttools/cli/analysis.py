@@ -232,7 +232,7 @@ def _print_means(result, names) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from fttools.analysis.workspace import sweep
+    from fttools.analysis.sweep import sweep
 
     if args.xi is not None or args.q0 is not None:
         return _cmd_initial_sweep(args)

@@ -14,8 +14,7 @@ import argparse
 import re
 
 from fttools import paper
-from fttools.analysis.measures import CONVERGENCE_BASES, LENGTHS
-from fttools.analysis.procedure import REACHABILITY_TESTS, SweepSettings
+from fttools.analysis.settings import CONVERGENCE_BASES, LENGTHS, REACHABILITY_TESTS, SweepSettings
 from fttools.model.law import RATE_LIMITS, ControlLaw
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 

@@ -1000,7 +1000,7 @@ def reference_evaluate(
     Returns
     -------
     dict of numpy.ndarray
-        The layout of :func:`fttools.analysis.workspace.evaluate_samples`: each measure
+        The layout of :func:`fttools.analysis.sweep.evaluate_samples`: each measure
         of shape ``(N, 4)`` (columns: any joint, joints 1–3), and
         ``"configurations"``, ``"valid"`` (shape ``(N,)``), ``"brute_force"``,
         ``"brute_force_failed"`` (shape ``(N, 3)``).
