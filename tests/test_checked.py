@@ -58,7 +58,7 @@ def test_a_batch_splits_into_checked_rows(counted):
 
 @pytest.mark.parametrize("grid", [6, 10])
 def test_a_sweep_checks_its_target_a_bounded_number_of_times(counted, grid):
-    """However fine the grid and however many chunks, x_d is checked the same few times.
+    """However fine the grid and however many chunks, x_d is checked once.
 
     The tapered arm's case needs brute-force simulations (the failed arm run in
     every chunk), so the engine is reached from every chunk.
@@ -66,12 +66,10 @@ def test_a_sweep_checks_its_target_a_bounded_number_of_times(counted, grid):
     settings = ft.SweepSettings(configs=4, points=6)
     result = ft.sweep(TAPERED, TAPERED_XD, grid=grid, settings=settings, chunk_size=8)
     assert result.brute_force.sum() > 0
-    assert sum(counted.values()) <= MAX_CHECKS_PER_SWEEP, dict(counted)
-
-
-#: The checks of one sweep: the sweep's own, the target analysis', the box and
-#: manifold computations' (each a public entry point of its own) — not per chunk.
-MAX_CHECKS_PER_SWEEP = 8
+    # Once, by the sweep: the target analysis, the boxes, the manifolds, the chunks'
+    # samplers, trajectories and failed-arm simulations all take the checked target
+    # (before issue 25 an 8 x 8 grid of the paper's arm checked it 202 times).
+    assert dict(counted) == {"x_d": 1}
 
 
 def test_the_capability_is_reported_by_the_arm():

@@ -265,7 +265,7 @@ import numpy as np
 import fttools.reference as ref
 from fttools.model.law import ControlLaw
 target = ref.reference_target([1.0, 1.0, 1.0], [1.5, 1.5])
-q = ref.reference_samples([1.0, 1.0, 1.0], np.array([[1.2, 1.0]]), 4)
+q = ref.reference_samples([1.0, 1.0, 1.0], np.array([1.2, 1.0]), 4)
 print(json.dumps(sorted(m for m in sys.modules if m.split(".")[0] == "fttools")))
 """
     done = subprocess.run(

@@ -33,9 +33,10 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 REPORT = "10_report.ipynb"
 FOLDED = {"hide-input", "remove-input"}
-# fttools helpers that only draw, format or convert angles: allowed in a folded figure cell.
-PRESENTATION_MODULES = {"fttools.plotting", "fttools.util.report", "fttools.util.circle"}
-PRESENTATION_ATTRIBUTES = {"circle", "plotting", "report", "Outcome"}
+# fttools helpers that only draw, format or convert angles: allowed in a folded figure cell
+# (the util layer holds no analysis: angles, tables, checks).
+PRESENTATION_MODULES = {"fttools.plotting", "fttools.util", "fttools.util.report", "fttools.util.circle"}
+PRESENTATION_ATTRIBUTES = {"plotting", "util", "Outcome"}
 
 
 def _cells(path):

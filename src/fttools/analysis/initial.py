@@ -37,11 +37,11 @@ from fttools.analysis.chunked import RunOptions
 from fttools.analysis.driver import GridAnalysis, grid_options, run_grid
 from fttools.analysis.grid import WorkspaceGrid
 from fttools.analysis.measures import sample_measures
-from fttools.analysis.procedure import check_sweep_arm, trajectory_flags
+from fttools.analysis.procedure import trajectory_flags
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import SweepResult
 from fttools.analysis.target import analyse_targets, radial_sink_ranges
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.util.validation import as_angles
 
@@ -229,7 +229,7 @@ def initial_sweep(
     [1.0, 0.5]
     """
     settings, run = grid_options(settings, run, options)
-    check_sweep_arm(arm)
+    arm.require(CLOSED_FORM_3R, "the analysis for a given initial position (§V)")
     if q0 is not None:
         q0 = as_angles(q0, "q0")
         if q0.shape != (arm.n,):

@@ -21,7 +21,7 @@ holds there. The measures per failure case are made from them in
 :mod:`fttools.analysis.measures` (:func:`~fttools.analysis.measures.case_measures`);
 the discretisation and the readings are a
 :class:`~fttools.analysis.settings.SweepSettings`. The procedure needs a planar
-3R arm with the position task (:func:`check_sweep_arm`).
+3R arm with the position task (the arm reports :data:`~fttools.model.arm.CLOSED_FORM_3R`).
 
 The public functions check their inputs; a caller that has checked them once
 for a whole grid (the grid driver, :mod:`fttools.analysis.driver`) passes
@@ -41,6 +41,7 @@ import numpy as np
 from fttools.analysis.settings import REACHABILITY_TESTS, SweepSettings
 from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import CheckedTarget, check_target, target_position
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
@@ -52,7 +53,6 @@ from fttools.util.validation import as_choice, as_float_array
 __all__ = [
     "NOT_SIMULATED",
     "PointFlags",
-    "check_sweep_arm",
     "point_guarantees",
     "procedure_flags",
     "trajectory_flags",
@@ -64,25 +64,6 @@ __all__ = [
 RANGE_TOL = 1e-9
 #: The outcome code of a point that was not simulated.
 NOT_SIMULATED = -1
-
-
-def check_sweep_arm(arm: PlanarArm) -> None:
-    """``ValueError`` unless ``arm`` is a planar 3R arm with the position task (as §V needs).
-
-    Examples
-    --------
-    >>> from fttools import PlanarArm
-    >>> from fttools.analysis.procedure import check_sweep_arm
-    >>> check_sweep_arm(PlanarArm([1.0, 1.0, 1.0, 1.0]))  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    ValueError: the workspace sweep needs a planar 3R arm with the position task (n = 4, ...)
-    """
-    if arm.task != "position" or arm.n != 3:
-        raise ValueError(
-            f"the workspace sweep needs a planar 3R arm with the position task "
-            f"(n = {arm.n}, task = {arm.task!r})"
-        )
 
 
 def point_guarantees(target: TargetAnalysis, q, reachability: str = "joint"):
@@ -240,7 +221,7 @@ def procedure_flags(
         x = as_float_array(x, "x")
     x = x.reshape(-1, 2)
     q0, owner = self_motion_samples_many(arm, x, settings.configs)
-    xds = np.broadcast_to(xd, x.shape)
+    xds = CheckedTarget(arm, np.broadcast_to(target_position(arm, xd), x.shape))
     return trajectory_flags(arm, q0, owner, xds, target, settings, validate=False)
 
 
@@ -278,7 +259,7 @@ def trajectory_flags(
     """
     owner = np.asarray(owner, dtype=np.int64)
     if validate:
-        xds = as_float_array(xds, "xds").reshape(-1, 2)
+        xds = check_target(arm, as_float_array(xds, "xds").reshape(-1, 2), "xds")
         if np.any(np.diff(owner) < 0):
             raise ValueError(
                 "owner must be in increasing order (the configurations sample by sample)"
@@ -347,8 +328,9 @@ def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law):
         where = np.nonzero(eventual[..., i])
         if where[0].size == 0:
             continue
-        xd_rows = xds[owner[where[0]]]
-        low, high = predicted_time_to_converge(arm, q[where], xd_rows, i + 1, law)
+        checked_rows = xds[owner[where[0]]]
+        xd_rows = np.asarray(checked_rows)
+        low, high = predicted_time_to_converge(arm, q[where], checked_rows, i + 1, law)
         sure = high * high_factor <= budget
         unsure = ~sure & ~(low * low_factor > budget)  # NaN (no prediction): unsure
         if law.max_speed is not None:

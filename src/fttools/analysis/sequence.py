@@ -57,10 +57,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.analysis.measures import MEASURES, case_measures, joint_labels, trajectory_weights
-from fttools.analysis.procedure import PointFlags, check_sweep_arm, point_guarantees
+from fttools.analysis.procedure import PointFlags, point_guarantees
 from fttools.analysis.settings import SweepSettings, sweep_settings
 from fttools.analysis.target import TargetAnalysis, analyse_target
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.motion import simulate_motion
@@ -376,7 +376,7 @@ def sequence_analysis(
     settings = sweep_settings(settings, options)
     if settings.time_budget is not None:
         raise ValueError("sequence_analysis has no time budget yet: leave time_budget None")
-    check_sweep_arm(arm)
+    arm.require(CLOSED_FORM_3R, "the analysis of a sequence of moves (§V)")
     path = task_path(arm, path)
     k, n, P = len(path) - 1, arm.n, settings.points
     if q0 is not None:

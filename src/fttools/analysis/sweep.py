@@ -28,11 +28,12 @@ from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions
 from fttools.analysis.driver import GridAnalysis, grid_options, grid_parameters, run_grid
 from fttools.analysis.grid import WorkspaceGrid
 from fttools.analysis.measures import sample_measures
-from fttools.analysis.procedure import check_sweep_arm, procedure_flags
+from fttools.analysis.procedure import procedure_flags
 from fttools.analysis.results import GridResult
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.target import TargetAnalysis, analyse_target
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.checked import check_target
 from fttools.util import store
 
 __all__ = [
@@ -307,8 +308,9 @@ def analyse_positions(
         raise TypeError(
             f"target must be a TargetAnalysis from analyse_target, got {type(target).__name__}"
         )
-    check_sweep_arm(arm)
-    xd = arm.check_reachable(xd, "x_d")
+    arm.require(CLOSED_FORM_3R, "the workspace analysis of §V")
+    checked = check_target(arm, xd)
+    xd = checked.xd
     if xd.shape != (2,):
         raise ValueError(f"x_d must be one position of shape (2,), got shape {xd.shape}")
     if target is not None:
@@ -318,9 +320,9 @@ def analyse_positions(
         analysed = target
         if analysed is None:
             analysed = analyse_target(
-                arm, xd, law=settings.law, zero_band=settings.zero_band, executor=executor
+                arm, checked, law=settings.law, zero_band=settings.zero_band, executor=executor
             )
-        return (evaluate, arm, xd, analysed, settings)
+        return (evaluate, arm, checked, analysed, settings)
 
     def fields(context, grid):
         return {"xd": np.array(xd), "target": context[3].to_dict()}

@@ -25,6 +25,9 @@ class CheckedTarget:
     """``x_d`` of shape ``(m,)`` or ``(..., m)``, checked reachable by ``arm`` (read-only).
 
     Build it with :func:`check_target`; pass it wherever a function takes ``xd``.
+    Constructed directly, it asserts that ``xd`` was checked already (a function
+    that has checked its input wraps what it passes on, so that nothing inward
+    checks again).
     """
 
     arm: PlanarArm
@@ -32,6 +35,17 @@ class CheckedTarget:
 
     def __array__(self, dtype=None, copy=None):
         return self.xd if dtype is None else self.xd.astype(dtype)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.xd.shape
+
+    def __len__(self) -> int:
+        return len(self.xd)
+
+    def __getitem__(self, index) -> CheckedTarget:
+        """Rows of a checked batch are checked: ``target[rows]`` stays a :class:`CheckedTarget`."""
+        return CheckedTarget(self.arm, self.xd[index])
 
     def rows(self):
         """The targets of a batch ``(N, m)``, each a :class:`CheckedTarget` of shape ``(m,)``."""

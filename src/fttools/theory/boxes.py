@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.checked import CheckedTarget
 from fttools.model.ik3r import extrema_3r
 from fttools.theory.manifolds import (
     SelfMotion,
@@ -239,8 +240,9 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
     [[-24.3, 114.3], [-111.8, 111.8], [-111.8, 111.8]]
     """
     x = check_self_motion_target(arm, x)
+    checked = CheckedTarget(arm, x)  # passed on: nothing inward checks x again
     if motion is None:
-        motion = self_motion_manifolds(arm, x, **trace_options)
+        motion = self_motion_manifolds(arm, checked, **trace_options)
     elif not isinstance(motion, SelfMotion):
         raise TypeError(
             f"motion must be the SelfMotion of self_motion_manifolds, got {type(motion).__name__}"
@@ -254,7 +256,7 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
             f"{motion.arm.links.tolist()}, not of x = {x.tolist()} for links "
             f"{arm.links.tolist()}; pass self_motion_manifolds(arm, x) or omit it"
         )
-    per_joint = [extremum_configurations(arm, x, j + 1, motion=motion) for j in range(arm.n)]
+    per_joint = [extremum_configurations(arm, checked, j + 1, motion=motion) for j in range(arm.n)]
     owner = [motion.which(e) if len(e) else np.zeros(0, dtype=int) for e in per_joint]
     boxes = []
     for k, manifold in enumerate(motion):

@@ -12,9 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import CheckedTarget, target_position
 from fttools.model.field import SINGULAR_RCOND, field_jacobian, locked_mask
 from fttools.model.inverse import gram_inverse
 from fttools.model.law import ControlLaw, as_control_law
+from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_batch
 
 __all__ = ["converge_times", "slowest_eigenvalues"]
@@ -23,8 +25,9 @@ __all__ = ["converge_times", "slowest_eigenvalues"]
 SLOWEST_RCOND_FLOOR = 1e-9
 
 
+@keyword_only("law")
 def slowest_eigenvalues(
-    arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None, *, rcond=SINGULAR_RCOND
+    arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = None, rcond=SINGULAR_RCOND
 ) -> np.ndarray:
     """Real part of the slowest eigenvalue of the failed arm's linearised motion at ``q`` (eq. 17).
 
@@ -60,7 +63,7 @@ def slowest_eigenvalues(
     law = as_control_law(law)
     q = as_batch(q, arm.n, "q")
     batch = q.shape[:-1]
-    xd = np.broadcast_to(np.asarray(xd, dtype=np.float64), (*batch, arm.m))
+    xd = np.broadcast_to(np.asarray(target_position(arm, xd), dtype=np.float64), (*batch, arm.m))
     locked = locked_mask(failed, arm.n, batch)
     # The singular rule of the field (the weighted J), and field_jacobian's own floor.
     _, ratio, _ = gram_inverse(arm.jacob(q), law.weight_inverse(arm.n))
@@ -68,7 +71,7 @@ def slowest_eigenvalues(
     out = np.full(batch, np.nan)
     if not np.any(ok):
         return out
-    A = field_jacobian(arm, q[ok], xd[ok], locked[ok], law=law)
+    A = field_jacobian(arm, q[ok], CheckedTarget(arm, xd[ok]), locked[ok], law=law)
     # The locked joints' zero rows and columns would add eigenvalues 0: push them far down.
     scale = 1.0 + np.abs(A).sum(axis=(-2, -1))
     A = A - np.eye(arm.n) * (locked[ok] * 1e6 * scale[:, None])[:, None, :]

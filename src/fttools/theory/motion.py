@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.model.arm import PlanarArm
+from fttools.model.checked import CheckedTarget
 from fttools.model.field import locked_mask
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.convergence import converge_times, slowest_eigenvalues
@@ -177,8 +178,14 @@ def simulate_motion(
     slowest = np.full(N, np.nan)
     at_rest = np.flatnonzero((status == Outcome.CORRECT) | (status == Outcome.ERRONEOUS))
     if at_rest.size:
+        # x_d was checked on the way in: passed on as checked.
         slowest[at_rest] = slowest_eigenvalues(
-            arm, q_final[at_rest], xdf[at_rest], lockf[at_rest], law, rcond=options.singular_rcond
+            arm,
+            q_final[at_rest],
+            CheckedTarget(arm, xdf[at_rest]),
+            lockf[at_rest],
+            law=law,
+            rcond=options.singular_rcond,
         )
     converged = converge_times(
         status == Outcome.CORRECT, t, arrival, last_error, slowest, options.arrival_tol

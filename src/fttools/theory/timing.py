@@ -27,6 +27,7 @@ import warnings
 import numpy as np
 
 from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.checked import CheckedTarget, target_position
 from fttools.model.field import SINGULAR_RCOND, locked_mask
 from fttools.model.ik3r import two_link_ik
 from fttools.model.law import ControlLaw, as_control_law
@@ -185,14 +186,16 @@ def predicted_time_to_converge(
     _require_3r(arm)
     q = as_batch(q, 3, "q")
     batch = q.shape[:-1]
-    xd = np.broadcast_to(np.asarray(xd, dtype=np.float64), (*batch, 2))
+    xd = np.broadcast_to(np.asarray(target_position(arm, xd), dtype=np.float64), (*batch, 2))
     locked = locked_mask(failed, 3, batch)
     tol = 1e-8 * arm.reach if tol is None else as_positive_scalar(tol, "tol")
     solutions, ok = post_failure_solutions(arm, q, xd, locked)
     lam = np.full(ok.shape, np.nan)
     pairs = np.broadcast_to(locked[..., None, :], (*batch, 2, 3))
     targets = np.broadcast_to(xd[..., None, :], (*batch, 2, 2))
-    lam[ok] = slowest_eigenvalues(arm, solutions[ok], targets[ok], pairs[ok], law, rcond=rcond)
+    lam[ok] = slowest_eigenvalues(
+        arm, solutions[ok], CheckedTarget(arm, targets[ok]), pairs[ok], law=law, rcond=rcond
+    )
     rate = np.where(lam < 0, -lam, np.nan)  # an attracting solution only
     error = np.linalg.norm(xd - arm.fkine(q), axis=-1)[..., None]
     with np.errstate(divide="ignore", invalid="ignore"):
