@@ -133,7 +133,7 @@ def breakdown(arm, xd, settings, chunk_size=DEFAULT_CHUNK_SIZE) -> dict:
         x = grid.x[a : a + chunk_size]
         q0, owner = self_motion_samples_many(arm, x, settings.configs)
         lap("sampling")
-        nominal = healthy_motion(arm, q0, xd, n_points=settings.points, law=settings.law)
+        nominal = healthy_motion(arm, q0, xd, n_points=settings.n_points, law=settings.law)
         valid = ~nominal.singular
         q = nominal.q[valid]
         lap("trajectories")
@@ -194,7 +194,7 @@ def main(argv=None):
                 SweepSettings()),
         compare("brute force (links 1, 0.7, 0.4; x_d = [0.735, 0.735])",
                 PlanarArm([1.0, 0.7, 0.4]), [0.735, 0.735], args.brute_subset,
-                SweepSettings(configs=8, points=21)),
+                SweepSettings(configs=8, n_points=21)),
     ]  # fmt: skip
     stages = breakdown(PlanarArm(), paper.XD, SweepSettings())
     total = sum(stages.values())

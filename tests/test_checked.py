@@ -63,7 +63,7 @@ def test_a_sweep_checks_its_target_a_bounded_number_of_times(counted, grid):
     The tapered arm's case needs brute-force simulations (the failed arm run in
     every chunk), so the engine is reached from every chunk.
     """
-    settings = ft.SweepSettings(configs=4, points=6)
+    settings = ft.SweepSettings(configs=4, n_points=6)
     result = ft.sweep(TAPERED, TAPERED_XD, grid=grid, settings=settings, chunk_size=8)
     assert result.brute_force.sum() > 0
     # Once, by the sweep: the target analysis, the boxes, the manifolds, the chunks'
@@ -99,7 +99,7 @@ ANALYSES_3R = {
 def test_every_3r_analysis_refuses_other_arms_with_one_message(name):
     with pytest.raises(
         UnsupportedArmError,
-        match=r"is implemented for the planar 3R positioner \(3 links, the position task\) "
+        match=r": implemented for the planar 3R positioner \(3 links, the position task\) "
         r"only; this arm has 4 links and the position task",
     ):
         ANALYSES_3R[name]()

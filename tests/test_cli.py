@@ -202,7 +202,7 @@ def test_box_text(capsys):
     [
         (["--xd", "4", "0"], "out of reach"),
         (["--xd", "1", "0"], "critical radius"),
-        (["--xd", "1", "1", "--links", "1", "1", "1", "1"], "one degree of redundancy"),
+        (["--xd", "1", "1", "--links", "1", "1", "1", "1"], "implemented for the planar 3R positioner"),
     ],
 )
 def test_box_bad_input(capsys, argv, message):
@@ -360,7 +360,7 @@ def test_sweep_cli_equals_the_library(capsys, tmp_path):
     argv = ["sweep", "--xd", *XD_ARGS, "--grid", "7", "--configs", "3", "--points", "6"]
     assert run(capsys, *argv, "--workers", "2", "--json", str(out))[0] == 0
     doc = json.loads(out.read_text())
-    lib = sweep(PlanarArm(), paper.XD, grid=7, settings=SweepSettings(configs=3, points=6))
+    lib = sweep(PlanarArm(), paper.XD, grid=7, settings=SweepSettings(configs=3, n_points=6))
     assert doc["measures"] == json.loads(json.dumps(lib.to_dict()["measures"]))
     assert doc["settings"] == lib.settings.to_dict()
 
@@ -661,7 +661,7 @@ def test_sweep_takes_the_law_and_the_zero_band(capsys, tmp_path):
     doc = json.loads(out.read_text())
     settings = SweepSettings(
         configs=2,
-        points=5,
+        n_points=5,
         zero_band=0.03,
         law=ControlLaw(gain=2.0, max_speed=0.5, weight=[1.0, 2.0, 2.0]),
     )
@@ -742,7 +742,7 @@ def test_sweep_from_an_initial_position(capsys, tmp_path):
     from fttools.analysis.settings import SweepSettings
 
     library = initial_sweep(
-        PlanarArm(), [1.0, 0.5], grid=8, settings=SweepSettings(configs=3, points=7)
+        PlanarArm(), [1.0, 0.5], grid=8, settings=SweepSettings(configs=3, n_points=7)
     )
     assert doc["measures"]["Favg"]["any"] == [
         None if np.isnan(v) else v for v in library.measure("Favg").tolist()
@@ -782,9 +782,9 @@ def test_sequence_text_json_and_plot(capsys, tmp_path):
     assert set(doc["truth"]) == {"T100", "Tavg", "Tsens"} and isinstance(doc["findings"], list)
     assert out_png.stat().st_size > 0
     from fttools import PlanarArm
-    from fttools.analysis.sequence import sequence_analysis
+    from fttools.analysis.sequence import analyse_sequence
 
-    library = sequence_analysis(PlanarArm([1.0, 0.7, 0.4]), doc["path"], configs=4, points=9)
+    library = analyse_sequence(PlanarArm([1.0, 0.7, 0.4]), doc["path"], configs=4, n_points=9)
     assert doc["measures"]["Ravg"]["2"] == library.measure("Ravg", 2)
 
 

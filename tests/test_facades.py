@@ -46,8 +46,18 @@ def test_no_tolerance_constant_is_public_api():
 
 
 def test_the_section_v_entry_points_are_top_level():
-    for name in ("sweep", "SweepSettings", "analyse_target", "initial_sweep", "truth_sweep",
-                 "analyse_sequence", "RunOptions", "Outcome", "paper", "UnreachableTargetError"):
+    for name in (
+        "sweep",
+        "SweepSettings",
+        "analyse_target",
+        "initial_sweep",
+        "truth_sweep",
+        "analyse_sequence",
+        "RunOptions",
+        "Outcome",
+        "paper",
+        "UnreachableTargetError",
+    ):
         assert name in ft.__all__, name  # fmt: skip
 
 

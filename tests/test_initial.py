@@ -16,7 +16,7 @@ from fttools.analysis.target import analyse_target, analyse_targets
 from fttools.errors import UnreachableTargetError
 
 ARM = PlanarArm(paper.LINKS)
-SETTINGS = SweepSettings(configs=4, points=11)
+SETTINGS = SweepSettings(configs=4, n_points=11)
 #: Sink-range ends from the scan at a turned target against the scan at the target
 #: itself: both bisected to 1e-9 rad from different sample angles (the bound of
 #: tests/test_redesign.py for two ways of locating an end).

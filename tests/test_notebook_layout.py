@@ -35,7 +35,12 @@ REPORT = "10_report.ipynb"
 FOLDED = {"hide-input", "remove-input"}
 # fttools helpers that only draw, format or convert angles: allowed in a folded figure cell
 # (the util layer holds no analysis: angles, tables, checks).
-PRESENTATION_MODULES = {"fttools.plotting", "fttools.util", "fttools.util.report", "fttools.util.circle"}
+PRESENTATION_MODULES = {
+    "fttools.plotting",
+    "fttools.util",
+    "fttools.util.report",
+    "fttools.util.circle",
+}
 PRESENTATION_ATTRIBUTES = {"plotting", "util", "Outcome"}
 
 

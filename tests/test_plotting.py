@@ -82,7 +82,7 @@ def tiny_sweep():
 
     arm = PlanarArm()
     grid = workspace_grid(arm, 8)
-    return sweep(arm, paper.XD, grid=grid.subset(np.arange(0, len(grid), 4)), configs=2, points=5)
+    return sweep(arm, paper.XD, grid=grid.subset(np.arange(0, len(grid), 4)), configs=2, n_points=5)
 
 
 @pytest.mark.parametrize(
@@ -149,9 +149,9 @@ def fig2_inputs():
 def fig3_analysis():
     """The sink analysis of the paper's Fig. 3."""
     from fttools import paper
-    from fttools.theory.sinks import sink_analysis
+    from fttools.theory.sinks import analyse_sinks
 
-    return sink_analysis(PlanarArm(), paper.XD, paper.FIG3_JOINT)
+    return analyse_sinks(PlanarArm(), paper.XD, paper.FIG3_JOINT)
 
 
 def test_fig2_shades_the_basins_and_marks_the_rest_points(ax, fig2_inputs):
@@ -280,10 +280,10 @@ def test_a_sink_analysis_draws_fig3(fig3_analysis):
 
 
 def test_a_task_draws_its_path_and_breaks():
-    from fttools.analysis.sequence import sequence_analysis
+    from fttools.analysis.sequence import analyse_sequence
     from fttools.plotting import plot_sequence
 
-    task = sequence_analysis(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, points=5)
+    task = analyse_sequence(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, n_points=5)
     _same_figure(task.plot(), plot_sequence(task))
     assert tuple(task.plot(figsize=(5, 2)).get_size_inches()) == (5, 2)
     plt.close("all")

@@ -234,7 +234,7 @@ class TestProcedureFlags:
     def test_without_sinks_nothing_is_simulated(self, boxes):
         half = AngleSet.arc(0.0, np.pi)
         target = hand_target(boxes, [AngleSet.full(), half, AngleSet.empty()])
-        settings = SweepSettings(configs=3, points=5)
+        settings = SweepSettings(configs=3, n_points=5)
         flags = procedure_flags(ARM, XD, self.X, target, settings)
         # Steps 1–2 by hand: the samples of the manifolds and their nominal trajectories.
         q0, owner = self_motion_samples_many(ARM, self.X, 3)
@@ -261,7 +261,7 @@ class TestProcedureFlags:
             [AngleSet.full()] * 3,
             [AngleSet.arc(-1.0, 1.0), AngleSet.empty(), AngleSet.empty()],
         )
-        settings = SweepSettings(configs=3, points=4)
+        settings = SweepSettings(configs=3, n_points=4)
         flags = procedure_flags(ARM, XD, self.X[:1], target, settings)
         wrapped = np.mod(flags.q[..., 0] + np.pi, 2 * np.pi) - np.pi
         np.testing.assert_array_equal(flags.check[..., 0], np.abs(wrapped) <= 1.0 + RANGE_TOL)
@@ -285,7 +285,7 @@ class TestProcedureFlags:
     def test_refuses_a_target_of_another_x_d(self, boxes):
         target = hand_target(boxes, [AngleSet.full()] * 3)
         with pytest.raises(ValueError, match="another arm, x_d"):
-            procedure_flags(ARM, [1.4, 1.5], self.X, target, SweepSettings(configs=2, points=3))
+            procedure_flags(ARM, [1.4, 1.5], self.X, target, SweepSettings(configs=2, n_points=3))
         with pytest.raises(ValueError, match="another arm, x_d"):
             procedure_flags(ARM, XD, self.X, target, SweepSettings(zero_band=0.05))
 
@@ -304,7 +304,7 @@ class TestSweepSettings:
         assert math.isnan(s.empty_value) and s.zero_band == 0.02 and s.law == ControlLaw()
 
     def test_values_are_normalised(self):
-        s = SweepSettings(configs=np.int64(5), points=np.int32(2), empty_value=0, law=None)
+        s = SweepSettings(configs=np.int64(5), n_points=np.int32(2), empty_value=0, law=None)
         assert type(s.configs) is int and type(s.points) is int and (s.configs, s.points) == (5, 2)
         assert type(s.empty_value) is float and s.empty_value == 0.0
         assert s.law == ControlLaw()
@@ -358,7 +358,7 @@ class TestSweepSettings:
 
     def test_to_dict_and_back(self):
         law = ControlLaw(gain=2.0, max_speed=0.5, weight=[1.0, 2.0, 3.0])
-        s = SweepSettings(configs=5, points=9, reachability="box", length="joint", law=law)
+        s = SweepSettings(configs=5, n_points=9, reachability="box", length="joint", law=law)
         d = s.to_dict()
         assert d == {
             "configs": 5,
@@ -399,7 +399,7 @@ class TestMoreEdges:
         with pytest.raises(ValueError, match=r"^q contains NaN"):
             point_guarantees(target, [[0.0, np.nan, 0.0]])
         with pytest.raises(ValueError, match=r"^x contains NaN"):
-            procedure_flags(ARM, XD, [[np.nan, 1.0]], target, SweepSettings(configs=2, points=3))
+            procedure_flags(ARM, XD, [[np.nan, 1.0]], target, SweepSettings(configs=2, n_points=3))
 
     def test_brute_force_of_no_and_of_one_point(self):
         from fttools.analysis.procedure import _brute_force
@@ -417,7 +417,7 @@ class TestMoreEdges:
     def test_one_checked_point_in_the_last_joint_only(self, boxes):
         # A sink range of joint 3 around one point's angle: joints 1–2 check nothing, and
         # joint 3 exactly that point.
-        settings = SweepSettings(configs=3, points=4)
+        settings = SweepSettings(configs=3, n_points=4)
         x = TestProcedureFlags.X[:1]
         plain = procedure_flags(ARM, XD, x, hand_target(boxes, [AngleSet.full()] * 3), settings)
         angle = float(plain.q[1, 2, 2])
@@ -437,7 +437,7 @@ class TestMoreEdges:
             sink_ranges=(AngleSet.empty(),) * 3, zero_band=0.02, law=law,
         )  # fmt: skip
         x = TestProcedureFlags.X
-        settings = SweepSettings(configs=3, points=4, reachability="box", law=law)
+        settings = SweepSettings(configs=3, n_points=4, reachability="box", law=law)
         flags = procedure_flags(ARM, XD, x, target, settings)
         q0, _ = self_motion_samples_many(ARM, x, 3)
         nominal = healthy_motion(ARM, q0, XD, n_points=4, law=law)

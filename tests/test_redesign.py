@@ -42,8 +42,8 @@ CASES = {
     "paper": (PlanarArm(paper.LINKS), paper.XD, SweepSettings()),
     "tapered": (PlanarArm([1.0, 0.7, 0.4]), np.array([0.735, 0.735]), None),
 }
-TAPERED_SETTINGS = SweepSettings(configs=8, points=21)
-TRUTH_SETTINGS = SweepSettings(configs=4, points=6)
+TAPERED_SETTINGS = SweepSettings(configs=8, n_points=21)
+TRUTH_SETTINGS = SweepSettings(configs=4, n_points=6)
 #: The truth's recorded start configurations and positions, points of the nominal
 #: paths: the kernel's differ from the recorded ones in the last digits (measured
 #: 1.2e-15 rad) ...

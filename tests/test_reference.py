@@ -102,7 +102,7 @@ class TestWithTheEnginesInputs:
     def test_paper_case(self, paper_target):
         arm = PlanarArm(paper.LINKS)
         x = spread(workspace_grid(arm), 8)
-        settings = SweepSettings(configs=6, points=11)
+        settings = SweepSettings(configs=6, n_points=11)
         fast = evaluate_samples(arm, paper.XD, x, paper_target, settings)
         plain = on_engine_inputs(arm, paper.XD, x, paper_target, settings)
         assert plain["valid"].sum() > 0
@@ -111,7 +111,7 @@ class TestWithTheEnginesInputs:
     def test_with_brute_force(self, unequal_target):
         arm = PlanarArm(UNEQUAL_LINKS)
         x = workspace_grid(arm).x[[700, 1100, 1450]]
-        settings = SweepSettings(configs=3, points=7)
+        settings = SweepSettings(configs=3, n_points=7)
         fast = evaluate_samples(arm, UNEQUAL_XD, x, unequal_target, settings)
         plain = on_engine_inputs(arm, UNEQUAL_XD, x, unequal_target, settings)
         assert plain["brute_force"].sum() > 0 and plain["brute_force_failed"].sum() > 0
@@ -122,7 +122,7 @@ class TestWithTheEnginesInputs:
         arm = PlanarArm(UNEQUAL_LINKS)
         x = workspace_grid(arm).x[[700, 1450]]
         settings = SweepSettings(
-            configs=3, points=7, reachability="box", length="joint", convergence_base="trajectory"
+            configs=3, n_points=7, reachability="box", length="joint", convergence_base="trajectory"
         )
         fast = evaluate_samples(arm, UNEQUAL_XD, x, unequal_target, settings)
         plain = on_engine_inputs(arm, UNEQUAL_XD, x, unequal_target, settings)
@@ -138,7 +138,7 @@ class TestOnItsOwn:
     def test_paper_case(self, paper_target, own_paper_target):
         arm = PlanarArm(paper.LINKS)
         x = spread(workspace_grid(arm), 12)
-        settings = SweepSettings(configs=6, points=11)
+        settings = SweepSettings(configs=6, n_points=11)
         fast = evaluate_samples(arm, paper.XD, x, paper_target, settings)
         plain = reference_evaluate(arm, paper.XD, x, settings, target=own_paper_target)
         assert_agree(fast, plain, TASK_TOL_PP)
@@ -146,7 +146,7 @@ class TestOnItsOwn:
     def test_with_brute_force(self, unequal_target, own_unequal_target):
         arm = PlanarArm(UNEQUAL_LINKS)
         x = workspace_grid(arm).x[[700, 1450]]
-        settings = SweepSettings(configs=3, points=7)
+        settings = SweepSettings(configs=3, n_points=7)
         fast = evaluate_samples(arm, UNEQUAL_XD, x, unequal_target, settings)
         plain = reference_evaluate(arm, UNEQUAL_XD, x, settings, target=own_unequal_target)
         assert plain["brute_force"].sum() > 0
@@ -156,7 +156,7 @@ class TestOnItsOwn:
         # Start at a singular configuration (fully stretched along x): left out.
         arm = PlanarArm(paper.LINKS)
         x = np.array([[2.5, 0.5]])
-        settings = SweepSettings(configs=2, points=5, empty_value=-1.0)
+        settings = SweepSettings(configs=2, n_points=5, empty_value=-1.0)
         stretched = [np.array([[0.0, 0.0, 0.0]])]
         everything = ((-np.pi, np.pi),)
         target = ref.ReferenceTarget(

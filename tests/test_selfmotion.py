@@ -552,7 +552,10 @@ class TestBatchedSampler:
         [([1.0, 1.0, 1.0, 1.0], "position"), ([1.0, 1.0], "position"), ([1.0, 1.0, 1.0], "pose")],
     )
     def test_other_arms_are_refused(self, links, task):
-        with pytest.raises(ValueError, match=r"self_motion_samples_many is implemented for the planar 3R positioner \(3 links"):
+        with pytest.raises(
+            ValueError,
+            match=r"self_motion_samples_many: implemented for the planar 3R positioner \(3 links",
+        ):
             sampling.self_motion_samples_many(PlanarArm(links, task=task), [[1.0, 1.0]], 4)
 
     @pytest.mark.parametrize(

@@ -9,7 +9,7 @@ import pytest
 
 from fttools import PlanarArm, paper
 from fttools.analysis.measures import MEASURES
-from fttools.analysis.sequence import sequence_analysis, task_path
+from fttools.analysis.sequence import analyse_sequence, task_path
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import evaluate_samples
 from fttools.analysis.target import analyse_target
@@ -18,22 +18,22 @@ from fttools.errors import UnreachableTargetError
 UNIT = PlanarArm(paper.LINKS)
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
 TAPERED_XD = np.array([0.735, 0.735])
-SMALL = SweepSettings(configs=6, points=11)
+SMALL = SweepSettings(configs=6, n_points=11)
 
 
 @pytest.mark.parametrize(
     "arm, xi, xd, settings",
     [
         (UNIT, [-1.2, 0.4], paper.XD, SMALL),
-        (UNIT, [0.3, -2.1], paper.XD, SweepSettings(configs=6, points=11, length="joint")),
+        (UNIT, [0.3, -2.1], paper.XD, SweepSettings(configs=6, n_points=11, length="joint")),
         (TAPERED, [-1.0, 0.6], TAPERED_XD, SMALL),
         (TAPERED, [0.9, -0.9], TAPERED_XD,
-         SweepSettings(configs=6, points=11, convergence_base="trajectory")),
+         SweepSettings(configs=6, n_points=11, convergence_base="trajectory")),
     ],
 )  # fmt: skip
 def test_one_move_is_the_sweep_exactly(arm, xi, xd, settings):
     target = analyse_target(arm, xd)
-    task = sequence_analysis(arm, [xi, xd], settings=settings, targets=[target])
+    task = analyse_sequence(arm, [xi, xd], settings=settings, targets=[target])
     sweep = evaluate_samples(arm, xd, np.array([xi]), target, settings)
     for name in MEASURES:
         for col, case in enumerate(task.cases):
@@ -48,7 +48,7 @@ def test_one_move_is_the_sweep_exactly(arm, xi, xd, settings):
 def test_one_move_with_brute_force_checks():
     """The tapered arm's case needs simulations: the equality above covers them."""
     target = analyse_target(TAPERED, TAPERED_XD)
-    task = sequence_analysis(TAPERED, [[-1.0, 0.6], TAPERED_XD], settings=SMALL, targets=[target])
+    task = analyse_sequence(TAPERED, [[-1.0, 0.6], TAPERED_XD], settings=SMALL, targets=[target])
     assert task.moves["simulated"].sum() > 0
 
 
@@ -56,11 +56,11 @@ def test_one_move_with_brute_force_checks():
 def cycle():
     """A pick-and-place cycle of three positions on the tapered arm, with its truth."""
     path = [[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9], [0.9, 0.7]]
-    return sequence_analysis(TAPERED, path, settings=SMALL, truth=True)
+    return analyse_sequence(TAPERED, path, settings=SMALL, truth=True)
 
 
 def test_a_longer_task_keeps_fewer_guarantees(cycle):
-    first = sequence_analysis(TAPERED, cycle.path[:2], settings=SMALL)
+    first = analyse_sequence(TAPERED, cycle.path[:2], settings=SMALL)
     for case in cycle.cases:
         assert cycle.measure("R100", case) <= first.measure("R100", case)
         assert cycle.measure("Ravg", case) <= 100.0
@@ -88,10 +88,10 @@ def test_json_and_tables(cycle):
 def test_from_one_configuration():
     q0 = np.radians([30.0, 40.0, 50.0])
     x0 = UNIT.fkine(q0)
-    task = sequence_analysis(UNIT, [x0, paper.XD, [-1.0, 1.0]], q0=q0, settings=SMALL)
+    task = analyse_sequence(UNIT, [x0, paper.XD, [-1.0, 1.0]], q0=q0, settings=SMALL)
     assert task.configurations == 1 and task.measure("R100") in (0.0, 100.0)
     with pytest.raises(ValueError, match="not at x_0"):
-        sequence_analysis(UNIT, [[1.0, 0.5], paper.XD], q0=q0, settings=SMALL)
+        analyse_sequence(UNIT, [[1.0, 0.5], paper.XD], q0=q0, settings=SMALL)
 
 
 @pytest.mark.parametrize(

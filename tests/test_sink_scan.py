@@ -18,7 +18,7 @@ from fttools.model.field import SINGULAR_RCOND
 from fttools.model.ik3r import critical_radii
 from fttools.model.inverse import gram_inverse
 from fttools.theory.sink_scan import DEFAULT_TOL, scan_sink_range, sink_exists
-from fttools.theory.sinks import sink_analysis
+from fttools.theory.sinks import analyse_sinks
 from fttools.theory.stationary import _erroneous_3r, erroneous_configurations, rest_configurations
 from fttools.util.circle import AngleSet, unique_on_torus, wrap
 
@@ -26,7 +26,7 @@ ARM = PlanarArm()
 
 #: ``analyse_target(arm, xd).to_dict()["sink_range_deg"]`` of the paper's case and of the
 #: unequal-link case, recorded before the scan replaced the traced manifolds there
-#: (``sink_analysis(...).sink_range``, fttools at commit 2657b26).
+#: (``analyse_sinks(...).sink_range``, fttools at commit 2657b26).
 TRACED_PAPER_DEG = {
     1: [[114.29518908748062, -24.295189087480722]],
     2: [[-179.99999974289724, -111.79706946422334], [111.79706946422338, 179.99999942832795]],
@@ -190,7 +190,7 @@ def test_degenerate_angles_are_flagged_where_the_scalar_form_raises(links, joint
 def test_scan_equals_the_traced_manifolds_on_random_arms(arm_xd):
     arm, xd = arm_xd
     for joint in (1, 2, 3):
-        traced = sink_analysis(arm, xd, joint).sink_range
+        traced = analyse_sinks(arm, xd, joint).sink_range
         assert_same_range(scan_sink_range(arm, xd, joint), traced, TRACED_TOL)
 
 
@@ -241,7 +241,7 @@ def test_a_range_over_the_whole_circle_is_full():
     arm, xd = PlanarArm([1.41, 1.39, 0.33]), np.array([0.963, -1.839])
     sinks = scan_sink_range(arm, xd, 1)
     assert sinks.is_full and sinks.intervals == ((-np.pi, np.pi),)
-    assert_same_range(sinks, sink_analysis(arm, xd, 1).sink_range, TRACED_TOL)
+    assert_same_range(sinks, analyse_sinks(arm, xd, 1).sink_range, TRACED_TOL)
 
 
 def test_degenerate_angles_are_skipped():
@@ -276,7 +276,7 @@ def test_gain_and_cap_do_not_change_the_range_but_a_diagonal_weight_does():
     law = ControlLaw(weight=np.diag([4.0, 1.0, 0.25]))
     weighted = scan_sink_range(arm, xd, 1, law=law)
     assert weighted != base
-    assert_same_range(weighted, sink_analysis(arm, xd, 1, law=law).sink_range, TRACED_TOL)
+    assert_same_range(weighted, analyse_sinks(arm, xd, 1, law=law).sink_range, TRACED_TOL)
 
 
 def test_analyse_target_accepts_an_executor(paper_target):

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fttools import ControlLaw, PlanarArm, paper, simulate_motion
-from fttools.theory.sinks import classify_dense, sink_analysis
+from fttools.theory.sinks import analyse_sinks, classify_dense
 from fttools.theory.stationary import rest_configurations
 from fttools.theory.stationary_manifolds import (
     condition_gradients,
@@ -25,7 +25,7 @@ ARM = PlanarArm()
 @functools.cache
 def paper_analysis(joint: int):
     """Sink analysis for x_d = [1.5, 1.5], computed once per joint for the whole module."""
-    return sink_analysis(ARM, paper.XD, joint)
+    return analyse_sinks(ARM, paper.XD, joint)
 
 
 @pytest.fixture(params=[1, 2, 3], ids=lambda j: f"joint{j}")
@@ -85,17 +85,17 @@ def test_zero_band_does_not_change_the_result_but_is_validated():
     # all such a point would inherit its neighbours' kind — the reason for the band.
     base = paper_analysis(3)
     for band in (0.005, 0.2):
-        other = sink_analysis(ARM, paper.XD, 3, zero_band=band, manifolds=base.manifolds)
+        other = analyse_sinks(ARM, paper.XD, 3, zero_band=band, manifolds=base.manifolds)
         for a, b in zip(base.classifications, other.classifications, strict=True):
             np.testing.assert_array_equal(a.sink, b.sink)
     for bad in (-0.1, 1.0, np.nan, "wide"):
         with pytest.raises(ValueError, match="zero_band"):
-            sink_analysis(ARM, paper.XD, 3, zero_band=bad, manifolds=base.manifolds)
+            analyse_sinks(ARM, paper.XD, 3, zero_band=bad, manifolds=base.manifolds)
 
 
 def test_gain_does_not_change_segments():
     base = paper_analysis(2)
-    fast = sink_analysis(ARM, paper.XD, 2, law=ControlLaw(gain=9.0), manifolds=base.manifolds)
+    fast = analyse_sinks(ARM, paper.XD, 2, law=ControlLaw(gain=9.0), manifolds=base.manifolds)
     assert [s.kind for s in fast.segments] == [s.kind for s in base.segments]
 
 
@@ -156,7 +156,7 @@ def test_unequal_links_and_bad_input():
     with pytest.raises(ValueError, match="out of range"):
         stationary_manifolds(ARM, paper.XD, 4)
     with pytest.raises(ValueError, match="out of reach"):
-        sink_analysis(ARM, [3.0, 3.0], 1)
+        analyse_sinks(ARM, [3.0, 3.0], 1)
 
 
 def test_sink_ranges_are_exact_not_sampled():
@@ -196,7 +196,7 @@ def test_segments_keep_angles_continuous_across_the_seam():
 def test_non_diagonal_weight_is_refused():
     W = np.array([[2.0, 0.5, 0.0], [0.5, 1.0, 0.3], [0.0, 0.3, 1.5]])
     with pytest.raises(ValueError, match="diagonal"):
-        sink_analysis(
+        analyse_sinks(
             ARM, paper.XD, 1, law=ControlLaw(weight=W), manifolds=paper_analysis(1).manifolds
         )
 

@@ -8,7 +8,7 @@ import pytest
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
 from fttools.analysis.grid import workspace_grid
 from fttools.analysis.procedure import procedure_flags
-from fttools.analysis.sequence import sequence_analysis
+from fttools.analysis.sequence import analyse_sequence
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import sweep
 from fttools.analysis.target import analyse_target
@@ -142,7 +142,7 @@ def test_the_prediction_decides_as_the_simulation_would(tapered_target):
     where it does not (a lock on the singular surface, the exception of Chapter 8)
     are the guarantee's exceptions, not the prediction's, and end singular."""
     budget = 60.0
-    settings = SweepSettings(configs=6, points=9, time_budget=budget)
+    settings = SweepSettings(configs=6, n_points=9, time_budget=budget)
     x = workspace_grid(TAPERED, 12).x[::5]
     flags = procedure_flags(TAPERED, XD, x, tapered_target, settings)
     eventual = flags.reach & ~flags.check
@@ -164,7 +164,7 @@ def test_time_budget_input():
     with pytest.raises(ValueError, match="time_budget"):
         SweepSettings(time_budget=float("nan"))
     with pytest.raises(ValueError, match="time budget"):
-        sequence_analysis(TAPERED, [[0.9, 0.7], XD], configs=2, points=5, time_budget=10.0)
+        analyse_sequence(TAPERED, [[0.9, 0.7], XD], configs=2, n_points=5, time_budget=10.0)
     assert SweepSettings.from_dict(SweepSettings(time_budget=5.0).to_dict()).time_budget == 5.0
 
 
@@ -225,7 +225,7 @@ def test_a_file_saved_before_time_checks_loads(tmp_path, tapered_target):
     from fttools.util import store
 
     grid = workspace_grid(TAPERED, 6)
-    result = sweep(TAPERED, XD, grid=grid, target=tapered_target, configs=2, points=5)
+    result = sweep(TAPERED, XD, grid=grid, target=tapered_target, configs=2, n_points=5)
     path = result.save(tmp_path / "old.npz")
     key, meta, arrays = store.read_arrays(path)
     arrays.pop("time_checks")

@@ -19,7 +19,7 @@ from fttools.analysis.truth import (
 )
 from fttools.reference import reference_reaches
 
-SMALL = SweepSettings(configs=3, points=6, convergence_base="trajectory")
+SMALL = SweepSettings(configs=3, n_points=6, convergence_base="trajectory")
 
 
 @pytest.fixture(scope="module")

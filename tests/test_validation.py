@@ -9,7 +9,7 @@ from fttools.analysis.grid import workspace_grid
 from fttools.analysis.settings import SweepSettings
 from fttools.theory.manifolds import self_motion_manifolds
 from fttools.theory.sampling import self_motion_samples
-from fttools.theory.sinks import sink_analysis
+from fttools.theory.sinks import analyse_sinks
 from fttools.util.validation import as_choice, as_int, as_real, as_unit_fraction
 
 Q0 = np.radians([10.0, 70.0, 40.0])
@@ -59,7 +59,7 @@ SITES = {
     "self_motion_samples": lambda v: self_motion_samples(PlanarArm(), paper.XD, v),
     "workspace_grid size": lambda v: workspace_grid(PlanarArm(), v),
     "SweepSettings configs": lambda v: SweepSettings(configs=v),
-    "SweepSettings points": lambda v: SweepSettings(points=v),
+    "SweepSettings points": lambda v: SweepSettings(n_points=v),
     "workers": lambda v: RunOptions(workers=v),
     "chunk_size": lambda v: RunOptions(chunk_size=v),
     "process_pool": process_pool,
@@ -75,7 +75,7 @@ def test_every_count_has_one_meaning(site, value):
 
 @pytest.mark.parametrize("band", [1.5, True, "0.1"])
 def test_zero_band_has_one_meaning(band):
-    for make in (lambda: SweepSettings(zero_band=band), lambda: sink_analysis(
+    for make in (lambda: SweepSettings(zero_band=band), lambda: analyse_sinks(
         PlanarArm(), paper.XD, 1, zero_band=band
     )):  # fmt: skip
         with pytest.raises(ValueError, match=r"zero_band must be a number in \[0, 1\)"):

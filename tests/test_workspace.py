@@ -24,7 +24,7 @@ from fttools.theory.sampling import self_motion_samples
 from fttools.util import store
 from fttools.util.store import StaleResultWarning
 
-COARSE = SweepSettings(configs=4, points=11)
+COARSE = SweepSettings(configs=4, n_points=11)
 
 
 @pytest.fixture(scope="module")
@@ -166,7 +166,7 @@ class TestHandCheckable:
         # Joint 1 always reachable, joint 2 never, joint 3 on the half q3 >= 0.
         full, none, half = AngleSet.full(), AngleSet.empty(), AngleSet.arc(0.0, np.pi)
         target = fake_target(unit_arm, PAPER_XD, [full, none, half])
-        settings = SweepSettings(configs=6, points=21)
+        settings = SweepSettings(configs=6, n_points=21)
         x = np.array([[0.4, -1.2]])
         out = evaluate_samples(unit_arm, PAPER_XD, x, target, settings)
         assert out["R100"][0, 1] == 100.0 and out["Rsens"][0, 1] == 0.0
@@ -195,14 +195,14 @@ class TestHandCheckable:
         np.testing.assert_allclose(out["Favg"][defined], 100.0, atol=1e-9)
         np.testing.assert_allclose(out["Fsens"][defined], 0.0, atol=1e-9)
         # ... and relative to the whole trajectory it equals R.
-        whole = SweepSettings(configs=6, points=21, convergence_base="trajectory")
+        whole = SweepSettings(configs=6, n_points=21, convergence_base="trajectory")
         out = evaluate_samples(unit_arm, PAPER_XD, x, target, whole)
         for r, f in (("R100", "F100"), ("Ravg", "Favg"), ("Rsens", "Fsens")):
             np.testing.assert_array_equal(out[r], out[f])
 
     def test_box_reading_is_never_more_generous(self, unit_arm, paper_target, paper_subset):
         joint = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, COARSE)
-        box_settings = SweepSettings(configs=4, points=11, reachability="box")
+        box_settings = SweepSettings(configs=4, n_points=11, reachability="box")
         box = evaluate_samples(unit_arm, PAPER_XD, paper_subset.x, paper_target, box_settings)
         assert np.all(box["Ravg"] <= joint["Ravg"] + 1e-9)
         # One manifold for x_d: B_xd is the product of the joint ranges, so "every joint in its
@@ -218,11 +218,11 @@ class TestGainInvariance:
         arm = PlanarArm(UNEQUAL_LINKS)
         x = workspace_grid(arm).x[[700, 1450]]
         base = evaluate_samples(
-            arm, UNEQUAL_XD, x, unequal_target, SweepSettings(configs=3, points=7)
+            arm, UNEQUAL_XD, x, unequal_target, SweepSettings(configs=3, n_points=7)
         )
         law = ControlLaw(gain=5.0, max_speed=0.3)
         other = evaluate_samples(
-            arm, UNEQUAL_XD, x, unequal_target, SweepSettings(configs=3, points=7, law=law)
+            arm, UNEQUAL_XD, x, unequal_target, SweepSettings(configs=3, n_points=7, law=law)
         )
         assert_same_measures(base, other)
 
@@ -574,7 +574,7 @@ class TestUserFacingChecks:
         assert paper_case.samples >= paper.GRID_SAMPLES
         # Linear in what it counts: the grid's square, the trajectories' points, the workers.
         assert memory_module.memory_estimate(unit_arm, 104, settings).grid == 4 * paper_case.grid
-        finer = memory_module.memory_estimate(unit_arm, 52, SweepSettings(configs=96, points=51))
+        finer = memory_module.memory_estimate(unit_arm, 52, SweepSettings(configs=96, n_points=51))
         assert finer.chunks == 2 * paper_case.chunks
         pooled = memory_module.memory_estimate(unit_arm, 52, settings, workers=2)
         assert pooled.chunks == 2 * paper_case.chunks
@@ -582,7 +582,7 @@ class TestUserFacingChecks:
         assert memory_module.memory_estimate(unit_arm, grid, settings).grid == 0
         # Against a budget: refused above it, passed below it.
         monkeypatch.setattr(memory_module, "memory_budget", lambda: (paper_case.total - 1, 10**12))
-        with pytest.raises(MemoryLimitError, match="configs=48 and points=51"):
+        with pytest.raises(MemoryLimitError, match="configs=48 and n_points=51"):
             memory_module.check_memory(unit_arm, paper.GRID_SIZE, settings)
         monkeypatch.setattr(memory_module, "memory_budget", lambda: (paper_case.total, 10**12))
         assert memory_module.check_memory(unit_arm, paper.GRID_SIZE, settings) == paper_case
@@ -626,7 +626,7 @@ _UNGUARDED = """
 from fttools import PlanarArm, paper
 from fttools.analysis.sweep import sweep
 
-result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)
+result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, n_points=5, workers=2)
 print("done", len(result))
 """
 
@@ -675,7 +675,7 @@ def test_a_guarded_script_edited_while_it_runs_is_not_refused(tmp_path):
         "from fttools.analysis.sweep import sweep\n"
         "def main():\n"
         "    pathlib.Path(__file__).write_text('def main():\\n' + '    pass\\n' * 40)\n"
-        "    result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, points=5, workers=2)\n"
+        "    result = sweep(PlanarArm(), paper.XD, grid=6, configs=2, n_points=5, workers=2)\n"
         "    print('done', len(result))\n"
         "if __name__ == '__main__':\n"
         "    main()\n"

@@ -82,7 +82,7 @@ _NAMES = {
     "stationary_points": "fttools.theory.stability",
     "failed_arm_system": "fttools.theory.stability",
     "stationary_manifolds": "fttools.theory.stationary_manifolds",
-    "sink_analysis": "fttools.theory.sinks",
+    "analyse_sinks": "fttools.theory.sinks",
     "SinkAnalysis": "fttools.theory.sinks",
     "basin_map": "fttools.theory.basins",
     "separatrices": "fttools.theory.basins",
@@ -101,7 +101,7 @@ _NAMES = {
     "InitialSweepResult": "fttools.analysis.initial",
     "truth_sweep": "fttools.analysis.truth",
     "TruthResult": "fttools.analysis.truth",
-    "sequence_analysis": "fttools.analysis.sequence",
+    "analyse_sequence": "fttools.analysis.sequence",
     "SequenceResult": "fttools.analysis.sequence",
     # errors
     "JointNumberError": "fttools.errors",
@@ -121,6 +121,9 @@ _SUBMODULES = (
 #: as attributes (``ft.motion``; their imports are kept by :mod:`fttools.compat`).
 _DEPRECATED = {
     old.rpartition(".")[2]: (targets[0], REMOVED_IN) for old, targets in MOVED_MODULES.items()
+} | {
+    "sink_analysis": ("fttools.theory.sinks.analyse_sinks", REMOVED_IN),
+    "sequence_analysis": ("fttools.analysis.sequence.analyse_sequence", REMOVED_IN),
 }
 
 install()

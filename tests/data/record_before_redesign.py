@@ -19,10 +19,15 @@ from fttools.analysis.truth import evaluate_truth
 CASES = {
     # benchmarks/sweep_benchmark.py: the paper's case and the brute-force case
     "paper": (PlanarArm(), [1.5, 1.5], 128, SweepSettings()),
-    "tapered": (PlanarArm([1.0, 0.7, 0.4]), [0.735, 0.735], 4, SweepSettings(configs=8, points=21)),
+    "tapered": (
+        PlanarArm([1.0, 0.7, 0.4]),
+        [0.735, 0.735],
+        4,
+        SweepSettings(configs=8, n_points=21),
+    ),
 }
 #: The truth on up to four of the same samples, coarser.
-TRUTH_SETTINGS = SweepSettings(configs=4, points=6)
+TRUTH_SETTINGS = SweepSettings(configs=4, n_points=6)
 
 
 def main():

@@ -222,7 +222,7 @@ def initial_sweep(
     >>> from fttools.analysis.initial import initial_sweep
     >>> arm = PlanarArm(paper.LINKS)
     >>> grid = workspace_grid(arm, 12).subset([10, 40, 60])
-    >>> result = initial_sweep(arm, [1.0, 0.5], grid=grid, configs=4, points=11)
+    >>> result = initial_sweep(arm, [1.0, 0.5], grid=grid, configs=4, n_points=11)
     >>> result.measure("R100", joint=3).shape
     (3,)
     >>> result.xi.tolist()

@@ -143,7 +143,7 @@ def memory_estimate(
         size = as_int(grid, "grid size", minimum=2)
         grid_bytes, samples = size * size * BYTES_PER_GRID_POINT, int(np.pi / 4 * size * size)
     per_chunk = min(chunk_size, max(samples, 1)) * MAX_MANIFOLDS * settings.configs
-    chunk_bytes = per_chunk * settings.points * BYTES_PER_TRAJECTORY_POINT * workers
+    chunk_bytes = per_chunk * settings.n_points * BYTES_PER_TRAJECTORY_POINT * workers
     return MemoryEstimate(
         grid=int(grid_bytes),
         chunks=int(chunk_bytes),
@@ -191,7 +191,7 @@ def check_memory(
     share = f"{MEMORY_FRACTION:.0%} of this machine's {_format_bytes(memory)}"
     need = _format_bytes(estimate.total)
     if estimate.chunks > estimate.grid + estimate.result:
-        parameters = {"configs": settings.configs, "points": settings.points}
+        parameters = {"configs": settings.configs, "n_points": settings.n_points}
         per = f"{min(chunk_size, max(estimate.samples, 1))} initial positions per chunk" + (
             f" on each of {workers} workers" if workers > 1 else ""
         )

@@ -267,7 +267,7 @@ def trajectory_flags(
         if not isinstance(targets, TargetAnalysis) and len(targets) != len(xds):
             raise ValueError(f"{len(targets)} target analyses for {len(xds)} samples")
     n = arm.n
-    nominal = healthy_motion(arm, q0, xds[owner], n_points=settings.points, law=settings.law)
+    nominal = healthy_motion(arm, q0, xds[owner], n_points=settings.n_points, law=settings.law)
     valid = ~nominal.singular
     configurations = np.bincount(owner, minlength=len(xds))
     q, owner = nominal.q[valid], owner[valid]

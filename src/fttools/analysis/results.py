@@ -166,7 +166,7 @@ class GridResult:
         >>> from fttools.analysis.sweep import sweep
         >>> arm = PlanarArm(paper.LINKS)
         >>> grid = workspace_grid(arm, 12).subset([10, 20])
-        >>> result = sweep(arm, paper.XD, grid=grid, configs=2, points=5)
+        >>> result = sweep(arm, paper.XD, grid=grid, configs=2, n_points=5)
         >>> print(result.summary(["Ravg"]).to_markdown().splitlines()[0])
         | failure | Ravg |
         """
@@ -320,7 +320,7 @@ class GridResult:
         >>> from fttools.analysis.sweep import sweep
         >>> arm = PlanarArm(paper.LINKS)
         >>> grid = workspace_grid(arm, 12).subset([10, 20])
-        >>> fig = sweep(arm, paper.XD, grid=grid, configs=2, points=5).plot(["Ravg", "Favg"])
+        >>> fig = sweep(arm, paper.XD, grid=grid, configs=2, n_points=5).plot(["Ravg", "Favg"])
         >>> len(fig.axes)  # two maps and their colour bars
         4
         """

@@ -66,10 +66,11 @@ from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
 from fttools.theory.sampling import self_motion_samples_many
+from fttools.util.deprecation import deprecated_alias
 from fttools.util.report import MarkdownTable, markdown_table
 from fttools.util.validation import as_angles, as_float_array
 
-__all__ = ["SAME_POSITION_TOL", "SequenceResult", "sequence_analysis", "task_path"]
+__all__ = ["SAME_POSITION_TOL", "SequenceResult", "analyse_sequence", "task_path"]
 
 #: Consecutive positions closer than this fraction of the reach are the same: a move
 #: needs two different positions.
@@ -277,8 +278,8 @@ class SequenceResult:
         Examples
         --------
         >>> from fttools import PlanarArm
-        >>> from fttools.analysis.sequence import sequence_analysis
-        >>> task = sequence_analysis(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, points=5)
+        >>> from fttools.analysis.sequence import analyse_sequence
+        >>> task = analyse_sequence(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, n_points=5)
         >>> [ax.get_title() for ax in task.plot().axes]
         ['the task', 'where a failure breaks the task']
         """
@@ -327,7 +328,7 @@ def _chains(arm, path, q_lock, joint, first_move, law):
     return ok, failed_move, start, outcome, end
 
 
-def sequence_analysis(
+def analyse_sequence(
     arm: PlanarArm,
     path,
     *,
@@ -364,9 +365,9 @@ def sequence_analysis(
     --------
     >>> import numpy as np
     >>> from fttools import PlanarArm
-    >>> from fttools.analysis.sequence import sequence_analysis
+    >>> from fttools.analysis.sequence import analyse_sequence
     >>> arm = PlanarArm()
-    >>> task = sequence_analysis(arm, [[1.5, 1.5], [-0.5, 1.8], [1.2, -0.6]], configs=4, points=11)
+    >>> task = analyse_sequence(arm, [[1.5, 1.5], [-0.5, 1.8], [1.2, -0.6]], configs=4, n_points=11)
     >>> task.n_moves, task.moves["locks"].shape
     (2, (2, 3))
     >>> bool(task.measure("Favg", 3) <= 100.0)
@@ -375,10 +376,10 @@ def sequence_analysis(
     start = time.perf_counter()
     settings = sweep_settings(settings, options)
     if settings.time_budget is not None:
-        raise ValueError("sequence_analysis has no time budget yet: leave time_budget None")
+        raise ValueError("analyse_sequence has no time budget yet: leave time_budget None")
     arm.require(CLOSED_FORM_3R, "the analysis of a sequence of moves (§V)")
     path = task_path(arm, path)
-    k, n, P = len(path) - 1, arm.n, settings.points
+    k, n, P = len(path) - 1, arm.n, settings.n_points
     if q0 is not None:
         q0 = as_angles(q0, "q0")
         if q0.shape != (n,):
@@ -533,3 +534,7 @@ def sequence_analysis(
         findings=findings,
         elapsed=time.perf_counter() - start,
     )
+
+
+#: The name of 0.1 (a noun for a computation), kept for one release.
+sequence_analysis = deprecated_alias(analyse_sequence, "sequence_analysis")

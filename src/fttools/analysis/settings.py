@@ -16,6 +16,7 @@ Goel, Maciejewski & Balakrishnan, §V (procedure, pseudocode, measures).
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass, field
 
@@ -23,6 +24,7 @@ import numpy as np
 
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
+from fttools.util.deprecation import warn_renamed
 from fttools.util.validation import as_choice, as_int, as_real, as_unit_fraction
 
 __all__ = [
@@ -51,8 +53,10 @@ class SweepSettings:
         Configurations per self-motion manifold of an initial position (default
         48: doubling it changes no measure by one percentage point on average over
         the paper's workspace; Chapter 5 measures it).
-    points : int
-        Sample points per nominal trajectory (default 51).
+    n_points : int
+        Sample points per nominal trajectory (default 51; ``points`` until 0.2,
+        still accepted with a ``DeprecationWarning``; files and the command line
+        call it ``points``).
     reachability : {"joint", "box"}
         ``"joint"`` (default): a lock of joint ``i`` is guaranteed to leave
         ``x_d`` reachable where ``qᵢ`` lies in the range of ``B_xd`` for joint
@@ -85,7 +89,7 @@ class SweepSettings:
     Examples
     --------
     >>> from fttools.analysis.settings import SweepSettings
-    >>> SweepSettings(configs=4, points=11).to_dict()["points"]
+    >>> SweepSettings(configs=4, n_points=11).to_dict()["points"]
     11
     >>> SweepSettings(length="time")
     Traceback (most recent call last):
@@ -94,7 +98,7 @@ class SweepSettings:
     """
 
     configs: int = 48
-    points: int = 51
+    n_points: int = 51
     reachability: str = "joint"
     length: str = "task"
     convergence_base: str = "reachable"
@@ -105,7 +109,7 @@ class SweepSettings:
 
     def __post_init__(self):
         object.__setattr__(self, "configs", as_int(self.configs, "configs", minimum=1))
-        object.__setattr__(self, "points", as_int(self.points, "points", minimum=2))
+        object.__setattr__(self, "n_points", as_int(self.n_points, "n_points", minimum=2))
         for name, allowed in (
             ("reachability", REACHABILITY_TESTS),
             ("length", LENGTHS),
@@ -140,7 +144,7 @@ class SweepSettings:
     def to_dict(self) -> dict:
         return {
             "configs": self.configs,
-            "points": self.points,
+            "points": self.n_points,  # the files' and the command line's name (--points)
             "reachability": self.reachability,
             "length": self.length,
             "convergence_base": self.convergence_base,
@@ -154,9 +158,33 @@ class SweepSettings:
     def from_dict(cls, data: dict) -> SweepSettings:
         """The settings of :meth:`to_dict` (``None`` as the empty value is NaN)."""
         data = dict(data)
+        data["n_points"] = data.pop("points")
         law = ControlLaw.from_dict(data.pop("law"))
         empty = data.pop("empty_value")
         return cls(**data, law=law, empty_value=float("nan") if empty is None else empty)
+
+
+_DATACLASS_INIT = SweepSettings.__init__
+
+
+@functools.wraps(_DATACLASS_INIT)
+def _init_accepting_points(self, *args, points=None, **kwargs):
+    # The old name of n_points, for one release (CHANGELOG.md).
+    if points is not None:
+        if "n_points" in kwargs:
+            raise TypeError("SweepSettings() got both 'points' and its new name 'n_points'")
+        warn_renamed("SweepSettings(points=...)", "SweepSettings(n_points=...)")
+        kwargs["n_points"] = points
+    _DATACLASS_INIT(self, *args, **kwargs)
+
+
+def _points(self) -> int:
+    warn_renamed("SweepSettings.points", "SweepSettings.n_points")
+    return self.n_points
+
+
+SweepSettings.__init__ = _init_accepting_points
+SweepSettings.points = property(_points, doc="Deprecated name of :attr:`n_points`.")
 
 
 def sweep_settings(settings: SweepSettings | None, options: dict) -> SweepSettings:

@@ -214,10 +214,10 @@ def sweep(
     >>> arm = PlanarArm(paper.LINKS)
     >>> target = analyse_target(arm, paper.XD)
     >>> grid = workspace_grid(arm).subset([0, 1000, 2000])
-    >>> result = sweep(arm, paper.XD, grid=grid, configs=4, points=11, target=target)
+    >>> result = sweep(arm, paper.XD, grid=grid, configs=4, n_points=11, target=target)
     >>> result.measure("Ravg").shape
     (3,)
-    >>> whole = sweep(arm, paper.XD, grid=grid, configs=4, points=11, target=target,
+    >>> whole = sweep(arm, paper.XD, grid=grid, configs=4, n_points=11, target=target,
     ...               convergence_base="trajectory")
     >>> bool(np.all(whole.measure("Favg") <= whole.measure("Ravg")))
     True
@@ -226,7 +226,7 @@ def sweep(
 
     >>> from fttools.analysis.chunked import RunOptions
     >>> run = RunOptions(chunk_size=2)
-    >>> sweep(arm, paper.XD, grid=grid, configs=4, points=11, target=target, run=run).run.chunks
+    >>> sweep(arm, paper.XD, grid=grid, configs=4, n_points=11, target=target, run=run).run.chunks
     2
     """
     return analyse_positions(

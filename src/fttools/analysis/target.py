@@ -7,7 +7,7 @@ range of angles at which its stationary manifolds carry erroneous sinks
 (§IV-C). :func:`analyse_target` computes both; every initial position of a
 sweep is then judged against them. The sink ranges come from the scan of the
 lock angle of :mod:`fttools.theory.sink_scan` (closed-form rest configurations, ends
-bisected to 1e-9 rad); :func:`fttools.theory.sinks.sink_analysis`, which traces the
+bisected to 1e-9 rad); :func:`fttools.theory.sinks.analyse_sinks`, which traces the
 stationary manifolds, gives the same ranges (to its tracing accuracy) some 50
 times slower and stays for the segments of Fig. 3.
 """

@@ -295,7 +295,7 @@ def truth_sweep(
     >>> from fttools.analysis.grid import workspace_grid
     >>> arm = PlanarArm()
     >>> grid = workspace_grid(arm, 26).subset([100, 300])
-    >>> truth = truth_sweep(arm, paper.XD, grid=grid, configs=3, points=5)
+    >>> truth = truth_sweep(arm, paper.XD, grid=grid, configs=3, n_points=5)
     >>> truth.simulations == int(truth.counts["valid"].sum()) * 5 * 3
     True
     >>> int(truth.counts["false_unreachable"].sum())

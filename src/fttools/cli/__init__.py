@@ -47,6 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
 INTERRUPTED = 130
 
 
+#: Library keywords whose option is named otherwise.
+OPTION_OF_KEYWORD = {"n_points": "points"}
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
     parser = build_parser()
@@ -69,7 +73,9 @@ def main(argv=None) -> int:
         return 0
     except MemoryLimitError as exc:
         # Named as the options that ask for the memory, not as the library's keywords.
-        named = " with ".join(f"--{k} {v}" for k, v in exc.parameters.items())
+        named = " with ".join(
+            f"--{OPTION_OF_KEYWORD.get(k, k)} {v}" for k, v in exc.parameters.items()
+        )
         print(f"fttools {args.command}: error: {named}: {exc.detail}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -117,7 +117,7 @@ def add_commands(sub) -> None:
     for flag, name, choices, text in SETTING_OPTIONS:
         default = getattr(DEFAULT_SETTINGS, name)
         kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
-        p.add_argument(flag, default=default, help=f"{text} (default {default})", **kind)
+        p.add_argument(flag, dest=name, default=default, help=f"{text} (default {default})", **kind)
     zero_band_option(p)
     law_options(p, gain="; it only rescales time and changes no measure without --time-budget")
     p.add_argument(
@@ -169,7 +169,7 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
     for flag, name, choices, text in SETTING_OPTIONS:
         default = defaults.get(name, getattr(DEFAULT_SETTINGS, name))
         kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
-        p.add_argument(flag, default=default, help=f"{text} (default {default})", **kind)
+        p.add_argument(flag, dest=name, default=default, help=f"{text} (default {default})", **kind)
     zero_band_option(p)
     law_options(p, gain="; it only rescales time and changes no measure without --time-budget")
     time_budget_option(p)
@@ -305,7 +305,7 @@ def _cmd_initial_sweep(args) -> int:
 
 
 def _cmd_sequence(args) -> int:
-    from fttools.analysis.sequence import sequence_analysis
+    from fttools.analysis.sequence import analyse_sequence
 
     check_outputs(args)
     if len(args.path) % 2:
@@ -321,7 +321,7 @@ def _cmd_sequence(args) -> int:
         zero_band=args.zero_band,
         law=control_law(args),
     )
-    result = sequence_analysis(arm, path, q0=q0, settings=settings, truth=args.truth)
+    result = analyse_sequence(arm, path, q0=q0, settings=settings, truth=args.truth)
 
     def figure():
         from fttools.plotting import plot_sequence

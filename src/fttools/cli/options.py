@@ -44,10 +44,10 @@ DEFAULT_LAW = ControlLaw()
 DEFAULT_SETTINGS = SweepSettings()
 PAPER_LINKS = paper.LINKS.tolist()
 
-#: The sweep's settings as options: flag, field of SweepSettings, choices, help.
+#: The sweep's settings as options: flag, field of SweepSettings (the dest), choices, help.
 SETTING_OPTIONS = (
     ("--configs", "configs", None, "configurations per self-motion manifold"),
-    ("--points", "points", None, "points per nominal trajectory"),
+    ("--points", "n_points", None, "points per nominal trajectory"),
     (
         "--reachability",
         "reachability",

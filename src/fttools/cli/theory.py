@@ -33,7 +33,7 @@ from fttools.model.arm import PlanarArm
 from fttools.theory.boxes import bounding_boxes
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
-from fttools.theory.sinks import sink_analysis
+from fttools.theory.sinks import analyse_sinks
 from fttools.theory.stability import stationary_points
 from fttools.theory.stationary_manifolds import require_off_base
 from fttools.util.circle import to_degrees, to_radians
@@ -297,7 +297,7 @@ def _cmd_stationary(args) -> int:
 def _cmd_sinks(args) -> int:
     check_outputs(args)
     arm = PlanarArm(args.links)
-    result = sink_analysis(
+    result = analyse_sinks(
         arm, args.xd, args.joint, zero_band=args.zero_band, law=control_law(args)
     )
 

@@ -165,7 +165,7 @@ class PlanarArm:
         >>> PlanarArm([1, 1, 1, 1]).require("closed_form_3r", "the sink scan")
         Traceback (most recent call last):
         ...
-        fttools.errors.UnsupportedArmError: the sink scan is implemented for the planar 3R ...
+        fttools.errors.UnsupportedArmError: the sink scan: implemented for the planar 3R ...
         """
         if capability not in _CAPABILITY_NEEDS:
             raise ValueError(
@@ -173,7 +173,7 @@ class PlanarArm:
             )
         if capability not in self.capabilities:
             raise UnsupportedArmError(
-                f"{what} is implemented for {_CAPABILITY_NEEDS[capability]} only; this arm "
+                f"{what}: implemented for {_CAPABILITY_NEEDS[capability]} only; this arm "
                 f"has {self.n} links and the {self._task} task"
             )
 

@@ -111,7 +111,7 @@ def plot_sink_segments(analysis, ax=None):
     Parameters
     ----------
     analysis : fttools.theory.sinks.SinkAnalysis
-        From :func:`~fttools.theory.sinks.sink_analysis`.
+        From :func:`~fttools.theory.sinks.analyse_sinks`.
     ax : 3-D matplotlib axes, optional
         ``projection="3d"``; a new figure's when omitted.
 
@@ -125,7 +125,7 @@ def plot_sink_segments(analysis, ax=None):
     """
     from fttools.theory.sinks import SinkAnalysis
 
-    require_type(analysis, SinkAnalysis, "analysis", "fttools.theory.sinks.sink_analysis")
+    require_type(analysis, SinkAnalysis, "analysis", "fttools.theory.sinks.analyse_sinks")
     if ax is None:
         fig = plt.figure(figsize=(6.4, 5.6))
         ax = fig.add_subplot(projection="3d")

@@ -1,7 +1,7 @@
 """Drawing a task of point-to-point moves: its path, and where along it failures break it.
 
 The paper's task class (a path ``x_0 -> x_1 -> ... -> x_k``, each move run from
-where the previous one arrived) as :func:`~fttools.analysis.sequence.sequence_analysis`
+where the previous one arrived) as :func:`~fttools.analysis.sequence.analyse_sequence`
 evaluates it.
 """
 
@@ -35,7 +35,7 @@ def plot_sequence(result, *, figsize=(8.5, 3.6)):
     """
     from fttools.analysis.sequence import SequenceResult
 
-    require_type(result, SequenceResult, "result", "sequence_analysis")
+    require_type(result, SequenceResult, "result", "analyse_sequence")
     fig, (left, right) = plt.subplots(1, 2, figsize=figsize, width_ratios=(1, 1.6))
     theta = np.linspace(0, 2 * np.pi, 361)
     for radius in {float(result.arm.reach), float(result.arm.inner_radius)} - {0.0}:

@@ -967,7 +967,7 @@ def reference_evaluate(
 
     For each initial position: its start configurations (:func:`reference_samples`,
     ``settings.configs`` per manifold); from each, the healthy trajectory to
-    ``x_d`` at ``settings.points`` evenly spaced ``s`` (DOP853, left out if it
+    ``x_d`` at ``settings.n_points`` evenly spaced ``s`` (DOP853, left out if it
     meets a singularity); at each point and joint ``i`` the reachability
     guarantee (``qᵢ`` in joint ``i``'s reachable range — or, with
     ``reachability="box"``, ``q`` in the box of some manifold of ``x_d`` in
@@ -1017,7 +1017,7 @@ def reference_evaluate(
     law = _law(settings.law)
     W_inv = _weight_inverse(law, n)
     reachable, sinks, boxes = _ranges(target, links, xd, law)
-    s = np.linspace(0.0, 1.0, settings.points)
+    s = np.linspace(0.0, 1.0, settings.n_points)
     N = len(x)
     out = {m: np.full((N, n + 1), float(settings.empty_value)) for m in _MEASURES}
     counts = {

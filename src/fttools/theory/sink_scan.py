@@ -4,7 +4,7 @@ The sink range of joint ``i`` is the set of its lock angles ``θ`` at which the
 failed arm has an erroneous sink: the closure of ``{θ : S(θ)}``, where
 ``S(θ)`` says that some erroneous rest configuration of the slice ``qᵢ = θ``
 is a sink (all eigenvalues of ``J̄ᵢ``, eq. 17, with negative real part).
-:func:`fttools.theory.sinks.sink_analysis` gets it by tracing the stationary
+:func:`fttools.theory.sinks.analyse_sinks` gets it by tracing the stationary
 manifolds (a long Python loop, kept for the figures); here, for the planar 3R
 arm, every rest configuration of a slice is known in closed form
 (:func:`~fttools.theory.stationary.erroneous_configurations`), so the range comes
@@ -424,7 +424,7 @@ def scan_sink_range(
     The closure of the lock angles at which :func:`sink_exists` holds, from a
     scan refined around the zero band and every event that can change the
     classification, with the ends bisected to ``tol`` (see the module notes).
-    Equal to :func:`fttools.theory.sinks.sink_analysis`\\ ``(...).sink_range`` (the traced
+    Equal to :func:`fttools.theory.sinks.analyse_sinks`\\ ``(...).sink_range`` (the traced
     manifolds) to the accuracy of the tracing, some 50 times faster.
 
     Parameters
@@ -437,7 +437,7 @@ def scan_sink_range(
     law : ControlLaw, optional
         The gain and the speed cap do not change the result. A diagonal weight
         ``W`` changes ``J̄ᵢ`` (not the rest configurations); a non-diagonal one is
-        refused, as by :func:`~fttools.theory.sinks.sink_analysis`.
+        refused, as by :func:`~fttools.theory.sinks.analyse_sinks`.
     zero_band : float, optional
         Half-width of the band around zero of ``det J̄ᵢ / ‖J̄ᵢ‖_F²`` in which the
         scan looks closer. Must lie in ``[0, 1)``.

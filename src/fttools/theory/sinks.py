@@ -43,7 +43,7 @@ from fttools.theory.stationary_manifolds import (
     stationary_manifolds,
 )
 from fttools.util.circle import AngleSet
-from fttools.util.deprecation import keyword_only
+from fttools.util.deprecation import deprecated_alias, keyword_only
 from fttools.util.validation import as_unit_fraction
 
 __all__ = [
@@ -52,10 +52,10 @@ __all__ = [
     "ManifoldClassification",
     "SinkAnalysis",
     "SinkSegment",
+    "analyse_sinks",
     "classify_dense",
     "is_sink",
     "restricted_jacobian",
-    "sink_analysis",
 ]
 
 #: Half-width of the zero band on the scale-free determinant ``det J̄ᵢ / ‖J̄ᵢ‖_F²``.
@@ -167,8 +167,8 @@ class SinkAnalysis:
         Examples
         --------
         >>> from fttools import PlanarArm, paper
-        >>> from fttools.theory.sinks import sink_analysis
-        >>> analysis = sink_analysis(PlanarArm(), paper.XD, joint=1)
+        >>> from fttools.theory.sinks import analyse_sinks
+        >>> analysis = analyse_sinks(PlanarArm(), paper.XD, joint=1)
         >>> len(analysis.plot()) == len(analysis.segments)
         True
         """
@@ -347,7 +347,7 @@ def _segments(arm, xd, joint, law, index, manifold, sink) -> list[SinkSegment]:
     return out
 
 
-def sink_analysis(
+def analyse_sinks(
     arm: PlanarArm,
     xd,
     joint: int,
@@ -388,8 +388,8 @@ def sink_analysis(
     Examples
     --------
     >>> from fttools import PlanarArm, paper
-    >>> from fttools.theory.sinks import sink_analysis
-    >>> result = sink_analysis(PlanarArm(), paper.XD, joint=1)
+    >>> from fttools.theory.sinks import analyse_sinks
+    >>> result = analyse_sinks(PlanarArm(), paper.XD, joint=1)
     >>> {s.kind for s in result.segments} == {"sink", "non-sink"}
     True
     """
@@ -418,3 +418,7 @@ def sink_analysis(
         sink_range=sink_range,
         zero_band=float(zero_band),
     )
+
+
+#: The name of 0.1 (a noun for a computation), kept for one release.
+sink_analysis = deprecated_alias(analyse_sinks, "sink_analysis")

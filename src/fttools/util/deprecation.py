@@ -11,10 +11,15 @@ import functools
 import inspect
 import warnings
 
-__all__ = ["REMOVED_IN", "deprecated_alias", "keyword_only", "renamed_keywords"]
+__all__ = ["REMOVED_IN", "deprecated_alias", "keyword_only", "renamed_keywords", "warn_renamed"]
 
 #: The release that drops the old spellings.
 REMOVED_IN = "0.3"
+
+
+def warn_renamed(old: str, new: str) -> None:
+    """Warn that ``old`` is deprecated in favour of ``new`` (from the caller's caller)."""
+    _warn(old, new, stacklevel=4)
 
 
 def _warn(old: str, new: str, stacklevel: int = 3) -> None:
