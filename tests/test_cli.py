@@ -202,7 +202,10 @@ def test_box_text(capsys):
     [
         (["--xd", "4", "0"], "out of reach"),
         (["--xd", "1", "0"], "critical radius"),
-        (["--xd", "1", "1", "--links", "1", "1", "1", "1"], "implemented for the planar 3R positioner"),
+        (
+            ["--xd", "1", "1", "--links", "1", "1", "1", "1"],
+            "implemented for the planar 3R positioner",
+        ),
     ],
 )
 def test_box_bad_input(capsys, argv, message):

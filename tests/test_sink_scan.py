@@ -1,4 +1,4 @@
-"""Sink ranges by a scan of the lock angle (fttools.theory.sink_scan) and its closed form (§IV-C)."""
+"""Sink ranges by a scan of the lock angle (fttools.theory.sink_scan), their closed form (§IV-C)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Input checks (fttools.util.validation): one meaning of "an integer" and "a choice" at every site."""
+"""Input checks (fttools.util.validation): one meaning of "an integer" and "a choice" everywhere."""
 
 import numpy as np
 import pytest

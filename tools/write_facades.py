@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ast
 import sys
+import textwrap
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "fttools"
@@ -56,14 +57,16 @@ def table(layer: str) -> tuple[list[str], dict[str, str]]:
 
 def facade(layer: str) -> str:
     modules, names = table(layer)
-    lines = [f'"""{LAYERS[layer]}', "", "Every public name of the layer's modules is available here, imported on"]
-    lines += ["first use (written by ``tools/write_facades.py``).", '"""', ""]
+    summary = textwrap.wrap(LAYERS[layer], width=88)
+    lines = ['"""' + summary[0], *summary[1:], ""]
+    lines += ["Every public name of the layer's modules is available here, imported on first"]
+    lines += ["use (this file is written by ``tools/write_facades.py``).", '"""', ""]
     lines += ["from fttools.util.lazy import attach", "", "_NAMES = {"]
-    lines += [f"    {name!r}: {module!r}," for name, module in sorted(names.items())]
+    lines += [f'    "{name}": "{module}",' for name, module in sorted(names.items())]
     lines += ["}", "_MODULES = ("]
-    lines += [f"    {m!r}," for m in modules]
+    lines += [f'    "{m}",' for m in modules]
     lines += [")", "", "__getattr__, __dir__, __all__ = attach(__name__, _MODULES, _NAMES)", ""]
-    return "\n".join(lines).replace("'", '"')
+    return "\n".join(lines)
 
 
 def main(check: bool = False) -> int:

@@ -16,7 +16,7 @@ import sys
 import types
 import warnings
 
-__all__ = ["MOVED_MODULES", "REMOVED_IN", "install"]
+__all__ = ["install"]
 
 #: The release that drops the old paths.
 REMOVED_IN = "0.3"

@@ -35,7 +35,6 @@ from fttools.util import store
 from fttools.util.validation import as_int
 
 __all__ = [
-    "DEFAULT_CHUNK_SIZE",
     "RunOptions",
     "RunRecord",
     "cache_keys",

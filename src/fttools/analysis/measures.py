@@ -64,7 +64,6 @@ if TYPE_CHECKING:
     from fttools.analysis.procedure import PointFlags
 
 __all__ = [
-    "MEASURES",
     "case_measures",
     "configuration_fractions",
     "joint_labels",

@@ -27,13 +27,7 @@ from fttools.errors import MemoryLimitError
 from fttools.model.arm import PlanarArm
 from fttools.util.validation import as_int
 
-__all__ = [
-    "MEMORY_FRACTION",
-    "MemoryEstimate",
-    "check_memory",
-    "memory_budget",
-    "memory_estimate",
-]
+__all__ = ["MemoryEstimate", "check_memory", "memory_budget", "memory_estimate"]
 
 #: Bytes per point of the ``size × size`` square while the grid is built: 95 measured
 #: (peak resident memory at 2000 and 4000 points per side), rounded up.

@@ -50,13 +50,7 @@ from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 from fttools.util.circle import wrap
 from fttools.util.validation import as_choice, as_float_array
 
-__all__ = [
-    "NOT_SIMULATED",
-    "PointFlags",
-    "point_guarantees",
-    "procedure_flags",
-    "trajectory_flags",
-]
+__all__ = ["PointFlags", "point_guarantees", "procedure_flags", "trajectory_flags"]
 
 #: Angles within this distance (radians) of a range count as inside: the
 #: nominal trajectory ends on x_d's own manifold, at its box's edge when a

@@ -70,7 +70,7 @@ from fttools.util.deprecation import deprecated_alias
 from fttools.util.report import MarkdownTable, markdown_table
 from fttools.util.validation import as_angles, as_float_array
 
-__all__ = ["SAME_POSITION_TOL", "SequenceResult", "analyse_sequence", "task_path"]
+__all__ = ["SequenceResult", "analyse_sequence", "task_path"]
 
 #: Consecutive positions closer than this fraction of the reach are the same: a move
 #: needs two different positions.

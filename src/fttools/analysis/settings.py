@@ -27,13 +27,7 @@ from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.util.deprecation import warn_renamed
 from fttools.util.validation import as_choice, as_int, as_real, as_unit_fraction
 
-__all__ = [
-    "CONVERGENCE_BASES",
-    "LENGTHS",
-    "REACHABILITY_TESTS",
-    "SweepSettings",
-    "sweep_settings",
-]
+__all__ = ["SweepSettings", "sweep_settings"]
 
 #: The two readings of the reachability guarantee (see :class:`SweepSettings`).
 REACHABILITY_TESTS = ("joint", "box")

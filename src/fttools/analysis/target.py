@@ -27,13 +27,7 @@ from fttools.theory.sink_scan import scan_sink_range
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.util.circle import AngleSet
 
-__all__ = [
-    "RADIUS_DIGITS",
-    "TargetAnalysis",
-    "analyse_target",
-    "analyse_targets",
-    "radial_sink_ranges",
-]
+__all__ = ["TargetAnalysis", "analyse_target", "analyse_targets", "radial_sink_ranges"]
 
 #: Targets whose distances from the base agree to this many decimals share one
 #: sink analysis (:func:`analyse_targets`): the grid's mirror images differ in the

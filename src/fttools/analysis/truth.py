@@ -53,17 +53,7 @@ from fttools.model.arm import PlanarArm
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
 
-__all__ = [
-    "COUNTS",
-    "FALSE_CLAIM",
-    "FALSE_UNREACHABLE",
-    "FAMILIES",
-    "TRUTH_CHUNK_SIZE",
-    "TRUTH_MEASURES",
-    "TruthResult",
-    "evaluate_truth",
-    "truth_sweep",
-]
+__all__ = ["TruthResult", "evaluate_truth", "truth_sweep"]
 
 #: Measure families: reachability, guarantee alone, §V procedure, truth.
 FAMILIES = ("R", "G", "F", "T")

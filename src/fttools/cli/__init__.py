@@ -21,7 +21,7 @@ from fttools.cli import analysis, theory
 from fttools.cli.options import Parser
 from fttools.errors import MemoryLimitError
 
-__all__ = ["INTERRUPTED", "build_parser", "main"]
+__all__ = ["build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:

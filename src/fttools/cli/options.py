@@ -19,14 +19,6 @@ from fttools.model.law import RATE_LIMITS, ControlLaw
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 
 __all__ = [
-    "ANY_LINKS",
-    "DEFAULT_LAW",
-    "DEFAULT_SETTINGS",
-    "PAPER_LINKS",
-    "RATES",
-    "SETTING_OPTIONS",
-    "STDOUT",
-    "THREE_LINKS",
     "Parser",
     "common_options",
     "control_law",

@@ -1,1 +1,33 @@
-"""engine layer."""
+"""Integrators and compiled kernels: DOP853 and Dormand–Prince 5(4) steps, the stiff
+continuation, the healthy-path and failed-motion kernels of the planar 3R arm.
+
+Every public name of the layer's modules is available here, imported on first
+use (this file is written by ``tools/write_facades.py``).
+"""
+
+from fttools.util.lazy import attach
+
+_NAMES = {
+    "BatchSolution": "fttools.engine.ode",
+    "as_columns": "fttools.engine.ode",
+    "continue_stiff": "fttools.engine.ode",
+    "dp_step": "fttools.engine.ode",
+    "error_norm": "fttools.engine.ode",
+    "failed_check": "fttools.engine.failed_kernel",
+    "failed_rhs": "fttools.engine.failed_kernel",
+    "gram_solve": "fttools.engine.planar3r",
+    "integrate": "fttools.engine.ode",
+    "integrate_at": "fttools.engine.ode",
+    "planar_failed_motions": "fttools.engine.failed_kernel",
+    "planar_paths": "fttools.engine.healthy_kernel",
+    "step_factor": "fttools.engine.ode",
+}
+_MODULES = (
+    "dop853",
+    "failed_kernel",
+    "healthy_kernel",
+    "ode",
+    "planar3r",
+)
+
+__getattr__, __dir__, __all__ = attach(__name__, _MODULES, _NAMES)

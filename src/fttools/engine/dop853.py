@@ -19,18 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = [
-    "E3",
-    "E5",
-    "ERROR_ESTIMATOR_ORDER",
-    "INTERPOLATOR_POWER",
-    "N_STAGES",
-    "N_STAGES_EXTENDED",
-    "A",
-    "B",
-    "C",
-    "D",
-]
+__all__ = []
 
 #: Stages of one step (the 13th evaluation, at the new point, is the next step's first).
 N_STAGES = 12

@@ -30,6 +30,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+__all__ = [
+    "BatchSolution",
+    "as_columns",
+    "continue_stiff",
+    "dp_step",
+    "error_norm",
+    "integrate",
+    "integrate_at",
+    "step_factor",
+]
+
 # --- The Dormand–Prince 5(4) tableau (Hairer, Nørsett & Wanner, §II.5). ---
 
 #: Stage nodes ``c_i`` (row sums of :data:`A`). Unused by the autonomous stages,

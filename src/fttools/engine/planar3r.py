@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["JOINTS", "gram_solve"]
+__all__ = ["gram_solve"]
 
 #: The kernels are written out for the 3R arm: three joint angles.
 JOINTS = 3

@@ -1,1 +1,49 @@
-"""model layer."""
+"""The arm and the control law (§II, eqs. 1–7): kinematics, generalized inverses, the one
+velocity field, checked targets, the attraction certificate.
+
+Every public name of the layer's modules is available here, imported on first
+use (this file is written by ``tools/write_facades.py``).
+"""
+
+from fttools.util.lazy import attach
+
+_NAMES = {
+    "CheckedTarget": "fttools.model.checked",
+    "ControlLaw": "fttools.model.law",
+    "PlanarArm": "fttools.model.arm",
+    "VelocityField": "fttools.model.field",
+    "as_control_law": "fttools.model.law",
+    "attraction_certificate": "fttools.model.certificate",
+    "check_target": "fttools.model.checked",
+    "critical_radii": "fttools.model.ik3r",
+    "extrema_3r": "fttools.model.ik3r",
+    "feasible_arcs": "fttools.model.ik3r",
+    "field_jacobian": "fttools.model.field",
+    "finite_difference_jacobian": "fttools.model.field",
+    "generalized_inverse": "fttools.model.inverse",
+    "gram_inverse": "fttools.model.inverse",
+    "ik_3r_branches": "fttools.model.ik3r",
+    "inverse_kinematics_3r": "fttools.model.ik3r",
+    "is_attracting": "fttools.model.field",
+    "jacobian_lipschitz": "fttools.model.certificate",
+    "locked_mask": "fttools.model.field",
+    "newton_rest": "fttools.model.field",
+    "pinv": "fttools.model.inverse",
+    "planar_solve": "fttools.model.field",
+    "planar_solve_links": "fttools.model.field",
+    "q1_extremum_angles_many": "fttools.model.ik3r",
+    "singular_value_ratio": "fttools.model.inverse",
+    "target_position": "fttools.model.checked",
+    "two_link_ik": "fttools.model.ik3r",
+}
+_MODULES = (
+    "arm",
+    "certificate",
+    "checked",
+    "field",
+    "ik3r",
+    "inverse",
+    "law",
+)
+
+__getattr__, __dir__, __all__ = attach(__name__, _MODULES, _NAMES)

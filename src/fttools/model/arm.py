@@ -20,7 +20,7 @@ from fttools.errors import SingularConfigurationError, UnreachableTargetError, U
 from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
-__all__ = ["CLOSED_FORM_3R", "PlanarArm"]
+__all__ = ["PlanarArm"]
 
 _TASK_DIMENSIONS = {"position": 2, "pose": 3}
 

@@ -43,16 +43,7 @@ from fttools.model.field import SINGULAR_RCOND, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.util.validation import as_batch, as_positive_scalar
 
-__all__ = [
-    "CERTIFY_EIGEN_GAP",
-    "CERTIFY_FROM",
-    "CERTIFY_MAX_CONDITION",
-    "CERTIFY_NEWTON_STEPS",
-    "CERTIFY_RADIUS",
-    "CERTIFY_RETRY",
-    "attraction_certificate",
-    "jacobian_lipschitz",
-]
+__all__ = ["attraction_certificate", "jacobian_lipschitz"]
 
 #: The certificate is tried once ``‖x_d − x‖`` is below this fraction of the reach
 #: (farther away the bounds over the ball are too loose to close; measured on the

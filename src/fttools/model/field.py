@@ -33,7 +33,6 @@ from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_batch, joint_indices
 
 __all__ = [
-    "SINGULAR_RCOND",
     "VelocityField",
     "field_jacobian",
     "finite_difference_jacobian",

@@ -20,13 +20,7 @@ import numpy as np
 from fttools.errors import SingularConfigurationError
 from fttools.util.validation import as_float_array, validate_weight
 
-__all__ = [
-    "DEFAULT_RCOND",
-    "generalized_inverse",
-    "gram_inverse",
-    "pinv",
-    "singular_value_ratio",
-]
+__all__ = ["generalized_inverse", "gram_inverse", "pinv", "singular_value_ratio"]
 
 #: Default threshold on ``σ_min/σ_max`` of ``J W^{-1/2}`` below which a
 #: configuration counts as singular: far above round-off (≈1e-16) and far

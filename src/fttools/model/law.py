@@ -16,7 +16,7 @@ import numpy as np
 
 from fttools.util.validation import as_float_array, as_positive_scalar, validate_weight
 
-__all__ = ["RATE_LIMITS", "ControlLaw", "as_control_law"]
+__all__ = ["ControlLaw", "as_control_law"]
 
 #: The range of the gain ``K_e`` (1/s) and of the speed cap (length units/s). Both only
 #: rescale time (eq. 6: paths and outcomes do not depend on them), but the integrator

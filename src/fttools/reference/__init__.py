@@ -9,8 +9,8 @@ the control law as a container to read (:class:`~fttools.model.law.ControlLaw`;
 the settings of a sweep are read by attribute, never imported) and
 :class:`~fttools.util.circle.AngleSet`, only to *return* ranges in the engine's
 type (all range arithmetic here is its own). ``tests/test_layering.py`` checks
-that no other fttools module is reachable from here, statically and at run time. The steps, for a planar 3R arm
-with the position task:
+that no other fttools module is reachable from here, statically and at run time.
+The steps, for a planar 3R arm with the position task:
 
 1. **Self-motion manifolds** (§III, :func:`reference_samples`): joint 1 swept
    densely over the angles at which links 2–3 reach ``x`` (a closed-form
@@ -55,10 +55,6 @@ from fttools.model.law import ControlLaw
 from fttools.util.circle import AngleSet
 
 __all__ = [
-    "AT_TARGET_TOL",
-    "RANGE_TOLERANCE",
-    "SINGULAR_RATIO",
-    "SINK_TOL",
     "ReferenceTarget",
     "reference_evaluate",
     "reference_reaches",

@@ -90,7 +90,7 @@ from fttools.theory.engine_base import MotionEngine
 from fttools.theory.numpy_engine import NumpyEngine
 from fttools.theory.options import MotionOptions
 
-__all__ = ["ENGINES", "choose_engine"]
+__all__ = ["choose_engine"]
 
 #: The failed-arm engines by name.
 ENGINES: dict[str, MotionEngine] = {"numpy": NumpyEngine(), "compiled": CompiledEngine()}

@@ -73,15 +73,7 @@ from fttools.util.validation import (
     joint_indices,
 )
 
-__all__ = [
-    "AT_TARGET_TOL",
-    "DEFAULT_SAMPLES",
-    "DEFAULT_TOL",
-    "REFINE_DEPTH",
-    "REFINE_FACTOR",
-    "scan_sink_range",
-    "sink_exists",
-]
+__all__ = ["scan_sink_range", "sink_exists"]
 
 #: Lock angles of the first scan (0.5° apart). The zero band and the events of
 #: step 2 decide where to look closer, so this only has to resolve the coarse

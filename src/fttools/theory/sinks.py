@@ -47,8 +47,6 @@ from fttools.util.deprecation import deprecated_alias, keyword_only
 from fttools.util.validation import as_unit_fraction
 
 __all__ = [
-    "DEFAULT_ZERO_BAND",
-    "DEGENERACY_TOL",
     "ManifoldClassification",
     "SinkAnalysis",
     "SinkSegment",

@@ -48,7 +48,6 @@ from fttools.util.validation import (
 )
 
 __all__ = [
-    "SLOTS",
     "ErroneousConfigurations",
     "RestPoint",
     "Theorem1Check",

@@ -34,7 +34,7 @@ from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.convergence import slowest_eigenvalues
 from fttools.util.validation import as_batch, as_positive_scalar
 
-__all__ = ["PREDICTION_RANGE", "post_failure_solutions", "predicted_time_to_converge"]
+__all__ = ["post_failure_solutions", "predicted_time_to_converge"]
 
 #: Simulated time to converge over predicted time (the smallest and the largest over
 #: the attracting solutions), at most these factors apart: measured 0.49 … 1.50 over

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+__all__ = ["SequenceOf"]
+
 
 class SequenceOf:
     """``len``, iteration and indexing over the tuple named by ``_sequence_field``.

@@ -11,7 +11,7 @@ import functools
 import inspect
 import warnings
 
-__all__ = ["REMOVED_IN", "deprecated_alias", "keyword_only", "renamed_keywords", "warn_renamed"]
+__all__ = ["deprecated_alias", "keyword_only", "renamed_keywords", "warn_renamed"]
 
 #: The release that drops the old spellings.
 REMOVED_IN = "0.3"

@@ -20,6 +20,16 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = [
+    "StaleResultWarning",
+    "code_digest",
+    "default_cache_dir",
+    "load_if_current",
+    "parameters_key",
+    "read_arrays",
+    "save_arrays",
+]
+
 FORMAT_VERSION = 1
 #: Arrays of a result named with this prefix hold rows of findings (any number of
 #: rows), not one row per sample.

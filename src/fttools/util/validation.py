@@ -12,6 +12,19 @@ import numpy as np
 
 from fttools.errors import JointNumberError
 
+__all__ = [
+    "as_angles",
+    "as_batch",
+    "as_choice",
+    "as_float_array",
+    "as_int",
+    "as_positive_scalar",
+    "as_real",
+    "as_unit_fraction",
+    "joint_indices",
+    "validate_weight",
+]
+
 
 def as_float_array(value, name: str) -> np.ndarray:
     """Convert to a float64 array and refuse NaN or infinity."""
