@@ -2,44 +2,125 @@
 
 A reproduction of Goel, Maciejewski & Balakrishnan, "Undetected Locked-Joint
 Failures in Kinematically Redundant Manipulators: A Workspace Analysis".
-One module per idea of the paper, in four layers (a module imports only its
-own layer and those below; ``tests/test_layering.py`` checks it):
 
-core
-  ``arm``       kinematics, Jacobian, null vectors, post-failure Jacobian (eqs. 1–4)
-  ``inverse``   pseudoinverse and weighted generalized inverse (eq. 5, Theorem 1)
-  ``ik3r``      closed-form inverse kinematics and extremum configurations of the 3R arm
-  ``law``       the control law: gain, speed limit, weight W (eqs. 5–6, 10)
-  ``field``     the one velocity field σ P G (x_d − f(q)), its Jacobian, the Newton rest solver
-  ``ode``       batched Dormand–Prince integrators
-  ``circle``    angles and unions of arcs on the circle
-  ``paper``     the paper's stated facts (x_d, the box bounds, the grid), typed once
-  ``validation``, ``errors``, ``store``, ``containers``, ``report``  checks, exceptions,
-                keyed result files, sequence results, small tables
-theory
-  ``motion``    batched healthy and failed-arm simulation and its outcomes (eqs. 3, 5–7)
-  ``manifolds`` self-motion manifolds, in closed form or traced (§III, Fig. 1)
-  ``tracing``   the tracer: numeric continuation of self-motion manifolds (§III)
-  ``boxes``     extremum equations and bounding boxes (§III, eqs. 8–9)
-  ``sampling``  batched samples of the 3R arm's self-motion manifolds (§III, §V)
-  ``stationary`` Theorem 1 and the rest configurations of a failed arm (§IV-A, eqs. 10–16)
-  ``stability``  linearisation, sinks and saddles, a python-control system (§IV-B, eq. 17)
-  ``basins``    separatrices and brute-force basin maps (§IV-B, Fig. 2)
-  ``stationary_manifolds`` tracing the stationary manifolds of a failed joint (§IV-C)
-  ``sinks``     sink and non-sink segments, the zero band, sink ranges (§IV-C, Fig. 3)
-  ``measures``  the six measures R100, Ravg, Rsens, F100, Favg, Fsens (§V)
-analysis
-  ``grid``      the grid of initial positions over the workspace (§V)
-  ``target``    what §V computes once for x_d: the boxes B_xd and the sink ranges
-  ``procedure`` §V at every trajectory point: typed point flags, settings, measures per case
-  ``chunked``   the chunk driver: executors (processes, Dask), cache keys, resume
-  ``results``   one base for grid results: measures per case, summary, JSON, files
-  ``workspace`` the sweep of §V and its result (Fig. 4), and the driver of grid analyses
-  ``truth``     beyond the paper: every lock simulated, next to the guarantees
-  ``reference`` an independent §V sharing no engine code, that the engine is checked against
-top
-  ``plotting``  drawing arms, joint-space paths and workspace maps (Figs. 1–4)
-  ``cli``       the ``fttools`` command line
+The public API is this package: ``import fttools as ft`` gives the arm and the
+control law, the theory's entry points and the §V analyses (``ft.sweep``,
+``ft.SweepSettings``, ``ft.analyse_target``, ``ft.initial_sweep``, ``ft.truth_sweep``,
+``ft.analyse_sequence``, ``ft.RunOptions``), the outcomes, the errors and the paper's
+facts, each imported on first use. Every other public name is in its layer's facade
+(``fttools.theory.field_jacobian``) and in its module.
+
+The layers are subpackages, lowest first; a module imports only its own layer and
+those below, never through this facade, and the reference imports none of the code
+it checks (``tests/test_layering.py``):
+
+``errors, paper``  the exceptions; the paper's stated facts, typed once
+``util/``  helpers every layer uses (no analysis)
+  ``circle``  Angles on the circle
+  ``containers``  A mixin that makes a result object behave as the sequence of its parts
+  ``deprecation``  Old spellings kept for one release: renamed functions, keywords and
+      positional arguments
+  ``lazy``  Lazy public facades: a package's names imported from their modules on first
+      use
+  ``report``  Small tables for notebooks and the book (the util layer: presentation
+      only)
+  ``store``  Result files that are written atomically and recognised by a key
+  ``validation``  Input checks shared by the modules: shapes, finiteness, joint numbers,
+      counts, choices
+``engine/``  integrators and compiled kernels (no arm, no law)
+  ``dop853``  The Dormand–Prince 8(5,3) tableau with its 7th-order dense output (DOP853)
+  ``failed_kernel``  The compiled failed-motion kernel of the 3R arm (numba): paper §II
+      eqs. 3, 5–7, §IV
+  ``healthy_kernel``  The compiled healthy-path kernel of the 3R arm (numba): paper §V,
+      eqs. 5–6
+  ``ode``  A batched Dormand–Prince 5(4) integrator with one step size per trajectory
+  ``planar3r``  The 3R arm's weighted Gram solve, compiled: shared by the two kernels
+      (paper eq. 5)
+``model/``  the arm and the control law (§II)
+  ``arm``  Planar serial arms with revolute joints: kinematics (paper §II, eqs. 1–4)
+  ``certificate``  A certificate that a failed arm reaches ``x_d``: accepted inside the
+      region of attraction (§IV)
+  ``checked``  A desired position checked once, at the boundary, and trusted inside
+  ``field``  The one velocity field of the arm under the control law, healthy or failed
+      (eqs. 3, 5–7)
+  ``ik3r``  Closed-form inverse kinematics of the planar 3R arm (paper §III, eqs. 8–9)
+  ``inverse``  Generalized inverses of the Jacobian (paper eq. 5 and Theorem 1)
+  ``law``  The point-to-point control law of the paper (eqs. 5–6 and 10)
+``theory/``  the failed arm (§III–§IV)
+  ``basins``  Basins of the failed arm's rest points and their boundaries (paper §IV-B,
+      Fig. 2)
+  ``boxes``  Bounding boxes of self-motion manifolds by the extremum equations (paper
+      §III, eqs. 8–9)
+  ``compiled_engine``  The compiled engine of the failed-arm motions: the planar 3R arm
+      (paper §II eqs. 3, 5–7, §IV)
+  ``convergence``  How fast a failed arm's motion converges at its end (paper §IV-B, eq.
+      17)
+  ``engine_base``  What a failed-arm engine receives and returns, and the pieces both
+      engines share (§II, §IV)
+  ``engines``  The failed-arm engines: one contract, a registry, and the choice by name
+      (paper §II, §IV)
+  ``healthy``  Nominal trajectories of the healthy arm along the straight task-space
+      line (paper §II, §V)
+  ``manifolds``  Self-motion manifolds: their types, the closed form of the 3R arm, the
+      dispatcher (§III, Fig. 1)
+  ``motion``  Motion of an arm with locked joints, to rest: the dispatcher (paper §II
+      eqs. 3, 5–7, §IV)
+  ``numpy_engine``  The numpy engine of the failed-arm motions: batched, for every arm
+      (paper §II eqs. 3, 5–7, §IV)
+  ``options``  The integration and stop settings of a failed-arm simulation, in one
+      object (paper §II, §IV)
+  ``outcomes``  How simulated motions of the failed arm end, and what is kept of them
+      (paper §IV)
+  ``reachable``  Whether a failed arm can still reach ``x_d`` with its locked angles
+      (paper §III)
+  ``sampling``  Batched samples of the self-motion manifolds of the planar 3R arm (paper
+      §III, §V)
+  ``sink_scan``  Sink ranges by a scan of the lock angle (paper §IV-C), fast and
+      vectorised
+  ``sinks``  Sinks on the stationary manifolds: the zero band, sink segments and sink
+      ranges (§IV-C)
+  ``stability``  Linearised stability of the failed arm at its rest points (paper §IV-B,
+      eq. 17)
+  ``stationary``  Theorem 1 and the rest configurations of a failed arm (paper §IV-A,
+      eqs. 10–16)
+  ``stationary_manifolds``  Stationary manifolds of a failed joint: seeds, tracing,
+      branches (paper §IV-C, Fig. 3)
+  ``timing``  How long a failed arm takes to reach ``x_d``: the time to converge,
+      predicted (§IV)
+  ``tracing``  Numeric continuation of self-motion manifolds: the tracer (paper §III,
+      Fig. 1)
+  ``velocities``  Commanded and actual velocities of an arm with locked joints (paper
+      §II, eqs. 3, 5–7)
+``analysis/``  the workspace analysis of §V and the task class
+  ``chunked``  The chunk driver: many samples in chunks, on any executor, saved as they
+      finish, resumed
+  ``driver``  The one grid driver: every grid analysis of §V runs on it, each giving
+      only what differs
+  ``grid``  The initial positions of §V: an equally spaced square grid over the
+      workspace
+  ``initial``  The analogous procedure for a given initial position (§V): which targets
+      are safe to aim at
+  ``measures``  The six failure-tolerance measures of §V from per-point guarantees
+  ``memory``  The memory a grid analysis of §V needs, estimated before it starts, and
+      its budget
+  ``procedure``  The procedure of §V at the points of the nominal trajectories: typed
+      point flags
+  ``results``  One base for results over a grid of initial positions: measures per case,
+      files, tables
+  ``sequence``  Tasks that are sequences of point-to-point moves: the paper's general
+      task class (§V)
+  ``settings``  The settings of a §V analysis: the discretisation and the readings of
+      the paper's definitions
+  ``sweep``  The workspace analysis of §V: the six measures at every initial position of
+      a grid (Fig. 4)
+  ``target``  What §V computes once for the desired position: the boxes ``B_xd`` and the
+      sink ranges
+  ``truth``  How conservative are the guarantees? The truth by brute force (beyond the
+      paper)
+``reference/``  an independent §V from the paper alone, that the engine is checked against
+``plotting/``, ``cli/``  figures from results (``result.plot()`` delegates there); the
+  ``fttools`` command line
+``compat``  the module paths of 0.1, deprecated (``CHANGELOG.md``)
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -1,4 +1,4 @@
-"""Small tables for notebooks and the book (floor 5: presentation only).
+"""Small tables for notebooks and the book (the util layer: presentation only).
 
 Chapters show computed values next to the paper's in tables. A
 :class:`MarkdownTable` displays as a Markdown table in Jupyter and in the
