@@ -67,9 +67,8 @@ def test_import_fttools_is_light():
         [sys.executable, "-c", "import sys, fttools; print(sorted(sys.modules))"],
         capture_output=True, text=True, check=True,
     )  # fmt: skip
-    loaded = set(eval(done.stdout))
-    assert not loaded & {"numba", "matplotlib", "scipy", "control", "numpy"}, loaded & {
-        "numba", "matplotlib", "scipy", "control"}  # fmt: skip
+    heavy = {"numba", "matplotlib", "scipy", "control", "numpy"} & set(eval(done.stdout))
+    assert not heavy, heavy
 
 
 @pytest.mark.parametrize(
@@ -94,3 +93,41 @@ def test_new_paths_do_not_warn():
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
         assert ft.theory.stationary.rest_configurations is ft.rest_configurations
+
+
+def test_renamed_functions_warn_and_work():
+    with pytest.warns(DeprecationWarning, match="use fttools.theory.sinks.analyse_sinks"):
+        assert ft.sink_analysis is ft.analyse_sinks
+    with pytest.warns(DeprecationWarning, match="use fttools.analysis.sequence.analyse_sequence"):
+        assert ft.sequence_analysis is ft.analyse_sequence
+    from fttools.theory.sinks import sink_analysis  # the module's old name: warns when called
+
+    with pytest.warns(DeprecationWarning, match="sink_analysis is deprecated"):
+        old = sink_analysis(ft.PlanarArm(), ft.paper.XD, joint=1)
+    assert old.sink_range == ft.analyse_sinks(ft.PlanarArm(), ft.paper.XD, joint=1).sink_range
+
+
+def test_points_is_n_points_for_one_release():
+    with pytest.warns(DeprecationWarning, match=r"SweepSettings\(points=...\) is deprecated"):
+        old = ft.SweepSettings(configs=4, points=7)
+    assert old == ft.SweepSettings(configs=4, n_points=7)
+    with pytest.warns(DeprecationWarning, match="SweepSettings.points is deprecated"):
+        assert old.points == 7
+    with pytest.raises(TypeError, match="both 'points' and its new name 'n_points'"):
+        ft.SweepSettings(points=7, n_points=7)
+    # The files and the command line keep the name points.
+    assert old.to_dict()["points"] == 7
+    assert ft.SweepSettings.from_dict(old.to_dict()) == old
+
+
+def test_the_law_by_position_warns_and_works():
+    from fttools.theory import velocity_field
+
+    law = ft.ControlLaw(gain=2.0)
+    q = [0.1, 0.8, 0.3]
+    with pytest.warns(DeprecationWarning, match="passing law to velocity_field by position"):
+        old = velocity_field(ft.PlanarArm(), q, ft.paper.XD, 1, law)
+    new = velocity_field(ft.PlanarArm(), q, ft.paper.XD, 1, law=law)
+    assert (old == new).all()
+    with pytest.raises(TypeError, match="positional arguments"):
+        velocity_field(ft.PlanarArm(), q, ft.paper.XD, 1, law, "extra")
