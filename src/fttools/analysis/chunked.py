@@ -32,7 +32,7 @@ import numpy as np
 
 from fttools.errors import MissingMainGuardError
 from fttools.util import store
-from fttools.util.validation import as_int
+from fttools.util.validation import as_int, options_object
 
 __all__ = [
     "RunOptions",
@@ -124,16 +124,7 @@ class RunOptions:
         names = {f.name for f in fields(cls)}
         mine = {k: v for k, v in keywords.items() if k in names}
         rest = {k: v for k, v in keywords.items() if k not in names}
-        if run is None:
-            return cls(**mine), rest
-        if mine:
-            raise ValueError(f"pass either run or its fields, not both ({', '.join(mine)})")
-        if not isinstance(run, RunOptions):
-            raise TypeError(
-                f"run must be a RunOptions (or pass its fields as keywords), "
-                f"got {type(run).__name__} {run!r}"
-            )
-        return run, rest
+        return options_object(run, mine, cls, "run"), rest
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,13 @@ import numpy as np
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.util.deprecation import warn_renamed
-from fttools.util.validation import as_choice, as_int, as_real, as_unit_fraction
+from fttools.util.validation import (
+    as_choice,
+    as_int,
+    as_real,
+    as_unit_fraction,
+    options_object,
+)
 
 __all__ = ["SweepSettings", "sweep_settings"]
 
@@ -197,13 +203,4 @@ def sweep_settings(settings: SweepSettings | None, options: dict) -> SweepSettin
     ...
     ValueError: pass either settings or its fields, not both (configs)
     """
-    if settings is None:
-        return SweepSettings(**options)
-    if options:
-        raise ValueError(f"pass either settings or its fields, not both ({', '.join(options)})")
-    if not isinstance(settings, SweepSettings):
-        raise TypeError(
-            f"settings must be a SweepSettings (or pass its fields as keywords), "
-            f"got {type(settings).__name__} {settings!r}"
-        )
-    return settings
+    return options_object(settings, options, SweepSettings, "settings")

@@ -28,6 +28,7 @@ _NAMES = {
     "keyword_only": "fttools.util.deprecation",
     "load_if_current": "fttools.util.store",
     "markdown_table": "fttools.util.report",
+    "options_object": "fttools.util.validation",
     "parameters_key": "fttools.util.store",
     "read_arrays": "fttools.util.store",
     "renamed_keywords": "fttools.util.deprecation",

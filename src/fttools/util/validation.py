@@ -22,6 +22,7 @@ __all__ = [
     "as_real",
     "as_unit_fraction",
     "joint_indices",
+    "options_object",
     "validate_weight",
 ]
 
@@ -230,3 +231,38 @@ def validate_weight(weight, n: int) -> np.ndarray:
     except np.linalg.LinAlgError:
         raise ValueError("W must be positive definite") from None
     return W
+
+
+def options_object(value, keywords: dict, cls: type, name: str):
+    """``value``, an instance of ``cls``, or ``cls(**keywords)`` when it is ``None``.
+
+    The one rule for an options object offered with its fields as flat keywords
+    (``settings=`` or ``configs=…``, ``run=`` or ``workers=…``): either, not both.
+
+    Raises
+    ------
+    ValueError
+        If both ``value`` and ``keywords`` are given, naming the keywords.
+    TypeError
+        If ``value`` is not a ``cls``.
+
+    Examples
+    --------
+    >>> from fractions import Fraction
+    >>> options_object(None, {"numerator": 3}, Fraction, "fraction")
+    Fraction(3, 1)
+    >>> options_object(Fraction(1, 2), {"numerator": 3}, Fraction, "fraction")
+    Traceback (most recent call last):
+    ...
+    ValueError: pass either fraction or its fields, not both (numerator)
+    """
+    if value is None:
+        return cls(**keywords)
+    if keywords:
+        raise ValueError(f"pass either {name} or its fields, not both ({', '.join(keywords)})")
+    if not isinstance(value, cls):
+        raise TypeError(
+            f"{name} must be a {cls.__name__} (or pass its fields as keywords), "
+            f"got {type(value).__name__} {value!r}"
+        )
+    return value
