@@ -54,7 +54,7 @@ def test_certified_motions_reach_their_limit(name):
     """Soundness: every certified arm, integrated the whole way, reaches x_d at the limit."""
     arm, law = ARMS[name]
     q, xd, locked = _near_targets(arm, np.random.default_rng(7), 1500)
-    ok, q_limit = attraction_certificate(arm, q, xd, locked, law)
+    ok, q_limit = attraction_certificate(arm, q, xd, locked, law=law)
     assert 0.1 < ok.mean() < 1.0  # the test has both kinds of rows
     whole = simulate_motion(arm, q[ok], xd[ok], failed=locked[ok], law=law, rtol=1e-10, atol=1e-12)
     assert np.all(whole.outcome == Outcome.CORRECT)

@@ -54,7 +54,7 @@ def reference_time_domain(arm, q0, xd, law, locked, t_eval, t_end):
 class TestControlLaw:
     def test_eq6_without_cap(self):
         np.testing.assert_allclose(
-            commanded_task_velocity([1.0, 0.0], [1.5, 1.5], ControlLaw(gain=2.0)), [1.0, 3.0]
+            commanded_task_velocity([1.0, 0.0], [1.5, 1.5], law=ControlLaw(gain=2.0)), [1.0, 3.0]
         )
 
     def test_cap_limits_speed_not_direction(self):
@@ -87,14 +87,14 @@ class TestControlLaw:
     def test_weight_size_must_match_arm(self, unit_arm):
         with pytest.raises(ValueError, match=r"\(3, 3\)"):
             commanded_joint_velocity(
-                unit_arm, [0.1, 0.2, 0.3], paper.XD, ControlLaw(weight=np.eye(4))
+                unit_arm, [0.1, 0.2, 0.3], paper.XD, law=ControlLaw(weight=np.eye(4))
             )
 
 
 class TestVelocities:
     def test_commanded_joint_rates_realise_commanded_task_velocity(self, unit_arm, starts):
         law = ControlLaw(gain=2.0, weight=[1.0, 2.0, 3.0])
-        qdot = commanded_joint_velocity(unit_arm, starts, paper.XD, law)
+        qdot = commanded_joint_velocity(unit_arm, starts, paper.XD, law=law)
         xdot = law.task_velocity(unit_arm.fkine(starts), paper.XD)
         np.testing.assert_allclose(
             (unit_arm.jacob(starts) @ qdot[..., None])[..., 0], xdot, atol=1e-12

@@ -315,7 +315,7 @@ class TestSweepSettings:
         [
             ({"configs": 0}, "configs must be an integer >= 1"),
             ({"configs": 2.0}, "configs must be an integer"),
-            ({"points": 1}, "points must be an integer >= 2"),
+            ({"n_points": 1}, "n_points must be an integer >= 2"),
             ({"reachability": "all"}, "reachability must be one of 'joint', 'box'"),
             ({"length": "time"}, "length must be one of 'task', 'joint'"),
             ({"convergence_base": "path"}, "convergence_base must be one of"),
@@ -339,7 +339,7 @@ class TestSweepSettings:
         assert hash(SweepSettings(configs=7)) == hash(SweepSettings(configs=7))
         for kw in (
             {"configs": 47},
-            {"points": 50},
+            {"n_points": 50},
             {"reachability": "box"},
             {"length": "joint"},
             {"convergence_base": "trajectory"},

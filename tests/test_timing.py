@@ -76,7 +76,7 @@ def test_predicted_times_bracket_the_simulated_ones(law, seed):
     q, locked = _locks(TAPERED, 1500, seed)
     res = simulate_motion(TAPERED, q, XD, failed=locked, law=law, unreachable="stop")
     correct = res.outcome == Outcome.CORRECT
-    low, high = predicted_time_to_converge(TAPERED, q, XD, locked, law)
+    low, high = predicted_time_to_converge(TAPERED, q, XD, locked, law=law)
     t = res.time_to_converge[correct]
     assert np.all(np.isfinite(low[correct]))
     assert np.all(t >= PREDICTION_RANGE[0] * low[correct])
@@ -117,7 +117,7 @@ def tapered_target():
 def test_budgeted_measures_fall_to_the_eventual_ones(tapered_target):
     """F(T) ≤ F(∞) everywhere, and F(T) → F(∞) as T grows."""
     grid = workspace_grid(TAPERED, 12)
-    base = {"configs": 6, "points": 9, "convergence_base": "trajectory"}
+    base = {"configs": 6, "n_points": 9, "convergence_base": "trajectory"}
     eventual = sweep(TAPERED, XD, grid=grid, target=tapered_target, **base)
     previous = None
     for budget in (10.0, 50.0, 200.0, 1e6):

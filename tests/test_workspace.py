@@ -116,7 +116,7 @@ class TestSettings:
         "kw",
         [
             {"configs": 0},
-            {"points": 1},
+            {"n_points": 1},
             {"configs": 2.0},
             {"reachability": "all"},
             {"length": "time"},
@@ -546,7 +546,7 @@ class TestUserFacingChecks:
         "kw, parameters",
         [
             ({"grid": 100_000}, {"grid": 100_000}),
-            ({"configs": 10**8}, {"configs": 10**8, "points": 51}),
+            ({"configs": 10**8}, {"configs": 10**8, "n_points": 51}),
         ],
     )
     def test_a_sweep_too_large_for_memory_fails_before_computing(

@@ -324,7 +324,7 @@ def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law):
             continue
         checked_rows = xds[owner[where[0]]]
         xd_rows = np.asarray(checked_rows)
-        low, high = predicted_time_to_converge(arm, q[where], checked_rows, i + 1, law)
+        low, high = predicted_time_to_converge(arm, q[where], checked_rows, i + 1, law=law)
         sure = high * high_factor <= budget
         unsure = ~sure & ~(low * low_factor > budget)  # NaN (no prediction): unsure
         if law.max_speed is not None:

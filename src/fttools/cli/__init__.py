@@ -18,7 +18,7 @@ import warnings
 
 from fttools import __version__
 from fttools.cli import analysis, theory
-from fttools.cli.options import Parser
+from fttools.cli.options import OPTION_OF_KEYWORD, Parser
 from fttools.errors import MemoryLimitError
 
 __all__ = ["build_parser", "main"]
@@ -45,10 +45,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: The exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
 INTERRUPTED = 130
-
-
-#: Library keywords whose option is named otherwise.
-OPTION_OF_KEYWORD = {"n_points": "points"}
 
 
 def main(argv=None) -> int:

@@ -16,15 +16,14 @@ import numpy as np
 
 from fttools import paper
 from fttools.analysis.measures import MEASURES
-from fttools.analysis.procedure import SweepSettings
 from fttools.cli.options import (
     DEFAULT_SETTINGS,
     SETTING_OPTIONS,
     THREE_LINKS,
-    control_law,
     law_options,
     links_option,
     output_options,
+    sweep_settings_of,
     time_budget_option,
     xd_option,
     zero_band_option,
@@ -198,12 +197,7 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
     """
     check_outputs(args)
     arm = PlanarArm(args.links)
-    settings = SweepSettings(
-        **{name: getattr(args, name) for _, name, _, _ in SETTING_OPTIONS},
-        zero_band=args.zero_band,
-        law=control_law(args),
-        time_budget=args.time_budget,
-    )
+    settings = sweep_settings_of(args, time_budget=args.time_budget)
     result = analyse(
         arm,
         args.xd if position is None else position,
@@ -316,11 +310,7 @@ def _cmd_sequence(args) -> int:
         as_angles(args.q0, "--q0", degrees=True)
         q0 = to_radians(args.q0)
     arm = PlanarArm(args.links)
-    settings = SweepSettings(
-        **{name: getattr(args, name) for _, name, _, _ in SETTING_OPTIONS},
-        zero_band=args.zero_band,
-        law=control_law(args),
-    )
+    settings = sweep_settings_of(args)
     result = analyse_sequence(arm, path, q0=q0, settings=settings, truth=args.truth)
 
     def figure():

@@ -19,6 +19,7 @@ from fttools.model.law import RATE_LIMITS, ControlLaw
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 
 __all__ = [
+    "OPTION_OF_KEYWORD",
     "Parser",
     "common_options",
     "control_law",
@@ -26,6 +27,7 @@ __all__ = [
     "law_options",
     "links_option",
     "output_options",
+    "sweep_settings_of",
     "time_budget_option",
     "xd_option",
     "zero_band_option",
@@ -60,6 +62,27 @@ SETTING_OPTIONS = (
         "or of the whole trajectory (trajectory)",
     ),
 )
+
+
+#: Library keywords whose option is named otherwise.
+OPTION_OF_KEYWORD = {"n_points": "points"}
+
+
+def sweep_settings_of(args, **extra) -> SweepSettings:
+    """The :class:`SweepSettings` of the parsed options; a bad value named as its option."""
+    try:
+        return SweepSettings(
+            **{name: getattr(args, name) for _, name, _, _ in SETTING_OPTIONS},
+            zero_band=args.zero_band,
+            law=control_law(args),
+            **extra,
+        )
+    except ValueError as exc:
+        message = str(exc)
+        for keyword, option in OPTION_OF_KEYWORD.items():
+            if message.startswith(keyword + " "):
+                raise ValueError(option + message[len(keyword) :]) from None
+        raise
 
 
 #: What counts as a negative number among the arguments: argparse's own rule knows

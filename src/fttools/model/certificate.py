@@ -41,6 +41,7 @@ import numpy as np
 from fttools.model.arm import PlanarArm
 from fttools.model.field import SINGULAR_RCOND, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
+from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_batch, as_positive_scalar
 
 __all__ = ["attraction_certificate", "jacobian_lipschitz"]
@@ -109,13 +110,14 @@ def _error_coordinates(C):
     return np.where(good[..., None, None], T, np.eye(C.shape[-1]))
 
 
+@keyword_only("law")
 def attraction_certificate(
     arm: PlanarArm,
     q,
     xd,
     failed,
-    law: ControlLaw | None = None,
     *,
+    law: ControlLaw | None = None,
     rcond: float = SINGULAR_RCOND,
     xtol: float | None = None,
 ):

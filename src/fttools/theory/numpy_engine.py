@@ -76,7 +76,7 @@ class NumpyEngine(MotionEngine):
             if opts.certify and np.any(near):
                 idx = np.flatnonzero(near)
                 ok, q_limit = attraction_certificate(
-                    arm, q[idx], xds[rows[idx]], locks[rows[idx]], law, rcond=singular_rcond,
+                    arm, q[idx], xds[rows[idx]], locks[rows[idx]], law=law, rcond=singular_rcond,
                     xtol=xtol,
                 )  # fmt: skip
                 # As the compiled kernel: the next try once the error has shrunk by CERTIFY_RETRY.

@@ -32,6 +32,7 @@ from fttools.model.field import SINGULAR_RCOND, locked_mask
 from fttools.model.ik3r import two_link_ik
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.convergence import slowest_eigenvalues
+from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_batch, as_positive_scalar
 
 __all__ = ["post_failure_solutions", "predicted_time_to_converge"]
@@ -132,13 +133,14 @@ def post_failure_solutions(arm: PlanarArm, q, xd, failed) -> tuple[np.ndarray, n
     return out, ok
 
 
+@keyword_only("law")
 def predicted_time_to_converge(
     arm: PlanarArm,
     q,
     xd,
     failed,
-    law: ControlLaw | None = None,
     *,
+    law: ControlLaw | None = None,
     tol: float | None = None,
     rcond: float = SINGULAR_RCOND,
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -21,6 +21,7 @@ from fttools.model.checked import target_position
 from fttools.model.field import locked_mask
 from fttools.model.inverse import generalized_inverse
 from fttools.model.law import ControlLaw, as_control_law
+from fttools.util.deprecation import keyword_only
 from fttools.util.validation import as_angles, as_batch
 
 __all__ = [
@@ -71,7 +72,8 @@ def broadcast_inputs(arm: PlanarArm, q, xd):
     )
 
 
-def commanded_task_velocity(x, xd, law: ControlLaw | None = None) -> np.ndarray:
+@keyword_only("law")
+def commanded_task_velocity(x, xd, *, law: ControlLaw | None = None) -> np.ndarray:
     """Commanded end-effector velocity ``ẋ_c = K_e (x_d − x_a)`` (eq. 6), with the optional cap.
 
     Examples
@@ -85,7 +87,8 @@ def commanded_task_velocity(x, xd, law: ControlLaw | None = None) -> np.ndarray:
     )
 
 
-def commanded_joint_velocity(arm: PlanarArm, q, xd, law: ControlLaw | None = None) -> np.ndarray:
+@keyword_only("law")
+def commanded_joint_velocity(arm: PlanarArm, q, xd, *, law: ControlLaw | None = None) -> np.ndarray:
     """Commanded joint rates ``q̇_c = G ẋ_c`` (eqs. 5, 10), shape ``(..., n)``.
 
     Raises
@@ -109,8 +112,9 @@ def commanded_joint_velocity(arm: PlanarArm, q, xd, law: ControlLaw | None = Non
     return (G @ law.task_velocity(arm.fkine(q), xd)[..., None])[..., 0]
 
 
+@keyword_only("law")
 def actual_joint_velocity(
-    arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None
+    arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = None
 ) -> np.ndarray:
     """Actual joint rates ``q̇_a``: the command with the locked joints' entries zeroed (§II).
 
@@ -131,13 +135,14 @@ def actual_joint_velocity(
     >>> float(qa[1])
     0.0
     """
-    qc = commanded_joint_velocity(arm, q, xd, law)
+    qc = commanded_joint_velocity(arm, q, xd, law=law)
     mask = locked_mask(failed, arm.n, qc.shape[:-1])
     return np.where(mask, 0.0, qc)
 
 
+@keyword_only("law")
 def actual_task_velocity(
-    arm: PlanarArm, q, xd, failed, law: ControlLaw | None = None
+    arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = None
 ) -> np.ndarray:
     """Actual end-effector velocity ``ẋ_a = ⁱJ G K_e (x_d − x_a)`` (eq. 7).
 
@@ -150,6 +155,6 @@ def actual_task_velocity(
     >>> np.allclose(xa, arm.failed_jacob(q, 2) @ commanded_joint_velocity(arm, q, xd))
     True
     """
-    qa = actual_joint_velocity(arm, q, xd, failed, law)
+    qa = actual_joint_velocity(arm, q, xd, failed, law=law)
     q = np.broadcast_to(as_batch(q, arm.n, "q"), qa.shape)
     return (arm.jacob(q) @ qa[..., None])[..., 0]
