@@ -24,6 +24,7 @@ from fttools.analysis.chunked import RunRecord
 from fttools.analysis.grid import WorkspaceGrid
 from fttools.analysis.measures import MEASURES, joint_labels
 from fttools.analysis.settings import SweepSettings
+from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
 from fttools.util import store
 from fttools.util.report import MarkdownTable, markdown_table
@@ -59,8 +60,12 @@ class GridResult:
         Per-sample counts (:attr:`COUNT_NAMES`), first axis the samples.
     records : dict
         Rows of findings (empty for a sweep).
-    target : dict
-        ``TargetAnalysis.to_dict()`` of ``x_d`` (boxes, sink ranges).
+    target : TargetAnalysis or dict
+        The analysis of ``x_d`` (boxes, sink ranges); a dict where the result
+        summarises other analyses (the candidates of an initial sweep), and for a
+        file saved before fttools kept the analysis (its ``summary_dict()``, in
+        degrees: the manifolds it was built from were not saved, so it cannot be
+        rebuilt exactly).
     key : str
         The parameters' key.
     elapsed : float
@@ -90,7 +95,7 @@ class GridResult:
     settings: SweepSettings
     measures: dict
     counts: dict
-    target: dict
+    target: TargetAnalysis | dict
     key: str
     elapsed: float
     version: str
@@ -191,7 +196,9 @@ class GridResult:
                 name: {case: _listed(self.measures[name][case]) for case in self.cases}
                 for name in self.MEASURE_NAMES
             },
-            "target": self.target,
+            "target": self.target.summary_dict()
+            if isinstance(self.target, TargetAnalysis)
+            else self.target,
             "fttools_version": self.version,
             "key": self.key,
         }
@@ -217,7 +224,9 @@ class GridResult:
             "kind": self.KIND,
             "parameters": self.parameters,
             "grid": {**self.grid.to_dict(), "excluded": self.grid.excluded},
-            "target": self.target,
+            "target": self.target.to_dict()
+            if isinstance(self.target, TargetAnalysis)
+            else self.target,
             "elapsed": self.elapsed,
             "version": self.version,
         }
@@ -252,13 +261,24 @@ class GridResult:
                 for k, v in arrays.items()
                 if k.startswith(RECORDS_PREFIX)
             },
-            target=meta["target"],
+            target=cls.target_from(meta["target"]),
             key=key,
             elapsed=float(meta["elapsed"]),
             version=str(meta["version"]),
             parameters=meta["parameters"],
             run=run,
         )
+
+    @staticmethod
+    def target_from(data: dict) -> TargetAnalysis | dict:
+        """The ``target`` a file holds: the analysis of ``x_d``, rebuilt where the file has it.
+
+        A file saved before the analysis was kept holds its summary (degrees), which
+        stays a dict; so does the summary of an initial sweep's candidates.
+        """
+        if all(k in data for k in TargetAnalysis.EXACT_KEYS):
+            return TargetAnalysis.from_dict(data)
+        return data
 
     #: Counts added to the file format later, and the count whose shape they take when a
     #: file saved before them is loaded (as zeros: nothing of theirs was computed then).

@@ -246,7 +246,8 @@ def _position_keys(xd, target, analysis) -> dict:
     """What keys an analysis over initial positions besides the arm, grid and settings."""
     keys = {
         "xd": np.asarray(xd, dtype=np.float64).tolist(),
-        "target_digest": None if target is None else store.parameters_key(target.to_dict()),
+        # The summary, as before to_dict held the exact analysis: the same input, the same key.
+        "target_digest": None if target is None else store.parameters_key(target.summary_dict()),
     }
     if analysis is not None:
         keys["analysis"] = analysis
@@ -325,7 +326,7 @@ def analyse_positions(
         return (evaluate, arm, checked, analysed, settings)
 
     def fields(context, grid):
-        return {"xd": np.array(xd), "target": context[3].to_dict()}
+        return {"xd": np.array(xd), "target": context[3]}
 
     return run_grid(
         GridAnalysis(

@@ -26,6 +26,7 @@ from fttools.theory.boxes import ReachabilityBoxes, bounding_boxes
 from fttools.theory.sink_scan import scan_sink_range
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.util.circle import AngleSet
+from fttools.util.store import array_from_json
 
 __all__ = [
     "RADIUS_DIGITS",
@@ -85,18 +86,75 @@ class TargetAnalysis:
         """Angles of ``joint`` (from 1) to check by brute force: reachable and in a sink range."""
         return self.reachable[joint - 1] & self.sink_ranges[joint - 1]
 
-    def to_dict(self) -> dict:
+    def summary_dict(self) -> dict:
+        """JSON-ready, in degrees: the boxes' bounds, the reachable and the sink ranges.
+
+        The ``"target"`` of ``fttools sweep --json``, and what the key of a sweep
+        given this analysis digests (:func:`~fttools.analysis.sweep.sweep_parameters`).
+        """
+
         def arcs(s: AngleSet):
             return [list(a) for a in s.to_degrees()]
 
         return {
             "xd": self.xd.tolist(),
             "links": self.arm.links.tolist(),
-            "boxes": self.boxes.to_dict()["manifolds"],
+            "boxes": self.boxes.summary_dict()["manifolds"],
             "reachable_deg": {str(i + 1): arcs(s) for i, s in enumerate(self.reachable)},
             "sink_range_deg": {str(i + 1): arcs(s) for i, s in enumerate(self.sink_ranges)},
             "zero_band": self.zero_band,
         }
+
+    def to_dict(self) -> dict:
+        """:meth:`summary_dict` and, in radians, what :meth:`from_dict` needs."""
+
+        def sets(s: tuple[AngleSet, ...]):
+            return {str(i + 1): a.to_dict() for i, a in enumerate(s)}
+
+        return {
+            **self.summary_dict(),
+            "arm": self.arm.to_dict(),
+            "law": self.law.to_dict(),
+            "reachable": sets(self.reachable),
+            "sink_ranges": sets(self.sink_ranges),
+            "reachability": self.boxes.to_dict(),
+        }
+
+    #: The keys :meth:`from_dict` needs beyond those of :meth:`summary_dict`.
+    EXACT_KEYS = ("arm", "law", "reachable", "sink_ranges", "reachability")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> TargetAnalysis:
+        """The analysis of :meth:`to_dict`; ``ValueError`` for a :meth:`summary_dict` alone.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.analysis.target import TargetAnalysis, analyse_target
+        >>> target = analyse_target(PlanarArm(), paper.XD)
+        >>> again = TargetAnalysis.from_dict(target.to_dict())
+        >>> again.sink_ranges == target.sink_ranges and again.law == target.law
+        True
+        """
+        missing = [k for k in cls.EXACT_KEYS if k not in data]
+        if missing:
+            raise ValueError(
+                f"the dict lacks {', '.join(missing)}: it is a summary of a target analysis "
+                "(summary_dict, degrees), not TargetAnalysis.to_dict()"
+            )
+
+        def sets(d: dict):
+            return tuple(AngleSet.from_dict(d[str(j)]) for j in range(1, len(d) + 1))
+
+        return cls(
+            arm=PlanarArm.from_dict(data["arm"]),
+            xd=array_from_json(data["xd"]),
+            boxes=ReachabilityBoxes.from_dict(data["reachability"]),
+            reachable=sets(data["reachable"]),
+            sink_ranges=sets(data["sink_ranges"]),
+            zero_band=float(data["zero_band"]),
+            law=ControlLaw.from_dict(data["law"]),
+        )
 
 
 def analyse_target(

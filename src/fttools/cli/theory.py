@@ -223,8 +223,8 @@ def _cmd_box(args) -> int:
     arm = PlanarArm(args.links)
     boxes = bounding_boxes(arm, args.xd)
     if json_to_stdout(args):
-        print_json(boxes.to_dict())
-        return finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes))
+        print_json(boxes.summary_dict())
+        return finish_outputs(args, boxes.summary_dict, figure=lambda: _fig1(boxes))
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(boxes)} self-motion manifold(s);"
         " joint ranges in degrees (lo > hi wraps through 180)"
@@ -234,7 +234,7 @@ def _cmd_box(args) -> int:
         for j, (lo, hi) in enumerate(box.bounds_deg(), start=1):
             free = "  (unconstrained)" if box.interval(j).is_full else ""
             print(f"  joint {j}: [{lo:9.4f}, {hi:9.4f}]{free}")
-    return finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes), what="Fig. 1")
+    return finish_outputs(args, boxes.summary_dict, figure=lambda: _fig1(boxes), what="Fig. 1")
 
 
 def _fig1(boxes):

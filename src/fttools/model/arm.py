@@ -194,6 +194,19 @@ class PlanarArm:
         """Plain-Python description for JSON."""
         return {"links": self._links.tolist(), "task": self._task}
 
+    @classmethod
+    def from_dict(cls, data: dict) -> PlanarArm:
+        """The arm of :meth:`to_dict` (a dict without ``"task"`` is a position task).
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm
+        >>> arm = PlanarArm([1.0, 0.8, 0.5], task="pose")
+        >>> PlanarArm.from_dict(arm.to_dict()) == arm
+        True
+        """
+        return cls(data["links"], task=data.get("task", "position"))
+
     # ------------------------------------------------------------ kinematics
     def _q(self, q) -> np.ndarray:
         return as_batch(q, self.n, "q")

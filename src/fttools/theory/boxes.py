@@ -35,6 +35,7 @@ from fttools.theory.manifolds import (
 )
 from fttools.util.circle import AngleSet, to_degrees, unique_on_torus, wrap
 from fttools.util.containers import SequenceOf
+from fttools.util.store import array_from_json
 from fttools.util.validation import as_batch, joint_indices
 
 __all__ = [
@@ -126,7 +127,8 @@ class ManifoldBox:
             out.append([arcs[0][0], arcs[0][1]])
         return out
 
-    def to_dict(self) -> dict:
+    def summary_dict(self) -> dict:
+        """JSON-ready bounds in degrees: the box of ``fttools box --json``."""
         return {
             "bounds_deg": self.bounds_deg(),
             "unconstrained": [bool(s.is_full) for s in self.intervals],
@@ -134,6 +136,31 @@ class ManifoldBox:
                 str(i + 1): to_degrees(e).tolist() for i, e in enumerate(self.extrema)
             },
         }
+
+    def to_dict(self, *, manifold: bool = True) -> dict:
+        """:meth:`summary_dict` and, in radians, what :meth:`from_dict` needs.
+
+        ``manifold=False`` leaves the manifold out (:class:`ReachabilityBoxes` holds it).
+        """
+        out = {
+            **self.summary_dict(),
+            "intervals": [s.to_dict() for s in self.intervals],
+            "extrema": [e.tolist() for e in self.extrema],
+        }
+        if manifold:
+            out["manifold"] = self.manifold.to_dict()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict, *, manifold: SelfMotionManifold | None = None) -> ManifoldBox:
+        """The box of :meth:`to_dict`; ``manifold`` if its dict leaves the manifold out."""
+        if manifold is None:
+            manifold = SelfMotionManifold.from_dict(data["manifold"])
+        return cls(
+            manifold=manifold,
+            intervals=tuple(AngleSet.from_dict(s) for s in data["intervals"]),
+            extrema=tuple(array_from_json(e, shape=(-1, manifold.arm.n)) for e in data["extrema"]),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,12 +192,58 @@ class ReachabilityBoxes(SequenceOf):
             inside |= box.contains(q, tol)
         return inside
 
-    def to_dict(self) -> dict:
+    def summary_dict(self) -> dict:
+        """JSON-ready bounds in degrees (:meth:`ManifoldBox.summary_dict`), per manifold."""
         return {
             "xd": self.x.tolist(),
             "links": self.arm.links.tolist(),
-            "manifolds": [box.to_dict() for box in self.boxes],
+            "manifolds": [box.summary_dict() for box in self.boxes],
         }
+
+    def to_dict(self) -> dict:
+        """:meth:`summary_dict`'s keys, each box completed, and the manifolds (``motion``).
+
+        A box whose manifold is one of ``motion``'s names it by index (``manifold_index``).
+        """
+
+        def box_dict(box):
+            for k, m in enumerate(self.motion.manifolds):
+                if box.manifold is m:
+                    return {**box.to_dict(manifold=False), "manifold_index": k}
+            return box.to_dict()
+
+        return {
+            "xd": self.x.tolist(),
+            "links": self.arm.links.tolist(),
+            "manifolds": [box_dict(box) for box in self.boxes],
+            "arm": self.arm.to_dict(),
+            "motion": self.motion.to_dict(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> ReachabilityBoxes:
+        """The boxes of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.boxes import ReachabilityBoxes, bounding_boxes
+        >>> boxes = bounding_boxes(PlanarArm(), paper.FIG1_XD)
+        >>> again = ReachabilityBoxes.from_dict(boxes.to_dict())
+        >>> again.reachable_angles(1) == boxes.reachable_angles(1)
+        True
+        """
+        motion = SelfMotion.from_dict(data["motion"])
+        boxes = []
+        for box in data["manifolds"]:
+            k = box.get("manifold_index")
+            boxes.append(ManifoldBox.from_dict(box, manifold=None if k is None else motion[k]))
+        return cls(
+            arm=PlanarArm.from_dict(data["arm"]),
+            x=array_from_json(data["xd"]),
+            motion=motion,
+            boxes=tuple(boxes),
+        )
 
     def plot(self, **kwargs):
         """The paper's Fig. 1: the manifolds of the target and their bounding boxes (§III).

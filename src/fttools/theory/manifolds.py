@@ -50,6 +50,7 @@ from fttools.theory.tracing import (
 )
 from fttools.util.circle import AngleSet, to_degrees, wrap
 from fttools.util.containers import SequenceOf
+from fttools.util.store import array_from_json
 from fttools.util.validation import as_batch, as_choice, as_int, joint_indices
 
 __all__ = [
@@ -170,11 +171,32 @@ class SelfMotionManifold:
         return bool(np.any(crossing) or np.any(d == 0.0))
 
     def to_dict(self) -> dict:
+        """JSON-ready; ``q_deg`` for reading, the rest (radians) for :meth:`from_dict`."""
         return {
             "length": self.length,
             "winding": self.winding.tolist(),
             "q_deg": to_degrees(self.q).tolist(),
+            "arm": self.arm.to_dict(),
+            "x": self.x.tolist(),
+            "q": self.q.tolist(),
+            "trace": self.trace.tolist(),
+            "turning_points": [p.tolist() for p in self.turning_points],
         }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SelfMotionManifold:
+        """The manifold of :meth:`to_dict`."""
+        arm = PlanarArm.from_dict(data["arm"])
+        joints = (-1, arm.n)
+        return cls(
+            arm=arm,
+            x=array_from_json(data["x"]),
+            q=array_from_json(data["q"], shape=joints),
+            length=float(data["length"]),
+            winding=array_from_json(data["winding"], int),
+            trace=array_from_json(data["trace"], shape=joints),
+            turning_points=tuple(array_from_json(p, shape=joints) for p in data["turning_points"]),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -195,6 +217,34 @@ class SelfMotion(SequenceOf):
             axis=-1,
         )
         return np.argmin(dists, axis=-1)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the arm, the target and each manifold (their :meth:`to_dict`)."""
+        return {
+            "arm": self.arm.to_dict(),
+            "x": self.x.tolist(),
+            "manifolds": [m.to_dict() for m in self.manifolds],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SelfMotion:
+        """The manifolds of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.manifolds import SelfMotion, self_motion_manifolds
+        >>> motion = self_motion_manifolds(PlanarArm(), paper.FIG1_XD, n_points=12)
+        >>> again = SelfMotion.from_dict(motion.to_dict())
+        >>> all(np.array_equal(a.trace, b.trace) for a, b in zip(motion, again))
+        True
+        """
+        return cls(
+            arm=PlanarArm.from_dict(data["arm"]),
+            x=array_from_json(data["x"]),
+            manifolds=tuple(SelfMotionManifold.from_dict(m) for m in data["manifolds"]),
+        )
 
 
 def _finish_manifold(arm, x, poly, winding, n_points, turning_points):

@@ -252,6 +252,25 @@ class AngleSet:
             return self
         return AngleSet.from_arcs([(lo + angle, hi + angle) for lo, hi in self.arcs()])
 
+    def to_dict(self) -> dict:
+        """JSON-ready: the pieces of :attr:`intervals` in radians (exact)."""
+        return {"intervals": [[lo, hi] for lo, hi in self._intervals]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> AngleSet:
+        """The set of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools.util.circle import AngleSet
+        >>> a = AngleSet.arc(np.radians(150), np.radians(-150))
+        >>> AngleSet.from_dict(a.to_dict()).intervals == a.intervals
+        True
+        """
+        # Pieces that passed the merge once pass it unchanged: the same floats come back.
+        return cls(data["intervals"])
+
     # ------------------------------------------------------------------ algebra
     def __or__(self, other: AngleSet) -> AngleSet:
         return AngleSet(self._intervals + other._intervals)

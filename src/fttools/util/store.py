@@ -169,3 +169,77 @@ def load_if_current(path: Path, key: str) -> tuple[dict, dict[str, np.ndarray]] 
     warnings.warn(f"{reason}; recomputing it", StaleResultWarning, stacklevel=3)
     path.unlink(missing_ok=True)
     return None
+
+
+# ------------------------------------------------------------ JSON of arrays
+#: How a non-finite float is written in JSON: NaN as ``None`` (as the measures are), the
+#: infinities as strings, so that ``json.dumps`` needs no non-standard tokens.
+_INFINITIES = {"inf": np.inf, "-inf": -np.inf}
+
+
+def json_array(a) -> list | float | int | bool | None:
+    """An array as nested lists for JSON: NaN → ``None``, ±inf → ``"inf"``/``"-inf"``.
+
+    Complex arrays get a last axis ``[real, imag]``. :func:`array_from_json` is its
+    inverse, bit for bit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools.util.store import array_from_json, json_array
+    >>> json_array(np.array([1.5, np.nan, -np.inf]))
+    [1.5, None, '-inf']
+    >>> array_from_json([1.5, None, "-inf"]).tolist()
+    [1.5, nan, -inf]
+    """
+    a = np.asarray(a)
+    if a.dtype.kind == "c":
+        a = np.stack([a.real, a.imag], axis=-1)
+    if a.dtype.kind != "f" or np.all(np.isfinite(a)):
+        return a.tolist()
+    out = a.astype(object)
+    out[np.isnan(a)] = None
+    out[a == np.inf] = "inf"
+    out[a == -np.inf] = "-inf"
+    return out.tolist()
+
+
+def _float_of(value) -> float:
+    if value is None:
+        return np.nan
+    return _INFINITIES[value] if isinstance(value, str) else float(value)
+
+
+_floats = np.frompyfunc(_float_of, 1, 1)
+
+
+def array_from_json(data, dtype=np.float64, shape=None) -> np.ndarray:
+    """The array of :func:`json_array`, as ``dtype``, reshaped to ``shape`` if given.
+
+    ``shape`` may hold one ``-1``; it restores the shape of an empty array
+    (``[]`` is shape ``(0,)``), e.g. ``(-1, n)`` for configurations.
+    """
+    dtype = np.dtype(dtype)
+    if dtype.kind == "c":
+        parts = array_from_json(data, np.float64)
+        out = np.empty(parts.shape[:-1], dtype=dtype)
+        out.real, out.imag = parts[..., 0], parts[..., 1]
+    elif dtype.kind == "f":
+        out = np.asarray(_floats(np.array(data, dtype=object)), dtype=dtype)
+    else:
+        out = np.array(data, dtype=dtype)
+    return out if shape is None else out.reshape(shape)
+
+
+def content_key(arrays: dict[str, np.ndarray], meta: dict) -> str:
+    """SHA-256 of a result's arrays and metadata: the key of a result that no parameters name.
+
+    A result computed outside the cached analyses (a motion, a task) is keyed by what
+    it holds, so that a file of it is still recognised as one, unchanged.
+    """
+    digest = hashlib.sha256(json.dumps(meta, sort_keys=True, allow_nan=True).encode())
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
+        digest.update(a.tobytes())
+    return digest.hexdigest()
