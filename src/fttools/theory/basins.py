@@ -24,6 +24,7 @@ from fttools.model.law import ControlLaw
 from fttools.theory.motion import simulate_motion
 from fttools.theory.stability import StationaryPoint, stationary_points
 from fttools.util.circle import wrap
+from fttools.util.store import array_from_json
 from fttools.util.validation import as_int, joint_indices
 
 __all__ = ["BasinMap", "Separatrix", "basin_map", "boundary_distance", "separatrices"]
@@ -137,6 +138,25 @@ class BasinMap:
     axes: tuple[np.ndarray, np.ndarray]
     labels: np.ndarray
     points: tuple[StationaryPoint, ...]
+
+    def to_dict(self) -> dict:
+        """JSON-ready, radians: the joints, the grid's axes, the labels and the rest points."""
+        return {
+            "joints": list(self.joints),
+            "axes": [a.tolist() for a in self.axes],
+            "labels": self.labels.tolist(),
+            "points": [p.to_dict() for p in self.points],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> BasinMap:
+        """The map of :meth:`to_dict`."""
+        return cls(
+            joints=tuple(int(j) for j in data["joints"]),
+            axes=tuple(array_from_json(a) for a in data["axes"]),
+            labels=array_from_json(data["labels"], np.int64),
+            points=tuple(StationaryPoint.from_dict(p) for p in data["points"]),
+        )
 
     def fraction(self, k: int) -> float:
         """Fraction of the grid in the basin of point ``k``."""

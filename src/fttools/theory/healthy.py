@@ -21,6 +21,7 @@ from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.velocities import broadcast_inputs
+from fttools.util.store import array_from_json
 from fttools.util.validation import as_int, as_positive_scalar
 
 __all__ = ["HealthyMotion", "healthy_motion"]
@@ -65,6 +66,45 @@ class HealthyMotion:
     q: np.ndarray
     x: np.ndarray
     singular_index: np.ndarray
+
+    def to_dict(self) -> dict:
+        """JSON-ready, radians: :meth:`from_dict` rebuilds it bit for bit."""
+        return {
+            "arm": self.arm.to_dict(),
+            "law": self.law.to_dict(),
+            "xd": self.xd.tolist(),
+            "s": self.s.tolist(),
+            "q": self.q.tolist(),
+            "x": self.x.tolist(),
+            "singular_index": self.singular_index.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> HealthyMotion:
+        """The trajectories of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.healthy import HealthyMotion, healthy_motion
+        >>> paths = healthy_motion(PlanarArm(), [0.3, 0.6, -0.4], paper.XD, n_points=5)
+        >>> np.array_equal(HealthyMotion.from_dict(paths.to_dict()).q, paths.q)
+        True
+        """
+        arm = PlanarArm.from_dict(data["arm"])
+        index = array_from_json(data["singular_index"], np.int64)
+        s = array_from_json(data["s"])
+        samples = (*index.shape, len(s))
+        return cls(
+            arm=arm,
+            law=ControlLaw.from_dict(data["law"]),
+            xd=array_from_json(data["xd"], shape=(*index.shape, arm.m)),
+            s=s,
+            q=array_from_json(data["q"], shape=(*samples, arm.n)),
+            x=array_from_json(data["x"], shape=(*samples, arm.m)),
+            singular_index=index,
+        )
 
     @property
     def singular(self) -> np.ndarray:

@@ -11,13 +11,41 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import IntEnum
+from pathlib import Path
 
 import numpy as np
 
 from fttools.model.arm import PlanarArm
 from fttools.model.law import ControlLaw
+from fttools.util import store
+from fttools.util.store import array_from_json, json_array
 
 __all__ = ["MotionResult", "Outcome"]
+
+
+#: The fields :meth:`MotionResult.to_dict` adds for :meth:`MotionResult.from_dict`, and
+#: their types (its ``outcome`` is the names, ``outcome_code`` the codes).
+_EXACT = {
+    "locked": bool,
+    "q0": np.float64,
+    "q_final": np.float64,
+    "outcome_code": np.int64,
+    "steps": np.int64,
+    "stiff": bool,
+    "certified": bool,
+}
+#: The fields whose keys of :meth:`MotionResult.to_dict` are exact already.
+_AS_SAVED = {
+    "xd": np.float64,
+    "x_final": np.float64,
+    "time": np.float64,
+    "period": np.float64,
+    "target_reachable": bool,
+    "time_to_converge": np.float64,
+    "slowest_eigenvalue": np.float64,
+}
+#: The array fields of a :class:`MotionResult`, as its file names them.
+_FIELDS = (*(k for k in _EXACT if k != "outcome_code"), "outcome", *_AS_SAVED)
 
 
 class Outcome(IntEnum):
@@ -175,7 +203,91 @@ class MotionResult:
                 np.isnan(self.slowest_eigenvalue), None, self.slowest_eigenvalue
             ).tolist(),
             "control": self.law.to_dict(),
+            "arm": self.arm.to_dict(),
+            **{name: json_array(getattr(self, name)) for name in _EXACT if name != "outcome_code"},
+            "outcome_code": self.outcome.tolist(),
+            "paths": None
+            if self._paths is None
+            else [{"t": t.tolist(), "q": q.tolist()} for t, q in self._paths],
         }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> MotionResult:
+        """The result of :meth:`to_dict`, recorded paths included.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.motion import simulate_motion
+        >>> from fttools.theory.outcomes import MotionResult
+        >>> motion = simulate_motion(PlanarArm(), [0.3, 0.6, -0.4], paper.XD, failed=2)
+        >>> np.array_equal(MotionResult.from_dict(motion.to_dict()).q_final, motion.q_final)
+        True
+        """
+        arm = PlanarArm.from_dict(data["arm"])
+        shape = np.shape(data["outcome_code"])
+        tails = {"xd": (arm.m,), "x_final": (arm.m,), "locked": (arm.n,)}
+        tails.update(q0=(arm.n,), q_final=(arm.n,))
+        fields = {}
+        for name, dtype in {**_EXACT, **_AS_SAVED}.items():
+            a = array_from_json(data[name], dtype)
+            # An empty batch is [] in JSON: its shape comes from the outcomes'.
+            fields[name] = a.reshape(*shape, *tails.get(name, ())) if a.size == 0 else a
+        paths = data.get("paths")
+        if paths is not None:
+            paths = [
+                (array_from_json(p["t"]), array_from_json(p["q"], shape=(-1, arm.n))) for p in paths
+            ]
+        return cls(
+            arm=arm,
+            law=ControlLaw.from_dict(data["control"]),
+            outcome=fields.pop("outcome_code"),
+            _paths=paths,
+            **fields,
+        )
+
+    # ----------------------------------------------------------------- files
+    #: The kind of a motion's file (:meth:`save`).
+    KIND = "fttools.motion"
+
+    def save(self, path) -> Path:
+        """Save to a compressed ``.npz`` file (atomically, :mod:`fttools.util.store`).
+
+        Recorded paths are kept, concatenated, with their lengths.
+        """
+        path = Path(path)
+        arrays = {name: getattr(self, name) for name in _FIELDS}
+        if self._paths is not None:
+            arrays["paths_length"] = np.array([len(t) for t, _ in self._paths], dtype=np.int64)
+            arrays["paths_t"] = np.concatenate([t for t, _ in self._paths])
+            arrays["paths_q"] = np.concatenate([q for _, q in self._paths]).reshape(-1, self.arm.n)
+        meta = {"kind": self.KIND, "arm": self.arm.to_dict(), "law": self.law.to_dict()}
+        store.save_arrays(path, store.content_key(arrays, meta), arrays, meta)
+        return path
+
+    @classmethod
+    def load(cls, path) -> MotionResult:
+        """Load a result saved by :meth:`save`; ``ValueError`` if the file is not one."""
+        _, meta, arrays = store.read_arrays(Path(path))
+        if meta.get("kind") != cls.KIND:
+            raise ValueError(f"{path} is not a motion result")
+        paths = None
+        if "paths_length" in arrays:
+            ends = np.cumsum(arrays["paths_length"])[:-1]
+            paths = list(
+                zip(
+                    np.split(arrays["paths_t"], ends),
+                    np.split(arrays["paths_q"], ends),
+                    strict=True,
+                )
+            )
+        return cls(
+            arm=PlanarArm.from_dict(meta["arm"]),
+            law=ControlLaw.from_dict(meta["law"]),
+            _paths=paths,
+            **{name: arrays[name] for name in _FIELDS},
+        )
 
     def plot(self, index=(), ax=None, **kwargs):
         """One recorded motion (``record=True``) in the plane of two joints, in degrees.

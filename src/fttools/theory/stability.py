@@ -31,6 +31,7 @@ from fttools.model.field import VelocityField, field_jacobian, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.stationary import RestPoint, require_diagonal_weight, rest_configurations
 from fttools.util.deprecation import keyword_only
+from fttools.util.store import array_from_json, json_array
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
 __all__ = [
@@ -123,6 +124,34 @@ class Linearization:
     determinant: float
     stability: str
 
+    def to_dict(self) -> dict:
+        """JSON-ready (eigenvalues as ``[real, imag]`` pairs); :meth:`from_dict` inverts it."""
+        return {
+            "q": self.q.tolist(),
+            "joint": self.joint,
+            "J_bar": self.J_bar.tolist(),
+            "J_bar_i": self.J_bar_i.tolist(),
+            "eigenvalues": json_array(self.eigenvalues.astype(np.complex128)),
+            # Real where all are: the type comes back with the values.
+            "eigenvalues_complex": bool(np.iscomplexobj(self.eigenvalues)),
+            "determinant": json_array(self.determinant),
+            "stability": self.stability,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Linearization:
+        """The linearisation of :meth:`to_dict`."""
+        eigenvalues = array_from_json(data["eigenvalues"], np.complex128)
+        return cls(
+            q=array_from_json(data["q"]),
+            joint=int(data["joint"]),
+            J_bar=array_from_json(data["J_bar"]),
+            J_bar_i=array_from_json(data["J_bar_i"]),
+            eigenvalues=eigenvalues if data["eigenvalues_complex"] else eigenvalues.real.copy(),
+            determinant=float(array_from_json(data["determinant"])),
+            stability=str(data["stability"]),
+        )
+
 
 @keyword_only("law")
 def linearize(arm: PlanarArm, q, xd, joint: int, *, law: ControlLaw | None = None) -> Linearization:
@@ -190,7 +219,27 @@ class StationaryPoint:
         out["eigenvalues"] = [
             [float(z.real), float(z.imag)] for z in self.linearization.eigenvalues
         ]
+        out["linearization"] = self.linearization.to_dict()
         return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> StationaryPoint:
+        """The point of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.stability import StationaryPoint, stationary_points
+        >>> p = stationary_points(PlanarArm(), paper.XD, 2, np.radians(45.0))[0]
+        >>> again = StationaryPoint.from_dict(p.to_dict())
+        >>> np.array_equal(again.linearization.eigenvalues, p.linearization.eigenvalues)
+        True
+        """
+        return cls(
+            rest=RestPoint.from_dict(data),
+            linearization=Linearization.from_dict(data["linearization"]),
+        )
 
 
 @keyword_only("law")

@@ -39,6 +39,7 @@ from fttools.model.field import SINGULAR_RCOND, VelocityField, locked_mask, newt
 from fttools.model.inverse import gram_inverse
 from fttools.model.law import ControlLaw
 from fttools.util.circle import to_degrees, unique_on_torus, wrap
+from fttools.util.store import array_from_json
 from fttools.util.validation import (
     as_angles,
     as_batch,
@@ -202,7 +203,19 @@ class RestPoint:
             "q_deg": to_degrees(self.q).tolist(),
             "x": self.x.tolist(),
             "at_target": bool(self.at_target),
+            "q": self.q.tolist(),
+            "joint": self.joint,
         }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RestPoint:
+        """The point of :meth:`to_dict`."""
+        return cls(
+            q=array_from_json(data["q"]),
+            x=array_from_json(data["x"]),
+            at_target=bool(data["at_target"]),
+            joint=int(data["joint"]),
+        )
 
 
 def _degenerate_angle() -> ValueError:
