@@ -311,8 +311,8 @@ def _cmd_sinks(args) -> int:
         return fig
 
     if json_to_stdout(args):
-        print_json(result.to_dict(), indent=None)  # long point lists: compact
-        return finish_outputs(args, result.to_dict, figure=figure)
+        print_json(result.summary_dict(), indent=None)  # long point lists: compact
+        return finish_outputs(args, result.summary_dict, figure=figure)
     n_sink = sum(s.kind == "sink" for s in result.segments)
     print(
         f"joint {args.joint} failures, x_d = {args.xd}: {len(result.manifolds)} stationary "
@@ -323,4 +323,4 @@ def _cmd_sinks(args) -> int:
     else:
         arcs = ", ".join(f"[{lo:.2f}, {hi:.2f}]" for lo, hi in result.sink_range.to_degrees())
         print(f"sink range of joint {args.joint} (deg): {arcs}")
-    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 3")
+    return finish_outputs(args, result.summary_dict, indent=None, figure=figure, what="Fig. 3")

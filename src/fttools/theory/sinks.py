@@ -42,8 +42,9 @@ from fttools.theory.stationary_manifolds import (
     project_to_stationary,
     stationary_manifolds,
 )
-from fttools.util.circle import AngleSet
+from fttools.util.circle import AngleSet, to_degrees
 from fttools.util.deprecation import keyword_only
+from fttools.util.store import array_from_json, json_array
 from fttools.util.validation import as_unit_fraction
 
 __all__ = [
@@ -92,6 +93,26 @@ class SinkSegment:
     indices: np.ndarray
     q: np.ndarray
 
+    def to_dict(self) -> dict:
+        """JSON-ready: ``q_deg`` for reading, ``q`` (radians) and ``indices`` exact."""
+        return {
+            "kind": self.kind,
+            "manifold": self.manifold,
+            "q_deg": to_degrees(self.q).tolist(),
+            "indices": self.indices.tolist(),
+            "q": self.q.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SinkSegment:
+        """The segment of :meth:`to_dict`."""
+        return cls(
+            manifold=int(data["manifold"]),
+            kind=str(data["kind"]),
+            indices=array_from_json(data["indices"], np.int64),
+            q=array_from_json(data["q"], shape=(-1, 3)),
+        )
+
 
 @dataclass(frozen=True, eq=False)
 class ManifoldClassification:
@@ -106,6 +127,37 @@ class ManifoldClassification:
     eigen_checks: int  # points at which the efficient test computed eigenvalues
     trace_crossings: np.ndarray  # indices where a complex pair's real part changes sign
     singular: np.ndarray  # (k,) bool: J singular (non-sink: the law is undefined)
+
+    def to_dict(self) -> dict:
+        """JSON-ready (NaN → ``None``, eigenvalues as ``[real, imag]``); exact."""
+        return {
+            "determinant": json_array(self.determinant),
+            "normalized_determinant": json_array(self.normalized_determinant),
+            "eigenvalues": json_array(self.eigenvalues.astype(np.complex128)),
+            "eigenvalues_complex": bool(np.iscomplexobj(self.eigenvalues)),
+            "sink": self.sink.tolist(),
+            "in_band": self.in_band.tolist(),
+            "band": self.band,
+            "eigen_checks": self.eigen_checks,
+            "trace_crossings": self.trace_crossings.tolist(),
+            "singular": self.singular.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> ManifoldClassification:
+        """The classification of :meth:`to_dict`."""
+        eigenvalues = array_from_json(data["eigenvalues"], np.complex128, (-1, 2))
+        return cls(
+            determinant=array_from_json(data["determinant"]),
+            normalized_determinant=array_from_json(data["normalized_determinant"]),
+            eigenvalues=eigenvalues if data["eigenvalues_complex"] else eigenvalues.real.copy(),
+            sink=array_from_json(data["sink"], bool),
+            in_band=array_from_json(data["in_band"], bool),
+            band=float(data["band"]),
+            eigen_checks=int(data["eigen_checks"]),
+            trace_crossings=array_from_json(data["trace_crossings"], np.int64),
+            singular=array_from_json(data["singular"], bool),
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,9 +184,8 @@ class SinkAnalysis:
     def joint(self) -> int:
         return self.manifolds.joint
 
-    def to_dict(self) -> dict:
-        from fttools.util.circle import to_degrees
-
+    def summary_dict(self) -> dict:
+        """JSON-ready, degrees: the segments and the sink range (``fttools sinks --json``)."""
         return {
             "xd": self.manifolds.xd.tolist(),
             "links": self.manifolds.arm.links.tolist(),
@@ -148,6 +199,38 @@ class SinkAnalysis:
             if not self.sink_range.is_empty
             else [],
         }
+
+    def to_dict(self) -> dict:
+        """:meth:`summary_dict`'s keys, the segments completed, and what :meth:`from_dict` needs."""
+        return {
+            **self.summary_dict(),
+            "segments": [s.to_dict() for s in self.segments],
+            "sink_range": self.sink_range.to_dict(),
+            "manifolds": self.manifolds.to_dict(),
+            "classifications": [c.to_dict() for c in self.classifications],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SinkAnalysis:
+        """The analysis of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.theory.sinks import SinkAnalysis, sink_analysis
+        >>> analysis = sink_analysis(PlanarArm(), paper.XD, joint=1)
+        >>> SinkAnalysis.from_dict(analysis.to_dict()).sink_range == analysis.sink_range
+        True
+        """
+        return cls(
+            manifolds=StationaryManifolds.from_dict(data["manifolds"]),
+            classifications=tuple(
+                ManifoldClassification.from_dict(c) for c in data["classifications"]
+            ),
+            segments=tuple(SinkSegment.from_dict(s) for s in data["segments"]),
+            sink_range=AngleSet.from_dict(data["sink_range"]),
+            zero_band=float(data["zero_band"]),
+        )
 
     def plot(self, ax=None):
         """The paper's Fig. 3: the stationary manifolds, in sink and non-sink segments (§IV-C).

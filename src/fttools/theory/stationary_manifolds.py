@@ -45,6 +45,7 @@ from fttools.theory.stationary import rest_configurations
 from fttools.theory.tracing import resample_polyline
 from fttools.util.circle import wrap
 from fttools.util.containers import SequenceOf
+from fttools.util.store import array_from_json
 from fttools.util.validation import as_batch, joint_indices
 
 __all__ = [
@@ -182,6 +183,30 @@ class StationaryManifold:
     def length(self) -> float:
         return resample_polyline(self.trace, 2, closing=self.closing)[1]
 
+    def to_dict(self) -> dict:
+        """JSON-ready, radians; :meth:`from_dict` inverts it."""
+        return {
+            "joint": self.joint,
+            "q": self.q.tolist(),
+            "closed": bool(self.closed),
+            "ends": list(self.ends),
+            "trace": self.trace.tolist(),
+            "winding": None if self.winding is None else self.winding.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> StationaryManifold:
+        """The curve of :meth:`to_dict`."""
+        winding = data["winding"]
+        return cls(
+            joint=int(data["joint"]),
+            q=array_from_json(data["q"], shape=(-1, 3)),
+            closed=bool(data["closed"]),
+            ends=tuple(data["ends"]),
+            trace=array_from_json(data["trace"], shape=(-1, 3)),
+            winding=None if winding is None else array_from_json(winding, int),
+        )
+
 
 @dataclass(frozen=True, eq=False)
 class StationaryManifolds(SequenceOf):
@@ -199,6 +224,32 @@ class StationaryManifolds(SequenceOf):
     singular_curves: tuple[StationaryManifold, ...] = field(repr=False, default=())
 
     _sequence_field = "manifolds"
+
+    def to_dict(self) -> dict:
+        """JSON-ready, radians; :meth:`from_dict` inverts it."""
+        return {
+            "arm": self.arm.to_dict(),
+            "xd": self.xd.tolist(),
+            "joint": self.joint,
+            "manifolds": [m.to_dict() for m in self.manifolds],
+            "seeds": self.seeds.tolist(),
+            "branch_points": self.branch_points.tolist(),
+            "singular_curves": [m.to_dict() for m in self.singular_curves],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> StationaryManifolds:
+        """The manifolds of :meth:`to_dict`."""
+        arm = PlanarArm.from_dict(data["arm"])
+        return cls(
+            arm=arm,
+            xd=array_from_json(data["xd"]),
+            joint=int(data["joint"]),
+            manifolds=tuple(StationaryManifold.from_dict(m) for m in data["manifolds"]),
+            seeds=array_from_json(data["seeds"], shape=(-1, arm.n)),
+            branch_points=array_from_json(data["branch_points"], shape=(-1, arm.n)),
+            singular_curves=tuple(StationaryManifold.from_dict(m) for m in data["singular_curves"]),
+        )
 
 
 def _trace_one_way(arm, xd, joint, start, direction, *, step, max_length, target_tol):
