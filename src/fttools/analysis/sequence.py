@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -66,7 +67,9 @@ from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
 from fttools.theory.sampling import self_motion_samples_many
+from fttools.util import store
 from fttools.util.report import MarkdownTable, markdown_table
+from fttools.util.store import array_from_json
 from fttools.util.validation import as_angles, as_float_array
 
 __all__ = ["SAME_POSITION_TOL", "SequenceResult", "sequence_analysis", "task_path"]
@@ -146,8 +149,8 @@ class SequenceResult:
         arbitrary joint, then joints 1 … n).
     configurations, valid : int
         Initial configurations, and those whose every move is free of singularities.
-    targets : list of dict
-        ``TargetAnalysis.to_dict()`` of ``x_1 … x_k``.
+    targets : tuple of TargetAnalysis
+        The analyses of ``x_1 … x_k``.
     findings : list of dict
         With ``truth``: the false claims, locks the convergence guarantee covers
         whose simulation missed a remaining target — the move and joint (from 1),
@@ -167,7 +170,7 @@ class SequenceResult:
     breaks: np.ndarray
     configurations: int
     valid: int
-    targets: list = field(repr=False)
+    targets: tuple = field(repr=False)
     findings: list = field(default_factory=list, repr=False)
     elapsed: float = 0.0
 
@@ -255,10 +258,105 @@ class SequenceResult:
                 for j in range(self.n_moves)
             ],
             "breaks": {case: self.breaks[..., c].tolist() for c, case in enumerate(self.cases)},
-            "targets": self.targets,
+            "targets": [t.to_dict() for t in self.targets],
             "findings": self.findings,
             "elapsed": self.elapsed,
+            "arm": self.arm.to_dict(),
+            "q0": None if self.q0 is None else self.q0.tolist(),
         }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SequenceResult:
+        """The result of :meth:`to_dict`."""
+        arm = PlanarArm.from_dict(data["arm"])
+        rows = data["moves"]
+        names = [k for k in rows[0] if k not in ("from", "to")]
+        moves = {
+            name: np.array(
+                [[row[name][str(i + 1)] for i in range(arm.n)] for row in rows], dtype=np.int64
+            )
+            for name in names
+        }
+        breaks = [array_from_json(data["breaks"][c]) for c in joint_labels(arm.n)]
+        return cls(
+            **cls._described(data),
+            path=array_from_json(data["path"]),
+            q0=None if data["q0"] is None else array_from_json(data["q0"]),
+            moves=moves,
+            breaks=np.stack(breaks, axis=-1),
+        )
+
+    @classmethod
+    def _described(cls, data: dict) -> dict:
+        """The fields other than the arrays, from :meth:`to_dict` or a file's metadata."""
+
+        def table(d):
+            return {
+                name: {c: float(array_from_json(v)) for c, v in per.items()}
+                for name, per in d.items()
+            }
+
+        return {
+            "arm": PlanarArm.from_dict(data["arm"]),
+            "settings": SweepSettings.from_dict(data["settings"]),
+            "measures": table(data["measures"]),
+            "truth": None if data["truth"] is None else table(data["truth"]),
+            "configurations": int(data["configurations"]),
+            "valid": int(data["valid_configurations"]),
+            "targets": tuple(TargetAnalysis.from_dict(t) for t in data["targets"]),
+            "findings": list(data["findings"]),
+            "elapsed": float(data["elapsed"]),
+        }
+
+    # ----------------------------------------------------------------- files
+    #: The kind of a task's file (:meth:`save`).
+    KIND = "fttools.sequence"
+
+    def save(self, path) -> Path:
+        """Save to a compressed ``.npz`` file (atomically, :mod:`fttools.util.store`).
+
+        The path, the breaks, the per-move counts and ``q0`` as arrays; the rest
+        as the metadata of :meth:`to_dict`.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> import numpy as np
+        >>> from fttools import PlanarArm
+        >>> from fttools.analysis.sequence import SequenceResult, sequence_analysis
+        >>> task = sequence_analysis(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, points=5)
+        >>> with tempfile.TemporaryDirectory() as tmp:
+        ...     again = SequenceResult.load(task.save(Path(tmp) / "task.npz"))
+        >>> np.array_equal(again.breaks, task.breaks) and again.measures == task.measures
+        True
+        """
+        path = Path(path)
+        arrays = {"path": self.path, "breaks": self.breaks}
+        arrays.update({f"moves_{k}": v for k, v in self.moves.items()})
+        if self.q0 is not None:
+            arrays["q0"] = self.q0
+        meta = self.to_dict()
+        for key in ("path", "breaks", "moves", "q0", "q0_deg"):
+            meta.pop(key)
+        meta["kind"] = self.KIND
+        meta["moves"] = list(self.moves)  # their order
+        store.save_arrays(path, store.content_key(arrays, meta), arrays, meta)
+        return path
+
+    @classmethod
+    def load(cls, path) -> SequenceResult:
+        """Load a result saved by :meth:`save`; ``ValueError`` if the file is not one."""
+        _, meta, arrays = store.read_arrays(Path(path))
+        if meta.get("kind") != cls.KIND:
+            raise ValueError(f"{path} is not a sequence result")
+        return cls(
+            **cls._described(meta),
+            path=arrays["path"],
+            q0=arrays.get("q0"),
+            moves={name: arrays[f"moves_{name}"] for name in meta["moves"]},
+            breaks=arrays["breaks"],
+        )
 
     def plot(self, **kwargs):
         """The task's path, and where along it a failure breaks the task.
@@ -529,7 +627,7 @@ def sequence_analysis(
         breaks=breaks,
         configurations=len(starts),
         valid=C,
-        targets=[t.to_dict() for t in targets],
+        targets=tuple(targets),
         findings=findings,
         elapsed=time.perf_counter() - start,
     )
