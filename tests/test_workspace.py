@@ -372,8 +372,10 @@ class TestResultFiles:
         loaded = SweepResult.load(next(tmp_path.glob("sweep-*.npz")))
         # JSON turns the target's tuples into lists; compare it through JSON too.
         assert loaded.to_dict() == first.to_dict() | {
-            "target": json.loads(json.dumps(first.target))
+            "target": json.loads(json.dumps(first.to_dict()["target"]))
         }
+        # The file keeps the analysis of x_d itself, not only its summary.
+        assert loaded.target.sink_ranges == first.target.sink_ranges
         assert loaded.settings.to_dict() == first.settings.to_dict()
         assert loaded.version == first.version
 
