@@ -223,8 +223,8 @@ def _cmd_box(args) -> int:
     arm = PlanarArm(args.links)
     boxes = bounding_boxes(arm, args.xd)
     if json_to_stdout(args):
-        print_json(boxes.to_dict())
-        return finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes))
+        print_json(boxes.summary_dict())
+        return finish_outputs(args, boxes.summary_dict, figure=lambda: _fig1(boxes))
     print(
         f"x_d = {args.xd}, links {arm.links.tolist()}: {len(boxes)} self-motion manifold(s);"
         " joint ranges in degrees (lo > hi wraps through 180)"
@@ -234,7 +234,7 @@ def _cmd_box(args) -> int:
         for j, (lo, hi) in enumerate(box.bounds_deg(), start=1):
             free = "  (unconstrained)" if box.interval(j).is_full else ""
             print(f"  joint {j}: [{lo:9.4f}, {hi:9.4f}]{free}")
-    return finish_outputs(args, boxes.to_dict, figure=lambda: _fig1(boxes), what="Fig. 1")
+    return finish_outputs(args, boxes.summary_dict, figure=lambda: _fig1(boxes), what="Fig. 1")
 
 
 def _fig1(boxes):
@@ -311,8 +311,8 @@ def _cmd_sinks(args) -> int:
         return fig
 
     if json_to_stdout(args):
-        print_json(result.to_dict(), indent=None)  # long point lists: compact
-        return finish_outputs(args, result.to_dict, figure=figure)
+        print_json(result.summary_dict(), indent=None)  # long point lists: compact
+        return finish_outputs(args, result.summary_dict, figure=figure)
     n_sink = sum(s.kind == "sink" for s in result.segments)
     print(
         f"joint {args.joint} failures, x_d = {args.xd}: {len(result.manifolds)} stationary "
@@ -323,4 +323,4 @@ def _cmd_sinks(args) -> int:
     else:
         arcs = ", ".join(f"[{lo:.2f}, {hi:.2f}]" for lo, hi in result.sink_range.to_degrees())
         print(f"sink range of joint {args.joint} (deg): {arcs}")
-    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="Fig. 3")
+    return finish_outputs(args, result.summary_dict, indent=None, figure=figure, what="Fig. 3")
