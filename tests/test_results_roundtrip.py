@@ -34,7 +34,7 @@ from fttools.util import store
 from fttools.util.circle import AngleSet
 
 ARM = PlanarArm()
-SMALL = SweepSettings(configs=4, points=6)
+SMALL = SweepSettings(configs=4, n_points=6)
 
 
 def same(a, b, path="result"):
