@@ -6,8 +6,10 @@ the contract (:mod:`fttools.theory.engines`) in numpy after every accepted step,
 the attraction certificate (:func:`fttools.model.certificate.attraction_certificate`,
 one locked joint of the 3R arm) and the implicit continuation
 (:func:`fttools.theory.engine_base.continue_stiff_rows`), whose stop test certifies
-too. It alone can record the paths (``record=True``; then no continuation). It
-lacks the recurrence test: a motion that never rests ends NOT_CONVERGED.
+too, and the recurrence test (:class:`fttools.theory.recurrence.RecurrenceTest`,
+the compiled kernel's algorithm over the rows still running) in the explicit
+integration. It alone can record the paths (``record=True``; then no
+continuation). It meets the whole contract.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from fttools.theory.engine_base import (
     rest_point,
 )
 from fttools.theory.outcomes import Outcome
+from fttools.theory.recurrence import RecurrenceTest
 
 __all__ = ["NumpyEngine"]
 
@@ -33,12 +36,12 @@ __all__ = ["NumpyEngine"]
 class NumpyEngine(MotionEngine):
     """Batched numpy integration and stop test, for any arm; it alone records paths.
 
-    Lacks the recurrence test (item 7 of the contract): a motion that never
-    rests is integrated to its budgets and ends NOT_CONVERGED.
+    Meets every item of the contract: a motion that never rests is found
+    CYCLING by the recurrence test (item 7) during the explicit integration.
     """
 
     name = "numpy"
-    lacks = ("recurrence test",)
+    lacks = ()
 
     def run(self, problem: MotionProblem) -> EngineRun:
         arm, law, opts = problem.arm, problem.law, problem.options
@@ -48,8 +51,14 @@ class NumpyEngine(MotionEngine):
         watch = ArrivalWatch(problem, run)
         certify_limit = np.full(problem.size, problem.certify_from)
         lockf_free = (~locks).sum(axis=-1) == arm.m
+        recurrence = RecurrenceTest(problem.size, arm.n)
+        clock = np.zeros(problem.size)  # the time of each row's last observed state
 
-        def check(q, f, rows):
+        def observe(tt, q, rows):
+            clock[rows] = tt
+            watch(tt, q, rows)
+
+        def check(q, f, rows, recurrent=True):
             h, error, ratio = problem.unit_gain_field(q, rows)
             code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
             code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
@@ -86,6 +95,12 @@ class NumpyEngine(MotionEngine):
                 code[idx[ok]] = CERTIFIED
                 q_out = q_out.copy() if q_out is q else q_out
                 q_out[idx[ok]] = q_limit[ok]
+            if recurrent:  # the explicit integration's steps (as the compiled kernel's)
+                cycling = recurrence.step(clock[rows], q, f, rows, code == ode.CONTINUE)
+                if np.any(cycling):  # reported where integrated (not a Newton try)
+                    code[cycling] = Outcome.CYCLING
+                    q_out = q_out.copy() if q_out is q else q_out
+                    q_out[cycling] = q[cycling]
             return code, q_out
 
         sol = ode.integrate(
@@ -97,13 +112,15 @@ class NumpyEngine(MotionEngine):
             max_steps=opts.max_steps,
             max_steps_status=int(Outcome.NOT_CONVERGED),
             record=opts.record,
-            observe=watch,
+            observe=observe,
         )
         run.q_final[:], run.status[:], run.time[:], run.steps[:] = (
             sol.y, sol.status, sol.t, sol.steps,
         )  # fmt: skip
         run.certified[:] = sol.status == CERTIFIED
         run.status[run.certified] = Outcome.CORRECT
+        cycled = sol.status == Outcome.CYCLING
+        run.period[cycled] = recurrence.period[cycled]
         if opts.record:
             run.paths = list(sol.paths)
 
@@ -111,6 +128,7 @@ class NumpyEngine(MotionEngine):
             certify_limit[crawling] = problem.certify_from  # integrated again from the start
 
         continue_stiff_rows(
-            problem, run, watch, problem.rhs, lambda q, f, k: check(q, f, k), on_restart=restart
+            problem, run, watch, problem.rhs, lambda q, f, k: check(q, f, k, recurrent=False),
+            on_restart=restart,
         )
         return run
