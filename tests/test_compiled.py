@@ -20,6 +20,7 @@ from fttools.engine import dop853, ode
 from fttools.engine.healthy_kernel import planar_paths
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw
+from fttools.theory.engine_base import CYCLE_PERIOD_RTOL
 from fttools.theory.healthy import HEALTHY_ATOL, HEALTHY_RTOL
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
@@ -180,7 +181,9 @@ def test_failed_motions_agree_with_the_numpy_engine(links, xd, law):
     ``record=True`` keeps :func:`simulate_motion` on the numpy engine: the same
     method and stop test, batched, so the two agree step for step up to round-off
     (rows still moving at the step budget diverge chaotically and are compared
-    by outcome only).
+    by outcome only). Both run the recurrence test: the same rows cycle, with the
+    same period, here on the same steps (measured 2.7e-14; the bound is that of a
+    speed-capped law, whose paths part, in tests/test_engines.py).
     """
     arm = PlanarArm(links)
     rng = np.random.default_rng(11)
@@ -189,14 +192,17 @@ def test_failed_motions_agree_with_the_numpy_engine(links, xd, law):
     locked[np.arange(150), rng.integers(0, 3, 150)] = True
     fast = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000)
     plain = simulate_motion(arm, q0, xd, failed=locked, law=law, max_steps=3000, record=True)
-    # Only the compiled engine runs the recurrence test, and record=True has no implicit
-    # continuation: cycles and rows continued implicitly are rows the numpy engine leaves
-    # moving at the step budget (both are checked below).
-    moving = (fast.outcome == Outcome.NOT_CONVERGED) | (fast.outcome == Outcome.CYCLING)
-    moving |= fast.stiff
+    # record=True has no implicit continuation: rows continued implicitly are rows the
+    # numpy engine leaves moving at the step budget (checked below).
+    moving = (fast.outcome == Outcome.NOT_CONVERGED) | fast.stiff
     np.testing.assert_array_equal(
         np.where(moving, Outcome.NOT_CONVERGED, fast.outcome), plain.outcome
     )
+    cycling = fast.outcome == Outcome.CYCLING
+    np.testing.assert_allclose(
+        plain.period[cycling], fast.period[cycling], rtol=5 * CYCLE_PERIOD_RTOL
+    )
+    moving |= cycling  # the same cycle, at another phase where the paths differed
     assert len(set(fast.outcome.tolist())) >= 2  # more than one kind of ending
     np.testing.assert_allclose(fast.q_final[~moving], plain.q_final[~moving], rtol=0, atol=1e-6)
     np.testing.assert_array_equal(fast.q_final[locked], q0[locked])  # locked joints stay
@@ -207,24 +213,27 @@ def test_cycles_are_periodic():
     """A CYCLING motion returns to its final configuration after its period.
 
     The issue's example: joint 2 of the tapered arm locked at 10°, where x_d is out of
-    reach; the arm turns about its base forever. Checked by the numpy engine, which
-    shares no recurrence code: from the final configuration, one period later the
-    arm is back (on the torus) to the integration's accuracy.
+    reach; the arm turns about its base forever. Checked by scipy's DOP853 on the
+    field written with ``pinv``, which shares no code with the engines: from the final
+    configuration, one period later the arm is back (on the torus) to the
+    integration's accuracy (measured 2.5e-8 rad).
     """
     arm = PlanarArm([1.0, 0.7, 0.4])
-    xd = [0.735, 0.735]
+    xd = np.array([0.735, 0.735])
     res = simulate_motion(arm, np.radians([30.0, 10.0, 40.0]), xd, failed=2)
     assert res.outcome == Outcome.CYCLING and not res.target_reachable
     period = float(res.period)
     assert 0.0 < period < 100.0
-    again = simulate_motion(
-        arm, res.q_final, xd, failed=2, record=True, max_steps=20_000, rtol=1e-11, atol=1e-13
-    )
-    t, q = again.path()
-    assert t[-1] > period
-    back = np.array([np.interp(period, t, q[:, j]) for j in range(3)])
-    gap = np.abs(np.angle(np.exp(1j * (back - res.q_final))))
-    assert gap.max() < 1e-4  # linear interpolation between recorded steps
+
+    def pinv_field(t, q):
+        v = np.linalg.pinv(arm.jacob(q)) @ (xd - arm.fkine(q))
+        v[1] = 0.0
+        return v
+
+    sol = solve_ivp(pinv_field, (0.0, period), res.q_final, method="DOP853", rtol=1e-11,
+                    atol=1e-13)  # fmt: skip
+    gap = np.abs(np.angle(np.exp(1j * (sol.y[:, -1] - res.q_final))))
+    assert gap.max() < 1e-6
 
 
 def test_unreachable_rows_decided_unsimulated():

@@ -2,7 +2,8 @@
 
 The same test bodies for ``"numpy"`` and ``"compiled"`` on the planar 3R arm:
 the outcomes and stop rules (item 5 of the contract), the certificate (item 6),
-the recurrence test (item 7, or its stated lack), the time to converge and the
+the recurrence test (item 7, or its stated lack; both engines find the same
+cycles, and a 4R arm's), the time to converge and the
 slowest eigenvalue (item 9), and agreement with ``scipy.integrate.solve_ivp``
 (DOP853, a field written here with ``numpy.linalg.pinv``) on a handful of locks.
 Then the registry: unknown names, refused features, what ``"auto"`` picks.
@@ -17,6 +18,7 @@ from scipy.integrate import solve_ivp
 from fttools import PlanarArm, paper
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.law import ControlLaw
+from fttools.theory.engine_base import CYCLE_PERIOD_RTOL
 from fttools.theory.engines import ENGINES, choose_engine
 from fttools.theory.motion import simulate_motion
 from fttools.theory.options import MotionOptions
@@ -183,6 +185,110 @@ def test_recurrence_or_its_stated_lack(engine):
         assert res.outcome == Outcome.NOT_CONVERGED and np.isnan(res.period)
     else:
         assert res.outcome == Outcome.CYCLING and 0.0 < res.period < 100.0
+
+
+#: The tapered arm whose x_d falls, for some locks, in the hole of the failed arm's
+#: annulus: there it turns about its base forever.
+TAPERED = PlanarArm([1.0, 0.7, 0.4])
+
+
+def _tapered_batch(size, seed):
+    rng = np.random.default_rng(seed)
+    q0 = rng.uniform(-np.pi, np.pi, (size, 3))
+    locked = np.zeros((size, 3), dtype=bool)
+    locked[np.arange(size), rng.integers(0, 3, size)] = True
+    return q0, locked
+
+
+@pytest.mark.parametrize(
+    ("law", "rtol"),
+    [
+        (ControlLaw(), 1e-8),
+        (ControlLaw(weight=[1.0, 4.0, 9.0]), 1e-8),
+        (ControlLaw(gain=2.0, max_speed=0.5), 5 * CYCLE_PERIOD_RTOL),
+    ],
+    ids=["plain", "weighted", "capped"],
+)
+def test_both_engines_find_the_same_cycles(law, rtol):
+    """Item 7 in both engines: the same rows CYCLING, with the same period.
+
+    The numpy engine runs the compiled kernel's algorithm, batched. Where the field is
+    smooth the engines take the same steps and the periods agree to round-off carried
+    over ~700 steps (measured on these 120 locks and at x_d = (0.735, 0.735), 44
+    cycles: at most 1.7e-10; bound 1e-8). Under
+    a speed cap the field has a kink where the cap engages: the engines' round-off
+    takes it on different steps, the paths part along the cycle and each engine stops
+    at its own pair of returns, whose periods agree to CYCLE_PERIOD_RTOL; the periods
+    then agree to a few of it (22 cycles: at most 1.4e-6; bound 5 CYCLE_PERIOD_RTOL).
+    """
+    q0, locked = _tapered_batch(120, 2)
+    xd = [0.4, 0.2]
+    a = simulate_motion(TAPERED, q0, xd, failed=locked, law=law, engine="numpy")
+    b = simulate_motion(TAPERED, q0, xd, failed=locked, law=law, engine="compiled")
+    np.testing.assert_array_equal(a.outcome, b.outcome)
+    cycling = a.outcome == Outcome.CYCLING
+    assert cycling.sum() >= 3 and not a.stiff.any()
+    assert np.all(np.isnan(a.period[~cycling])) and np.all(a.period[cycling] > 0)
+    np.testing.assert_allclose(a.period[cycling], b.period[cycling], rtol=rtol)
+    # A cycling row ends where it was integrated, the locked joint at its angle.
+    np.testing.assert_array_equal(a.q_final[locked], q0[locked])
+    if law.max_speed is None:
+        np.testing.assert_array_equal(a.steps, b.steps)
+
+
+#: Outcome codes (digits) of the first 80 locks of ``_tapered_batch(200, 2)``,
+#: x_d = (0.735, 0.735), max_steps=5000, stiff_steps=0, recorded before the numpy
+#: engine ran the recurrence test: it left every cycle NOT_CONVERGED (2) where the
+#: compiled engine found it CYCLING (4).
+BEFORE_RECURRENCE = {
+    "numpy": "11120001010100020010002200110110101001010021100110001000001101000112010002101111",
+    "compiled": "11140001010100040010004400110110101001010041100110001000001101000114010004101111",
+}
+
+
+def test_only_the_cycles_changed():
+    """Outcomes other than cycles are as before the numpy engine had the test, for both
+    engines; the numpy engine's unfinished motions are now exactly the compiled cycles."""
+    q0, locked = _tapered_batch(200, 2)
+    q0, locked = q0[:80], locked[:80]
+    now = {
+        name: simulate_motion(TAPERED, q0, [0.735, 0.735], failed=locked, max_steps=5000,
+                              stiff_steps=0, engine=name).outcome
+        for name in ENGINES
+    }  # fmt: skip
+    before = {name: np.array([int(c) for c in codes]) for name, codes in BEFORE_RECURRENCE.items()}
+    np.testing.assert_array_equal(now["compiled"], before["compiled"])
+    np.testing.assert_array_equal(now["numpy"], before["compiled"])
+    changed = now["numpy"] != before["numpy"]
+    assert changed.sum() >= 5
+    assert np.all(before["numpy"][changed] == Outcome.NOT_CONVERGED)
+    assert np.all(now["numpy"][changed] == Outcome.CYCLING)
+
+
+def test_a_four_joint_arm_cycles():
+    """The numpy engine's recurrence test on the 4R arm (the compiled engine refuses it).
+
+    Joints 2 and 3 locked near straight make a two-link arm of links 1 and ≈3, whose
+    annulus leaves out x_d = (0.3, 0.3): the arm turns forever. From the final
+    configuration scipy's DOP853 on the field written with ``pinv`` is back one
+    period later (measured 1.4e-8 rad; bound 1e-6).
+    """
+    arm = PlanarArm([1.0, 1.0, 1.0, 1.0])
+    xd = np.array([0.3, 0.3])
+    q0 = np.array([-0.8397671, 0.31293498, -0.29207693, 0.96253176])
+    locked = np.array([False, True, True, False])
+    res = simulate_motion(arm, q0, xd, failed=locked)
+    assert res.outcome == Outcome.CYCLING and not res.stiff and 0.0 < res.period < 100.0
+    assert res.steps < 1000  # found long before the step budget
+
+    def pinv_field(t, q):
+        v = np.linalg.pinv(arm.jacob(q)) @ (xd - arm.fkine(q))
+        v[locked] = 0.0
+        return v
+
+    sol = solve_ivp(pinv_field, (0.0, float(res.period)), res.q_final, method="DOP853",
+                    rtol=1e-11, atol=1e-13)  # fmt: skip
+    assert np.abs(_wrapped(sol.y[:, -1] - res.q_final)).max() < 1e-6
 
 
 # --------------------------------------------------------------------------- the registry

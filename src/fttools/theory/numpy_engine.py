@@ -128,7 +128,11 @@ class NumpyEngine(MotionEngine):
             certify_limit[crawling] = problem.certify_from  # integrated again from the start
 
         continue_stiff_rows(
-            problem, run, watch, problem.rhs, lambda q, f, k: check(q, f, k, recurrent=False),
+            problem,
+            run,
+            watch,
+            problem.rhs,
+            lambda q, f, k: check(q, f, k, recurrent=False),
             on_restart=restart,
         )
         return run
