@@ -559,7 +559,8 @@ def planar_failed_motions(links, cholesky, q0, xd, locked, *, gain, max_speed, r
     accepted step, row by row: singular ``J``, ``‖x_d − x‖ ≤ xtol``, or the
     gain-free speed below ``rest_tol`` and Newton's method finding an attracting
     equilibrium within reach (then the polished equilibrium is reported), or —
-    beyond the numpy engine — a periodic motion found by the recurrence test
+    a periodic motion found by the recurrence test (the numpy engine's batched
+    form: :mod:`fttools.theory.recurrence`)
     (``cycle``), or ``max_steps`` accepted steps.
 
     Parameters

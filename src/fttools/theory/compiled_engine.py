@@ -2,7 +2,7 @@
 
 An adaptor of :func:`fttools.engine.failed_kernel.planar_failed_motions`: the
 numpy engine's method and stop test, compiled, one motion after another, each
-to its own end, plus the recurrence test (:attr:`Outcome.CYCLING`). The rows its
+to its own end, with the recurrence test (:attr:`Outcome.CYCLING`). The rows its
 explicit budget leaves moving are integrated again by the implicit method of
 :func:`fttools.theory.engine_base.continue_stiff_rows` with the kernel's own
 field and stop test (:func:`~fttools.engine.failed_kernel.failed_rhs`,

@@ -64,7 +64,9 @@ REST_STABILITY_TOL = 1e-7
 #: turns by whole radians). The
 #: crossings are interpolated to ``O(h⁴)``; a slowly tightening spiral (a weak
 #: focus) returns short of its start by more than ``CYCLE_TOL`` until it is close
-#: to its rest point. Only the compiled 3R engine runs the test.
+#: to its rest point. Both engines run the test (the compiled kernel row by row,
+the numpy engine batched: :mod:`fttools.theory.recurrence`), in the explicit
+integration only.
 CYCLE_START_STEPS = 500
 CYCLE_NEAR = 0.5
 CYCLE_TOL = 1e-6

@@ -55,12 +55,16 @@ configuration until one of the stop rules holds. To be registered an engine:
    within :data:`~fttools.theory.engine_base.CYCLE_TOL` rad, with periods equal to
    :data:`~fttools.theory.engine_base.CYCLE_PERIOD_RTOL`, each after an excursion of
    :data:`~fttools.theory.engine_base.CYCLE_MIN_SIZE` → ``CYCLING``, with
-   ``period``; NaN for every other row.
+   ``period``; NaN for every other row. The test runs on the explicit
+   method's accepted steps, from each row's start: the engines integrate by the
+   same method, so they find the same cycles (the numpy engine's batched form is
+   :class:`~fttools.theory.recurrence.RecurrenceTest`).
 8. The implicit continuation: a row still moving after ``max_steps`` is
    integrated again from its start by LSODA with the field's analytic Jacobian
    (:func:`~fttools.theory.engine_base.continue_stiff_rows`) for ``stiff_steps``
-   steps, under the stop rules of item 5 (``stiff`` set, ``steps`` counting
-   both); not with ``record=True`` or ``stiff_steps=0``.
+   steps, under the stop rules of item 5 but the recurrence test (a row that
+   cycles is found by item 7 within the explicit budget; ``stiff`` set,
+   ``steps`` counting both); not with ``record=True`` or ``stiff_steps=0``.
 9. Keeps the arrival: ``arrival`` is when ``‖x_d − x‖`` last entered the ball of
    radius ``arrival_tol`` (interpolated in ``log ‖e‖`` between accepted steps;
    NaN if outside at the stop), ``error`` the task error at the last accepted
@@ -72,8 +76,7 @@ configuration until one of the stop rules holds. To be registered an engine:
 What the engines lack (their ``lacks``):
 
 * ``"numpy"`` (:class:`~fttools.theory.numpy_engine.NumpyEngine`, any arm, the
-  only one that records): no recurrence test (item 7) — a motion that never
-  rests runs to its budgets and ends ``NOT_CONVERGED``.
+  only one that records): nothing — it meets items 1–9.
 * ``"compiled"`` (:class:`~fttools.theory.compiled_engine.CompiledEngine`, the
   planar 3R arm, not recording): no certificate in its implicit continuation
   (item 8) — a row continued implicitly stops by the other rules only.

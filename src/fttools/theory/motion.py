@@ -69,12 +69,12 @@ def simulate_motion(
       not stop the motion;
     * with ``certify=True``, the motion provably inside the region of
       attraction of ``x_d`` → :attr:`Outcome.CORRECT` (``certified``);
-    * (the compiled engine) the motion found periodic by the recurrence test
-      (:data:`~fttools.theory.engine_base.CYCLE_START_STEPS`) →
-      :attr:`Outcome.CYCLING`, with its period;
+    * the motion found periodic by the recurrence test
+      (:data:`~fttools.theory.engine_base.CYCLE_START_STEPS`; both engines,
+      during the explicit integration) → :attr:`Outcome.CYCLING`, with its period;
     * ``max_steps`` accepted steps: the motion is integrated again from its
       start by an implicit method (LSODA with the field's analytic Jacobian,
-      the same stop tests; :attr:`MotionResult.stiff`) for up to
+      the same stop tests but the recurrence test; :attr:`MotionResult.stiff`) for up to
       ``stiff_steps`` steps (not with ``record=True``), then →
       :attr:`Outcome.NOT_CONVERGED`.
 
