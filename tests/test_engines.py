@@ -291,6 +291,29 @@ def test_a_four_joint_arm_cycles():
     assert np.abs(_wrapped(sol.y[:, -1] - res.q_final)).max() < 1e-6
 
 
+#: Locks of joint 2 of the paper's arm just off q2 = 0 that crawl past a nearly singular
+#: configuration (from tests/test_compiled.py): 2000 explicit steps leave them moving.
+CRAWLING = np.array([
+    [-3.601340680543, -0.002134512735, 2.258321173864],
+    [-2.600332833854, -0.006512415334, 0.762459189077],
+    [3.144952889258, -6.285839179888, -2.762711713815],
+])  # fmt: skip
+
+
+@pytest.mark.parametrize("engine", sorted(ENGINES))
+def test_the_implicit_continuation_certifies(engine):
+    """Item 8 with item 6: rows continued implicitly are certified there, in both engines
+    (the same certificate tries), reaching the same outcome in fewer steps."""
+    plain = simulate_motion(ARM, CRAWLING, XD, failed=2, max_steps=2000, engine=engine)
+    fast = simulate_motion(ARM, CRAWLING, XD, failed=2, max_steps=2000, engine=engine,
+                           certify=True)  # fmt: skip
+    assert plain.stiff.all() and fast.stiff.all()
+    np.testing.assert_array_equal(fast.outcome, plain.outcome)
+    assert (fast.outcome == Outcome.CORRECT).all() and fast.certified.all()
+    assert not plain.certified.any() and np.all(fast.steps < plain.steps)
+    np.testing.assert_allclose(fast.q_final, plain.q_final, rtol=0, atol=1e-5)
+
+
 # --------------------------------------------------------------------------- the registry
 def test_an_unknown_engine_names_the_choices():
     with pytest.raises(ValueError, match="engine must be one of 'auto', 'numpy', 'compiled'"):

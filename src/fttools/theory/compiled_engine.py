@@ -6,7 +6,8 @@ to its own end, with the recurrence test (:attr:`Outcome.CYCLING`). The rows its
 explicit budget leaves moving are integrated again by the implicit method of
 :func:`fttools.theory.engine_base.continue_stiff_rows` with the kernel's own
 field and stop test (:func:`~fttools.engine.failed_kernel.failed_rhs`,
-:func:`~fttools.engine.failed_kernel.failed_check`), which do not certify.
+:func:`~fttools.engine.failed_kernel.failed_check`) and the numpy engine's
+certificate tries (:class:`~fttools.theory.engine_base.CertificateTries`).
 It refuses other arms and ``record=True``.
 """
 
@@ -36,6 +37,7 @@ from fttools.theory.engine_base import (
     REST_RCOND,
     REST_STABILITY_TOL,
     ArrivalWatch,
+    CertificateTries,
     EngineRun,
     MotionEngine,
     MotionProblem,
@@ -57,12 +59,12 @@ class CompiledEngine(MotionEngine):
     """The compiled 3R kernel, row by row, with the recurrence test.
 
     Refuses arms other than the planar 3R arm in a position task and
-    ``record=True``. Lacks the certificate in its implicit continuation (item 8
-    of the contract): a row continued implicitly stops by the other rules.
+    ``record=True``. Meets every item of the contract: its implicit continuation
+    certifies (item 8) by the numpy engine's certificate tries.
     """
 
     name = "compiled"
-    lacks = ("certificate in the implicit continuation",)
+    lacks = ()
 
     def refusal(self, arm: PlanarArm, options: MotionOptions) -> str | None:
         if CLOSED_FORM_3R not in arm.capabilities:
@@ -109,13 +111,18 @@ class CompiledEngine(MotionEngine):
                 arm.links, L, q[0], xds[i], locks[i], opts.field_rcond, law.gain, max_speed
             )[None]
 
+        tries = CertificateTries(problem)  # the numpy engine's certificate, as its continuation
+
         def row_check(q, f, rows):
             i = rows[0]
             code, q_star = failed_kernel.failed_check(
                 arm.links, L, q[0], xds[i], locks[i], opts.singular_rcond, opts.xtol,
                 opts.rest_tol, rest, codes,
             )  # fmt: skip
-            return np.array([code]), q_star[None]
+            distance = np.linalg.norm(xds[rows] - arm.fkine(q), axis=-1)
+            return tries(q, rows, np.array([code]), distance, q_star[None])
 
-        continue_stiff_rows(problem, run, ArrivalWatch(problem, run), row_rhs, row_check)
+        continue_stiff_rows(
+            problem, run, ArrivalWatch(problem, run), row_rhs, row_check, on_restart=tries.restart
+        )
         return run

@@ -22,7 +22,7 @@ import numpy as np
 
 from fttools.engine import ode
 from fttools.model.arm import PlanarArm
-from fttools.model.certificate import CERTIFY_FROM
+from fttools.model.certificate import CERTIFY_FROM, CERTIFY_RETRY, attraction_certificate
 from fttools.model.field import (
     VelocityField,
     field_jacobian,
@@ -36,6 +36,7 @@ from fttools.theory.outcomes import Outcome
 
 __all__ = [
     "ArrivalWatch",
+    "CertificateTries",
     "EngineRun",
     "MotionEngine",
     "MotionProblem",
@@ -65,8 +66,8 @@ REST_STABILITY_TOL = 1e-7
 #: crossings are interpolated to ``O(h⁴)``; a slowly tightening spiral (a weak
 #: focus) returns short of its start by more than ``CYCLE_TOL`` until it is close
 #: to its rest point. Both engines run the test (the compiled kernel row by row,
-the numpy engine batched: :mod:`fttools.theory.recurrence`), in the explicit
-integration only.
+#: the numpy engine batched: :mod:`fttools.theory.recurrence`), in the explicit
+#: integration only.
 CYCLE_START_STEPS = 500
 CYCLE_NEAR = 0.5
 CYCLE_TOL = 1e-6
@@ -213,6 +214,50 @@ class ArrivalWatch:
         run.error[which], self.last_t[which] = error, tt
 
 
+class CertificateTries:
+    """The certificate of item 6, tried on the rows a stop test left going (numpy).
+
+    After an accepted step with ``‖x_d − x‖`` at most the row's limit (first
+    :attr:`MotionProblem.certify_from`), then, after a failed try, once the error has
+    shrunk by :data:`~fttools.model.certificate.CERTIFY_RETRY` (as the compiled
+    kernel; an arm without one free joint too many is not tried again). The numpy
+    engine's stop test and both engines' implicit continuations use it.
+    """
+
+    def __init__(self, problem: MotionProblem):
+        self.problem = problem
+        self.limit = np.full(problem.size, problem.certify_from)
+        self.free = (~problem.locked).sum(axis=-1) == problem.arm.m
+
+    def restart(self, rows) -> None:
+        """Rows ``rows`` are integrated again from the start."""
+        self.limit[rows] = self.problem.certify_from
+
+    def __call__(self, q, rows, code, distance, q_out):
+        """``(code, q_out)`` with the rows certified now set to :data:`CERTIFIED`.
+
+        ``q`` (K, n) the states of rows ``rows``, ``code`` their stop codes so far
+        (only :data:`~fttools.engine.ode.CONTINUE` rows are tried), ``distance``
+        their task errors, ``q_out`` the states to report (a certified row reports
+        the point it tends to). Nothing without ``certify=True``.
+        """
+        problem, opts = self.problem, self.problem.options
+        near = (code == ode.CONTINUE) & (distance <= self.limit[rows])
+        if opts.certify and np.any(near):
+            idx = np.flatnonzero(near)
+            ok, q_limit = attraction_certificate(
+                problem.arm, q[idx], problem.xd[rows[idx]], problem.locked[rows[idx]],
+                problem.law, rcond=opts.singular_rcond, xtol=opts.xtol,
+            )  # fmt: skip
+            self.limit[rows[idx]] = np.where(
+                self.free[rows[idx]], CERTIFY_RETRY * distance[idx], -1.0
+            )
+            code[idx[ok]] = CERTIFIED
+            q_out = q_out.copy() if q_out is q else q_out
+            q_out[idx[ok]] = q_limit[ok]
+        return code, q_out
+
+
 def rest_point(field, q, locked, rest_tol):
     """Polish near-rest configurations onto the equilibrium they approach.
 
@@ -278,7 +323,7 @@ def continue_stiff_rows(problem, run, watch, row_rhs, row_check, on_restart=None
     run.q_final[crawling], run.status[crawling], run.time[crawling] = done.y, done.status, done.t
     run.steps[crawling] += done.steps
     run.stiff[crawling] = True
-    # A certificate in the continuation (the numpy engine's stop test) is CORRECT.
+    # A certificate in the continuation (CertificateTries in the stop test) is CORRECT.
     run.certified[crawling] = done.status == CERTIFIED
     run.status[crawling[run.certified[crawling]]] = Outcome.CORRECT
 

@@ -73,13 +73,15 @@ configuration until one of the stop rules holds. To be registered an engine:
    (:func:`fttools.theory.convergence.slowest_eigenvalues`) and the time to
    converge (:func:`fttools.theory.convergence.converge_times`).
 
-What the engines lack (their ``lacks``):
+What the engines lack (their ``lacks``): nothing — both meet items 1–9.
 
 * ``"numpy"`` (:class:`~fttools.theory.numpy_engine.NumpyEngine`, any arm, the
-  only one that records): nothing — it meets items 1–9.
+  only one that records): the recurrence test batched
+  (:class:`~fttools.theory.recurrence.RecurrenceTest`, the compiled kernel's algorithm).
 * ``"compiled"`` (:class:`~fttools.theory.compiled_engine.CompiledEngine`, the
-  planar 3R arm, not recording): no certificate in its implicit continuation
-  (item 8) — a row continued implicitly stops by the other rules only.
+  planar 3R arm, not recording): its implicit continuation certifies by the
+  numpy engine's certificate tries
+  (:class:`~fttools.theory.engine_base.CertificateTries`).
 
 ``"auto"`` takes the compiled engine for the planar 3R arm in a position task
 when not recording, the numpy engine otherwise.

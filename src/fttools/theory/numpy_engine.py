@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.engine import ode
-from fttools.model.certificate import CERTIFY_RETRY, attraction_certificate
 from fttools.theory.engine_base import (
     CERTIFIED,
     ArrivalWatch,
+    CertificateTries,
     EngineRun,
     MotionEngine,
     MotionProblem,
@@ -44,13 +44,12 @@ class NumpyEngine(MotionEngine):
     lacks = ()
 
     def run(self, problem: MotionProblem) -> EngineRun:
-        arm, law, opts = problem.arm, problem.law, problem.options
+        arm, opts = problem.arm, problem.options
         xds, locks = problem.xd, problem.locked
         xtol, rest_tol, singular_rcond = opts.xtol, opts.rest_tol, opts.singular_rcond
         run = EngineRun.start(problem)
         watch = ArrivalWatch(problem, run)
-        certify_limit = np.full(problem.size, problem.certify_from)
-        lockf_free = (~locks).sum(axis=-1) == arm.m
+        tries = CertificateTries(problem)
         recurrence = RecurrenceTest(problem.size, arm.n)
         clock = np.zeros(problem.size)  # the time of each row's last observed state
 
@@ -80,21 +79,7 @@ class NumpyEngine(MotionEngine):
                 )
                 q_out = q.copy()
                 q_out[idx] = q_star
-            distance = np.linalg.norm(error, axis=-1)
-            near = (code == ode.CONTINUE) & (distance <= certify_limit[rows])
-            if opts.certify and np.any(near):
-                idx = np.flatnonzero(near)
-                ok, q_limit = attraction_certificate(
-                    arm, q[idx], xds[rows[idx]], locks[rows[idx]], law, rcond=singular_rcond,
-                    xtol=xtol,
-                )  # fmt: skip
-                # As the compiled kernel: the next try once the error has shrunk by CERTIFY_RETRY.
-                certify_limit[rows[idx]] = np.where(
-                    lockf_free[rows[idx]], CERTIFY_RETRY * distance[idx], -1.0
-                )
-                code[idx[ok]] = CERTIFIED
-                q_out = q_out.copy() if q_out is q else q_out
-                q_out[idx[ok]] = q_limit[ok]
+            code, q_out = tries(q, rows, code, np.linalg.norm(error, axis=-1), q_out)
             if recurrent:  # the explicit integration's steps (as the compiled kernel's)
                 cycling = recurrence.step(clock[rows], q, f, rows, code == ode.CONTINUE)
                 if np.any(cycling):  # reported where integrated (not a Newton try)
@@ -124,15 +109,12 @@ class NumpyEngine(MotionEngine):
         if opts.record:
             run.paths = list(sol.paths)
 
-        def restart(crawling):
-            certify_limit[crawling] = problem.certify_from  # integrated again from the start
-
         continue_stiff_rows(
             problem,
             run,
             watch,
             problem.rhs,
             lambda q, f, k: check(q, f, k, recurrent=False),
-            on_restart=restart,
+            on_restart=tries.restart,
         )
         return run
