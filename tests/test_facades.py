@@ -131,3 +131,13 @@ def test_the_law_by_position_warns_and_works():
     assert (old == new).all()
     with pytest.raises(TypeError, match="positional arguments"):
         velocity_field(ft.PlanarArm(), q, ft.paper.XD, 1, law, "extra")
+
+
+def test_singular_rcond_is_rcond_for_one_release():
+    with pytest.warns(DeprecationWarning, match="the keyword 'singular_rcond'"):
+        old = ft.MotionOptions(singular_rcond=1e-3)
+    assert old == ft.MotionOptions(rcond=1e-3)
+    with pytest.warns(DeprecationWarning, match="MotionOptions.singular_rcond is deprecated"):
+        assert old.singular_rcond == 1e-3
+    with pytest.warns(DeprecationWarning, match="'singular_rcond' of healthy_motion"):
+        ft.healthy_motion(ft.PlanarArm(), [0.3, 0.6, -0.4], ft.paper.XD, singular_rcond=1e-4)

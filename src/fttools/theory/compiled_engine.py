@@ -95,7 +95,7 @@ class CompiledEngine(MotionEngine):
             arm.links, field.cholesky, problem.q0, problem.xd, problem.locked,
             gain=law.gain, max_speed=max_speed,
             rtol=opts.rtol, atol=opts.atol, xtol=opts.xtol, rest_tol=opts.rest_tol,
-            max_steps=opts.max_steps, rcond=opts.singular_rcond, field_rcond=opts.field_rcond,
+            max_steps=opts.max_steps, rcond=opts.rcond, field_rcond=opts.field_rcond,
             rest=_KERNEL_REST, cycle=_KERNEL_CYCLE, certify=kernel_certify,
             codes=_KERNEL_CODES, arrival_tol=opts.arrival_tol,
         )  # fmt: skip
@@ -116,7 +116,7 @@ class CompiledEngine(MotionEngine):
         def row_check(q, f, rows):
             i = rows[0]
             code, q_star = failed_kernel.failed_check(
-                arm.links, L, q[0], xds[i], locks[i], opts.singular_rcond, opts.xtol,
+                arm.links, L, q[0], xds[i], locks[i], opts.rcond, opts.xtol,
                 opts.rest_tol, rest, codes,
             )  # fmt: skip
             distance = np.linalg.norm(xds[rows] - arm.fkine(q), axis=-1)

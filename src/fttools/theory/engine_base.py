@@ -109,8 +109,8 @@ class MotionProblem:
 
     @cached_property
     def field(self) -> VelocityField:
-        """The field of the stop test (singular rule ``singular_rcond``)."""
-        return VelocityField(self.arm, self.law, rcond=self.options.singular_rcond)
+        """The field of the stop test (singular rule ``rcond``)."""
+        return VelocityField(self.arm, self.law, rcond=self.options.rcond)
 
     @cached_property
     def dynamics(self) -> VelocityField:
@@ -247,7 +247,7 @@ class CertificateTries:
             idx = np.flatnonzero(near)
             ok, q_limit = attraction_certificate(
                 problem.arm, q[idx], problem.xd[rows[idx]], problem.locked[rows[idx]],
-                law=problem.law, rcond=opts.singular_rcond, xtol=opts.xtol,
+                law=problem.law, rcond=opts.rcond, xtol=opts.xtol,
             )  # fmt: skip
             self.limit[rows[idx]] = np.where(
                 self.free[rows[idx]], CERTIFY_RETRY * distance[idx], -1.0

@@ -24,7 +24,7 @@ configuration until one of the stop rules holds. To be registered an engine:
    unreachable target with ``unreachable="stop"`` never reaches an engine) — and
    resolved :class:`~fttools.theory.options.MotionOptions` (``xtol``,
    ``arrival_tol``, ``field_rcond`` are numbers). It integrates in the field with
-   the singular rule ``field_rcond`` and tests in the one with ``singular_rcond``;
+   the singular rule ``field_rcond`` and tests in the one with ``rcond``;
    each row has its own step size and stops on its own.
 4. Returns an :class:`~fttools.theory.engine_base.EngineRun` of ``M`` rows:
    ``q_final``, ``status``, ``time``, ``steps``, ``period``, ``certified``,
@@ -33,7 +33,7 @@ configuration until one of the stop rules holds. To be registered an engine:
    ``ERRONEOUS``, ``SINGULAR``, ``CYCLING`` or ``NOT_CONVERGED``
    (``UNREACHABLE`` is the dispatcher's, decided before simulating).
 5. Stops a row, at the start and after every accepted step, at the first of:
-   ``σ_min/σ_max`` of ``J`` below ``singular_rcond`` → ``SINGULAR``;
+   ``σ_min/σ_max`` of ``J`` below ``rcond`` → ``SINGULAR``;
    ``‖x_d − x‖ ≤ xtol`` → ``CORRECT``; the gain-free speed at most ``rest_tol``
    and Newton's method finding, within
    :data:`~fttools.theory.engine_base.REST_MAX_MOVE`, an attracting equilibrium

@@ -21,6 +21,7 @@ from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.velocities import broadcast_inputs
+from fttools.util.deprecation import renamed_keywords
 from fttools.util.store import array_from_json
 from fttools.util.validation import as_int, as_positive_scalar
 
@@ -177,6 +178,7 @@ class HealthyMotion:
         return plot_joint_path(q, ax, **kwargs)
 
 
+@renamed_keywords(singular_rcond="rcond")
 def healthy_motion(
     arm: PlanarArm,
     q0,
@@ -186,7 +188,7 @@ def healthy_motion(
     law: ControlLaw | None = None,
     rtol: float = HEALTHY_RTOL,
     atol: float = HEALTHY_ATOL,
-    singular_rcond: float = SINGULAR_RCOND,
+    rcond: float = SINGULAR_RCOND,
 ) -> HealthyMotion:
     """Healthy point-to-point trajectories from many start configurations at once.
 
@@ -213,7 +215,7 @@ def healthy_motion(
         Its ``weight`` selects the generalized inverse; the default is the pseudoinverse.
     rtol, atol : float, optional
         Integration tolerances (defaults :data:`HEALTHY_RTOL`, :data:`HEALTHY_ATOL`).
-    singular_rcond : float, optional
+    rcond : float, optional
         Threshold on ``σ_min/σ_max`` of ``J`` that marks a trajectory singular.
 
     Returns
@@ -248,7 +250,7 @@ def healthy_motion(
     d = xdf - x0
     s = np.linspace(0.0, 1.0, int(n_points))
 
-    field = VelocityField(arm, law, rcond=singular_rcond)
+    field = VelocityField(arm, law, rcond=rcond)
     if CLOSED_FORM_3R in arm.capabilities:
         # numba: imported (and its kernel loaded) on first use
         from fttools.engine import healthy_kernel
@@ -256,7 +258,7 @@ def healthy_motion(
         # The 3R arm of the paper and of every sweep: the compiled kernel, the same
         # integration and correction (fttools.engine.healthy_kernel).
         Q, X, singular_index = healthy_kernel.planar_paths(
-            arm.links, field.cholesky, q, x0, d, s, rtol=rtol, atol=atol, rcond=singular_rcond
+            arm.links, field.cholesky, q, x0, d, s, rtol=rtol, atol=atol, rcond=rcond
         )
     else:
 

@@ -34,10 +34,12 @@ from fttools.theory.options import MotionOptions
 from fttools.theory.outcomes import MotionResult, Outcome
 from fttools.theory.reachable import reachable_rows
 from fttools.theory.velocities import broadcast_inputs
+from fttools.util.deprecation import renamed_keywords
 
 __all__ = ["simulate_motion"]
 
 
+@renamed_keywords(singular_rcond="rcond")
 def simulate_motion(
     arm: PlanarArm,
     q0,
@@ -59,7 +61,7 @@ def simulate_motion(
     A motion stops, per configuration, at the first of (the engine contract of
     :mod:`fttools.theory.engines`, item 5):
 
-    * ``σ_min/σ_max`` of ``J`` below ``singular_rcond`` → :attr:`Outcome.SINGULAR`;
+    * ``σ_min/σ_max`` of ``J`` below ``rcond`` → :attr:`Outcome.SINGULAR`;
     * ``‖x_d − x‖ ≤ xtol`` → :attr:`Outcome.CORRECT`;
     * the gain-free speed ``‖q̇‖/σ`` below ``rest_tol`` and Newton's method
       finds, within 0.01 rad, an attracting equilibrium of the failed arm →
@@ -185,7 +187,7 @@ def simulate_motion(
             CheckedTarget(arm, xdf[at_rest]),
             lockf[at_rest],
             law=law,
-            rcond=options.singular_rcond,
+            rcond=options.rcond,
         )
     converged = converge_times(
         status == Outcome.CORRECT, t, arrival, last_error, slowest, options.arrival_tol

@@ -46,7 +46,7 @@ class NumpyEngine(MotionEngine):
     def run(self, problem: MotionProblem) -> EngineRun:
         arm, opts = problem.arm, problem.options
         xds, locks = problem.xd, problem.locked
-        xtol, rest_tol, singular_rcond = opts.xtol, opts.rest_tol, opts.singular_rcond
+        xtol, rest_tol, rcond = opts.xtol, opts.rest_tol, opts.rcond
         run = EngineRun.start(problem)
         watch = ArrivalWatch(problem, run)
         tries = CertificateTries(problem)
@@ -61,7 +61,7 @@ class NumpyEngine(MotionEngine):
             h, error, ratio = problem.unit_gain_field(q, rows)
             code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
             code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
-            code = np.where(ratio < singular_rcond, Outcome.SINGULAR, code)
+            code = np.where(ratio < rcond, Outcome.SINGULAR, code)
             q_out = q
             near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
             if np.any(near_rest):

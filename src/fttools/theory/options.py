@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fttools.model.field import SINGULAR_RCOND
+from fttools.util.deprecation import renamed_keywords, warn_renamed
 from fttools.util.validation import as_int, as_positive_scalar
 
 __all__ = ["MotionOptions"]
@@ -61,13 +62,13 @@ class MotionOptions:
         the arm is tested for rest (default 1e-6).
     max_steps : int, optional
         Explicit step budget per configuration (default 20 000).
-    singular_rcond : float, optional
+    rcond : float, optional
         Threshold on ``σ_min/σ_max`` of ``J`` that stops a motion
         (default :data:`~fttools.model.field.SINGULAR_RCOND`).
     field_rcond : float, optional
         The singular rule of the field the motions are integrated in (default
-        :data:`FIELD_RCOND_RATIO` × ``singular_rcond``); at most
-        ``singular_rcond``. ``singular_rcond`` itself zeroes the field just where
+        :data:`FIELD_RCOND_RATIO` × ``rcond``); at most
+        ``rcond``. ``rcond`` itself zeroes the field just where
         the motion stops: some motions then crawl along the threshold and end
         :attr:`~fttools.theory.outcomes.Outcome.NOT_CONVERGED`.
     stiff_steps : int, optional
@@ -103,12 +104,12 @@ class MotionOptions:
     Examples
     --------
     >>> from fttools.theory.options import MotionOptions
-    >>> MotionOptions(certify=True).field_rcond  # FIELD_RCOND_RATIO × singular_rcond
+    >>> MotionOptions(certify=True).field_rcond  # FIELD_RCOND_RATIO × rcond
     1e-08
     >>> MotionOptions(field_rcond=1e-3)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: field_rcond (0.001) must not exceed singular_rcond (0.0001): ...
+    ValueError: field_rcond (0.001) must not exceed rcond (0.0001): ...
     """
 
     rtol: float = 1e-8
@@ -116,7 +117,7 @@ class MotionOptions:
     xtol: float | None = None
     rest_tol: float = 1e-6
     max_steps: int = 20_000
-    singular_rcond: float = SINGULAR_RCOND
+    rcond: float = SINGULAR_RCOND
     field_rcond: float | None = None
     stiff_steps: int = STIFF_MAX_STEPS
     certify: bool = False
@@ -133,15 +134,15 @@ class MotionOptions:
         put(self, "rest_tol", as_positive_scalar(self.rest_tol, "rest_tol"))
         put(self, "max_steps", as_int(self.max_steps, "max_steps", minimum=1))
         put(self, "stiff_steps", as_int(self.stiff_steps, "stiff_steps", minimum=0))
-        put(self, "singular_rcond", as_positive_scalar(self.singular_rcond, "singular_rcond"))
+        put(self, "rcond", as_positive_scalar(self.rcond, "rcond"))
         field_rcond = self.field_rcond
         if field_rcond is None:
-            field_rcond = FIELD_RCOND_RATIO * self.singular_rcond
+            field_rcond = FIELD_RCOND_RATIO * self.rcond
         field_rcond = as_positive_scalar(field_rcond, "field_rcond")
-        if field_rcond > self.singular_rcond:
+        if field_rcond > self.rcond:
             raise ValueError(
-                f"field_rcond ({field_rcond:g}) must not exceed singular_rcond"
-                f" ({self.singular_rcond:g}): the motions would be stopped by a field already zero"
+                f"field_rcond ({field_rcond:g}) must not exceed rcond"
+                f" ({self.rcond:g}): the motions would be stopped by a field already zero"
             )
         put(self, "field_rcond", field_rcond)
         put(self, "certify", _check_flag(self.certify, "certify"))
@@ -192,3 +193,15 @@ class MotionOptions:
         xtol = 1e-8 * reach if self.xtol is None else self.xtol
         arrival_tol = xtol if self.arrival_tol is None else self.arrival_tol
         return dataclasses.replace(self, xtol=xtol, arrival_tol=arrival_tol)
+
+
+# The name of 0.1 (rcond everywhere now), for one release (CHANGELOG.md).
+MotionOptions.__init__ = renamed_keywords(singular_rcond="rcond")(MotionOptions.__init__)
+
+
+def _singular_rcond(self) -> float:
+    warn_renamed("MotionOptions.singular_rcond", "MotionOptions.rcond")
+    return self.rcond
+
+
+MotionOptions.singular_rcond = property(_singular_rcond, doc="Deprecated name of :attr:`rcond`.")
