@@ -125,7 +125,7 @@ def renamed_keywords(**renames: str):
                 if old in kwargs:
                     if new in kwargs:
                         raise TypeError(f"{function.__name__}() got both {old!r} and {new!r}")
-                    _warn(f"the keyword {old!r} of {function.__name__}", f"{new}=")
+                    _warn(f"the keyword {old!r} of {function.__qualname__}", f"{new}=")
                     kwargs[new] = kwargs.pop(old)
             return function(*args, **kwargs)
 
