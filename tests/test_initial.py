@@ -19,7 +19,7 @@ ARM = PlanarArm(paper.LINKS)
 SETTINGS = SweepSettings(configs=4, n_points=11)
 #: Sink-range ends from the scan at a turned target against the scan at the target
 #: itself: both bisected to 1e-9 rad from different sample angles (the bound of
-#: tests/test_redesign.py for two ways of locating an end).
+#: tests/test_sink_scan.py, TRACED_TOL, for two ways of locating an end).
 TURNED_TOL = 1e-7
 
 
