@@ -325,8 +325,8 @@ class SequenceResult:
         >>> from pathlib import Path
         >>> import numpy as np
         >>> from fttools import PlanarArm
-        >>> from fttools.analysis.sequence import SequenceResult, sequence_analysis
-        >>> task = sequence_analysis(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, points=5)
+        >>> from fttools.analysis.sequence import SequenceResult, analyse_sequence
+        >>> task = analyse_sequence(PlanarArm(), [[1.5, 1.5], [-0.5, 1.8]], configs=2, n_points=5)
         >>> with tempfile.TemporaryDirectory() as tmp:
         ...     again = SequenceResult.load(task.save(Path(tmp) / "task.npz"))
         >>> np.array_equal(again.breaks, task.breaks) and again.measures == task.measures

@@ -215,8 +215,8 @@ class SinkAnalysis:
         Examples
         --------
         >>> from fttools import PlanarArm, paper
-        >>> from fttools.theory.sinks import SinkAnalysis, sink_analysis
-        >>> analysis = sink_analysis(PlanarArm(), paper.XD, joint=1)
+        >>> from fttools.theory.sinks import SinkAnalysis, analyse_sinks
+        >>> analysis = analyse_sinks(PlanarArm(), paper.XD, joint=1)
         >>> SinkAnalysis.from_dict(analysis.to_dict()).sink_range == analysis.sink_range
         True
         """
