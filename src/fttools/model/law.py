@@ -10,7 +10,7 @@ same gain, cap and weight are equal and hash alike.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -67,11 +67,13 @@ class ControlLaw:
     array([0.6, 0.8])
     >>> ControlLaw(gain=2.0).task_velocity(np.array([0.0, 0.0]), np.array([3.0, 4.0]))
     array([6., 8.])
+    >>> ControlLaw(gain=2.0, weight=[1.0, 2.0, 2.0])  # a diagonal W shown as its diagonal
+    ControlLaw(gain=2.0, max_speed=None, weight=[1.0, 2.0, 2.0])
     """
 
     gain: float = 1.0
     max_speed: float | None = None
-    weight: np.ndarray | None = field(default=None, repr=False)
+    weight: np.ndarray | None = None
     # Value equality: two laws are equal when their gain, cap and weight are equal
     # (gain, cap and weight entries), so settings that hold one compare by value.
 
@@ -116,6 +118,16 @@ class ControlLaw:
         error = xd - x
         sigma = self.speed_factor(np.linalg.norm(error, axis=-1))
         return sigma[..., None] * error
+
+    def __repr__(self) -> str:
+        # One line that evaluates to an equal law: a diagonal W as its diagonal (what the
+        # constructor takes and what a weighted law usually is), any other W in full.
+        text = f"ControlLaw(gain={self.gain!r}, max_speed={self.max_speed!r}"
+        if self.weight is not None:
+            diagonal = np.diag(self.weight)
+            diagonal_only = np.array_equal(self.weight, np.diag(diagonal))
+            text += f", weight={(diagonal if diagonal_only else self.weight).tolist()!r}"
+        return text + ")"
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, ControlLaw):
