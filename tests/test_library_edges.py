@@ -10,6 +10,10 @@ import numpy as np
 import pytest
 
 from fttools import ControlLaw, PlanarArm, paper
+from fttools.analysis.grid import workspace_grid
+from fttools.analysis.initial import initial_sweep
+from fttools.analysis.sweep import SweepResult, sweep
+from fttools.analysis.truth import TruthResult, truth_sweep
 
 ARM = PlanarArm(paper.LINKS)
 SMALL = {"configs": 2, "n_points": 5}
@@ -43,3 +47,45 @@ def test_the_repr_of_a_law_shows_its_weight_and_evaluates_to_it(law, text):
 def test_laws_that_differ_only_in_weight_have_different_reprs():
     assert repr(ControlLaw(weight=[1.0, 1.0, 2.0])) != repr(ControlLaw(weight=[1.0, 1.0, 1.0]))
     assert repr(ControlLaw(weight=np.eye(3))) != repr(ControlLaw())
+
+
+# ------------------------------------------------------- 2. short reprs of results
+#: What a summary of a result may take, whatever its grid: a few lines of a terminal.
+REPR_LIMIT = 600
+
+
+@pytest.fixture(scope="module", params=[6, 10], ids=lambda size: f"grid{size}")
+def grid_size(request):
+    return request.param
+
+
+@pytest.mark.parametrize("analysis", [sweep, truth_sweep], ids=["sweep", "truth"])
+def test_the_repr_of_a_grid_result_is_a_short_summary(analysis, grid_size):
+    result = analysis(ARM, paper.XD, grid=grid_size, **SMALL)
+    assert isinstance(result, (SweepResult, TruthResult))
+    text = repr(result)
+    assert len(text) <= REPR_LIMIT, (len(text), text)
+    assert "\n" not in text
+    assert text.startswith(f"<{type(result).__name__} ")
+    assert "links=[1.0, 1.0, 1.0]" in text and "x_d=[1.5, 1.5]" in text
+    assert f"grid={grid_size}x{grid_size}" in text and f"{len(result)} samples" in text
+    assert "configs=2" in text and "n_points=5" in text
+    ravg = result.means()["any"]["Ravg"]
+    assert f"Ravg={ravg:.3g}" in text
+
+
+def test_the_repr_of_an_initial_sweep_names_its_initial_position():
+    grid = workspace_grid(ARM, 12).subset([10, 40, 60])
+    result = initial_sweep(ARM, [1.0, 0.5], grid=grid, **SMALL)
+    text = repr(result)
+    assert text.startswith("<InitialSweepResult ") and len(text) <= REPR_LIMIT
+    assert "x_i=[1.0, 0.5]" in text and "x_d=" not in text
+
+
+def test_a_repr_shows_the_settings_that_differ_from_the_defaults():
+    grid = workspace_grid(ARM, 12).subset([10, 20])
+    law = ControlLaw(gain=2.0, weight=[1.0, 2.0, 2.0])
+    text = repr(sweep(ARM, paper.XD, grid=grid, reachability="box", law=law, **SMALL))
+    assert "reachability='box'" in text and "weight=[1.0, 2.0, 2.0]" in text
+    assert "length=" not in text  # a default is not repeated
+    assert len(text) <= REPR_LIMIT

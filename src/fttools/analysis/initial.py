@@ -52,7 +52,7 @@ __all__ = ["InitialSweepResult", "evaluate_targets", "initial_sweep"]
 SAME_POSITION_TOL = 1e-12
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)  # repr=False: keep GridResult's summary
 class InitialSweepResult(SweepResult):
     """The six measures for every candidate ``x_d`` of a grid, from one initial position.
 
@@ -65,6 +65,7 @@ class InitialSweepResult(SweepResult):
     """
 
     KIND = "fttools.initial"
+    FIXED_NAME = "x_i"
 
     xi: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     q0: np.ndarray | None = None

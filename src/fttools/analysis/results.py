@@ -14,7 +14,7 @@ archive with the key of its parameters inside (:mod:`fttools.util.store`).
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import ClassVar
 
@@ -32,6 +32,18 @@ from fttools.util.report import MarkdownTable, markdown_table
 __all__ = ["GridResult"]
 
 RECORDS_PREFIX = store.RECORDS_PREFIX
+
+
+def _short(values) -> list:
+    """Numbers to six significant digits, for a repr."""
+    return [float(f"{v:.6g}") for v in np.ravel(values)]
+
+
+def _same(a, b) -> bool:
+    """Equal, with NaN equal to itself (the default empty value)."""
+    if isinstance(a, float) and isinstance(b, float) and np.isnan(a) and np.isnan(b):
+        return True
+    return a == b
 
 
 def _listed(values) -> list:
@@ -88,6 +100,8 @@ class GridResult:
     KIND: ClassVar[str] = ""
     MEASURE_NAMES: ClassVar[tuple[str, ...]] = MEASURES
     COUNT_NAMES: ClassVar[tuple[str, ...]] = ()
+    #: The name of :attr:`fixed_position` in the repr.
+    FIXED_NAME: ClassVar[str] = "x_d"
 
     arm: PlanarArm
     xd: np.ndarray
@@ -120,6 +134,40 @@ class GridResult:
 
     def __len__(self) -> int:
         return len(self.grid)
+
+    def __repr__(self) -> str:
+        """One line of what the result is: never its arrays, so as long at any grid size.
+
+        The arm's links, the fixed position, the grid, the settings (``configs``
+        and ``n_points``, the others where they differ from the defaults) and the
+        means of the measures for a failure of any joint.
+
+        Examples
+        --------
+        >>> from fttools import PlanarArm, paper
+        >>> from fttools.analysis.grid import workspace_grid
+        >>> from fttools.analysis.sweep import sweep
+        >>> arm = PlanarArm(paper.LINKS)
+        >>> grid = workspace_grid(arm, 12).subset([10, 20])
+        >>> sweep(arm, paper.XD, grid=grid, configs=2, n_points=5)  # doctest: +ELLIPSIS
+        <SweepResult links=[1.0, 1.0, 1.0] x_d=[1.5, 1.5] grid=12x12 (2 samples) configs=2 ...>
+        """
+        settings, default = self.settings, SweepSettings()
+        changed = [
+            f"{f.name}={getattr(settings, f.name)!r}"
+            for f in fields(SweepSettings)
+            if f.name not in ("configs", "n_points")
+            and not _same(getattr(settings, f.name), getattr(default, f.name))
+        ]
+        means = " ".join(f"{k}={v:.3g}" for k, v in self.means()["any"].items())
+        return (
+            f"<{type(self).__name__} links={_short(self.arm.links)}"
+            f" {self.FIXED_NAME}={_short(self.fixed_position[0])}"
+            f" grid={self.grid.size}x{self.grid.size} ({len(self)} samples)"
+            f" configs={settings.configs} n_points={settings.n_points}"
+            + "".join(f" {c}" for c in changed)
+            + f"; means (any joint): {means}>"
+        )
 
     def measure(self, name: str, joint="any") -> np.ndarray:
         """One measure per sample for a failure of ``joint`` (from 1) or of ``"any"`` joint.
