@@ -89,3 +89,20 @@ def test_a_repr_shows_the_settings_that_differ_from_the_defaults():
     assert "reachability='box'" in text and "weight=[1.0, 2.0, 2.0]" in text
     assert "length=" not in text  # a default is not repeated
     assert len(text) <= REPR_LIMIT
+
+
+# --------------------------------------------------------- 3. a missing result file
+@pytest.mark.parametrize("result_type", [SweepResult, TruthResult])
+def test_loading_a_missing_file_says_it_does_not_exist(tmp_path, result_type):
+    path = tmp_path / "nowhere" / "sweep.npz"
+    with pytest.raises(FileNotFoundError, match="does not exist") as info:
+        result_type.load(path)
+    assert str(path) in str(info.value)
+    assert "corrupt" not in str(info.value)
+    # Still the ValueError it was: code that catches a bad result file catches this too.
+    assert isinstance(info.value, ValueError)
+
+
+def test_loading_a_directory_is_still_refused_as_no_result_file(tmp_path):
+    with pytest.raises(ValueError, match="not a result file"):
+        SweepResult.load(tmp_path)

@@ -11,6 +11,7 @@ __all__ = [
     "JointNumberError",
     "MemoryLimitError",
     "MissingMainGuardError",
+    "ResultFileNotFoundError",
     "SingularConfigurationError",
     "UnreachableTargetError",
     "UnsupportedArmError",
@@ -64,4 +65,14 @@ class MissingMainGuardError(ValueError):
 
     Spawned worker processes import the main script; unguarded, each would start
     the computation again (which Python refuses, killing the workers).
+    """
+
+
+class ResultFileNotFoundError(FileNotFoundError, ValueError):
+    """A result file asked for does not exist (``SweepResult.load("missing.npz")``).
+
+    A :class:`FileNotFoundError`, as Python's own for a missing file (so an
+    :class:`OSError`, with ``errno.ENOENT``), and a :class:`ValueError`, as
+    fttools' refusal of a file that is no result file: code that catches either
+    catches it.
     """

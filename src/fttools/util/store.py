@@ -9,6 +9,7 @@ file that is stale (other parameters, version or code), foreign (not a sweep fil
 
 from __future__ import annotations
 
+import errno
 import functools
 import hashlib
 import json
@@ -19,6 +20,8 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from fttools.errors import ResultFileNotFoundError
 
 __all__ = [
     "StaleResultWarning",
@@ -139,11 +142,23 @@ def save_arrays(path: Path, key: str, arrays: dict[str, np.ndarray], meta: dict)
 
 
 def read_arrays(path: Path) -> tuple[str, dict, dict[str, np.ndarray]]:
-    """Key, metadata and arrays of a result file; ``ValueError`` if it is not one."""
+    """Key, metadata and arrays of a result file; ``ValueError`` if it is not one.
+
+    Raises
+    ------
+    ResultFileNotFoundError
+        If ``path`` does not exist (a ``FileNotFoundError`` and a ``ValueError``).
+    ValueError
+        If it is unreadable, corrupt, or no fttools result file.
+    """
     try:
         with np.load(path, allow_pickle=False) as data:
             files = set(data.files)
             contents = {k: data[k] for k in files}
+    except FileNotFoundError as exc:
+        missing = ResultFileNotFoundError(f"{path} does not exist")
+        missing.errno = errno.ENOENT
+        raise missing from exc
     except (OSError, EOFError, ValueError, zipfile.BadZipFile) as exc:
         # Not numpy's own message: for a foreign file it advises loading it unsafely.
         raise ValueError(f"{path} is unreadable or corrupt (not a result file)") from exc
