@@ -106,3 +106,42 @@ def test_loading_a_missing_file_says_it_does_not_exist(tmp_path, result_type):
 def test_loading_a_directory_is_still_refused_as_no_result_file(tmp_path):
     with pytest.raises(ValueError, match="not a result file"):
         SweepResult.load(tmp_path)
+
+
+# ------------------------------------------------------ 4. an unwritable destination
+@pytest.fixture(scope="module")
+def small_result():
+    return sweep(ARM, paper.XD, grid=workspace_grid(ARM, 12).subset([10, 20]), **SMALL)
+
+
+@pytest.mark.parametrize("where", ["/proc/x.npz", "/proc/fttools-nowhere/x.npz"])
+def test_saving_to_an_unwritable_place_names_the_destination(small_result, where):
+    with pytest.raises(OSError) as info:
+        small_result.save(where)
+    message = str(info.value)
+    assert where in message, message
+    assert ".tmp" not in message, message
+
+
+def test_saving_into_a_read_only_directory_names_the_destination(small_result, tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        if (locked / "probe").exists() or _writable(locked):
+            pytest.skip("running as a user who may write anywhere")
+        with pytest.raises(PermissionError) as info:
+            small_result.save(locked / "x.npz")
+    finally:
+        locked.chmod(0o700)
+    assert str(locked / "x.npz") in str(info.value) and ".tmp" not in str(info.value)
+    assert list(locked.iterdir()) == []
+
+
+def _writable(directory) -> bool:
+    try:
+        (directory / "probe").touch()
+    except OSError:
+        return False
+    (directory / "probe").unlink()
+    return True

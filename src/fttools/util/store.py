@@ -117,8 +117,28 @@ def parameters_key(parameters: dict) -> str:
 
 
 def save_arrays(path: Path, key: str, arrays: dict[str, np.ndarray], meta: dict) -> None:
-    """Write ``arrays`` and ``meta`` to ``path`` atomically: a temporary file, then a rename."""
+    """Write ``arrays`` and ``meta`` to ``path`` atomically: a temporary file, then a rename.
+
+    Raises
+    ------
+    OSError
+        Of the kind the system gave (``PermissionError``, ``FileNotFoundError``, …),
+        naming ``path``: the temporary file is an implementation detail.
+    """
     path = Path(path)
+    try:
+        _save_atomically(path, key, arrays, meta)
+    except OSError as exc:
+        # The system's message names the temporary file (or a parent directory), not the
+        # destination asked for. The same kind of error, so that except PermissionError
+        # and the like still work; only the message is new (a builtin's takes one).
+        kind = type(exc) if type(exc).__module__ == "builtins" else OSError
+        error = kind(f"cannot write {path}: {exc.strerror or exc}")
+        error.errno = exc.errno
+        raise error from exc
+
+
+def _save_atomically(path: Path, key: str, arrays: dict[str, np.ndarray], meta: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
