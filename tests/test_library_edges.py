@@ -145,3 +145,41 @@ def _writable(directory) -> bool:
         return False
     (directory / "probe").unlink()
     return True
+
+
+# ------------------------------------------------------------ 5. a misspelt keyword
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda **kw: sweep(ARM, paper.XD, grid=6, **kw), "sweep"),
+        (lambda **kw: truth_sweep(ARM, paper.XD, grid=6, **kw), "truth_sweep"),
+        (lambda **kw: initial_sweep(ARM, [1.0, 0.5], grid=6, **kw), "initial_sweep"),
+    ],
+)
+def test_a_misspelt_keyword_names_the_function_and_the_valid_keywords(call, name):
+    with pytest.raises(TypeError) as info:
+        call(confgs=4)
+    message = str(info.value)
+    assert message.startswith(f"{name}() got an unexpected keyword argument 'confgs'"), message
+    assert "SweepSettings" not in message and "__init__" not in message
+    assert "did you mean 'configs'?" in message
+    # The valid keywords: the function's own, the settings' fields and the run options'.
+    for keyword in ("grid", "settings", "run", "configs", "n_points", "law", "workers", "cache"):
+        assert keyword in message, (keyword, message)
+
+
+def test_a_misspelt_keyword_beside_settings_is_still_a_misspelt_keyword():
+    from fttools.analysis.settings import SweepSettings
+
+    with pytest.raises(TypeError, match=r"^sweep\(\) got an unexpected keyword argument 'confgs'"):
+        sweep(ARM, paper.XD, grid=6, settings=SweepSettings(), confgs=4)
+    # A real field beside settings is the clash it always was.
+    with pytest.raises(ValueError, match=r"not both \(configs\)"):
+        sweep(ARM, paper.XD, grid=6, settings=SweepSettings(), configs=4)
+
+
+def test_the_deprecated_points_keyword_is_still_accepted():
+    grid = workspace_grid(ARM, 12).subset([10])
+    with pytest.warns(DeprecationWarning, match="n_points"):
+        result = sweep(ARM, paper.XD, grid=grid, configs=2, points=5)
+    assert result.settings.n_points == 5

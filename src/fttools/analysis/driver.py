@@ -89,12 +89,14 @@ class GridAnalysis:
 
 
 def grid_options(
-    settings: SweepSettings | None, run: RunOptions | None, options: dict
+    settings: SweepSettings | None, run: RunOptions | None, options: dict, *, caller=None
 ) -> tuple[SweepSettings, RunOptions]:
     """The settings and the run options of a grid analysis, checked once.
 
     Each is given as an object (``settings=``, ``run=``) or as its fields
     among the keyword ``options`` (``configs=8``, ``workers=2``), not both.
+    ``caller``, the public function the options were passed to, is named in the
+    ``TypeError`` for an unknown keyword, with its keywords and both objects' fields.
 
     Raises
     ------
@@ -103,7 +105,7 @@ def grid_options(
     TypeError
         ``settings`` not a :class:`~fttools.analysis.settings.SweepSettings`,
         ``run`` not a :class:`~fttools.analysis.chunked.RunOptions`, or an
-        unknown keyword.
+        unknown keyword (naming ``caller`` and the valid keywords).
 
     Examples
     --------
@@ -118,7 +120,8 @@ def grid_options(
     ValueError: pass either run or its fields, not both (cache)
     """
     run, rest = RunOptions.from_keywords(options, run)
-    return sweep_settings(settings, rest), run
+    run_fields = [f.name for f in dataclasses.fields(RunOptions)]
+    return sweep_settings(settings, rest, caller=caller, accepted=run_fields), run
 
 
 def grid_parameters(

@@ -229,7 +229,7 @@ def initial_sweep(
     >>> result.xi.tolist()
     [1.0, 0.5]
     """
-    settings, run = grid_options(settings, run, options)
+    settings, run = grid_options(settings, run, options, caller=initial_sweep)
     arm.require(CLOSED_FORM_3R, "the analysis for a given initial position (§V)")
     if q0 is not None:
         q0 = as_angles(q0, "q0")

@@ -187,11 +187,15 @@ SweepSettings.__init__ = _init_accepting_points
 SweepSettings.points = property(_points, doc="Deprecated name of :attr:`n_points`.")
 
 
-def sweep_settings(settings: SweepSettings | None, options: dict) -> SweepSettings:
+def sweep_settings(
+    settings: SweepSettings | None, options: dict, *, caller=None, accepted=()
+) -> SweepSettings:
     """The settings of an analysis: ``settings``, or its fields given as keyword ``options``.
 
     Raises ``ValueError`` if both are given, ``TypeError`` if ``settings`` is not a
-    :class:`SweepSettings`.
+    :class:`SweepSettings` or an option is none of its fields (naming ``caller``,
+    the analysis the options were passed to, and listing its keywords with
+    ``accepted``: :func:`fttools.util.validation.options_object`).
 
     Examples
     --------
@@ -203,4 +207,6 @@ def sweep_settings(settings: SweepSettings | None, options: dict) -> SweepSettin
     ...
     ValueError: pass either settings or its fields, not both (configs)
     """
-    return options_object(settings, options, SweepSettings, "settings")
+    return options_object(
+        settings, options, SweepSettings, "settings", caller=caller, accepted=accepted
+    )

@@ -238,6 +238,7 @@ def sweep(
         settings=settings,
         target=target,
         run=run,
+        caller=sweep,
         **options,
     )
 
@@ -289,6 +290,7 @@ def analyse_positions(
     settings: SweepSettings | None = None,
     target: TargetAnalysis | None = None,
     run: RunOptions | None = None,
+    caller=None,
     **options,
 ) -> GridResult:
     """Run ``evaluate(arm, xd, x, target, settings)`` over a grid of initial positions for ``x_d``.
@@ -302,9 +304,11 @@ def analyse_positions(
     returns, per chunk, the measures of ``result_type.MEASURE_NAMES`` (shape
     ``(N, n + 1)``), its counts and any ``records_*``; the chunks call it with
     ``validate=False`` (their inputs are checked here), and it is sent to them,
-    so it must be a module-level function.
+    so it must be a module-level function. ``caller`` is the public function
+    the user called (:func:`sweep`), named in the error for an unknown keyword.
     """
-    settings, run = grid_options(settings, run, options)
+    caller = analyse_positions if caller is None else caller
+    settings, run = grid_options(settings, run, options, caller=caller)
     if target is not None and not isinstance(target, TargetAnalysis):
         raise TypeError(
             f"target must be a TargetAnalysis from analyse_target, got {type(target).__name__}"

@@ -308,5 +308,6 @@ def truth_sweep(
         settings=settings,
         target=target,
         run=run,
+        caller=truth_sweep,
         **options,
     )

@@ -6,6 +6,8 @@ what it accepts, so bad input never turns into a silent wrong answer.
 
 from __future__ import annotations
 
+import difflib
+import inspect
 from collections.abc import Iterable
 
 import numpy as np
@@ -233,18 +235,36 @@ def validate_weight(weight, n: int) -> np.ndarray:
     return W
 
 
-def options_object(value, keywords: dict, cls: type, name: str):
+def options_object(value, keywords: dict, cls: type, name: str, *, caller=None, accepted=()):
     """``value``, an instance of ``cls``, or ``cls(**keywords)`` when it is ``None``.
 
     The one rule for an options object offered with its fields as flat keywords
     (``settings=`` or ``configs=…``, ``run=`` or ``workers=…``): either, not both.
 
+    Parameters
+    ----------
+    value : cls or None
+    keywords : dict
+        The fields of ``cls`` given as keywords.
+    cls : type
+    name : str
+        The name of the argument ``value`` (``"settings"``).
+    caller : callable or str, optional
+        The public function the keywords were passed to (default: ``cls``): a
+        keyword that is none of ``cls``'s fields is a ``TypeError`` that names
+        it, as Python names a function for its own unknown keywords, and lists
+        its keyword-only parameters among the valid keywords.
+    accepted : iterable of str, optional
+        Other keywords that ``caller`` takes as flat keywords (another options
+        object's fields), listed among the valid ones.
+
     Raises
     ------
+    TypeError
+        For a keyword that is none of the fields of ``cls`` (naming ``caller``,
+        the keyword, the nearest valid one and all of them), or ``value`` not a ``cls``.
     ValueError
         If both ``value`` and ``keywords`` are given, naming the keywords.
-    TypeError
-        If ``value`` is not a ``cls``.
 
     Examples
     --------
@@ -255,7 +275,17 @@ def options_object(value, keywords: dict, cls: type, name: str):
     Traceback (most recent call last):
     ...
     ValueError: pass either fraction or its fields, not both (numerator)
+    >>> def halve(fraction=None, *, exact=True, **fields):
+    ...     return options_object(fraction, fields, Fraction, "fraction", caller=halve) / 2
+    >>> halve(numerater=3)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    TypeError: halve() got an unexpected keyword argument 'numerater' (did you mean ...
     """
+    fields = _field_names(cls)
+    unknown = [] if fields is None else [k for k in keywords if k not in fields]
+    if unknown:
+        raise TypeError(_unexpected_keywords(unknown, cls, caller, accepted))
     if value is None:
         return cls(**keywords)
     if keywords:
@@ -266,3 +296,44 @@ def options_object(value, keywords: dict, cls: type, name: str):
             f"got {type(value).__name__} {value!r}"
         )
     return value
+
+
+_NAMED = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+
+
+def _field_names(cls: type, *, offered: bool = False) -> tuple[str, ...] | None:
+    """The public keywords ``cls(...)`` takes, or ``None`` if it takes any (``**kwargs``).
+
+    Beside its signature, the names a wrapper of its ``__init__`` adds (the old name
+    of a renamed field, still accepted for a release), unless ``offered``: the names
+    a message offers.
+    """
+    try:
+        params = list(inspect.signature(cls).parameters.values())
+    except (TypeError, ValueError):  # no signature to read: nothing is known to be wrong
+        return None
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    names = tuple(p.name for p in params if p.kind in _NAMED and not p.name.startswith("_"))
+    if offered:
+        return names
+    wrapper = list(inspect.signature(cls.__init__, follow_wrapped=False).parameters.values())
+    return names + tuple(p.name for p in wrapper[1:] if p.kind in _NAMED and p.name not in names)
+
+
+def _unexpected_keywords(unknown: list, cls: type, caller, accepted) -> str:
+    """The message of Python's own ``TypeError`` for ``unknown``, with the valid keywords."""
+    caller = cls if caller is None else caller
+    own = []
+    if callable(caller) and not isinstance(caller, type):
+        params = inspect.signature(caller).parameters.values()
+        own = [p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    valid = list(dict.fromkeys([*own, *(_field_names(cls, offered=True) or ()), *accepted]))
+    title = caller if isinstance(caller, str) else caller.__qualname__
+    plural = "s" if len(unknown) > 1 else ""
+    close = difflib.get_close_matches(unknown[0], valid, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return (
+        f"{title}() got an unexpected keyword argument{plural} {', '.join(map(repr, unknown))}"
+        f"{hint}; valid keywords: {', '.join(valid)}"
+    )
