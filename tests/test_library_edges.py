@@ -183,3 +183,18 @@ def test_the_deprecated_points_keyword_is_still_accepted():
     with pytest.warns(DeprecationWarning, match="n_points"):
         result = sweep(ARM, paper.XD, grid=grid, configs=2, points=5)
     assert result.settings.n_points == 5
+
+
+# -------------------------------------------------------------- 6. links of no arm
+@pytest.mark.parametrize("links", [None, "abc", [1.0, "a", 1.0], {"a": 1.0}, object()])
+def test_links_that_are_no_numbers_say_what_links_must_be(links):
+    with pytest.raises(ValueError, match="links must be a sequence of positive finite numbers"):
+        PlanarArm(links)
+    with pytest.raises(ValueError) as info:
+        PlanarArm(links)
+    assert "NaN" not in str(info.value) and repr(links) in str(info.value)
+
+
+def test_links_with_nan_still_say_nan():
+    with pytest.raises(ValueError, match=r"^links contains NaN"):
+        PlanarArm([1.0, np.nan, 1.0])

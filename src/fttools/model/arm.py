@@ -42,6 +42,23 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
+def _numbers_or_refuse(links):
+    """``links`` as a float array, or a ``ValueError`` saying what links must be.
+
+    ``None`` would become NaN and a string or a mapping no number: either way the
+    message would speak of a symptom, not of what was given.
+    """
+    try:
+        values = None if links is None else np.asarray(links, dtype=np.float64)
+    except (TypeError, ValueError):
+        values = None
+    if values is None:
+        raise ValueError(
+            f"links must be a sequence of positive finite numbers (the link lengths), got {links!r}"
+        )
+    return values
+
+
 class PlanarArm:
     """A planar serial manipulator with revolute joints.
 
@@ -75,7 +92,7 @@ class PlanarArm:
     """
 
     def __init__(self, links=(1.0, 1.0, 1.0), *, task: str = "position"):
-        links = as_float_array(links, "links")
+        links = as_float_array(_numbers_or_refuse(links), "links")
         if links.ndim != 1 or links.size == 0:
             raise ValueError(f"links must be a non-empty 1-D sequence, got shape {links.shape}")
         if np.any(links <= 0):
