@@ -9,11 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fttools import ControlLaw, PlanarArm, paper
+from fttools import ControlLaw, PlanarArm, paper, simulate_motion
 from fttools.analysis.grid import workspace_grid
 from fttools.analysis.initial import initial_sweep
 from fttools.analysis.sweep import SweepResult, sweep
 from fttools.analysis.truth import TruthResult, truth_sweep
+from fttools.theory.stationary_manifolds import require_off_base
 
 ARM = PlanarArm(paper.LINKS)
 SMALL = {"configs": 2, "n_points": 5}
@@ -198,3 +199,34 @@ def test_links_that_are_no_numbers_say_what_links_must_be(links):
 def test_links_with_nan_still_say_nan():
     with pytest.raises(ValueError, match=r"^links contains NaN"):
         PlanarArm([1.0, np.nan, 1.0])
+
+
+# ---------------------------------------------------------- 7. x_d at the arm's base
+def _base_message(arm, xd) -> str:
+    with pytest.raises(ValueError) as info:
+        require_off_base(arm, xd)
+    return str(info.value)
+
+
+@pytest.mark.parametrize("failed", [(), 1, 2, 3])
+def test_simulate_motion_refuses_a_target_at_the_base_as_the_cli_does(failed):
+    arm = PlanarArm()
+    with pytest.raises(ValueError) as info:
+        simulate_motion(arm, [0.3, 1.0, 0.5], [0.0, 0.0], failed=failed)
+    assert str(info.value) == _base_message(arm, [0.0, 0.0])
+    assert "base of the arm" in str(info.value)
+
+
+def test_simulate_motion_refuses_a_batch_with_one_target_at_the_base():
+    arm = PlanarArm()
+    xd = [[1.5, 1.5], [1e-6, 0.0], [0.5, 0.2]]
+    with pytest.raises(ValueError, match=r"x_d = \[1e-06, 0.0\] is at the base of the arm"):
+        simulate_motion(arm, [0.3, 1.0, 0.5], xd, failed=2)
+    with pytest.raises(ValueError, match="base of the arm"):
+        require_off_base(arm, xd)  # the helper checks every row of a batch
+
+
+def test_simulate_motion_still_takes_targets_off_the_base():
+    arm = PlanarArm()
+    res = simulate_motion(arm, [0.3, 1.0, 0.5], [[1.5, 1.5], [0.5, 0.2]], failed=())
+    assert res.outcome.shape == (2,)

@@ -33,6 +33,7 @@ from fttools.theory.engines import choose_engine
 from fttools.theory.options import MotionOptions
 from fttools.theory.outcomes import MotionResult, Outcome
 from fttools.theory.reachable import reachable_rows
+from fttools.theory.stationary_manifolds import require_off_base
 from fttools.theory.velocities import broadcast_inputs
 from fttools.util.deprecation import renamed_keywords
 
@@ -120,7 +121,8 @@ def simulate_motion(
     ValueError
         For an option out of range, an option given twice, an unknown engine, or
         an engine asked for what it does not do (``engine="compiled"`` with
-        ``record=True`` or on another arm).
+        ``record=True`` or on another arm); for a position task, a target at the
+        base of the arm (:func:`~fttools.theory.stationary_manifolds.require_off_base`).
 
     References
     ----------
@@ -144,6 +146,11 @@ def simulate_motion(
     """
     law = as_control_law(law)
     q0, xd, batch = broadcast_inputs(arm, q0, xd)
+    if arm.task == "position":
+        # At the base joint 1 is free on every self-motion manifold, so the failed arm's
+        # rest points are not isolated: refused here as by every analysis and subcommand.
+        # (For the pose task a turn of joint 1 turns the end effector: nothing is free.)
+        require_off_base(arm, CheckedTarget(arm, xd))
     locked = locked_mask(failed, arm.n, batch)
     options = MotionOptions.merged(options, flat).resolve(arm.reach)
     chosen = choose_engine(engine, arm, options)

@@ -128,12 +128,25 @@ def require_off_base(arm: PlanarArm, xd) -> np.ndarray:
 
     At the base the target constrains no direction of joint 1: the traces of
     (14) and (16) wander without closing, and neither the traced manifolds nor
-    the scan of :mod:`fttools.theory.sink_scan` is validated there.
+    the scan of :mod:`fttools.theory.sink_scan` is validated there. For a batch
+    ``(..., m)`` of targets, the message names the first at the base.
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm
+    >>> from fttools.theory.stationary_manifolds import require_off_base
+    >>> require_off_base(PlanarArm(), [[1.5, 1.5], [0.0, 0.0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: x_d = [0.0, 0.0] is at the base of the arm, where the stationary manifolds are \
+degenerate; choose a target away from the base
     """
     xd = target_position(arm, xd)
-    if np.linalg.norm(xd) < CRITICAL_MARGIN * arm.reach:
+    at_base = np.linalg.norm(xd, axis=-1) < CRITICAL_MARGIN * arm.reach
+    if np.any(at_base):
+        first = xd[np.unravel_index(np.argmax(at_base), at_base.shape)] if xd.ndim > 1 else xd
         raise ValueError(
-            f"x_d = {xd.tolist()} is at the base of the arm, where the stationary manifolds "
+            f"x_d = {first.tolist()} is at the base of the arm, where the stationary manifolds "
             "are degenerate; choose a target away from the base"
         )
     return xd
