@@ -9,6 +9,7 @@ file that is stale (other parameters, version or code), foreign (not a sweep fil
 
 from __future__ import annotations
 
+import errno
 import functools
 import hashlib
 import json
@@ -19,6 +20,8 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from fttools.errors import ResultFileNotFoundError
 
 __all__ = [
     "StaleResultWarning",
@@ -114,8 +117,28 @@ def parameters_key(parameters: dict) -> str:
 
 
 def save_arrays(path: Path, key: str, arrays: dict[str, np.ndarray], meta: dict) -> None:
-    """Write ``arrays`` and ``meta`` to ``path`` atomically: a temporary file, then a rename."""
+    """Write ``arrays`` and ``meta`` to ``path`` atomically: a temporary file, then a rename.
+
+    Raises
+    ------
+    OSError
+        Of the kind the system gave (``PermissionError``, ``FileNotFoundError``, …),
+        naming ``path``: the temporary file is an implementation detail.
+    """
     path = Path(path)
+    try:
+        _save_atomically(path, key, arrays, meta)
+    except OSError as exc:
+        # The system's message names the temporary file (or a parent directory), not the
+        # destination asked for. The same kind of error, so that except PermissionError
+        # and the like still work; only the message is new (a builtin's takes one).
+        kind = type(exc) if type(exc).__module__ == "builtins" else OSError
+        error = kind(f"cannot write {path}: {exc.strerror or exc}")
+        error.errno = exc.errno
+        raise error from exc
+
+
+def _save_atomically(path: Path, key: str, arrays: dict[str, np.ndarray], meta: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -139,11 +162,23 @@ def save_arrays(path: Path, key: str, arrays: dict[str, np.ndarray], meta: dict)
 
 
 def read_arrays(path: Path) -> tuple[str, dict, dict[str, np.ndarray]]:
-    """Key, metadata and arrays of a result file; ``ValueError`` if it is not one."""
+    """Key, metadata and arrays of a result file; ``ValueError`` if it is not one.
+
+    Raises
+    ------
+    ResultFileNotFoundError
+        If ``path`` does not exist (a ``FileNotFoundError`` and a ``ValueError``).
+    ValueError
+        If it is unreadable, corrupt, or no fttools result file.
+    """
     try:
         with np.load(path, allow_pickle=False) as data:
             files = set(data.files)
             contents = {k: data[k] for k in files}
+    except FileNotFoundError as exc:
+        missing = ResultFileNotFoundError(f"{path} does not exist")
+        missing.errno = errno.ENOENT
+        raise missing from exc
     except (OSError, EOFError, ValueError, zipfile.BadZipFile) as exc:
         # Not numpy's own message: for a foreign file it advises loading it unsafely.
         raise ValueError(f"{path} is unreadable or corrupt (not a result file)") from exc
