@@ -294,7 +294,7 @@ class TestProcedureFlags:
 class TestSweepSettings:
     def test_defaults(self):
         s = SweepSettings()
-        assert (s.configs, s.points, s.reachability, s.length, s.convergence_base) == (
+        assert (s.configs, s.n_points, s.reachability, s.length, s.convergence_base) == (
             48,
             51,
             "joint",
@@ -305,7 +305,9 @@ class TestSweepSettings:
 
     def test_values_are_normalised(self):
         s = SweepSettings(configs=np.int64(5), n_points=np.int32(2), empty_value=0, law=None)
-        assert type(s.configs) is int and type(s.points) is int and (s.configs, s.points) == (5, 2)
+        assert (
+            type(s.configs) is int and type(s.n_points) is int and (s.configs, s.n_points) == (5, 2)
+        )
         assert type(s.empty_value) is float and s.empty_value == 0.0
         assert s.law == ControlLaw()
         assert SweepSettings(zero_band=0).zero_band == 0.0

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from fttools import paper
 from fttools.analysis.grid import workspace_grid
-from fttools.analysis.sequence import SequenceResult, sequence_analysis
+from fttools.analysis.sequence import SequenceResult, analyse_sequence
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import SweepResult, sweep
 from fttools.analysis.target import TargetAnalysis, analyse_target
@@ -29,7 +29,7 @@ from fttools.theory.healthy import HealthyMotion, healthy_motion
 from fttools.theory.manifolds import SelfMotion, SelfMotionManifold, self_motion_manifolds
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import MotionResult
-from fttools.theory.sinks import SinkAnalysis, sink_analysis
+from fttools.theory.sinks import SinkAnalysis, analyse_sinks
 from fttools.util import store
 from fttools.util.circle import AngleSet
 
@@ -126,7 +126,7 @@ def test_motion_file_kind(tmp_path, small_sweep):
 
 
 def test_sink_analysis():
-    analysis = sink_analysis(ARM, paper.XD, joint=2)
+    analysis = analyse_sinks(ARM, paper.XD, joint=2)
     again = through_json(analysis)
     assert isinstance(again, SinkAnalysis)
     same(analysis, again)
@@ -185,7 +185,7 @@ def test_a_file_saved_with_the_target_as_a_dict_still_loads(tmp_path, small_swee
 
 
 def test_sequence_result(tmp_path):
-    task = sequence_analysis(ARM, [[1.5, 1.5], [-0.5, 1.8], [0.5, -1.0]], settings=SMALL)
+    task = analyse_sequence(ARM, [[1.5, 1.5], [-0.5, 1.8], [0.5, -1.0]], settings=SMALL)
     assert all(isinstance(t, TargetAnalysis) for t in task.targets)
     again = through_json(task)
     same(task, again)
@@ -197,7 +197,7 @@ def test_sequence_result(tmp_path):
 def test_sequence_result_with_q0_and_truth(tmp_path):
     q0 = np.array([0.5, 0.6, 0.4])
     path = [ARM.fkine(q0), [-0.5, 1.8]]
-    task = sequence_analysis(ARM, path, q0=q0, settings=SMALL, truth=True)
+    task = analyse_sequence(ARM, path, q0=q0, settings=SMALL, truth=True)
     assert task.truth is not None and "truth_failed" in task.moves
     same(task, through_json(task))
     same(task, SequenceResult.load(task.save(tmp_path / "task.npz")))

@@ -69,7 +69,7 @@ def test_a_longer_task_keeps_fewer_guarantees(cycle):
         )
     assert cycle.moves["locks"].shape == (3, 3)
     assert np.all(cycle.moves["truth_failed"] >= cycle.moves["failed"])
-    assert cycle.breaks.shape == (3, SMALL.points, 4)
+    assert cycle.breaks.shape == (3, SMALL.n_points, 4)
     assert np.all((cycle.breaks >= 0) & (cycle.breaks <= 1))
     # An arbitrary joint breaks the task wherever some joint does.
     assert np.all(cycle.breaks[..., 0] >= cycle.breaks[..., 1:].max(axis=-1) - 1e-12)

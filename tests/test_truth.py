@@ -47,7 +47,7 @@ def truth(request, paper_truth, unequal_truth):
 
 class TestCounts:
     def test_one_simulation_per_point_and_joint(self, truth):
-        expected = truth.counts["valid"] * SMALL.points
+        expected = truth.counts["valid"] * SMALL.n_points
         for j in range(truth.arm.n):
             np.testing.assert_array_equal(truth.counts["points"][:, j], expected)
         np.testing.assert_array_equal(truth.counts["outcomes"].sum(-1), truth.counts["points"])
@@ -196,7 +196,7 @@ def test_the_truth_of_one_sample_by_an_independent_integrator(paper_target):
     arm, x = PlanarArm(), np.array([1.0, 1.0])
     out = evaluate_truth(arm, PAPER_XD, [x], paper_target, SMALL)
     q0 = np.concatenate(self_motion_samples(arm, x, SMALL.configs))
-    nominal = healthy_motion(arm, q0, PAPER_XD, n_points=SMALL.points)
+    nominal = healthy_motion(arm, q0, PAPER_XD, n_points=SMALL.n_points)
     assert not nominal.singular.any()
     reached = np.array(
         [
@@ -204,12 +204,12 @@ def test_the_truth_of_one_sample_by_an_independent_integrator(paper_target):
             for path in nominal.q
         ]
     )  # (configurations, points, joints)
-    w = np.r_[0.5, np.ones(SMALL.points - 2), 0.5] / (SMALL.points - 1)
+    w = np.r_[0.5, np.ones(SMALL.n_points - 2), 0.5] / (SMALL.n_points - 1)
     per_joint = 100 * np.mean(np.einsum("cpj,p->cj", reached, w), axis=0)
     any_joint = 100 * np.mean(reached.all(axis=-1) @ w)
     # Equal unless a point's outcome differs between the integrators: none does here.
     np.testing.assert_allclose(out["Tavg"][0], np.r_[any_joint, per_joint], rtol=0, atol=1e-9)
-    assert out["points"][0].tolist() == [len(q0) * SMALL.points] * 3
+    assert out["points"][0].tolist() == [len(q0) * SMALL.n_points] * 3
 
 
 def test_findings_confirmed_by_an_independent_integrator(paper_truth):
