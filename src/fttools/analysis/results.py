@@ -87,6 +87,8 @@ class GridResult:
 
     KIND: ClassVar[str] = ""
     MEASURE_NAMES: ClassVar[tuple[str, ...]] = MEASURES
+    #: Among them always ``configurations``, ``valid``, ``brute_force`` and ``time_checks``:
+    #: the counts of the JSON layout all grid results share (:meth:`to_dict`).
     COUNT_NAMES: ClassVar[tuple[str, ...]] = ()
 
     arm: PlanarArm
@@ -184,7 +186,18 @@ class GridResult:
         return markdown_table(["failure", *names], rows, ["{}"] + [f"{{:.{digits}f}}"] * len(names))
 
     def to_dict(self) -> dict:
-        """JSON-ready: the grid, the settings, every measure per case (NaN → ``None``)."""
+        """JSON-ready, the layout of ``fttools sweep --json`` that every grid result shares.
+
+        The grid, the settings, every measure per case (NaN → ``None``), the counts
+        behind them per sample (``configurations``, ``valid_configurations``, and per
+        joint from 1 ``brute_force_checks`` and ``time_checks``), the analysis of the
+        fixed position (``target``), the fttools version and the key.
+        """
+        per_joint = {
+            name: {str(j + 1): self.counts[count][:, j].tolist() for j in range(self.arm.n)}
+            for name, count in (("brute_force_checks", "brute_force"),
+                                ("time_checks", "time_checks"))
+        }  # fmt: skip
         return {
             "xd": self.xd.tolist(),
             "links": self.arm.links.tolist(),
@@ -196,6 +209,9 @@ class GridResult:
                 name: {case: _listed(self.measures[name][case]) for case in self.cases}
                 for name in self.MEASURE_NAMES
             },
+            "configurations": np.asarray(self.counts["configurations"]).tolist(),
+            "valid_configurations": np.asarray(self.counts["valid"]).tolist(),
+            **per_joint,
             "target": self.target.summary_dict()
             if isinstance(self.target, TargetAnalysis)
             else self.target,

@@ -89,7 +89,9 @@ class SweepResult(GridResult):
     simulations per sample and joint, and those that missed ``x_d``), also
     offered as attributes, and ``time_checks`` (shape ``(N, n)``: the
     simulations a time budget added,
-    :attr:`~fttools.analysis.settings.SweepSettings.time_budget`).
+    :attr:`~fttools.analysis.settings.SweepSettings.time_budget`). Its
+    :meth:`~fttools.analysis.results.GridResult.to_dict` is the JSON contract of
+    ``fttools sweep --json``.
     """
 
     KIND = "fttools.sweep"
@@ -110,22 +112,6 @@ class SweepResult(GridResult):
     @property
     def brute_force_failed(self) -> np.ndarray:
         return self.counts["brute_force_failed"]
-
-    def to_dict(self) -> dict:
-        """The JSON contract of ``fttools sweep --json`` (NaN → ``None``)."""
-        out = super().to_dict()
-        target = out.pop("target")
-        version, key = out.pop("fttools_version"), out.pop("key")
-        out["configurations"] = self.configurations.tolist()
-        out["valid_configurations"] = self.valid.tolist()
-        out["brute_force_checks"] = {
-            str(j + 1): self.brute_force[:, j].tolist() for j in range(self.arm.n)
-        }
-        out["time_checks"] = {
-            str(j + 1): self.counts["time_checks"][:, j].tolist() for j in range(self.arm.n)
-        }
-        out.update(target=target, fttools_version=version, key=key)
-        return out
 
 
 def sweep(

@@ -38,6 +38,8 @@ Goel, Maciejewski & Balakrishnan, §IV-C (sink ranges) and §V (procedure).
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from fttools import paper
@@ -118,7 +120,9 @@ def evaluate_truth(
     dict of numpy.ndarray
         Each of :data:`TRUTH_MEASURES`, shape ``(N, n + 1)`` (any joint, joint
         1, …); ``"configurations"`` and ``"valid"``, shape ``(N,)``; each of
-        :data:`COUNTS` (points per joint), shape ``(N, n)``; ``"outcomes"``,
+        :data:`COUNTS` (points per joint), shape ``(N, n)``; ``"brute_force"``
+        and ``"time_checks"`` (the procedure's simulations, as the sweep counts
+        them), shape ``(N, n)``; ``"outcomes"``,
         shape ``(N, n, 4)``, simulated :class:`~fttools.theory.outcomes.Outcome`
         counts; ``"records_*"``: one row per finding.
     """
@@ -143,6 +147,11 @@ def evaluate_truth(
     false_unreachable = ~reach & success
     out["configurations"] = flags.configurations
     out["valid"] = flags.valid
+    # The procedure's own simulations, counted as the sweep counts them: the same run
+    # behind both, the same counts in both documents.
+    out["brute_force"] = flags.per_sample(flags.check)
+    checks = flags.time_check
+    out["time_checks"] = flags.per_sample(np.zeros_like(flags.check) if checks is None else checks)
     for name, mask in (
         ("points", np.ones_like(reach)),
         ("reachable", reach),
@@ -175,7 +184,8 @@ class TruthResult(GridResult):
     ----------
     counts : dict
         Per-sample point counts (:data:`COUNTS`, shape ``(N, n)``),
-        ``"configurations"`` and ``"valid"`` (shape ``(N,)``) and
+        ``"configurations"`` and ``"valid"`` (shape ``(N,)``), the sweep's
+        ``"brute_force"`` and ``"time_checks"`` (shape ``(N, n)``) and
         ``"outcomes"`` (shape ``(N, n, len(Outcome))``, by
         :class:`~fttools.theory.outcomes.Outcome`).
     records : dict
@@ -193,7 +203,19 @@ class TruthResult(GridResult):
 
     KIND = "fttools.truth"
     MEASURE_NAMES = TRUTH_MEASURES
-    COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes")
+    COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes", "brute_force", "time_checks")
+    #: A file saved before the truth kept the sweep's counts has no time checks: zeros, as
+    #: for a sweep's file (exact without a time budget; with one, they were not counted).
+    ADDED_COUNTS: ClassVar[dict[str, str]] = {"time_checks": "points"}
+
+    @classmethod
+    def count_from(cls, arrays: dict, name: str) -> np.ndarray:
+        """Count ``name`` of a file's arrays; the sweep's counts also from files without them."""
+        if name == "brute_force" and name not in arrays:
+            # The procedure simulates the reachable points inside a sink range: exactly
+            # the reachable ones the guarantee alone leaves out.
+            return arrays["reachable"] - arrays["guaranteed"]
+        return super().count_from(arrays, name)
 
     @property
     def simulations(self) -> int:
@@ -232,7 +254,7 @@ class TruthResult(GridResult):
         return rows
 
     def to_dict(self) -> dict:
-        """JSON-ready: the sweep's layout, the point counts and the findings."""
+        """JSON-ready: the sweep's layout (every key of it), the point counts and the findings."""
         out = super().to_dict()
         out["counts"] = {k: np.asarray(v).tolist() for k, v in self.counts.items()}
         out["findings"] = self.findings()
