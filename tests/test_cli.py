@@ -125,7 +125,7 @@ def test_simulate_other_arm_and_gain(capsys):
     )  # fmt: skip
     assert status == 0
     doc = json.loads(out)
-    assert doc["links"] == [1.2, 0.9, 0.6] and doc["control"]["gain"] == 5.0
+    assert doc["links"] == [1.2, 0.9, 0.6] and doc["law"]["gain"] == 5.0
     # The physics, checked apart from the simulator: joint 3 stayed at 40°, the reported
     # x_final is the forward kinematics of q_final, and an LSODA run of the plain law with
     # gain 1 (gain and cap only rescale time) agrees on the outcome.
@@ -680,7 +680,7 @@ def test_stationary_and_sinks_take_the_weight(capsys):
     assert status == 0 and json.loads(out)["law"]["weight"] == np.diag([1.0, 3.0, 3.0]).tolist()
     status, out, err = run(capsys, "simulate", "--q0", "0", "90", "45", "--xd", *XD_ARGS,
                            *weight, "--json")  # fmt: skip
-    assert status == 0 and json.loads(out)["control"]["weight"] == np.diag([1, 3, 3]).tolist()
+    assert status == 0 and json.loads(out)["law"]["weight"] == np.diag([1, 3, 3]).tolist()
     status, out, err = run(capsys, "sinks", "--xd", *XD_ARGS, "--joint", "1", "--weight", "0")
     assert status == 2 and err.count("\n") == 1 and "W" in err
 

@@ -154,8 +154,8 @@ def test_target_analysis(target):
 
 def test_sweep_holds_the_target(tmp_path, small_sweep, target):
     assert isinstance(small_sweep.target, TargetAnalysis)
-    # The JSON keeps its layout: the target's summary, in degrees.
-    assert small_sweep.to_dict()["target"] == target.summary_dict()
+    # The JSON keeps its layout: the target's summary, in degrees, as "xd_analysis".
+    assert small_sweep.to_dict()["xd_analysis"] == target.summary_dict()
     json.dumps(small_sweep.to_dict())
     loaded = SweepResult.load(small_sweep.save(tmp_path / "sweep.npz"))
     assert isinstance(loaded.target, TargetAnalysis)

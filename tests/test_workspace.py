@@ -372,7 +372,7 @@ class TestResultFiles:
         loaded = SweepResult.load(next(tmp_path.glob("sweep-*.npz")))
         # JSON turns the target's tuples into lists; compare it through JSON too.
         assert loaded.to_dict() == first.to_dict() | {
-            "target": json.loads(json.dumps(first.to_dict()["target"]))
+            "xd_analysis": json.loads(json.dumps(first.to_dict()["xd_analysis"]))
         }
         # The file keeps the analysis of x_d itself, not only its summary.
         assert loaded.target.sink_ranges == first.target.sink_ranges

@@ -48,6 +48,7 @@ _NAMES = {
     "run_chunks": "fttools.analysis.chunked",
     "run_grid": "fttools.analysis.driver",
     "sample_measures": "fttools.analysis.measures",
+    "sequence_parameters": "fttools.analysis.sequence",
     "sweep": "fttools.analysis.sweep",
     "sweep_parameters": "fttools.analysis.sweep",
     "sweep_settings": "fttools.analysis.settings",

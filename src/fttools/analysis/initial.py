@@ -65,6 +65,8 @@ class InitialSweepResult(SweepResult):
     """
 
     KIND = "fttools.initial"
+    #: Not the analysis of one ``x_d``: how the candidates' analyses were made.
+    ANALYSIS_KEY = "candidates_analysis"
 
     xi: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     q0: np.ndarray | None = None
@@ -87,7 +89,8 @@ class InitialSweepResult(SweepResult):
         """The JSON contract of ``fttools sweep --xi --json``: the sweep's, per candidate ``x_d``.
 
         ``x`` lists the candidates; ``xi`` and ``q0_deg`` (``None``: every
-        configuration of ``x_i``) replace the sweep's ``xd``.
+        configuration of ``x_i``) replace the sweep's ``xd``, and
+        ``candidates_analysis`` (how the candidates were analysed) its ``xd_analysis``.
         """
         out = super().to_dict()
         out.pop("xd")

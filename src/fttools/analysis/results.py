@@ -90,6 +90,8 @@ class GridResult:
     #: Among them always ``configurations``, ``valid``, ``brute_force`` and ``time_checks``:
     #: the counts of the JSON layout all grid results share (:meth:`to_dict`).
     COUNT_NAMES: ClassVar[tuple[str, ...]] = ()
+    #: The JSON key of :attr:`target`: what the analysis it holds is of.
+    ANALYSIS_KEY: ClassVar[str] = "xd_analysis"
 
     arm: PlanarArm
     xd: np.ndarray
@@ -191,7 +193,7 @@ class GridResult:
         The grid, the settings, every measure per case (NaN → ``None``), the counts
         behind them per sample (``configurations``, ``valid_configurations``, and per
         joint from 1 ``brute_force_checks`` and ``time_checks``), the analysis of the
-        fixed position (``target``), the fttools version and the key.
+        fixed position under :attr:`ANALYSIS_KEY`, the fttools version and the key.
         """
         per_joint = {
             name: {str(j + 1): self.counts[count][:, j].tolist() for j in range(self.arm.n)}
@@ -212,7 +214,7 @@ class GridResult:
             "configurations": np.asarray(self.counts["configurations"]).tolist(),
             "valid_configurations": np.asarray(self.counts["valid"]).tolist(),
             **per_joint,
-            "target": self.target.summary_dict()
+            self.ANALYSIS_KEY: self.target.summary_dict()
             if isinstance(self.target, TargetAnalysis)
             else self.target,
             "fttools_version": self.version,

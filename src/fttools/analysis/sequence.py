@@ -68,12 +68,13 @@ from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.util import store
+from fttools.util.circle import to_degrees, to_radians
 from fttools.util.deprecation import deprecated_alias
 from fttools.util.report import MarkdownTable, markdown_table
 from fttools.util.store import array_from_json
 from fttools.util.validation import as_angles, as_float_array
 
-__all__ = ["SequenceResult", "analyse_sequence", "task_path"]
+__all__ = ["SequenceResult", "analyse_sequence", "sequence_parameters", "task_path"]
 
 #: Consecutive positions closer than this fraction of the reach are the same: a move
 #: needs two different positions.
@@ -154,11 +155,18 @@ class SequenceResult:
         The analyses of ``x_1 … x_k``.
     findings : list of dict
         With ``truth``: the false claims, locks the convergence guarantee covers
-        whose simulation missed a remaining target — the move and joint (from 1),
-        the point, the lock configuration, the move that failed, the
-        configuration it started from, how it ended and where (angles in degrees).
+        whose simulation missed a remaining target — the move, joint and point
+        of the lock (each from 1; point 1 is the move's first), the lock
+        configuration, the move that failed, the configuration it started from,
+        how it ended and where (angles in degrees, in ``(-180, 180]``): rows
+        as a user reads them.
     elapsed : float
         Seconds.
+    version : str or None
+        The fttools version that computed it (``None``: a result saved before
+        results said it).
+    key : str or None
+        The key of its parameters (:func:`sequence_parameters`), as a sweep's.
     """
 
     arm: PlanarArm
@@ -174,6 +182,8 @@ class SequenceResult:
     targets: tuple = field(repr=False)
     findings: list = field(default_factory=list, repr=False)
     elapsed: float = 0.0
+    version: str | None = None
+    key: str | None = field(default=None, repr=False)
 
     @property
     def cases(self) -> tuple[str, ...]:
@@ -262,6 +272,8 @@ class SequenceResult:
             "targets": [t.to_dict() for t in self.targets],
             "findings": self.findings,
             "elapsed": self.elapsed,
+            "fttools_version": self.version,
+            "key": self.key,
             "arm": self.arm.to_dict(),
             "q0": None if self.q0 is None else self.q0.tolist(),
         }
@@ -297,6 +309,9 @@ class SequenceResult:
                 for name, per in d.items()
             }
 
+        findings = list(data["findings"])
+        if "fttools_version" not in data:
+            findings = [_as_read(f) for f in findings]
         return {
             "arm": PlanarArm.from_dict(data["arm"]),
             "settings": SweepSettings.from_dict(data["settings"]),
@@ -305,8 +320,10 @@ class SequenceResult:
             "configurations": int(data["configurations"]),
             "valid": int(data["valid_configurations"]),
             "targets": tuple(TargetAnalysis.from_dict(t) for t in data["targets"]),
-            "findings": list(data["findings"]),
+            "findings": findings,
             "elapsed": float(data["elapsed"]),
+            "version": data.get("fttools_version"),
+            "key": data.get("key"),
         }
 
     # ----------------------------------------------------------------- files
@@ -388,6 +405,55 @@ class SequenceResult:
 
 def _point(x) -> str:
     return f"({x[0]:.3g}, {x[1]:.3g})"
+
+
+#: The angles of a finding, in degrees.
+FINDING_ANGLES = ("q_deg", "start_deg", "q_final_deg")
+
+
+def _as_read(finding: dict) -> dict:
+    """A finding of a document older than ``fttools_version`` in it, as findings are now.
+
+    Those counted the lock's point from 0 and gave the angles unwrapped.
+    """
+    out = dict(finding)
+    out["point"] = int(finding["point"]) + 1
+    for name in FINDING_ANGLES:
+        out[name] = to_degrees(to_radians(finding[name])).tolist()
+    return out
+
+
+def sequence_parameters(
+    arm: PlanarArm,
+    path,
+    q0,
+    settings: SweepSettings,
+    truth: bool,
+    targets: list[TargetAnalysis] | None = None,
+) -> dict:
+    """Everything that determines a task's result, JSON-ready: its :attr:`~SequenceResult.key`.
+
+    As for a sweep (:func:`fttools.analysis.sweep.sweep_parameters`): the arm, the
+    path, the start configuration, the settings, whether every lock is simulated,
+    the analyses of the targets if passed in (by the digest of their summaries), the
+    fttools version and the digest of its code.
+    """
+    from fttools import __version__
+
+    return {
+        "links": arm.links.tolist(),
+        "task": arm.task,
+        "path": np.asarray(path, dtype=np.float64).tolist(),
+        "q0": None if q0 is None else np.asarray(q0, dtype=np.float64).tolist(),
+        "settings": settings.to_dict(),
+        "truth": bool(truth),
+        "targets_digest": None
+        if targets is None
+        else store.parameters_key([t.summary_dict() for t in targets]),
+        "analysis": "sequence",
+        "fttools": __version__,
+        "code": store.code_digest(),
+    }
 
 
 def _chains(arm, path, q_lock, joint, first_move, law):
@@ -490,6 +556,7 @@ def analyse_sequence(
         starts = q0[None]
     else:
         starts = self_motion_samples_many(arm, path[:1], settings.configs)[0]
+    given = targets
     if targets is None:
         analysed = {}
         for x in path[1:]:
@@ -503,6 +570,8 @@ def analyse_sequence(
         raise ValueError(f"{len(targets)} target analyses for {k} moves")
     for x, target in zip(path[1:], targets, strict=True):
         target.check_matches(arm, x, zero_band=settings.zero_band, law=settings.law)
+    # Before the analyses computed here are filled in: those follow from the rest.
+    parameters = sequence_parameters(arm, path, q0, settings, truth, given)
 
     # The healthy task: each move from where the previous one arrived.
     moves, valid = [], np.ones(len(starts), dtype=bool)
@@ -538,16 +607,17 @@ def analyse_sequence(
     )
     # With the truth: the locks the guarantee covers whose simulation missed a target.
     covered = ~np.concatenate([need[j][where[j]] for j in range(k)]).astype(bool)
+    # As a user reads them: counted from 1, angles wrapped (SequenceResult.findings).
     findings = [
         {
             "move": int(first[r]),
             "joint": int(joint[r]) + 1,
-            "point": int(point[r]),
-            "q_deg": np.degrees(q_lock[r]).tolist(),
+            "point": int(point[r]) + 1,
+            "q_deg": to_degrees(q_lock[r]).tolist(),
             "failed_move": int(failed_move[r]),
-            "start_deg": np.degrees(failed_start[r]).tolist(),
+            "start_deg": to_degrees(failed_start[r]).tolist(),
             "outcome": Outcome(int(failed_outcome[r])).name.lower(),
-            "q_final_deg": np.degrees(failed_end[r]).tolist(),
+            "q_final_deg": to_degrees(failed_end[r]).tolist(),
         }
         for r in np.flatnonzero(covered & ~ok)
     ]
@@ -631,6 +701,8 @@ def analyse_sequence(
         targets=tuple(targets),
         findings=findings,
         elapsed=time.perf_counter() - start,
+        version=parameters["fttools"],
+        key=store.parameters_key(parameters),
     )
 
 

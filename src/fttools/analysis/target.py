@@ -83,7 +83,7 @@ class TargetAnalysis:
     def summary_dict(self) -> dict:
         """JSON-ready, in degrees: the boxes' bounds, the reachable and the sink ranges.
 
-        The ``"target"`` of ``fttools sweep --json``, and what the key of a sweep
+        The ``"xd_analysis"`` of ``fttools sweep --json``, and what the key of a sweep
         given this analysis digests (:func:`~fttools.analysis.sweep.sweep_parameters`).
         """
 

@@ -54,6 +54,7 @@ from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
+from fttools.util.circle import to_degrees
 
 __all__ = ["TruthResult", "evaluate_truth", "truth_sweep"]
 
@@ -191,8 +192,8 @@ class TruthResult(GridResult):
     records : dict
         The findings, one row each: ``x`` (its initial position), ``q`` (the
         configuration at the lock), ``joint`` (from 1), ``point`` (index on the
-        nominal trajectory, 0 at ``x``), ``kind`` (:data:`FALSE_CLAIM` or
-        :data:`FALSE_UNREACHABLE`), ``outcome`` and ``q_final`` (where the
+        nominal trajectory, 0 at ``x``; :meth:`findings` counts from 1), ``kind``
+        (:data:`FALSE_CLAIM` or :data:`FALSE_UNREACHABLE`), ``outcome`` and ``q_final`` (where the
         failed arm stopped); in the files of ``make truth`` also
         ``reference_reaches``, the verdict of the reference's independent LSODA
         integration (:func:`fttools.reference.reference_reaches`).
@@ -223,7 +224,11 @@ class TruthResult(GridResult):
         return int(self.counts["points"].sum())
 
     def findings(self, kind: int | None = None) -> list[dict]:
-        """The findings as JSON-ready rows (joints from 1, angles in degrees).
+        """The findings as JSON-ready rows, as a user reads them.
+
+        Joints and trajectory points count from 1 (point 1 is the trajectory's
+        first, at ``x``); angles are degrees in ``(-180, 180]``. :attr:`records`
+        keeps the indices from 0 and the angles continuous, in radians.
 
         Parameters
         ----------
@@ -245,10 +250,10 @@ class TruthResult(GridResult):
                     else "false unreachable",
                     "x": self.records["x"][k].tolist(),
                     "joint": int(self.records["joint"][k]),
-                    "point": int(self.records["point"][k]),
-                    "q_deg": np.degrees(self.records["q"][k]).tolist(),
+                    "point": int(self.records["point"][k]) + 1,
+                    "q_deg": to_degrees(self.records["q"][k]).tolist(),
                     "outcome": Outcome(int(self.records["outcome"][k])).name.lower(),
-                    "q_final_deg": np.degrees(self.records["q_final"][k]).tolist(),
+                    "q_final_deg": to_degrees(self.records["q_final"][k]).tolist(),
                 }
             )
         return rows

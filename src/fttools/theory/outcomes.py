@@ -202,7 +202,7 @@ class MotionResult:
             "slowest_eigenvalue": np.where(
                 np.isnan(self.slowest_eigenvalue), None, self.slowest_eigenvalue
             ).tolist(),
-            "control": self.law.to_dict(),
+            "law": self.law.to_dict(),
             "arm": self.arm.to_dict(),
             **{name: json_array(getattr(self, name)) for name in _EXACT if name != "outcome_code"},
             "outcome_code": self.outcome.tolist(),
@@ -241,7 +241,8 @@ class MotionResult:
             ]
         return cls(
             arm=arm,
-            law=ControlLaw.from_dict(data["control"]),
+            # "control": the name of dicts written before the law had one name everywhere.
+            law=ControlLaw.from_dict(data["law"] if "law" in data else data["control"]),
             outcome=fields.pop("outcome_code"),
             _paths=paths,
             **fields,

@@ -183,14 +183,18 @@ class SinkAnalysis:
         return self.manifolds.joint
 
     def summary_dict(self) -> dict:
-        """JSON-ready, degrees: the segments and the sink range (``fttools sinks --json``)."""
+        """JSON-ready, degrees: the segments and the sink range (``fttools sinks --json``).
+
+        A segment names its manifold by number, from 1, as ``fttools box`` prints
+        manifolds; :meth:`to_dict` keeps the index into its ``manifolds``, from 0.
+        """
         return {
             "xd": self.manifolds.xd.tolist(),
             "links": self.manifolds.arm.links.tolist(),
             "joint": self.joint,
             "zero_band": self.zero_band,
             "segments": [
-                {"kind": s.kind, "manifold": s.manifold, "q_deg": to_degrees(s.q).tolist()}
+                {"kind": s.kind, "manifold": s.manifold + 1, "q_deg": to_degrees(s.q).tolist()}
                 for s in self.segments
             ],
             "sink_range_deg": [list(arc) for arc in self.sink_range.to_degrees()]
