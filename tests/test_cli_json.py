@@ -189,3 +189,37 @@ def test_truth_findings_wrap_what_the_records_keep_continuous():
     np.testing.assert_allclose([f["q_final_deg"] for f in rows],
                                to_degrees(truth.records["q_final"]))  # fmt: skip
     assert [f["point"] for f in rows] == (truth.records["point"] + 1).tolist()
+
+
+# --------------------------------------------------------------------------- item 18
+def test_a_sequence_says_what_an_undefined_measure_means(capsys):
+    out = run(capsys, *TASK)
+    table = out.split("per move and joint")[0]
+    assert "nan" in table  # F100 for an arbitrary joint: no configuration reachable all along
+    assert "nan: undefined" in out
+    assert "no configuration of x_0 qualifies" in out.split("nan: undefined")[1].splitlines()[0]
+
+
+def test_a_task_of_one_move_says_move(capsys):
+    out = run(capsys, "sequence", "--path", "1.5", "1.5", "-1.8", "0.3", "--configs", "2",
+              "--points", "5")  # fmt: skip
+    assert ": 1 move from every configuration" in out and "1 moves" not in out
+    assert "nan: undefined" not in out  # no measure undefined: no note
+
+
+def test_the_sweep_says_over_how_many_samples_each_mean_is(capsys):
+    from fttools import PlanarArm
+    from fttools.analysis.settings import SweepSettings
+    from fttools.analysis.sweep import sweep
+
+    out = run(capsys, "sweep", *TAPERED, *SMALL_GRID)
+    library = sweep(PlanarArm([1.0, 0.7, 0.4]), [0.735, 0.735], grid=6,
+                    settings=SweepSettings(configs=2, n_points=5))  # fmt: skip
+    header = re.search(r"each mean is over this many samples \(of (\d+) initial positions", out)
+    assert header and int(header.group(1)) == len(library)
+    rows = out[header.end() :].splitlines()[1:]
+    for case in library.cases:
+        label = "any" if case == "any" else f"joint {case}"
+        row = next(r for r in rows if r.strip().startswith(label + " "))
+        counts = [int(np.isfinite(library.measure(m, case)).sum()) for m in library.MEASURE_NAMES]
+        assert [int(v) for v in row.split()[-len(counts) :]] == counts

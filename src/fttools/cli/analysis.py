@@ -217,12 +217,24 @@ def _timing(result) -> str:
     return result.run.describe(result.elapsed) if result.run else f"{result.elapsed:.1f} s"
 
 
-def _print_means(result, names) -> None:
-    """The workspace mean of each measure, for an arbitrary joint and for each joint."""
+def _print_means(result, names, samples: str) -> None:
+    """The workspace mean of each measure per case, and how many samples each is over.
+
+    A measure is undefined (NaN) at some samples (no valid configuration; for F100
+    no configuration reachable all along): its mean is over the others, so the
+    count is printed too; ``samples`` names them ("initial positions", ...).
+    """
     print("  case    " + "".join(f"{m:>8}" for m in names))
     for case, means in result.means(names).items():
-        label = "any" if case == "any" else f"joint {case}"
-        print(f"  {label:<8}" + "".join(f"{means[m]:8.2f}" for m in names))
+        print(f"  {_case_label(case):<8}" + "".join(f"{means[m]:8.2f}" for m in names))
+    print(f"each mean is over this many samples (of {len(result)} {samples}; nan: over none):")
+    for case in result.cases:
+        counts = [int(np.isfinite(result.measure(m, case)).sum()) for m in names]
+        print(f"  {_case_label(case):<8}" + "".join(f"{c:8d}" for c in counts))
+
+
+def _case_label(case: str) -> str:
+    return "any" if case == "any" else f"joint {case}"
 
 
 def _cmd_sweep(args) -> int:
@@ -263,8 +275,8 @@ def _report_sweep(args, result, headline, nouns, what) -> int:
         print_json(result.to_dict(), indent=None)
         return finish_outputs(args, result.to_dict, figure=figure)
     print(headline())
-    print(f"mean over {nouns[0]}, % (NaN-free samples):")
-    _print_means(result, MEASURES)
+    print(f"mean over {nouns[0]}, % (over the samples where a measure is defined):")
+    _print_means(result, MEASURES, nouns[1])
     full = np.mean(result.measure("R100") == 100.0) * 100
     print(f"{nouns[1]} with R100 = 100 % for an arbitrary joint: {full:.1f} %")
     return finish_outputs(args, result.to_dict, indent=None, figure=figure, what=what)
@@ -325,8 +337,9 @@ def _cmd_sequence(args) -> int:
     start = (
         "every configuration" if q0 is None else f"q0 = {format_vector(np.asarray(args.q0))} deg"
     )
+    moves = f"{result.n_moves} move" + ("" if result.n_moves == 1 else "s")
     print(
-        f"task {points}, links {arm.links.tolist()}: {result.n_moves} moves from {start} of x_0 "
+        f"task {points}, links {arm.links.tolist()}: {moves} from {start} of x_0 "
         f"({result.valid} of {result.configurations} configurations free of singularities), "
         f"{result.elapsed:.1f} s"
     )
@@ -334,8 +347,11 @@ def _cmd_sequence(args) -> int:
     names = [*MEASURES, *(result.truth or {})]
     print("  case    " + "".join(f"{m:>8}" for m in names))
     for case in result.cases:
-        label = "any" if case == "any" else f"joint {case}"
-        print(f"  {label:<8}" + "".join(f"{result.measure(m, case):8.2f}" for m in names))
+        values = "".join(f"{result.measure(m, case):8.2f}" for m in names)
+        print(f"  {_case_label(case):<8}{values}")
+    undefined = _undefined_note(result, names)
+    if undefined:
+        print(undefined)
     print(
         "per move and joint: locks out of reach of a remaining target; brute-force chains, missed:"
     )
@@ -352,6 +368,22 @@ def _cmd_sequence(args) -> int:
                 line += f"; every lock simulated: {int(result.moves['truth_failed'][j, i])} missed"
             print(line)
     return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="figure")
+
+
+def _undefined_note(result, names) -> str:
+    """What a ``nan`` in a task's table means, or ``""`` where there is none."""
+    if not any(np.isnan(result.measure(m, c)) for m in names for c in result.cases):
+        return ""
+    if result.valid == 0:
+        return "nan: undefined, no configuration of x_0 moves free of singularities"
+    # Only the convergence measures over the reachable part can be undefined here.
+    truth = result.truth is not None
+    full = "F100 and T100 count" if truth else "F100 counts"
+    part = "Favg, Fsens, Tavg and Tsens" if truth else "Favg and Fsens"
+    return (
+        f"nan: undefined, no configuration of x_0 qualifies: {full} only the configurations "
+        f"reachable along the whole task, {part} only those with some reachable length"
+    )
 
 
 def _cmd_truth(args) -> int:
@@ -373,10 +405,10 @@ def _cmd_truth(args) -> int:
         f"(grid {result.grid.size} x {result.grid.size}), {result.simulations} simulated "
         f"locks, {timing}"
     )
-    print("mean over the workspace, % (NaN-free samples); R reachable, G guaranteed, "
-          "F the procedure, T the truth:")  # fmt: skip
+    print("mean over the workspace, % (over the samples where a measure is defined); "
+          "R reachable, G guaranteed, F the procedure, T the truth:")  # fmt: skip
     names = [f"{family}{suffix}" for suffix in ("100", "avg") for family in FAMILIES]
-    _print_means(result, names)
+    _print_means(result, names, "initial positions")
     claims = len(result.findings(FALSE_CLAIM))
     unreachable = len(result.findings(FALSE_UNREACHABLE))
     print(
