@@ -449,7 +449,7 @@ def sequence_parameters(
         "truth": bool(truth),
         "targets_digest": None
         if targets is None
-        else store.parameters_key([t.summary_dict() for t in targets]),
+        else store.parameters_key({"targets": [t.summary_dict() for t in targets]}),
         "analysis": "sequence",
         "fttools": __version__,
         "code": store.code_digest(),
