@@ -99,9 +99,13 @@ class GridResult:
 
     KIND: ClassVar[str] = ""
     MEASURE_NAMES: ClassVar[tuple[str, ...]] = MEASURES
+    #: Among them always ``configurations``, ``valid``, ``brute_force`` and ``time_checks``:
+    #: the counts of the JSON layout all grid results share (:meth:`to_dict`).
     COUNT_NAMES: ClassVar[tuple[str, ...]] = ()
     #: The name of :attr:`fixed_position` in the repr.
     FIXED_NAME: ClassVar[str] = "x_d"
+    #: The JSON key of :attr:`target`: what the analysis it holds is of.
+    ANALYSIS_KEY: ClassVar[str] = "xd_analysis"
 
     arm: PlanarArm
     xd: np.ndarray
@@ -232,7 +236,18 @@ class GridResult:
         return markdown_table(["failure", *names], rows, ["{}"] + [f"{{:.{digits}f}}"] * len(names))
 
     def to_dict(self) -> dict:
-        """JSON-ready: the grid, the settings, every measure per case (NaN → ``None``)."""
+        """JSON-ready, the layout of ``fttools sweep --json`` that every grid result shares.
+
+        The grid, the settings, every measure per case (NaN → ``None``), the counts
+        behind them per sample (``configurations``, ``valid_configurations``, and per
+        joint from 1 ``brute_force_checks`` and ``time_checks``), the analysis of the
+        fixed position under :attr:`ANALYSIS_KEY`, the fttools version and the key.
+        """
+        per_joint = {
+            name: {str(j + 1): self.counts[count][:, j].tolist() for j in range(self.arm.n)}
+            for name, count in (("brute_force_checks", "brute_force"),
+                                ("time_checks", "time_checks"))
+        }  # fmt: skip
         return {
             "xd": self.xd.tolist(),
             "links": self.arm.links.tolist(),
@@ -244,7 +259,10 @@ class GridResult:
                 name: {case: _listed(self.measures[name][case]) for case in self.cases}
                 for name in self.MEASURE_NAMES
             },
-            "target": self.target.summary_dict()
+            "configurations": np.asarray(self.counts["configurations"]).tolist(),
+            "valid_configurations": np.asarray(self.counts["valid"]).tolist(),
+            **per_joint,
+            self.ANALYSIS_KEY: self.target.summary_dict()
             if isinstance(self.target, TargetAnalysis)
             else self.target,
             "fttools_version": self.version,

@@ -38,6 +38,8 @@ Goel, Maciejewski & Balakrishnan, §IV-C (sink ranges) and §V (procedure).
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from fttools import paper
@@ -52,6 +54,7 @@ from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
+from fttools.util.circle import to_degrees
 
 __all__ = ["TruthResult", "evaluate_truth", "truth_sweep"]
 
@@ -118,7 +121,9 @@ def evaluate_truth(
     dict of numpy.ndarray
         Each of :data:`TRUTH_MEASURES`, shape ``(N, n + 1)`` (any joint, joint
         1, …); ``"configurations"`` and ``"valid"``, shape ``(N,)``; each of
-        :data:`COUNTS` (points per joint), shape ``(N, n)``; ``"outcomes"``,
+        :data:`COUNTS` (points per joint), shape ``(N, n)``; ``"brute_force"``
+        and ``"time_checks"`` (the procedure's simulations, as the sweep counts
+        them), shape ``(N, n)``; ``"outcomes"``,
         shape ``(N, n, 4)``, simulated :class:`~fttools.theory.outcomes.Outcome`
         counts; ``"records_*"``: one row per finding.
     """
@@ -143,6 +148,11 @@ def evaluate_truth(
     false_unreachable = ~reach & success
     out["configurations"] = flags.configurations
     out["valid"] = flags.valid
+    # The procedure's own simulations, counted as the sweep counts them: the same run
+    # behind both, the same counts in both documents.
+    out["brute_force"] = flags.per_sample(flags.check)
+    checks = flags.time_check
+    out["time_checks"] = flags.per_sample(np.zeros_like(flags.check) if checks is None else checks)
     for name, mask in (
         ("points", np.ones_like(reach)),
         ("reachable", reach),
@@ -175,14 +185,15 @@ class TruthResult(GridResult):
     ----------
     counts : dict
         Per-sample point counts (:data:`COUNTS`, shape ``(N, n)``),
-        ``"configurations"`` and ``"valid"`` (shape ``(N,)``) and
+        ``"configurations"`` and ``"valid"`` (shape ``(N,)``), the sweep's
+        ``"brute_force"`` and ``"time_checks"`` (shape ``(N, n)``) and
         ``"outcomes"`` (shape ``(N, n, len(Outcome))``, by
         :class:`~fttools.theory.outcomes.Outcome`).
     records : dict
         The findings, one row each: ``x`` (its initial position), ``q`` (the
         configuration at the lock), ``joint`` (from 1), ``point`` (index on the
-        nominal trajectory, 0 at ``x``), ``kind`` (:data:`FALSE_CLAIM` or
-        :data:`FALSE_UNREACHABLE`), ``outcome`` and ``q_final`` (where the
+        nominal trajectory, 0 at ``x``; :meth:`findings` counts from 1), ``kind``
+        (:data:`FALSE_CLAIM` or :data:`FALSE_UNREACHABLE`), ``outcome`` and ``q_final`` (where the
         failed arm stopped); in the files of ``make truth`` also
         ``reference_reaches``, the verdict of the reference's independent LSODA
         integration (:func:`fttools.reference.reference_reaches`).
@@ -193,7 +204,19 @@ class TruthResult(GridResult):
 
     KIND = "fttools.truth"
     MEASURE_NAMES = TRUTH_MEASURES
-    COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes")
+    COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes", "brute_force", "time_checks")
+    #: A file saved before the truth kept the sweep's counts has no time checks: zeros, as
+    #: for a sweep's file (exact without a time budget; with one, they were not counted).
+    ADDED_COUNTS: ClassVar[dict[str, str]] = {"time_checks": "points"}
+
+    @classmethod
+    def count_from(cls, arrays: dict, name: str) -> np.ndarray:
+        """Count ``name`` of a file's arrays; the sweep's counts also from files without them."""
+        if name == "brute_force" and name not in arrays:
+            # The procedure simulates the reachable points inside a sink range: exactly
+            # the reachable ones the guarantee alone leaves out.
+            return arrays["reachable"] - arrays["guaranteed"]
+        return super().count_from(arrays, name)
 
     @property
     def simulations(self) -> int:
@@ -201,7 +224,11 @@ class TruthResult(GridResult):
         return int(self.counts["points"].sum())
 
     def findings(self, kind: int | None = None) -> list[dict]:
-        """The findings as JSON-ready rows (joints from 1, angles in degrees).
+        """The findings as JSON-ready rows, as a user reads them.
+
+        Joints and trajectory points count from 1 (point 1 is the trajectory's
+        first, at ``x``); angles are degrees in ``(-180, 180]``. :attr:`records`
+        keeps the indices from 0 and the angles continuous, in radians.
 
         Parameters
         ----------
@@ -223,16 +250,16 @@ class TruthResult(GridResult):
                     else "false unreachable",
                     "x": self.records["x"][k].tolist(),
                     "joint": int(self.records["joint"][k]),
-                    "point": int(self.records["point"][k]),
-                    "q_deg": np.degrees(self.records["q"][k]).tolist(),
+                    "point": int(self.records["point"][k]) + 1,
+                    "q_deg": to_degrees(self.records["q"][k]).tolist(),
                     "outcome": Outcome(int(self.records["outcome"][k])).name.lower(),
-                    "q_final_deg": np.degrees(self.records["q_final"][k]).tolist(),
+                    "q_final_deg": to_degrees(self.records["q_final"][k]).tolist(),
                 }
             )
         return rows
 
     def to_dict(self) -> dict:
-        """JSON-ready: the sweep's layout, the point counts and the findings."""
+        """JSON-ready: the sweep's layout (every key of it), the point counts and the findings."""
         out = super().to_dict()
         out["counts"] = {k: np.asarray(v).tolist() for k, v in self.counts.items()}
         out["findings"] = self.findings()
