@@ -1,0 +1,201 @@
+"""The command line's rough edges (issue 26): nothing it prints is silently wrong."""
+
+from __future__ import annotations
+
+import builtins
+import re
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from fttools import paper
+from fttools.cli import build_parser, main
+
+XD_ARGS = [*map(str, paper.XD)]
+#: The README's move that stops at rest before it is within the tolerance of x_d.
+RESTING_MOVE = ["simulate", "--links", "1.2", "0.9", "0.6", "--q0", "10", "70", "40",
+                "--xd", "1.2", "1.1", "--joint", "3"]  # fmt: skip
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def assert_one_line_error(status, out, err, *fragments):
+    assert status == 2 and out == "" and err.count("\n") == 1, err
+    for fragment in fragments:
+        assert fragment in err, err
+
+
+# Item 2: each number of simulate's summary says what it is, times in seconds.
+
+
+def test_simulate_says_when_it_stopped_and_what_the_final_error_is(capsys):
+    status, out, err = run(capsys, *RESTING_MOVE)
+    assert status == 0, err
+    outcome = next(line for line in out.splitlines() if line.startswith("outcome:"))
+    # Stopped by the rest test at 18.15 s, where the error is ~6e-7; the tiny error is the
+    # polished end's, and the summary must say so instead of pairing the two.
+    assert re.search(r"stopped at t = 18\.1\d s \(speed below the rest test\)", outcome)
+    assert re.search(r"its end polished to \|x_d - x\| = \d\.\de-1\d", outcome)
+    assert "came to rest at x_d (|x_d - x|" not in outcome
+    timing = next(line for line in out.splitlines() if line.startswith("time to converge"))
+    assert re.search(r"time to converge \(\|x_d - x\| <= 2\.7e-08\): 22\.\d\d s", timing)
+    assert "(time constant 1.35 s)" in timing
+
+
+def test_simulate_time_budget_in_seconds(capsys):
+    status, out, err = run(capsys, *RESTING_MOVE, "--time-budget", "50")
+    assert status == 0, err
+    assert "within the time budget 50 s" in out
+
+
+# Item 4: --json and --plot to one file.
+
+
+@pytest.mark.parametrize("same", ["out.png", "./out.png", "sub/../out.png"])
+def test_json_and_plot_to_the_same_file_are_refused(capsys, tmp_path, monkeypatch, same):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    status, out, err = run(capsys, "box", "--xd", "1.5", "1.5", "--json", "out.png",
+                           "--plot", same)  # fmt: skip
+    assert_one_line_error(status, out, err, "--json", "--plot", "same file")
+    assert not (tmp_path / "out.png").exists()
+
+
+# Item 5: an empty --cache.
+
+
+def test_an_empty_cache_means_no_cache(capsys, tmp_path, monkeypatch):
+    args = build_parser().parse_args(["sweep", "--xd", *XD_ARGS, "--cache", ""])
+    assert args.cache is None
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    assert "empty DIR: no cache" in " ".join(capsys.readouterr().out.split())
+
+
+# Item 11: the smallest grid.
+
+
+@pytest.mark.parametrize("size", ["1", "2", "3"])
+def test_a_grid_without_samples_is_refused_at_parse_time(capsys, monkeypatch, size):
+    from fttools.analysis.grid import MIN_GRID_SIZE
+
+    assert MIN_GRID_SIZE == 4
+    status, out, err = run(capsys, "sweep", "--xd", *XD_ARGS, "--grid", size)
+    assert_one_line_error(status, out, err, f"--grid: must be an integer >= 4, got {size}")
+
+
+def test_the_library_checks_the_same_minimum():
+    from fttools.analysis.grid import MIN_GRID_SIZE, workspace_grid
+    from fttools.model.arm import PlanarArm
+
+    with pytest.raises(ValueError, match=f">= {MIN_GRID_SIZE}, got 3"):
+        workspace_grid(PlanarArm(), 3)
+    assert len(workspace_grid(PlanarArm(), MIN_GRID_SIZE)) > 0
+
+
+# Item 12: links whose kinematics overflows.
+
+
+def test_huge_links_are_one_line_naming_the_links(capsys):
+    status, out, err = run(capsys, "box", "--xd", "1", "1", "--links", "1e300", "1e300", "1e300")
+    assert_one_line_error(status, out, err, "--links", "1e+50")
+    assert "warning" not in err
+
+
+def test_the_arm_refuses_links_whose_reach_overflows():
+    from fttools.model.arm import MAX_REACH, PlanarArm
+
+    with pytest.raises(ValueError, match="links"):
+        PlanarArm([1e300, 1e300, 1e300])
+    with pytest.raises(ValueError, match="links"):
+        PlanarArm([np.finfo(float).max] * 2)
+    assert PlanarArm([MAX_REACH / 3] * 3).reach == pytest.approx(MAX_REACH)
+
+
+# Item 13: Ctrl-C while the command line is still importing.
+
+
+def test_ctrl_c_during_the_imports_is_one_line(capsys, monkeypatch):
+    real = builtins.__import__
+
+    def interrupted(name, *args, **kw):
+        if name.startswith("fttools.cli."):
+            raise KeyboardInterrupt
+        return real(name, *args, **kw)
+
+    monkeypatch.setattr(builtins, "__import__", interrupted)
+    status = main(["box", "--xd", "1.5", "1.5"])
+    out, err = capsys.readouterr()
+    assert status == 130 and out == "" and err == "fttools: interrupted\n"
+
+
+def test_importing_the_entry_point_is_light():
+    # The console script imports fttools.cli before main can catch Ctrl-C: that import must
+    # be too short to be interrupted in practice, so it loads no numpy.
+    code = "import sys, fttools.cli; print('numpy' in sys.modules)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "False"
+
+
+# Item 20: unrecognized arguments name the subcommand.
+
+
+def test_unrecognized_arguments_name_the_subcommand(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["box", "--xd", "1", "1", "1"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert err == "fttools box: error: unrecognized arguments: 1\n"
+
+
+# Item 21: the compute time over all legs of a resumed run.
+
+
+class _Result:
+    def __init__(self, elapsed, record):
+        self.elapsed, self.record = elapsed, record
+
+    def save(self, path):
+        pass
+
+
+def test_a_resumed_run_reports_the_time_of_all_legs(tmp_path):
+    from fttools.analysis.chunked import RunOptions, run_chunks
+
+    def evaluate(chunk, interrupt):
+        if interrupt and chunk[0] >= 2:
+            raise KeyboardInterrupt
+        if not interrupt:
+            return {"y": chunk * 2.0}
+        time.sleep(0.4)
+        return {"y": chunk * 2.0}
+
+    def leg(interrupt):
+        return run_chunks(
+            evaluate,
+            np.arange(4.0),
+            parameters={"test": "legs", "fttools": "0"},
+            prefix="legs",
+            prepare=lambda ex: (interrupt,),
+            finish=lambda arrays, context, key, elapsed, record: _Result(elapsed, record),
+            load=lambda key, meta, arrays, record: _Result(None, record),
+            run=RunOptions(chunk_size=2, cache=tmp_path),
+        )
+
+    with pytest.raises(KeyboardInterrupt):
+        leg(True)
+    result = leg(False)
+    assert result.record.source == "resumed" and result.record.seconds < 0.3
+    assert result.elapsed >= 0.4
+    assert re.fullmatch(
+        r"resumed 1 of 2 chunks from the cache, \d\.\d s \(all legs: 0\.[4-9] s\)",
+        result.record.describe(result.elapsed),
+    )
