@@ -88,8 +88,10 @@ def test_a_grid_without_samples_is_refused_at_parse_time(capsys, monkeypatch, si
     from fttools.analysis.grid import MIN_GRID_SIZE
 
     assert MIN_GRID_SIZE == 4
-    status, out, err = run(capsys, "sweep", "--xd", *XD_ARGS, "--grid", size)
-    assert_one_line_error(status, out, err, f"--grid: must be an integer >= 4, got {size}")
+    with pytest.raises(SystemExit) as exc:  # a usage error, as argparse's own
+        main(["sweep", "--xd", *XD_ARGS, "--grid", size])
+    out, err = capsys.readouterr()
+    assert_one_line_error(exc.value.code, out, err, f"--grid: must be an integer >= 4, got {size}")
 
 
 def test_the_library_checks_the_same_minimum():

@@ -11,6 +11,7 @@ _NAMES = {
     "GridAnalysis": "fttools.analysis.driver",
     "GridResult": "fttools.analysis.results",
     "InitialSweepResult": "fttools.analysis.initial",
+    "MIN_GRID_SIZE": "fttools.analysis.grid",
     "MemoryEstimate": "fttools.analysis.memory",
     "PointFlags": "fttools.analysis.procedure",
     "RunOptions": "fttools.analysis.chunked",

@@ -20,7 +20,13 @@ from fttools.model.ik3r import critical_radii
 from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.util.validation import as_int
 
-__all__ = ["WorkspaceGrid", "workspace_grid"]
+__all__ = ["MIN_GRID_SIZE", "WorkspaceGrid", "workspace_grid"]
+
+#: The fewest points per side of a grid with a sample: with 2 or 3 every point lies at a
+#: corner, on the boundary of [-reach, reach]^2 or at the base, none strictly inside the
+#: workspace; 4 puts (±reach/3, ±reach/3) inside it (for most arms: a grid may still miss
+#: a thin annulus, and is then refused as having no samples).
+MIN_GRID_SIZE = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,8 +101,9 @@ def workspace_grid(arm: PlanarArm, size: int = paper.GRID_SIZE) -> WorkspaceGrid
     arm : PlanarArm
         A planar arm with the position task.
     size : int, optional
-        Points per side of the square ``[−reach, reach]²`` (default 52, which
-        gives the paper's 2032 samples for the unit arm).
+        Points per side of the square ``[−reach, reach]²``, at least
+        :data:`MIN_GRID_SIZE` (default 52, which gives the paper's 2032 samples
+        for the unit arm).
 
     Returns
     -------
@@ -112,7 +119,7 @@ def workspace_grid(arm: PlanarArm, size: int = paper.GRID_SIZE) -> WorkspaceGrid
     """
     if arm.task != "position":
         raise ValueError("the workspace grid is defined for the position task")
-    size = as_int(size, "grid size", minimum=2)
+    size = as_int(size, "grid size", minimum=MIN_GRID_SIZE)
     axis = np.linspace(-arm.reach, arm.reach, size)
     rows, cols = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     x = np.stack([axis[rows.ravel()], axis[cols.ravel()]], axis=-1)

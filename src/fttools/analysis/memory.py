@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE
-from fttools.analysis.grid import WorkspaceGrid
+from fttools.analysis.grid import MIN_GRID_SIZE, WorkspaceGrid
 from fttools.analysis.settings import SweepSettings
 from fttools.errors import MemoryLimitError
 from fttools.model.arm import PlanarArm
@@ -134,7 +134,7 @@ def memory_estimate(
     if isinstance(grid, WorkspaceGrid):
         grid_bytes, samples = 0, len(grid)
     else:
-        size = as_int(grid, "grid size", minimum=2)
+        size = as_int(grid, "grid size", minimum=MIN_GRID_SIZE)
         grid_bytes, samples = size * size * BYTES_PER_GRID_POINT, int(np.pi / 4 * size * size)
     per_chunk = min(chunk_size, max(samples, 1)) * MAX_MANIFOLDS * settings.configs
     chunk_bytes = per_chunk * settings.n_points * BYTES_PER_TRAJECTORY_POINT * workers
