@@ -32,6 +32,13 @@ def check_outputs(args) -> None:
     """Check ``--json``, ``--plot`` (writable, a known format) and ``--cache`` before computing."""
     json_path = None if args.json in (None, STDOUT) else args.json
     plot = getattr(args, "plot", None)
+    if json_path is not None and plot is not None:
+        # Resolved, so that ./a.png and sub/../a.png are a.png: the figure would
+        # overwrite the JSON.
+        if Path(json_path).resolve() == Path(plot).resolve():
+            raise ValueError(
+                f"--json {json_path} and --plot {plot} are the same file; give two paths"
+            )
     for option, path in (("--json", json_path), ("--plot", plot)):
         if path is not None:
             _check_writable_file(option, Path(path))
