@@ -15,6 +15,7 @@ import sys
 import numpy as np
 
 from fttools import paper
+from fttools.analysis.grid import MIN_GRID_SIZE
 from fttools.analysis.measures import MEASURES
 from fttools.cli.options import (
     DEFAULT_SETTINGS,
@@ -159,10 +160,11 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
     links_option(p, THREE_LINKS)
     p.add_argument(
         "--grid",
-        type=int,
+        type=_grid_size,
         default=paper.GRID_SIZE,
         metavar="N",
-        help=f"grid points per side of [-reach, reach]^2 (default {paper.GRID_SIZE}: "
+        help=f"grid points per side of [-reach, reach]^2, at least {MIN_GRID_SIZE} (default "
+        f"{paper.GRID_SIZE}: "
         f"the paper's {paper.GRID_SAMPLES} samples for 1 1 1)",
     )
     for flag, name, choices, text in SETTING_OPTIONS:
@@ -183,11 +185,29 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
     )
     p.add_argument(
         "--cache",
+        type=_cache_dir,
         default=None,
         metavar="DIR",
-        help="save results here, reuse them for the same parameters, resume interrupted sweeps",
+        help="save results here, reuse them for the same parameters, resume interrupted sweeps "
+        "(an empty DIR: no cache)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _grid_size(value: str) -> int:
+    """``--grid N``, checked here: a smaller grid has no point inside any arm's workspace."""
+    try:
+        size = int(value)
+    except ValueError:
+        size = None
+    if size is None or size < MIN_GRID_SIZE:
+        raise argparse.ArgumentTypeError(f"must be an integer >= {MIN_GRID_SIZE}, got {value}")
+    return size
+
+
+def _cache_dir(value: str) -> str | None:
+    """``--cache DIR``; an empty DIR means no cache (it would be the current directory)."""
+    return value or None
 
 
 def _run_grid_analysis(args, analyse, position=None, **extra):
