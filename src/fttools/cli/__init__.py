@@ -11,21 +11,29 @@ numbered from 1, as in the paper.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import warnings
 
-from fttools import __version__
-from fttools.cli import analysis, theory
-from fttools.cli.options import OPTION_OF_KEYWORD, Parser
-from fttools.errors import MemoryLimitError
-
 __all__ = ["build_parser", "main"]
 
+# Nothing heavy is imported at module level: the console script imports this module
+# before main() can catch a Ctrl-C, so the subcommands (numpy, the library) are imported
+# inside main(), where an interrupt is one line and exit status 130.
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser (exposed for the documentation and the tests)."""
+
+def build_parser():
+    """The argument parser (exposed for the documentation and the tests).
+
+    Returns
+    -------
+    fttools.cli.options.Parser
+        With the subcommands' parsers in its ``commands`` (name to parser).
+    """
+    from fttools import __version__
+    from fttools.cli import analysis, theory
+    from fttools.cli.options import Parser
+
     parser = Parser(
         prog="fttools",
         description=(
@@ -40,6 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     theory.add_commands(sub)
     analysis.add_commands(sub)
+    parser.commands = sub.choices
     return parser
 
 
@@ -48,9 +57,36 @@ INTERRUPTED = 130
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 2 for bad input, 130 when stopped by Ctrl-C.
+    """
+    try:
+        return _run(argv)
+    except KeyboardInterrupt:
+        # Before a subcommand was parsed (while importing, say): no command to name yet.
+        print("fttools: interrupted", file=sys.stderr)
+        return INTERRUPTED
+
+
+def _run(argv) -> int:
+    from fttools.cli.options import OPTION_OF_KEYWORD
+    from fttools.errors import MemoryLimitError
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        # The top-level parser would name only "fttools": the subcommand's parser says
+        # which command did not take them, as every other usage error does.
+        parser.commands[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
 
     def one_line(message, category, *_):
         # A warning (e.g. a stale result in --cache, recomputed) as one line, without
