@@ -21,6 +21,7 @@ from fttools.cli.options import (
     DEFAULT_SETTINGS,
     SETTING_OPTIONS,
     THREE_LINKS,
+    arm_of,
     law_options,
     links_option,
     output_options,
@@ -36,7 +37,6 @@ from fttools.cli.output import (
     json_to_stdout,
     print_json,
 )
-from fttools.model.arm import PlanarArm
 from fttools.util.circle import to_radians
 from fttools.util.validation import as_angles
 
@@ -216,7 +216,7 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
     ``position`` is the fixed position (default ``--xd``); ``extra`` more keywords.
     """
     check_outputs(args)
-    arm = PlanarArm(args.links)
+    arm = arm_of(args)
     settings = sweep_settings_of(args, time_budget=args.time_budget)
     result = analyse(
         arm,
@@ -329,7 +329,7 @@ def _cmd_sequence(args) -> int:
     if args.q0 is not None:
         as_angles(args.q0, "--q0", degrees=True)
         q0 = to_radians(args.q0)
-    arm = PlanarArm(args.links)
+    arm = arm_of(args)
     settings = sweep_settings_of(args)
     result = analyse_sequence(arm, path, q0=q0, settings=settings, truth=args.truth)
 

@@ -15,12 +15,14 @@ import re
 
 from fttools import paper
 from fttools.analysis.settings import CONVERGENCE_BASES, LENGTHS, REACHABILITY_TESTS, SweepSettings
+from fttools.model.arm import PlanarArm
 from fttools.model.law import RATE_LIMITS, ControlLaw
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 
 __all__ = [
     "OPTION_OF_KEYWORD",
     "Parser",
+    "arm_of",
     "common_options",
     "control_law",
     "failed_joint_option",
@@ -124,6 +126,14 @@ def links_option(parser: argparse.ArgumentParser, which: str) -> None:
         help=f"link lengths of the planar arm, in any length unit ({which}; "
         "default: 1 1 1, the paper's arm)",
     )
+
+
+def arm_of(args) -> PlanarArm:
+    """The arm of ``--links``; a bad value (e.g. lengths whose kinematics overflows) named so."""
+    try:
+        return PlanarArm(args.links)
+    except ValueError as exc:
+        raise ValueError(f"--links: {exc}") from None
 
 
 def xd_option(parser: argparse.ArgumentParser, *, required: bool = True, extra: str = "") -> None:

@@ -15,6 +15,7 @@ import numpy as np
 from fttools.cli.options import (
     ANY_LINKS,
     THREE_LINKS,
+    arm_of,
     common_options,
     control_law,
     failed_joint_option,
@@ -141,7 +142,7 @@ def _off_base(arm: PlanarArm, xd) -> np.ndarray:
 
 def _cmd_simulate(args) -> int:
     check_outputs(args)
-    arm = PlanarArm(args.links)
+    arm = arm_of(args)
     if len(args.q0) != arm.n:
         raise ValueError(f"--q0 needs {arm.n} angles for a {arm.n}-link arm, got {len(args.q0)}")
     as_angles(args.q0, "--q0", degrees=True)
@@ -220,7 +221,7 @@ def _cmd_simulate(args) -> int:
 
 def _cmd_box(args) -> int:
     check_outputs(args)
-    arm = PlanarArm(args.links)
+    arm = arm_of(args)
     boxes = bounding_boxes(arm, args.xd)
     if json_to_stdout(args):
         print_json(boxes.summary_dict())
@@ -245,7 +246,7 @@ def _fig1(boxes):
 
 def _cmd_stationary(args) -> int:
     check_outputs(args)
-    arm = PlanarArm(args.links)
+    arm = arm_of(args)
     as_angles([args.angle], "--angle", degrees=True)
     _off_base(arm, args.xd)
     law = control_law(args)
@@ -296,7 +297,7 @@ def _cmd_stationary(args) -> int:
 
 def _cmd_sinks(args) -> int:
     check_outputs(args)
-    arm = PlanarArm(args.links)
+    arm = arm_of(args)
     result = analyse_sinks(
         arm, args.xd, args.joint, zero_band=args.zero_band, law=control_law(args)
     )

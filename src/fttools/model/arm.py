@@ -20,7 +20,13 @@ from fttools.errors import SingularConfigurationError, UnreachableTargetError, U
 from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
-__all__ = ["PlanarArm"]
+__all__ = ["MAX_REACH", "PlanarArm"]
+
+#: The largest reach (sum of the link lengths) an arm may have. The kinematics
+#: multiplies up to four lengths (|x|^2 against products of link lengths, J J^T and
+#: its determinant); 1e50 keeps those far below the float range (1.8e308), so that
+#: no step overflows to inf or NaN (at 1e100 the motion already breaks down).
+MAX_REACH = 1e50
 
 _TASK_DIMENSIONS = {"position": 2, "pose": 3}
 
@@ -48,8 +54,8 @@ class PlanarArm:
     Parameters
     ----------
     links : array_like of float, optional
-        Link lengths ``l₁, …, lₙ`` (positive). Default: three unit links, the
-        paper's 3-DOF arm.
+        Link lengths ``l₁, …, lₙ`` (positive, their sum at most
+        :data:`MAX_REACH`). Default: three unit links, the paper's 3-DOF arm.
     task : {"position", "pose"}, optional
         ``"position"`` (default) controls the end-effector position
         (``m = 2``); ``"pose"`` adds its orientation (``m = 3``).
@@ -57,7 +63,8 @@ class PlanarArm:
     Raises
     ------
     ValueError
-        If a link length is not a positive finite number or the task is unknown.
+        If a link length is not a positive finite number, the reach exceeds
+        :data:`MAX_REACH`, or the task is unknown.
 
     Examples
     --------
@@ -80,6 +87,13 @@ class PlanarArm:
             raise ValueError(f"links must be a non-empty 1-D sequence, got shape {links.shape}")
         if np.any(links <= 0):
             raise ValueError(f"link lengths must be positive, got {links.tolist()}")
+        with np.errstate(over="ignore"):  # a sum that overflows is inf, refused below
+            reach = links.sum()
+        if not reach <= MAX_REACH:
+            raise ValueError(
+                f"links: the reach (sum of the link lengths) must be at most {MAX_REACH:g}, "
+                f"got {links.tolist()}"
+            )
         if task not in _TASK_DIMENSIONS:
             raise ValueError(f"task must be one of {sorted(_TASK_DIMENSIONS)}, got {task!r}")
         if links.size < _TASK_DIMENSIONS[task]:
