@@ -588,7 +588,8 @@ def test_a_resumed_sweep_says_how_many_chunks_it_reused(capsys, monkeypatch, tmp
     monkeypatch.setattr(sweep_module, "evaluate_samples", real)
     status, out, _ = run(capsys, *argv)
     assert status == 0
-    assert re.search(r"brute-force checks, resumed 1 of 2 chunks from the cache, \d+\.\d s$",
+    assert re.search(r"brute-force checks, resumed 1 of 2 chunks from the cache, \d+\.\d s "
+                     r"\(all legs: \d+\.\d s\)$",
                      out.splitlines()[0])  # fmt: skip
 
 

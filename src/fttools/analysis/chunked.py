@@ -145,7 +145,8 @@ class RunRecord:
     reused_chunks : int
         Chunks loaded from the cache instead of computed.
     seconds : float
-        Wall time of this call (loading included).
+        Wall time of this call (loading included): for a resumed run, this leg's
+        only; the result's ``elapsed`` is the time over all legs.
 
     Examples
     --------
@@ -160,14 +161,27 @@ class RunRecord:
     seconds: float
 
     def describe(self, elapsed: float | None = None) -> str:
-        """One phrase for a summary line; ``elapsed`` is the original computation's time."""
+        """One phrase for a summary line; ``elapsed`` is the original computation's time.
+
+        Parameters
+        ----------
+        elapsed : float, optional
+            The result's compute time (over all legs of a resumed run), said beside
+            this call's own for a loaded or a resumed result.
+
+        Returns
+        -------
+        str
+        """
         if self.source == "loaded":
             original = "" if elapsed is None else f" (computed in {elapsed:.1f} s)"
             return f"loaded from the cache in {self.seconds:.1f} s{original}"
         if self.source == "resumed":
+            # This leg's seconds alone would understate the computation's.
+            total = "" if elapsed is None else f" (all legs: {elapsed:.1f} s)"
             return (
                 f"resumed {self.reused_chunks} of {self.chunks} chunks from the cache, "
-                f"{self.seconds:.1f} s"
+                f"{self.seconds:.1f} s{total}"
             )
         return f"{self.seconds:.1f} s"
 
@@ -358,8 +372,8 @@ def run_chunks(
         analysis of ``x_d``, which may itself use the executor).
     finish : callable
         ``finish(arrays, context, key, elapsed, record) -> result``: the result
-        from the joined arrays and the :class:`RunRecord` of this call; it must
-        have ``save(path)``.
+        from the joined arrays, the compute time (over all legs of a resumed
+        run) and the :class:`RunRecord` of this call; it must have ``save(path)``.
     load : callable
         ``load(key, meta, arrays, record) -> result``: a finished result from its
         file, with the :class:`RunRecord` of this call.
@@ -400,16 +414,23 @@ def run_chunks(
         # The chunk size is in the key: chunk k of another chunking holds other samples.
         return f"{key}:{chunk_size}:{k}"
 
+    # The wall time of the earlier legs of an interrupted run: each chunk file holds the
+    # compute time up to its completion, over all legs, so that the result's elapsed is
+    # the whole computation's and not only this leg's (work lost at an interruption aside).
+    earlier = 0.0
     if chunk_dir is not None:
         for k in range(len(chunks)):
             found = store.load_if_current(_chunk_path(chunk_dir, k), chunk_key(k))
             if found is not None and _fits(found[1], len(chunks[k])):
                 parts[k] = found[1]
+                earlier = max(earlier, float(found[0].get("seconds", 0.0)))
 
     def finished(k, part):
         parts[k] = part
         if chunk_dir is not None:
-            store.save_arrays(_chunk_path(chunk_dir, k), chunk_key(k), part, {"chunk": k})
+            seconds = earlier + time.perf_counter() - start
+            meta = {"chunk": k, "seconds": seconds}
+            store.save_arrays(_chunk_path(chunk_dir, k), chunk_key(k), part, meta)
 
     from tqdm import tqdm
 
@@ -464,9 +485,9 @@ def run_chunks(
         bar.close()
 
     arrays = _joined([parts[k] for k in range(len(chunks))], n)
-    elapsed = time.perf_counter() - start
-    record = RunRecord("resumed" if reused else "computed", len(chunks), reused, elapsed)
-    result = finish(arrays, context, key, elapsed, record)
+    leg = time.perf_counter() - start
+    record = RunRecord("resumed" if reused else "computed", len(chunks), reused, leg)
+    result = finish(arrays, context, key, earlier + leg, record)
     if final is not None:
         result.save(final)
         for k in range(len(chunks)):
