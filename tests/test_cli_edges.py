@@ -45,7 +45,8 @@ def test_simulate_says_when_it_stopped_and_what_the_final_error_is(capsys):
     assert re.search(r"its end polished to \|x_d - x\| = \d\.\de-1\d", outcome)
     assert "came to rest at x_d (|x_d - x|" not in outcome
     timing = next(line for line in out.splitlines() if line.startswith("time to converge"))
-    assert re.search(r"time to converge \(\|x_d - x\| <= 2\.7e-08\): 22\.\d\d s", timing)
+    assert re.search(r"time to converge: 22\.\d\d s \(\|x_d - x\| <= 2\.7e-08 from then on; "
+                     r"extrapolated past the stop", timing)  # fmt: skip
     assert "(time constant 1.35 s)" in timing
 
 

@@ -33,6 +33,7 @@ from fttools.cli.output import (
 from fttools.model.arm import PlanarArm
 from fttools.theory.boxes import bounding_boxes
 from fttools.theory.motion import simulate_motion
+from fttools.theory.options import MotionOptions
 from fttools.theory.outcomes import Outcome
 from fttools.theory.sinks import analyse_sinks
 from fttools.theory.stability import stationary_points
@@ -188,35 +189,68 @@ def _cmd_simulate(args) -> int:
             f"x_d is out of reach with these locked angles: the failed arm reaches only "
             f"{float(inner):.4f} <= {around} <= {float(outer):.4f}"
         )
+    print(_outcome_line(arm, result, law))
     outcome = Outcome(int(result.outcome))
-    words = {
-        Outcome.CORRECT: "correct convergence: came to rest at x_d",
-        Outcome.ERRONEOUS: "erroneous convergence: came to rest away from x_d",
-        Outcome.NOT_CONVERGED: "no convergence within the step budget",
-        Outcome.SINGULAR: "stopped at a singular configuration",
-        Outcome.CYCLING: (
-            f"no convergence: the arm never comes to rest, it moves periodically "
-            f"(period {float(result.period):.4g})"
-        ),
-        Outcome.UNREACHABLE: "x_d out of reach (not simulated)",
-    }[outcome]
-    print(
-        f"outcome: {words} (|x_d - x| = {float(result.distance):.2e}) "
-        f"at t = {float(result.time):.4g} with K_e = {law.gain:g}"
-    )
     if outcome == Outcome.CORRECT and float(result.slowest_eigenvalue) < 0:
         rate = -float(result.slowest_eigenvalue)
+        converged = float(result.time_to_converge)
+        tolerance = MotionOptions().resolve(arm.reach).arrival_tol
+        # Stopped (at rest, or certified) before the error fell to the tolerance: the
+        # time to converge is the linearised motion's beyond the stop, not a measured one.
+        how = (
+            "; extrapolated past the stop along the slowest eigenvalue"
+            if converged > float(result.time)
+            else ""
+        )
         line = (
-            f"time to converge: {float(result.time_to_converge):.4g} (within "
-            f"{1e-8 * arm.reach:.1e} of x_d); slowest eigenvalue at the solution "
-            f"{-rate:.3g} (time constant {1 / rate:.3g})"
+            f"time to converge: {converged:.4g} s (|x_d - x| <= {tolerance:.1e} from then on"
+            f"{how}); slowest eigenvalue at the solution {-rate:.3g} 1/s "
+            f"(time constant {1 / rate:.3g} s)"
         )
         if budget is not None:
-            line += f"; {'within' if within else 'beyond'} the time budget {budget:g}"
+            line += f"; {'within' if within else 'beyond'} the time budget {budget:g} s"
         print(line)
     elif budget is not None:
-        print(f"not within the time budget {budget:g}: the arm does not reach x_d")
+        print(f"not within the time budget {budget:g} s: the arm does not reach x_d")
     return finish_outputs(args, document)
+
+
+def _outcome_line(arm, result, law) -> str:
+    """How the move ended: why and when it stopped, and which end the error is measured at.
+
+    The stop time and the final error belong to different moments when the arm stopped
+    at rest: there the rest point is polished by Newton's method, so its error is far
+    smaller than the error when the motion was stopped.
+    """
+    outcome = Outcome(int(result.outcome))
+    stopped = float(result.time)
+    error = f"|x_d - x| = {float(result.distance):.1e}"
+    polished = f"its end polished to {error}"
+    if outcome == Outcome.UNREACHABLE:
+        return f"outcome: x_d out of reach (not simulated), {error} at the start"
+    if outcome == Outcome.CORRECT:
+        words = "correct convergence"
+        if bool(result.certified):
+            why, end = "inside the certified region of attraction of x_d", f"final {error}"
+        elif float(result.time_to_converge) > stopped:
+            why, end = "speed below the rest test", polished
+        else:
+            xtol = MotionOptions().resolve(arm.reach).xtol
+            why, end = f"within {xtol:.1e} of x_d", error
+    elif outcome == Outcome.ERRONEOUS:
+        words = "erroneous convergence, at rest away from x_d"
+        why, end = "speed below the rest test", polished
+    elif outcome == Outcome.CYCLING:
+        words = (
+            "no convergence: the arm never comes to rest, it moves periodically "
+            f"(period {float(result.period):.4g} s)"
+        )
+        why, end = "the motion found periodic", error
+    elif outcome == Outcome.SINGULAR:
+        words, why, end = "stopped at a singular configuration", "singular", error
+    else:
+        words, why, end = "no convergence within the step budget", "step budget spent", error
+    return f"outcome: {words}: stopped at t = {stopped:.4g} s ({why}), {end}; K_e = {law.gain:g}"
 
 
 def _cmd_box(args) -> int:
