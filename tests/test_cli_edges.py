@@ -202,3 +202,37 @@ def test_a_resumed_run_reports_the_time_of_all_legs(tmp_path):
         r"resumed 1 of 2 chunks from the cache, \d\.\d s \(all legs: 0\.[4-9] s\)",
         result.record.describe(result.elapsed),
     )
+
+
+# Item 10: an error names the option the user typed, not the library's parameter.
+
+
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["box", "--xd", "nan", "1"], "--xd contains NaN"),
+        (["simulate", "--q0", "0", "90", "45", "--xd", "nan", "1"], "--xd contains NaN"),
+        (["sweep", "--xi", "nan", "1", "--grid", "6"], "--xi contains NaN"),
+        (["sinks", "--xd", "1.5", "1.5", "--joint", "1", "--zero-band", "2"],
+         "--zero-band must be"),
+        (["stationary", "--xd", "1.5", "1.5", "--joint", "1", "--angle", "3", "--weight", "1",
+          "-1", "1"], "--weight must be"),
+        (["simulate", "--q0", "0", "90", "45", "--xd", "1.5", "1.5", "--max-speed", "-1"],
+         "--max-speed must be"),
+        (["sweep", "--xd", "1.5", "1.5", "--time-budget", "nan", "--grid", "6"],
+         "--time-budget must be"),
+        (["sweep", "--xd", "1.5", "1.5", "--configs", "0", "--grid", "6"], "--configs must be"),
+        (["sweep", "--xd", "1.5", "1.5", "--points", "1", "--grid", "6"], "--points must be"),
+        (["sweep", "--xi", "1.5", "1.5", "--q0", "0", "0", "0", "--grid", "6"],
+         "--q0 places the end effector"),
+        (["sequence", "--path", "1.5", "1.5", "1", "1", "--q0", "0", "0", "0"],
+         "--q0 places the end effector"),
+        (["sweep", "--xd", "1.5", "1.5", "--workers", "2", "--scheduler", "tcp://x:1",
+          "--grid", "6"], "give --workers N > 1 or --scheduler ADDR, not both"),
+        (["sweep", "--xd", "1.5", "1.5", "--workers", "0", "--grid", "6"], "--workers must be"),
+    ],
+)  # fmt: skip
+def test_errors_name_the_option(capsys, argv, named):
+    status, out, err = run(capsys, *argv)
+    assert_one_line_error(status, out, err, f": error: {named}")
+    assert "executor" not in err

@@ -78,7 +78,7 @@ def main(argv=None) -> int:
 
 
 def _run(argv) -> int:
-    from fttools.cli.options import OPTION_OF_KEYWORD
+    from fttools.cli.options import OPTION_OF_KEYWORD, option_message
     from fttools.errors import MemoryLimitError
 
     parser = build_parser()
@@ -121,5 +121,5 @@ def _run(argv) -> int:
         return INTERRUPTED
     except (ValueError, OSError) as exc:
         # OSError: a file that cannot be written, a cluster that cannot be reached.
-        print(f"fttools {args.command}: error: {exc}", file=sys.stderr)
+        print(f"fttools {args.command}: error: {option_message(str(exc))}", file=sys.stderr)
         return 2

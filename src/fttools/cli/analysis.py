@@ -216,6 +216,9 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
     ``position`` is the fixed position (default ``--xd``); ``extra`` more keywords.
     """
     check_outputs(args)
+    if args.workers > 1 and args.scheduler is not None:
+        # Said here: the library's message names its executor, which has no option.
+        raise ValueError("give --workers N > 1 or --scheduler ADDR, not both")
     arm = arm_of(args)
     settings = sweep_settings_of(args, time_budget=args.time_budget)
     result = analyse(

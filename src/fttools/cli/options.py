@@ -28,6 +28,7 @@ __all__ = [
     "failed_joint_option",
     "law_options",
     "links_option",
+    "option_message",
     "output_options",
     "sweep_settings_of",
     "time_budget_option",
@@ -66,8 +67,41 @@ SETTING_OPTIONS = (
 )
 
 
-#: Library keywords whose option is named otherwise.
-OPTION_OF_KEYWORD = {"n_points": "points"}
+#: The library's keywords (as they begin its error messages) and the options that set
+#: them, without the leading ``--``: an error names what the user typed.
+OPTION_OF_KEYWORD = {
+    "n_points": "points",
+    "configs": "configs",
+    "zero_band": "zero-band",
+    "max_speed": "max-speed",
+    "time_budget": "time-budget",
+    "W": "weight",
+    "q0": "q0",
+    "workers": "workers",
+    "x": "xd",
+    "x_d": "xd",
+    "x_i": "xi",
+    "path": "path",
+}
+
+
+def option_message(message: str) -> str:
+    """``message`` with a leading library keyword (``zero_band must be ...``) named as its option.
+
+    Parameters
+    ----------
+    message : str
+        A library error's message.
+
+    Returns
+    -------
+    str
+        ``--zero-band must be ...``; a message that begins otherwise is returned as is.
+    """
+    keyword, space, rest = message.partition(" ")
+    if space and keyword in OPTION_OF_KEYWORD:
+        return f"--{OPTION_OF_KEYWORD[keyword]} {rest}"
+    return message
 
 
 def sweep_settings_of(args, **extra) -> SweepSettings:
@@ -80,11 +114,7 @@ def sweep_settings_of(args, **extra) -> SweepSettings:
             **extra,
         )
     except ValueError as exc:
-        message = str(exc)
-        for keyword, option in OPTION_OF_KEYWORD.items():
-            if message.startswith(keyword + " "):
-                raise ValueError(option + message[len(keyword) :]) from None
-        raise
+        raise ValueError(option_message(str(exc))) from None
 
 
 #: What counts as a negative number among the arguments: argparse's own rule knows
