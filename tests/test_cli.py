@@ -103,7 +103,7 @@ def test_simulate_reports_an_unreachable_target_and_a_cycle(capsys):
         "out of reach with these locked angles: the failed arm reaches only 1.2937 <= |x| <= 2.0937"
         in out
     )
-    assert "never comes to rest, it moves periodically (period 2.602)" in out
+    assert "never comes to rest, it moves periodically (period 2.602 s)" in out
     status, out, _ = run(capsys, *argv, "--json")
     doc = json.loads(out)
     assert doc["outcome"] == "cycling" and doc["period"] == pytest.approx(2.602, abs=1e-3)
@@ -295,7 +295,7 @@ def test_sinks_json_contract(capsys):
     "argv, message",
     [
         (["--joint", "0"], "out of range"),
-        (["--joint", "1", "--zero-band", "-1"], "zero_band"),
+        (["--joint", "1", "--zero-band", "-1"], "--zero-band"),
         (["--joint", "1", "--xd", "0", "3.1"], "out of reach"),
     ],
 )
@@ -518,7 +518,7 @@ def test_a_sweep_too_large_for_memory_is_refused_first(argv, named):
 )
 def test_an_overflowing_gain_is_an_error_about_the_gain(argv):
     status, out, err = shell(*argv)
-    option = "max_speed" if "--max-speed" in argv else "gain K_e"
+    option = "--max-speed" if "--max-speed" in argv else "gain K_e"
     assert_one_line_error(status, out, err, option, "between 1e-100 and 1e+100")
     assert "RuntimeWarning" not in err and "NaN" not in err
 
@@ -683,7 +683,7 @@ def test_stationary_and_sinks_take_the_weight(capsys):
                            *weight, "--json")  # fmt: skip
     assert status == 0 and json.loads(out)["control"]["weight"] == np.diag([1, 3, 3]).tolist()
     status, out, err = run(capsys, "sinks", "--xd", *XD_ARGS, "--joint", "1", "--weight", "0")
-    assert status == 2 and err.count("\n") == 1 and "W" in err
+    assert status == 2 and err.count("\n") == 1 and "--weight" in err
 
 
 @pytest.mark.parametrize("command", ["simulate", "box", "stationary", "sinks", "sweep"])

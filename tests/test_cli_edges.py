@@ -85,14 +85,12 @@ def test_an_empty_cache_means_no_cache(capsys, tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("size", ["1", "2", "3"])
-def test_a_grid_without_samples_is_refused_at_parse_time(capsys, monkeypatch, size):
+def test_a_grid_without_samples_is_refused_first(capsys, monkeypatch, size):
     from fttools.analysis.grid import MIN_GRID_SIZE
 
     assert MIN_GRID_SIZE == 4
-    with pytest.raises(SystemExit) as exc:  # a usage error, as argparse's own
-        main(["sweep", "--xd", *XD_ARGS, "--grid", size])
-    out, err = capsys.readouterr()
-    assert_one_line_error(exc.value.code, out, err, f"--grid: must be an integer >= 4, got {size}")
+    status, out, err = run(capsys, "sweep", "--xd", *XD_ARGS, "--grid", size)
+    assert_one_line_error(status, out, err, f"--grid must be an integer >= 4, got {size}")
 
 
 def test_the_library_checks_the_same_minimum():

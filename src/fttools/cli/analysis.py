@@ -160,7 +160,7 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
     links_option(p, THREE_LINKS)
     p.add_argument(
         "--grid",
-        type=_grid_size,
+        type=int,
         default=paper.GRID_SIZE,
         metavar="N",
         help=f"grid points per side of [-reach, reach]^2, at least {MIN_GRID_SIZE} (default "
@@ -194,17 +194,6 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _grid_size(value: str) -> int:
-    """``--grid N``, checked here: a smaller grid has no point inside any arm's workspace."""
-    try:
-        size = int(value)
-    except ValueError:
-        size = None
-    if size is None or size < MIN_GRID_SIZE:
-        raise argparse.ArgumentTypeError(f"must be an integer >= {MIN_GRID_SIZE}, got {value}")
-    return size
-
-
 def _cache_dir(value: str) -> str | None:
     """``--cache DIR``; an empty DIR means no cache (it would be the current directory)."""
     return value or None
@@ -215,6 +204,13 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
 
     ``position`` is the fixed position (default ``--xd``); ``extra`` more keywords.
     """
+    if args.grid < MIN_GRID_SIZE:
+        # First, as a usage error: the library would only find "no samples" after the
+        # analysis of x_d.
+        raise ValueError(
+            f"--grid must be an integer >= {MIN_GRID_SIZE}, got {args.grid} (a smaller grid "
+            "size puts no point inside the workspace)"
+        )
     check_outputs(args)
     if args.workers > 1 and args.scheduler is not None:
         # Said here: the library's message names its executor, which has no option.
