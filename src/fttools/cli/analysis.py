@@ -15,11 +15,13 @@ import sys
 import numpy as np
 
 from fttools import paper
+from fttools.analysis.grid import MIN_GRID_SIZE
 from fttools.analysis.measures import MEASURES
 from fttools.cli.options import (
     DEFAULT_SETTINGS,
     SETTING_OPTIONS,
     THREE_LINKS,
+    arm_of,
     law_options,
     links_option,
     output_options,
@@ -35,7 +37,6 @@ from fttools.cli.output import (
     json_to_stdout,
     print_json,
 )
-from fttools.model.arm import PlanarArm
 from fttools.util.circle import to_radians
 from fttools.util.validation import as_angles
 
@@ -162,7 +163,8 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
         type=int,
         default=paper.GRID_SIZE,
         metavar="N",
-        help=f"grid points per side of [-reach, reach]^2 (default {paper.GRID_SIZE}: "
+        help=f"grid points per side of [-reach, reach]^2, at least {MIN_GRID_SIZE} (default "
+        f"{paper.GRID_SIZE}: "
         f"the paper's {paper.GRID_SAMPLES} samples for 1 1 1)",
     )
     for flag, name, choices, text in SETTING_OPTIONS:
@@ -183,11 +185,18 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
     )
     p.add_argument(
         "--cache",
+        type=_cache_dir,
         default=None,
         metavar="DIR",
-        help="save results here, reuse them for the same parameters, resume interrupted sweeps",
+        help="save results here, reuse them for the same parameters, resume interrupted sweeps "
+        "(an empty DIR: no cache)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _cache_dir(value: str) -> str | None:
+    """``--cache DIR``; an empty DIR means no cache (it would be the current directory)."""
+    return value or None
 
 
 def _run_grid_analysis(args, analyse, position=None, **extra):
@@ -195,8 +204,18 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
 
     ``position`` is the fixed position (default ``--xd``); ``extra`` more keywords.
     """
+    if args.grid < MIN_GRID_SIZE:
+        # First, as a usage error: the library would only find "no samples" after the
+        # analysis of x_d.
+        raise ValueError(
+            f"--grid must be an integer >= {MIN_GRID_SIZE}, got {args.grid} (a smaller grid "
+            "size puts no point inside the workspace)"
+        )
     check_outputs(args)
-    arm = PlanarArm(args.links)
+    if args.workers > 1 and args.scheduler is not None:
+        # Said here: the library's message names its executor, which has no option.
+        raise ValueError("give --workers N > 1 or --scheduler ADDR, not both")
+    arm = arm_of(args)
     settings = sweep_settings_of(args, time_budget=args.time_budget)
     result = analyse(
         arm,
@@ -321,7 +340,7 @@ def _cmd_sequence(args) -> int:
     if args.q0 is not None:
         as_angles(args.q0, "--q0", degrees=True)
         q0 = to_radians(args.q0)
-    arm = PlanarArm(args.links)
+    arm = arm_of(args)
     settings = sweep_settings_of(args)
     result = analyse_sequence(arm, path, q0=q0, settings=settings, truth=args.truth)
 

@@ -15,17 +15,20 @@ import re
 
 from fttools import paper
 from fttools.analysis.settings import CONVERGENCE_BASES, LENGTHS, REACHABILITY_TESTS, SweepSettings
+from fttools.model.arm import PlanarArm
 from fttools.model.law import RATE_LIMITS, ControlLaw
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 
 __all__ = [
     "OPTION_OF_KEYWORD",
     "Parser",
+    "arm_of",
     "common_options",
     "control_law",
     "failed_joint_option",
     "law_options",
     "links_option",
+    "option_message",
     "output_options",
     "sweep_settings_of",
     "time_budget_option",
@@ -64,8 +67,41 @@ SETTING_OPTIONS = (
 )
 
 
-#: Library keywords whose option is named otherwise.
-OPTION_OF_KEYWORD = {"n_points": "points"}
+#: The library's keywords (as they begin its error messages) and the options that set
+#: them, without the leading ``--``: an error names what the user typed.
+OPTION_OF_KEYWORD = {
+    "n_points": "points",
+    "configs": "configs",
+    "zero_band": "zero-band",
+    "max_speed": "max-speed",
+    "time_budget": "time-budget",
+    "W": "weight",
+    "q0": "q0",
+    "workers": "workers",
+    "x": "xd",
+    "x_d": "xd",
+    "x_i": "xi",
+    "path": "path",
+}
+
+
+def option_message(message: str) -> str:
+    """``message`` with a leading library keyword (``zero_band must be ...``) named as its option.
+
+    Parameters
+    ----------
+    message : str
+        A library error's message.
+
+    Returns
+    -------
+    str
+        ``--zero-band must be ...``; a message that begins otherwise is returned as is.
+    """
+    keyword, space, rest = message.partition(" ")
+    if space and keyword in OPTION_OF_KEYWORD:
+        return f"--{OPTION_OF_KEYWORD[keyword]} {rest}"
+    return message
 
 
 def sweep_settings_of(args, **extra) -> SweepSettings:
@@ -78,11 +114,7 @@ def sweep_settings_of(args, **extra) -> SweepSettings:
             **extra,
         )
     except ValueError as exc:
-        message = str(exc)
-        for keyword, option in OPTION_OF_KEYWORD.items():
-            if message.startswith(keyword + " "):
-                raise ValueError(option + message[len(keyword) :]) from None
-        raise
+        raise ValueError(option_message(str(exc))) from None
 
 
 #: What counts as a negative number among the arguments: argparse's own rule knows
@@ -124,6 +156,14 @@ def links_option(parser: argparse.ArgumentParser, which: str) -> None:
         help=f"link lengths of the planar arm, in any length unit ({which}; "
         "default: 1 1 1, the paper's arm)",
     )
+
+
+def arm_of(args) -> PlanarArm:
+    """The arm of ``--links``; a bad value (e.g. lengths whose kinematics overflows) named so."""
+    try:
+        return PlanarArm(args.links)
+    except ValueError as exc:
+        raise ValueError(f"--links: {exc}") from None
 
 
 def xd_option(parser: argparse.ArgumentParser, *, required: bool = True, extra: str = "") -> None:
