@@ -10,11 +10,13 @@ from fttools.analysis.grid import workspace_grid
 from fttools.analysis.procedure import procedure_flags
 from fttools.analysis.sequence import analyse_sequence
 from fttools.analysis.settings import SweepSettings
-from fttools.analysis.sweep import sweep
+from fttools.analysis.sweep import evaluate_samples, sweep
 from fttools.analysis.target import analyse_target
 from fttools.model.inverse import generalized_inverse
 from fttools.theory.convergence import slowest_eigenvalues
+from fttools.theory.healthy import healthy_motion
 from fttools.theory.reachable import target_reachable
+from fttools.theory.sampling import self_motion_samples_many
 from fttools.theory.timing import (
     PREDICTION_RANGE,
     post_failure_solutions,
@@ -114,25 +116,109 @@ def tapered_target():
     return analyse_target(TAPERED, XD)
 
 
-def test_budgeted_measures_fall_to_the_eventual_ones(tapered_target):
-    """F(T) ≤ F(∞) everywhere, and F(T) → F(∞) as T grows."""
+#: The budgeted measures against their direct recomputation below: both are sums of at
+#: most n_points weights (multiples of 1/16 here) times 100, so they agree to round-off;
+#: measured 0.0 difference. 1e-9 percent leaves round-off room and misses no lock (one lock
+#: moves a measure by at least 100/16/configurations ≈ 0.4 percent).
+MEASURE_TOL = 1e-9
+#: The initial positions, configurations per manifold and points of the direct check.
+DIRECT_X = np.array([[-1.0, 0.6], [0.9, -0.9], [0.2, 1.5]])
+DIRECT = {"configs": 4, "n_points": 9}
+
+
+@pytest.fixture(scope="module")
+def direct_times():
+    """Per lock along the nominal trajectories: reachable (closed form) and the simulated time.
+
+    Built from the public pieces, not from the procedure: the samples, the healthy
+    motion, the annulus of §III per lock, and one plain simulation (no certificate,
+    no prediction) per reachable lock; ``inf`` where it does not reach x_d.
+    """
+    q0, owner = self_motion_samples_many(TAPERED, DIRECT_X, DIRECT["configs"])
+    nominal = healthy_motion(
+        TAPERED, q0, np.broadcast_to(XD, (len(q0), 2)), n_points=DIRECT["n_points"]
+    )
+    assert not nominal.singular.any()
+    q = nominal.q
+    reach = np.stack([target_reachable(TAPERED, q, XD, i + 1) for i in range(3)], axis=-1)
+    t = np.full(q.shape, np.inf)
+    for i in range(3):
+        where = np.nonzero(reach[..., i])
+        res = simulate_motion(TAPERED, q[where], XD, failed=i + 1, unreachable="stop")
+        reached = res.outcome == Outcome.CORRECT
+        t[where[0], where[1], i] = np.where(reached, res.time_to_converge, np.inf)
+    return owner, reach, t
+
+
+def _by_hand(owner, reach, achieved, base):
+    """F100 and Favg per sample and case (any joint, 1, 2, 3), written out from §V."""
+    P = reach.shape[1]
+    w = np.r_[0.5, np.ones(P - 2), 0.5] / (P - 1)  # trapezoid, evenly spaced points
+
+    def cases(f):  # the arbitrary joint (every joint must hold), then joints 1, 2, 3
+        return np.concatenate([f.all(axis=-1, keepdims=True), f], axis=-1)
+
+    r, c = cases(reach), cases(achieved)
+    rf, cf = np.einsum("p,mpc->mc", w, r), np.einsum("p,mpc->mc", w, c)
+    rfull, cfull = r.all(axis=1), c.all(axis=1)
+    f100, favg = [], []
+    for s in range(owner.max() + 1):
+        mine = owner == s
+        if base == "trajectory":
+            f100.append(cfull[mine].mean(axis=0))
+            favg.append(cf[mine].mean(axis=0))
+        else:  # relative to the reachable portion, over the configurations that have one
+            full, some = rfull[mine], rf[mine] > 0
+            ratio = np.where(some, cf[mine] / np.where(some, rf[mine], 1.0), 0.0)
+            with np.errstate(invalid="ignore"):  # none reachable all along: NaN, undefined
+                f100.append((cfull[mine] & full).sum(axis=0) / full.sum(axis=0))
+                favg.append((ratio * some).sum(axis=0) / some.sum(axis=0))
+    return {"F100": 100 * np.array(f100), "Favg": 100 * np.array(favg)}
+
+
+@pytest.mark.parametrize("base", ["trajectory", "reachable"])
+@pytest.mark.parametrize("budget", [10.0, 20.0, 50.0, 200.0])
+def test_budgeted_measures_are_those_of_a_direct_simulation(
+    tapered_target, direct_times, budget, base
+):
+    """F(T) counts a lock where a plain simulation reaches x_d within T, and nowhere else."""
+    owner, reach, t = direct_times
+    settings = SweepSettings(**DIRECT, convergence_base=base, time_budget=budget)
+    timed = evaluate_samples(TAPERED, XD, DIRECT_X, tapered_target, settings)
+    hand = _by_hand(owner, reach, reach & (t <= budget), base)
+    eventual = _by_hand(owner, reach, reach & np.isfinite(t), base)
+    for name in ("F100", "Favg"):
+        np.testing.assert_allclose(timed[name], hand[name], rtol=0, atol=MEASURE_TOL)
+    # The budget binds here: without the comparison to T the measure would be F(∞).
+    assert np.any(hand["Favg"] < eventual["Favg"] - 1.0)
+
+
+@pytest.mark.parametrize("budget", [10.0, 20.0, 50.0, 200.0])
+def test_time_checks_are_the_locks_the_prediction_leaves_open(tapered_target, budget):
+    """Outside the sink ranges a lock is simulated where its predicted bracket straddles T."""
+    settings = SweepSettings(**DIRECT, time_budget=budget)
+    timed = evaluate_samples(TAPERED, XD, DIRECT_X, tapered_target, settings)
+    flags = procedure_flags(TAPERED, XD, DIRECT_X, tapered_target, SweepSettings(**DIRECT))
+    expected = np.zeros((len(DIRECT_X), 3), dtype=np.int64)
+    low_factor, high_factor = PREDICTION_RANGE
+    for i in range(3):
+        where = np.nonzero(flags.reach[..., i] & ~flags.check[..., i])
+        low, high = predicted_time_to_converge(TAPERED, flags.q[where], XD, i + 1)
+        sure_in = high * high_factor <= budget
+        sure_out = low * low_factor > budget
+        open_ = ~sure_in & ~sure_out  # NaN compares False both ways: open
+        np.add.at(expected[:, i], flags.owner[where[0]], open_.astype(np.int64))
+    np.testing.assert_array_equal(timed["time_checks"], expected)
+    np.testing.assert_array_equal(timed["brute_force"], flags.per_sample(flags.check))
+
+
+def test_a_budget_longer_than_every_motion_gives_the_eventual_measures(tapered_target):
     grid = workspace_grid(TAPERED, 12)
     base = {"configs": 6, "n_points": 9, "convergence_base": "trajectory"}
     eventual = sweep(TAPERED, XD, grid=grid, target=tapered_target, **base)
-    previous = None
-    for budget in (10.0, 50.0, 200.0, 1e6):
-        timed = sweep(TAPERED, XD, grid=grid, target=tapered_target, time_budget=budget, **base)
-        for name in ("F100", "Favg"):
-            for case in timed.cases:
-                a, b = timed.measure(name, case), eventual.measure(name, case)
-                ok = np.isfinite(a) & np.isfinite(b)
-                assert np.all(a[ok] <= b[ok] + 1e-9), (budget, name, case)
-                if previous is not None:
-                    assert np.all(previous.measure(name, case)[ok] <= a[ok] + 1e-9)
-        previous = timed
+    timed = sweep(TAPERED, XD, grid=grid, target=tapered_target, time_budget=1e6, **base)
     for name in ("F100", "Favg"):
-        np.testing.assert_array_equal(previous.measure(name), eventual.measure(name))
-    assert int(previous.counts["time_checks"].sum()) >= 0
+        np.testing.assert_array_equal(timed.measure(name), eventual.measure(name))
 
 
 def test_the_prediction_decides_as_the_simulation_would(tapered_target):
