@@ -1,0 +1,248 @@
+"""A task's measures and chains against values worked out in the test (issue 26).
+
+How the moves of a task combine (each by its share of the task's length, the points of
+a move by the trapezoid rule) and where the next move starts (where the failed arm came
+to rest at the previous target) are written out here from §V and the module notes of
+:mod:`fttools.analysis.sequence`, with the public pieces only: the healthy motion, the
+closed-form annulus of §III (:func:`~fttools.theory.reachable.target_reachable`) and one
+plain simulation per lock and move (:func:`~fttools.simulate_motion`, no certificate).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fttools import Outcome, PlanarArm, simulate_motion
+from fttools.analysis.sequence import analyse_sequence
+from fttools.analysis.settings import SweepSettings
+from fttools.theory.healthy import healthy_motion
+from fttools.theory.reachable import target_reachable
+from fttools.theory.sampling import self_motion_samples_many
+from fttools.util.circle import wrap
+
+UNIT = PlanarArm([1.0, 1.0, 1.0])
+TAPERED = PlanarArm([1.0, 0.7, 0.4])
+
+#: Measures (percent) recomputed here against the module's: the same sums of weights in
+#: another order, measured to differ by at most 2e-14; 1e-9 leaves round-off room and is
+#: far below the smallest change one lock point makes (100 · ½ / (n_points − 1) · L_j / L,
+#: above 1 percent for the tasks here).
+MEASURE_TOL = 1e-9
+#: A rest point from the simulation against its closed form: the motion stops within the
+#: engine's arrival tolerance of x_d; measured 6e-11 rad at most on the task below (2.7e-8
+#: on the unit arm's). 1e-6 rad leaves that margin and still tells the two elbow
+#: solutions apart (measured at least 2.2 rad apart here).
+REST_TOL = 1e-6
+
+#: Tasks with move lengths that are round numbers (axis-parallel moves):
+#: lengths 0.5, 1.5 and 0.5, 1.5, 1.0.
+TWO_MOVES = np.array([[2.0, 0.0], [2.0, 0.5], [0.5, 0.5]])
+THREE_MOVES = np.array([[2.0, 0.0], [2.0, 0.5], [0.5, 0.5], [0.5, 1.5]])
+TWO_LENGTHS = np.array([0.5, 1.5])
+THREE_LENGTHS = np.array([0.5, 1.5, 1.0])
+#: A configuration of the unit arm at x_0 = (2, 0), elbows bent the same way.
+Q0 = np.array([-np.pi / 3, np.pi / 3, np.pi / 3])
+POINTS = 11
+#: A two-move task of the tapered arm from this configuration, on which a joint-1 lock's
+#: second move succeeds or fails by where it starts (found by a search over random tasks).
+REST_Q0 = np.radians([67.0, 22.0, 59.0])
+REST_TARGETS = np.array([[0.73, 1.65], [1.18, 0.49]])
+
+
+def _trapezoid(P):
+    """The weights of P evenly spaced points of one move: (½, 1, …, 1, ½) / (P − 1)."""
+    return np.r_[0.5, np.ones(P - 2), 0.5] / (P - 1)
+
+
+def _healthy_task(arm, path, starts, P):
+    """The nominal moves, each from where the healthy arm arrived at the previous target."""
+    moves, q = [], np.atleast_2d(starts)
+    for x in path[1:]:
+        nominal = healthy_motion(arm, q, np.broadcast_to(x, (len(q), 2)), n_points=P)
+        assert not nominal.singular.any()
+        moves.append(nominal.q)
+        q = nominal.q[:, -1]
+    return moves
+
+
+def _reach(arm, path, moves):
+    """Per move, point and joint: every remaining target in the failed arm's annulus (§III)."""
+    out = []
+    for j, qm in enumerate(moves, start=1):
+        r = np.ones(qm.shape, dtype=bool)
+        for i in range(arm.n):
+            for x in path[j:]:
+                r[..., i] &= target_reachable(arm, qm, x, i + 1)
+        out.append(r)
+    return out
+
+
+def _plain_chains(arm, path, moves, reach):
+    """Per move, point and joint: the lock reaches every remaining target in turn.
+
+    One plain simulation per lock and move, each move started where the failed arm came
+    to rest at the previous target. Also returns the rest points, ``rest[j][m]`` the
+    configurations (one per reachable lock of move ``j``, NaN after a miss) at ``x_m``.
+    """
+    ok, rest = [], []
+    for j, (qm, r) in enumerate(zip(moves, reach, strict=True), start=1):
+        c = np.zeros(qm.shape, dtype=bool)
+        at = {}
+        for i in range(arm.n):
+            where = np.nonzero(r[..., i])
+            q = qm[where].copy()
+            good = np.ones(len(q), dtype=bool)
+            for m in range(j, len(path)):
+                rows = np.flatnonzero(good)
+                res = simulate_motion(arm, q[rows], path[m], failed=i + 1, unreachable="stop")
+                hit = res.outcome == Outcome.CORRECT
+                good[rows[~hit]] = False
+                q[rows[hit]] = res.q_final[hit]
+                q[rows[~hit]] = np.nan
+                at[i, m] = (where, q.copy())
+            c[where[0], where[1], i] = good
+        ok.append(c)
+        rest.append(at)
+    return ok, rest
+
+
+def _fractions(flags, shares, weights):
+    """Per configuration and case (any joint, 1 … n): the weighted fraction, and all along."""
+    cases = [np.concatenate([f.all(axis=-1, keepdims=True), f], axis=-1) for f in flags]
+    fraction = sum(
+        s[:, None] * np.einsum("mp,mpc->mc", w, f)
+        for s, w, f in zip(shares.T, weights, cases, strict=True)
+    )
+    full = np.all([f.all(axis=1) for f in cases], axis=0)
+    return fraction, full
+
+
+def _reachable_based(r_frac, r_full, c_frac, c_full):
+    """Favg (or Tavg) and F100 relative to the reachable portion, §V, percent per case."""
+    some = r_frac > 0
+    ratio = np.where(some, c_frac / np.where(some, r_frac, 1.0), 0.0)
+    with np.errstate(invalid="ignore"):  # no configuration reachable all along: NaN
+        avg = 100 * (ratio * some).sum(axis=0) / some.sum(axis=0)
+        full = 100 * (c_full & r_full).sum(axis=0) / r_full.sum(axis=0)
+    return avg, full
+
+
+def _task_weights(path, moves, length):
+    """The move shares (configurations, moves) and the point weights of each move, by hand."""
+    C, P = moves[0].shape[:2]
+    if length == "task":
+        L = np.broadcast_to(np.linalg.norm(np.diff(path, axis=0), axis=-1), (C, len(moves)))
+        return L / L.sum(axis=-1, keepdims=True), [np.tile(_trapezoid(P), (C, 1))] * len(moves)
+    shares, weights = [], []
+    for qm in moves:
+        seg = np.linalg.norm(np.diff(qm, axis=1), axis=-1)  # joint-space arc per step
+        w = np.zeros((C, P))
+        w[:, :-1] += seg / 2
+        w[:, 1:] += seg / 2
+        shares.append(seg.sum(axis=-1))
+        weights.append(w / w.sum(axis=-1, keepdims=True))
+    L = np.stack(shares, axis=-1)
+    return L / L.sum(axis=-1, keepdims=True), weights
+
+
+@pytest.mark.parametrize(
+    "path, lengths", [(TWO_MOVES, TWO_LENGTHS), (THREE_MOVES, THREE_LENGTHS)], ids=["two", "three"]
+)
+def test_moves_weigh_by_their_share_of_the_task_length(path, lengths):
+    """f_R = Σ_j (L_j / L) Σ_p w_p r_jp with the lengths known by construction."""
+    np.testing.assert_allclose(np.linalg.norm(np.diff(path, axis=0), axis=-1), lengths)
+    np.testing.assert_allclose(UNIT.fkine(Q0), path[0], atol=1e-12)
+    task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
+    moves = _healthy_task(UNIT, path, Q0, POINTS)
+    reach = _reach(UNIT, path, moves)
+    w = _trapezoid(POINTS)
+    # per_move[j, c, p]: case c (any, 1, 2, 3) at point p of move j, the one configuration.
+    per_move = np.array([np.vstack([r[0].all(axis=-1), r[0].T]) for r in reach])
+    by_move = per_move @ w  # the fraction of each move, per case
+    expected = 100 * (lengths / lengths.sum()) @ by_move
+    equal = 100 * by_move.mean(axis=0)
+    for col, case in enumerate(task.cases):
+        assert task.measure("Ravg", case) == pytest.approx(expected[col], abs=MEASURE_TOL), case
+    # The task is one where the weighting shows: by points (every move has POINTS) or
+    # equally the measure would be off by more than a percent for some case.
+    assert np.max(np.abs(equal - expected)) > 1.0
+    # And one whose moves are neither all guaranteed nor all lost.
+    assert np.any((by_move > 0) & (by_move < 1))
+
+
+@pytest.mark.parametrize("length", ["task", "joint"])
+def test_a_cycle_is_its_plain_chains(length):
+    """Every reachable lock of a three-move cycle simulated plainly, move after move.
+
+    The truth T of the task (every reachable lock through its remaining moves) and R
+    against the same sums written out here; the per-move counts of misses too.
+    """
+    path = np.array([[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9], [0.9, 0.7]])
+    settings = SweepSettings(configs=3, n_points=POINTS, length=length)
+    task = analyse_sequence(TAPERED, path, settings=settings, truth=True)
+    starts = self_motion_samples_many(TAPERED, path[:1], settings.configs)[0]
+    moves = _healthy_task(TAPERED, path, starts, POINTS)
+    assert task.valid == len(starts)
+    reach = _reach(TAPERED, path, moves)
+    ok, _ = _plain_chains(TAPERED, path, moves, reach)
+    shares, weights = _task_weights(path, moves, length)
+    r_frac, r_full = _fractions(reach, shares, weights)
+    t_frac, t_full = _fractions([r & c for r, c in zip(reach, ok, strict=True)], shares, weights)
+    t_avg, t_100 = _reachable_based(r_frac, r_full, t_frac, t_full)
+    for col, case in enumerate(task.cases):
+        assert task.measure("Ravg", case) == pytest.approx(
+            100 * r_frac[:, col].mean(), abs=MEASURE_TOL
+        )
+        assert task.measure("R100", case) == pytest.approx(
+            100 * r_full[:, col].mean(), abs=MEASURE_TOL
+        )
+        assert task.measure("Tavg", case) == pytest.approx(t_avg[col], abs=MEASURE_TOL, nan_ok=True)
+        assert task.measure("T100", case) == pytest.approx(t_100[col], abs=MEASURE_TOL, nan_ok=True)
+    missed = np.array([(r & ~c).sum(axis=(0, 1)) for r, c in zip(reach, ok, strict=True)])
+    np.testing.assert_array_equal(task.moves["truth_failed"], missed)
+    assert missed.sum() > 0  # some chains miss: the comparison sees which
+
+
+def _elbow_solution(arm, theta1, x, elbow_sign):
+    """Joint 1 locked at θ1: the 2R sub-arm (links 2, 3) at x, the elbow bent ``elbow_sign``."""
+    l1, l2, l3 = arm.links
+    d = x - l1 * np.array([np.cos(theta1), np.sin(theta1)])
+    c3 = (d @ d - l2**2 - l3**2) / (2 * l2 * l3)
+    t3 = elbow_sign * np.arccos(np.clip(c3, -1.0, 1.0))
+    phi = np.arctan2(d[1], d[0]) - np.arctan2(l3 * np.sin(t3), l2 + l3 * np.cos(t3))
+    return np.array([theta1, phi - theta1, t3])
+
+
+def test_the_next_move_starts_where_the_failed_arm_came_to_rest():
+    """Joint 1 locked during move 1: the arm rests at the sub-arm's inverse kinematics.
+
+    With joint 1 locked at θ1 the rest of the arm is a 2R arm from l1 (cos θ1, sin θ1):
+    it comes to rest at x_1 in the closed-form solution with its elbow bent as at the
+    lock, and move 2 starts there. A lock at the last point of move 1 (the arm at x_1
+    already) rests where it locked. On this task where move 2 starts decides it: from
+    the rest points 8 of the 11 locks miss x_2, from the lock configurations all 11 would.
+    The module's misses are those of the chains that start at the rest points.
+    """
+    path = np.array([TAPERED.fkine(REST_Q0), *REST_TARGETS])
+    task = analyse_sequence(TAPERED, path, q0=REST_Q0, n_points=POINTS, truth=True)
+    moves = _healthy_task(TAPERED, path, REST_Q0, POINTS)
+    reach = _reach(TAPERED, path, moves)
+    assert reach[0][..., 0].all()  # every joint-1 lock of move 1 can reach both targets
+    ok, rest = _plain_chains(TAPERED, path, moves, reach)
+    where, at_x1 = rest[0][0, 1]  # move 1, joint 1: where the arm rests at x_1
+    locks = moves[0][where]
+    assert not np.isnan(at_x1).any()  # every one reaches x_1
+    for q_lock, q_rest in zip(locks, at_x1, strict=True):
+        expected = _elbow_solution(TAPERED, q_lock[0], path[1], np.sign(q_lock[2]))
+        np.testing.assert_allclose(wrap(q_rest - expected), 0.0, atol=REST_TOL)
+    last = where[1] == POINTS - 1
+    np.testing.assert_allclose(at_x1[last], locks[last], atol=REST_TOL)
+    # Where move 2 starts matters here: from the rest points, or from the locks.
+    from_rest = simulate_motion(TAPERED, at_x1, path[2], failed=1, unreachable="stop")
+    from_lock = simulate_motion(TAPERED, locks, path[2], failed=1, unreachable="stop")
+    assert np.sum(from_rest.outcome != Outcome.CORRECT) == 8
+    assert np.all(from_lock.outcome != Outcome.CORRECT)
+    missed = np.array([(r & ~c).sum(axis=(0, 1)) for r, c in zip(reach, ok, strict=True)])
+    np.testing.assert_array_equal(missed[0], [8, 0, 0])
+    np.testing.assert_array_equal(task.moves["truth_failed"], missed)
