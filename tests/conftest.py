@@ -8,7 +8,9 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from fttools import PlanarArm, paper
+from fttools import Outcome, PlanarArm, paper, simulate_motion
+from fttools.theory.healthy import healthy_motion
+from fttools.theory.reachable import target_reachable
 
 # Numerical property tests: no per-example deadline (timings vary on CI), a
 # fixed derandomised profile so a failure reproduces.
@@ -92,3 +94,129 @@ def well_conditioned(draw, min_joints: int = 3, max_joints: int = 5, min_ratio: 
     arm, q = draw(arms_and_configurations(min_joints, max_joints))
     assume(float(singular_value_ratio(arm.jacob(q))) >= min_ratio)
     return arm, q
+
+
+# ------------------------------------------------------- tasks of moves, written out plainly
+# The pieces of a task of point-to-point moves (§V, :mod:`fttools.analysis.sequence`)
+# from the public API only, for tests that recompute a task's measures by hand.
+
+
+def trapezoid_weights(P):
+    """The weights of P evenly spaced points of one move: (½, 1, …, 1, ½) / (P − 1)."""
+    return np.r_[0.5, np.ones(P - 2), 0.5] / (P - 1)
+
+
+def plain_healthy_task(arm, path, starts, P):
+    """The nominal moves, each from where the healthy arm arrived at the previous target."""
+    moves, q = [], np.atleast_2d(starts)
+    for x in path[1:]:
+        nominal = healthy_motion(arm, q, np.broadcast_to(x, (len(q), 2)), n_points=P)
+        assert not nominal.singular.any()
+        moves.append(nominal.q)
+        q = nominal.q[:, -1]
+    return moves
+
+
+def plain_reach(arm, path, moves):
+    """Per move, point and joint: every remaining target in the failed arm's annulus (§III)."""
+    out = []
+    for j, qm in enumerate(moves, start=1):
+        r = np.ones(qm.shape, dtype=bool)
+        for i in range(arm.n):
+            for x in path[j:]:
+                r[..., i] &= target_reachable(arm, qm, x, i + 1)
+        out.append(r)
+    return out
+
+
+def plain_chains(arm, path, moves, reach):
+    """Per move, point and joint: the lock reaches every remaining target in turn.
+
+    One plain simulation per lock and move, each move started where the failed arm came
+    to rest at the previous target. Also returns the rest points, ``rest[j][m]`` the
+    configurations (one per reachable lock of move ``j``, NaN after a miss) at ``x_m``.
+    """
+    ok, rest = [], []
+    for j, (qm, r) in enumerate(zip(moves, reach, strict=True), start=1):
+        c = np.zeros(qm.shape, dtype=bool)
+        at = {}
+        for i in range(arm.n):
+            where = np.nonzero(r[..., i])
+            q = qm[where].copy()
+            good = np.ones(len(q), dtype=bool)
+            for m in range(j, len(path)):
+                rows = np.flatnonzero(good)
+                res = simulate_motion(arm, q[rows], path[m], failed=i + 1, unreachable="stop")
+                hit = res.outcome == Outcome.CORRECT
+                good[rows[~hit]] = False
+                q[rows[hit]] = res.q_final[hit]
+                q[rows[~hit]] = np.nan
+                at[i, m] = (where, q.copy())
+            c[where[0], where[1], i] = good
+        ok.append(c)
+        rest.append(at)
+    return ok, rest
+
+
+def task_fractions(flags, shares, weights):
+    """Per configuration and case (any joint, 1 … n): the weighted fraction, and all along."""
+    cases = [np.concatenate([f.all(axis=-1, keepdims=True), f], axis=-1) for f in flags]
+    fraction = sum(
+        s[:, None] * np.einsum("mp,mpc->mc", w, f)
+        for s, w, f in zip(shares.T, weights, cases, strict=True)
+    )
+    full = np.all([f.all(axis=1) for f in cases], axis=0)
+    return fraction, full
+
+
+def reachable_based(r_frac, r_full, c_frac, c_full):
+    """Favg (or Tavg) and F100 relative to the reachable portion, §V, percent per case."""
+    some = r_frac > 0
+    ratio = np.where(some, c_frac / np.where(some, r_frac, 1.0), 0.0)
+    with np.errstate(invalid="ignore"):  # no configuration reachable all along: NaN
+        avg = 100 * (ratio * some).sum(axis=0) / some.sum(axis=0)
+        full = 100 * (c_full & r_full).sum(axis=0) / r_full.sum(axis=0)
+    return avg, full
+
+
+def task_weights(path, moves, length):
+    """The move shares (configurations, moves) and the point weights of each move, by hand."""
+    C, P = moves[0].shape[:2]
+    if length == "task":
+        L = np.broadcast_to(np.linalg.norm(np.diff(path, axis=0), axis=-1), (C, len(moves)))
+        point_weights = [np.tile(trapezoid_weights(P), (C, 1))] * len(moves)
+        return L / L.sum(axis=-1, keepdims=True), point_weights
+    shares, weights = [], []
+    for qm in moves:
+        seg = np.linalg.norm(np.diff(qm, axis=1), axis=-1)  # joint-space arc per step
+        w = np.zeros((C, P))
+        w[:, :-1] += seg / 2
+        w[:, 1:] += seg / 2
+        shares.append(seg.sum(axis=-1))
+        weights.append(w / w.sum(axis=-1, keepdims=True))
+    L = np.stack(shares, axis=-1)
+    return L / L.sum(axis=-1, keepdims=True), weights
+
+
+def plain_task_measures(arm, path, starts, P, length="task"):
+    """R and the truth T of a task (convergence relative to the reachable portion), by hand.
+
+    Returns ``(measures, reach, ok)``: ``measures[name]`` per case (any joint, 1 … n) for
+    ``Ravg``, ``R100``, ``Tavg``, ``T100`` in percent; the per-move reachability and
+    chain flags of :func:`plain_reach` and :func:`plain_chains`.
+    """
+    moves = plain_healthy_task(arm, path, starts, P)
+    reach = plain_reach(arm, path, moves)
+    ok, _ = plain_chains(arm, path, moves, reach)
+    shares, weights = task_weights(path, moves, length)
+    r_frac, r_full = task_fractions(reach, shares, weights)
+    truth = [r & c for r, c in zip(reach, ok, strict=True)]
+    t_frac, t_full = task_fractions(truth, shares, weights)
+    t_avg, t_100 = reachable_based(r_frac, r_full, t_frac, t_full)
+    measures = {
+        "Ravg": 100 * r_frac.mean(axis=0),
+        "R100": 100 * r_full.mean(axis=0),
+        "Tavg": t_avg,
+        "T100": t_100,
+    }
+    return measures, reach, ok

@@ -12,12 +12,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import (
+    plain_chains,
+    plain_healthy_task,
+    plain_reach,
+    plain_task_measures,
+    trapezoid_weights,
+)
 
 from fttools import Outcome, PlanarArm, simulate_motion
 from fttools.analysis.sequence import analyse_sequence
 from fttools.analysis.settings import SweepSettings
-from fttools.theory.healthy import healthy_motion
-from fttools.theory.reachable import target_reachable
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.util.circle import wrap
 
@@ -50,102 +55,6 @@ REST_Q0 = np.radians([67.0, 22.0, 59.0])
 REST_TARGETS = np.array([[0.73, 1.65], [1.18, 0.49]])
 
 
-def _trapezoid(P):
-    """The weights of P evenly spaced points of one move: (½, 1, …, 1, ½) / (P − 1)."""
-    return np.r_[0.5, np.ones(P - 2), 0.5] / (P - 1)
-
-
-def _healthy_task(arm, path, starts, P):
-    """The nominal moves, each from where the healthy arm arrived at the previous target."""
-    moves, q = [], np.atleast_2d(starts)
-    for x in path[1:]:
-        nominal = healthy_motion(arm, q, np.broadcast_to(x, (len(q), 2)), n_points=P)
-        assert not nominal.singular.any()
-        moves.append(nominal.q)
-        q = nominal.q[:, -1]
-    return moves
-
-
-def _reach(arm, path, moves):
-    """Per move, point and joint: every remaining target in the failed arm's annulus (§III)."""
-    out = []
-    for j, qm in enumerate(moves, start=1):
-        r = np.ones(qm.shape, dtype=bool)
-        for i in range(arm.n):
-            for x in path[j:]:
-                r[..., i] &= target_reachable(arm, qm, x, i + 1)
-        out.append(r)
-    return out
-
-
-def _plain_chains(arm, path, moves, reach):
-    """Per move, point and joint: the lock reaches every remaining target in turn.
-
-    One plain simulation per lock and move, each move started where the failed arm came
-    to rest at the previous target. Also returns the rest points, ``rest[j][m]`` the
-    configurations (one per reachable lock of move ``j``, NaN after a miss) at ``x_m``.
-    """
-    ok, rest = [], []
-    for j, (qm, r) in enumerate(zip(moves, reach, strict=True), start=1):
-        c = np.zeros(qm.shape, dtype=bool)
-        at = {}
-        for i in range(arm.n):
-            where = np.nonzero(r[..., i])
-            q = qm[where].copy()
-            good = np.ones(len(q), dtype=bool)
-            for m in range(j, len(path)):
-                rows = np.flatnonzero(good)
-                res = simulate_motion(arm, q[rows], path[m], failed=i + 1, unreachable="stop")
-                hit = res.outcome == Outcome.CORRECT
-                good[rows[~hit]] = False
-                q[rows[hit]] = res.q_final[hit]
-                q[rows[~hit]] = np.nan
-                at[i, m] = (where, q.copy())
-            c[where[0], where[1], i] = good
-        ok.append(c)
-        rest.append(at)
-    return ok, rest
-
-
-def _fractions(flags, shares, weights):
-    """Per configuration and case (any joint, 1 … n): the weighted fraction, and all along."""
-    cases = [np.concatenate([f.all(axis=-1, keepdims=True), f], axis=-1) for f in flags]
-    fraction = sum(
-        s[:, None] * np.einsum("mp,mpc->mc", w, f)
-        for s, w, f in zip(shares.T, weights, cases, strict=True)
-    )
-    full = np.all([f.all(axis=1) for f in cases], axis=0)
-    return fraction, full
-
-
-def _reachable_based(r_frac, r_full, c_frac, c_full):
-    """Favg (or Tavg) and F100 relative to the reachable portion, §V, percent per case."""
-    some = r_frac > 0
-    ratio = np.where(some, c_frac / np.where(some, r_frac, 1.0), 0.0)
-    with np.errstate(invalid="ignore"):  # no configuration reachable all along: NaN
-        avg = 100 * (ratio * some).sum(axis=0) / some.sum(axis=0)
-        full = 100 * (c_full & r_full).sum(axis=0) / r_full.sum(axis=0)
-    return avg, full
-
-
-def _task_weights(path, moves, length):
-    """The move shares (configurations, moves) and the point weights of each move, by hand."""
-    C, P = moves[0].shape[:2]
-    if length == "task":
-        L = np.broadcast_to(np.linalg.norm(np.diff(path, axis=0), axis=-1), (C, len(moves)))
-        return L / L.sum(axis=-1, keepdims=True), [np.tile(_trapezoid(P), (C, 1))] * len(moves)
-    shares, weights = [], []
-    for qm in moves:
-        seg = np.linalg.norm(np.diff(qm, axis=1), axis=-1)  # joint-space arc per step
-        w = np.zeros((C, P))
-        w[:, :-1] += seg / 2
-        w[:, 1:] += seg / 2
-        shares.append(seg.sum(axis=-1))
-        weights.append(w / w.sum(axis=-1, keepdims=True))
-    L = np.stack(shares, axis=-1)
-    return L / L.sum(axis=-1, keepdims=True), weights
-
-
 @pytest.mark.parametrize(
     "path, lengths", [(TWO_MOVES, TWO_LENGTHS), (THREE_MOVES, THREE_LENGTHS)], ids=["two", "three"]
 )
@@ -154,9 +63,9 @@ def test_moves_weigh_by_their_share_of_the_task_length(path, lengths):
     np.testing.assert_allclose(np.linalg.norm(np.diff(path, axis=0), axis=-1), lengths)
     np.testing.assert_allclose(UNIT.fkine(Q0), path[0], atol=1e-12)
     task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
-    moves = _healthy_task(UNIT, path, Q0, POINTS)
-    reach = _reach(UNIT, path, moves)
-    w = _trapezoid(POINTS)
+    moves = plain_healthy_task(UNIT, path, Q0, POINTS)
+    reach = plain_reach(UNIT, path, moves)
+    w = trapezoid_weights(POINTS)
     # per_move[j, c, p]: case c (any, 1, 2, 3) at point p of move j, the one configuration.
     per_move = np.array([np.vstack([r[0].all(axis=-1), r[0].T]) for r in reach])
     by_move = per_move @ w  # the fraction of each move, per case
@@ -182,23 +91,13 @@ def test_a_cycle_is_its_plain_chains(length):
     settings = SweepSettings(configs=3, n_points=POINTS, length=length)
     task = analyse_sequence(TAPERED, path, settings=settings, truth=True)
     starts = self_motion_samples_many(TAPERED, path[:1], settings.configs)[0]
-    moves = _healthy_task(TAPERED, path, starts, POINTS)
     assert task.valid == len(starts)
-    reach = _reach(TAPERED, path, moves)
-    ok, _ = _plain_chains(TAPERED, path, moves, reach)
-    shares, weights = _task_weights(path, moves, length)
-    r_frac, r_full = _fractions(reach, shares, weights)
-    t_frac, t_full = _fractions([r & c for r, c in zip(reach, ok, strict=True)], shares, weights)
-    t_avg, t_100 = _reachable_based(r_frac, r_full, t_frac, t_full)
-    for col, case in enumerate(task.cases):
-        assert task.measure("Ravg", case) == pytest.approx(
-            100 * r_frac[:, col].mean(), abs=MEASURE_TOL
-        )
-        assert task.measure("R100", case) == pytest.approx(
-            100 * r_full[:, col].mean(), abs=MEASURE_TOL
-        )
-        assert task.measure("Tavg", case) == pytest.approx(t_avg[col], abs=MEASURE_TOL, nan_ok=True)
-        assert task.measure("T100", case) == pytest.approx(t_100[col], abs=MEASURE_TOL, nan_ok=True)
+    hand, reach, ok = plain_task_measures(TAPERED, path, starts, POINTS, length)
+    for name, values in hand.items():
+        for col, case in enumerate(task.cases):
+            assert task.measure(name, case) == pytest.approx(
+                values[col], abs=MEASURE_TOL, nan_ok=True
+            ), (name, case)
     missed = np.array([(r & ~c).sum(axis=(0, 1)) for r, c in zip(reach, ok, strict=True)])
     np.testing.assert_array_equal(task.moves["truth_failed"], missed)
     assert missed.sum() > 0  # some chains miss: the comparison sees which
@@ -226,10 +125,10 @@ def test_the_next_move_starts_where_the_failed_arm_came_to_rest():
     """
     path = np.array([TAPERED.fkine(REST_Q0), *REST_TARGETS])
     task = analyse_sequence(TAPERED, path, q0=REST_Q0, n_points=POINTS, truth=True)
-    moves = _healthy_task(TAPERED, path, REST_Q0, POINTS)
-    reach = _reach(TAPERED, path, moves)
+    moves = plain_healthy_task(TAPERED, path, REST_Q0, POINTS)
+    reach = plain_reach(TAPERED, path, moves)
     assert reach[0][..., 0].all()  # every joint-1 lock of move 1 can reach both targets
-    ok, rest = _plain_chains(TAPERED, path, moves, reach)
+    ok, rest = plain_chains(TAPERED, path, moves, reach)
     where, at_x1 = rest[0][0, 1]  # move 1, joint 1: where the arm rests at x_1
     locks = moves[0][where]
     assert not np.isnan(at_x1).any()  # every one reaches x_1
