@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import plain_task_measures
 
 from fttools import PlanarArm, paper
 from fttools.analysis.measures import MEASURES
@@ -14,6 +15,7 @@ from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import evaluate_samples
 from fttools.analysis.target import analyse_target
 from fttools.errors import UnreachableTargetError
+from fttools.theory.sampling import self_motion_samples_many
 
 UNIT = PlanarArm(paper.LINKS)
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
@@ -59,17 +61,31 @@ def cycle():
     return analyse_sequence(TAPERED, path, settings=SMALL, truth=True)
 
 
+#: The cycle's truth against its plain chains (conftest.plain_task_measures): the same
+#: sums in another order, measured 1.4e-14 apart at most; one lock point moves a measure
+#: by more than 0.1 percent here, so 1e-9 tells any changed lock from round-off.
+TRUTH_TOL = 1e-9
+
+
 def test_a_longer_task_keeps_fewer_guarantees(cycle):
     first = analyse_sequence(TAPERED, cycle.path[:2], settings=SMALL)
     for case in cycle.cases:
         assert cycle.measure("R100", case) <= first.measure("R100", case)
         assert cycle.measure("Ravg", case) <= 100.0
-        assert cycle.measure("Tavg", case) <= cycle.measure("Ravg", case) + 1e-9 or (
-            cycle.settings.convergence_base == "reachable"
-        )
+    # The truth T, relative to the reachable portion (the default base), is that of every
+    # reachable lock simulated plainly through its remaining moves.
+    assert cycle.settings.convergence_base == "reachable"
+    starts = self_motion_samples_many(TAPERED, cycle.path[:1], SMALL.configs)[0]
+    hand, _, _ = plain_task_measures(TAPERED, cycle.path, starts, SMALL.n_points)
+    for name in ("Tavg", "T100", "Ravg", "R100"):
+        for col, case in enumerate(cycle.cases):
+            assert cycle.measure(name, case) == pytest.approx(
+                hand[name][col], abs=TRUTH_TOL, nan_ok=True
+            ), (name, case)
+    assert np.isfinite(hand["Tavg"]).all() and np.nanmin(hand["Tavg"]) < 100.0
     assert cycle.moves["locks"].shape == (3, 3)
     assert np.all(cycle.moves["truth_failed"] >= cycle.moves["failed"])
-    assert cycle.breaks.shape == (3, SMALL.points, 4)
+    assert cycle.breaks.shape == (3, SMALL.n_points, 4)
     assert np.all((cycle.breaks >= 0) & (cycle.breaks <= 1))
     # An arbitrary joint breaks the task wherever some joint does.
     assert np.all(cycle.breaks[..., 0] >= cycle.breaks[..., 1:].max(axis=-1) - 1e-12)
