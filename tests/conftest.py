@@ -106,11 +106,17 @@ def trapezoid_weights(P):
     return np.r_[0.5, np.ones(P - 2), 0.5] / (P - 1)
 
 
-def plain_healthy_task(arm, path, starts, P):
-    """The nominal moves, each from where the healthy arm arrived at the previous target."""
+def plain_healthy_task(arm, path, starts, P, require_regular=True):
+    """The nominal moves, each from where the healthy arm arrived at the previous target.
+
+    A move through a singularity fails the test, or with ``require_regular=False``
+    makes the result ``None``.
+    """
     moves, q = [], np.atleast_2d(starts)
     for x in path[1:]:
         nominal = healthy_motion(arm, q, np.broadcast_to(x, (len(q), 2)), n_points=P)
+        if not require_regular and nominal.singular.any():
+            return None
         assert not nominal.singular.any()
         moves.append(nominal.q)
         q = nominal.q[:, -1]

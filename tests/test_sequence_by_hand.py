@@ -19,6 +19,8 @@ from conftest import (
     plain_task_measures,
     trapezoid_weights,
 )
+from hypothesis import Phase, assume, given, settings
+from hypothesis import strategies as st
 
 from fttools import Outcome, PlanarArm, simulate_motion
 from fttools.analysis.sequence import analyse_sequence
@@ -78,6 +80,43 @@ def test_moves_weigh_by_their_share_of_the_task_length(path, lengths):
     assert np.max(np.abs(equal - expected)) > 1.0
     # And one whose moves are neither all guaranteed nor all lost.
     assert np.any((by_move > 0) & (by_move < 1))
+
+
+@st.composite
+def unit_tasks(draw):
+    """Two or three moves of the unit arm from Q0, positions in an annulus of its workspace.
+
+    The annulus keeps clear of the arm's critical radii 1 and 3 (every link collinear),
+    where the self-motion manifolds, and so the targets' analyses, are degenerate.
+    """
+    k = draw(st.integers(2, 3))
+    radius = st.floats(1.2, 2.7)
+    angle = st.floats(-np.pi, np.pi)
+    xs = [draw(st.tuples(radius, angle)) for _ in range(k)]
+    path = np.array([UNIT.fkine(Q0), *[[r * np.cos(a), r * np.sin(a)] for r, a in xs]])
+    assume(np.all(np.linalg.norm(np.diff(path, axis=0), axis=-1) > 0.2))
+    return path
+
+
+# About 1 s an example (the targets' analyses): 8 examples, and no shrinking, which took
+# minutes on a planted bug (the failing task is reported as drawn).
+@settings(max_examples=8, phases=[Phase.explicit, Phase.reuse, Phase.generate])
+@given(path=unit_tasks())
+def test_random_tasks_weigh_their_moves_by_length(path):
+    """The same formula on random tasks: each move's share is its task-space length."""
+    moves = plain_healthy_task(UNIT, path, Q0, POINTS, require_regular=False)
+    assume(moves is not None)
+    task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
+    assert task.valid == 1
+    reach = plain_reach(UNIT, path, moves)
+    lengths = np.linalg.norm(np.diff(path, axis=0), axis=-1)
+    per_move = np.array([np.vstack([r[0].all(axis=-1), r[0].T]) @ trapezoid_weights(POINTS)
+                         for r in reach])  # fmt: skip
+    expected = 100 * (lengths / lengths.sum()) @ per_move
+    full = 100 * np.all([np.vstack([r[0].all(axis=-1), r[0].T]).all(axis=-1) for r in reach], 0)
+    for col, case in enumerate(task.cases):
+        assert task.measure("Ravg", case) == pytest.approx(expected[col], abs=MEASURE_TOL)
+        assert task.measure("R100", case) == full[col]
 
 
 @pytest.mark.parametrize("length", ["task", "joint"])
