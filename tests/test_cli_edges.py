@@ -234,3 +234,37 @@ def test_errors_name_the_option(capsys, argv, named):
     status, out, err = run(capsys, *argv)
     assert_one_line_error(status, out, err, f": error: {named}")
     assert "executor" not in err
+
+
+# Item 7: sequence takes no --time-budget, and its help does not offer one.
+
+
+def test_sequence_help_says_nothing_of_a_time_budget(capsys):
+    with pytest.raises(SystemExit):
+        main(["sequence", "--help"])
+    out, _ = capsys.readouterr()
+    assert "--path" in out and "time-budget" not in out.replace("\n", " ")
+
+
+# Item 14: rest points that vanish at a folded lock angle are said to have merged into
+# singular configurations, not reported as absent.
+
+FOLDED = ["stationary", "--links", "1", "0.7", "0.4", "--xd", "0.9", "0.7", "--joint", "2"]
+
+
+def test_stationary_at_a_folded_angle_names_the_singular_configurations(capsys):
+    status, out, err = run(capsys, *FOLDED, "--angle", "180")
+    assert status == 0, err
+    assert "0 rest configuration(s)" in out
+    assert "4 singular configuration(s)" in out
+    status, out, err = run(capsys, *FOLDED, "--angle", "179.99")
+    assert status == 0 and "4 rest configuration(s)" in out and "singular" not in out, out
+
+
+def test_stationary_json_counts_the_singular_configurations_left_out(capsys):
+    import json
+
+    status, out, err = run(capsys, *FOLDED, "--angle", "180", "--json")
+    assert status == 0, err
+    document = json.loads(out)
+    assert document["points"] == [] and document["singular_left_out"] == 4

@@ -163,6 +163,22 @@ def test_unequal_links():
         np.testing.assert_allclose(actual_joint_velocity(arm, p.q, [1.1, 1.2], 1), 0.0, atol=1e-14)
 
 
+def test_singular_rest_configurations_are_kept_on_request():
+    # Joint 2 of the tapered arm locked at 180°: links 1 and 2 fold, every rest point of
+    # nearby angles becomes a configuration with all links on one line (σ_min = 0).
+    arm, xd, folded = PlanarArm([1.0, 0.7, 0.4]), np.array([0.9, 0.7]), np.pi
+    assert rest_configurations(arm, xd, 2, folded) == ()
+    kept = rest_configurations(arm, xd, 2, folded, singular=True)
+    assert len(kept) == 4
+    for p in kept:
+        assert np.linalg.svd(arm.jacob(p.q), compute_uv=False)[-1] < 1e-12
+        assert not p.at_target and p.q[1] == pytest.approx(folded)
+    # Just off the fold the same four are regular rest points, next to the singular ones.
+    near = rest_configurations(arm, xd, 2, np.radians(179.99))
+    assert len(near) == 4
+    assert max(np.abs(wrap(a.q - b.q)).max() for a, b in zip(near, kept, strict=True)) < 1e-3
+
+
 @pytest.mark.parametrize(
     "kwargs, error, match",
     [

@@ -119,7 +119,8 @@ def add_commands(sub) -> None:
         kind = {"choices": choices} if choices else {"type": int, "metavar": "N"}
         p.add_argument(flag, dest=name, default=default, help=f"{text} (default {default})", **kind)
     zero_band_option(p)
-    law_options(p, gain="; it only rescales time and changes no measure without --time-budget")
+    # No --time-budget for a sequence yet (the library refuses one): say nothing of it.
+    law_options(p, gain="; it only rescales time and changes no measure of a sequence")
     p.add_argument(
         "--truth",
         action="store_true",

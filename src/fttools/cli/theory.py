@@ -37,6 +37,7 @@ from fttools.theory.options import MotionOptions
 from fttools.theory.outcomes import Outcome
 from fttools.theory.sinks import analyse_sinks
 from fttools.theory.stability import stationary_points
+from fttools.theory.stationary import rest_configurations
 from fttools.theory.stationary_manifolds import require_off_base
 from fttools.util.circle import to_degrees, to_radians
 from fttools.util.validation import as_angles
@@ -286,6 +287,12 @@ def _cmd_stationary(args) -> int:
     law = control_law(args)
     angle = float(to_radians(args.angle))
     points = stationary_points(arm, args.xd, args.joint, angle, law=law)
+    # The singular ones are left out of the analysis (the law is undefined there), but a
+    # user who sees the rest points vanish at, say, 180° must learn that they merged into
+    # singular configurations rather than ceased to exist.
+    n_singular = len(rest_configurations(arm, args.xd, args.joint, angle, singular=True)) - len(
+        points
+    )
 
     def document():
         return {
@@ -296,6 +303,7 @@ def _cmd_stationary(args) -> int:
             "gain": law.gain,
             "law": law.to_dict(),
             "points": [p.to_dict() for p in points],
+            "singular_left_out": n_singular,
         }
 
     def figure():
@@ -325,6 +333,12 @@ def _cmd_stationary(args) -> int:
         print(
             f"  {kind} q = {format_vector(to_degrees(p.q))} deg  x = {format_vector(p.rest.x)}"
             f"  {p.stability:<10} eigenvalues {ev}"
+        )
+    if n_singular:
+        print(
+            f"  and {n_singular} singular configuration(s) satisfying the rest conditions, left "
+            "out: J is singular there (all links on one line), where rest points of nearby "
+            "lock angles merge and the control law is undefined"
         )
     return finish_outputs(args, document, figure=figure, what="Fig. 2")
 

@@ -527,7 +527,9 @@ def _check_failure(arm: PlanarArm, xd, joint: int, angle: float):
     return i, theta, xd
 
 
-def rest_configurations(arm: PlanarArm, xd, joint: int, angle: float) -> tuple[RestPoint, ...]:
+def rest_configurations(
+    arm: PlanarArm, xd, joint: int, angle: float, *, singular: bool = False
+) -> tuple[RestPoint, ...]:
     """Every rest configuration of the 3R arm with ``joint`` locked at ``angle`` (pseudoinverse).
 
     The erroneous ones solve (14) and (16) in the slice ``qᵢ = angle`` in
@@ -548,6 +550,11 @@ def rest_configurations(arm: PlanarArm, xd, joint: int, angle: float) -> tuple[R
         The locked joint, numbered from 1.
     angle : float
         Its angle (radians).
+    singular : bool, optional
+        Keep the configurations at which ``J`` is singular or nearly so, which
+        are left out by default (they are where the rest points merge as the
+        angle approaches a folded arm, e.g. a joint locked at 180°: the answer
+        to "why none here?").
 
     Returns
     -------
@@ -585,7 +592,7 @@ def rest_configurations(arm: PlanarArm, xd, joint: int, angle: float) -> tuple[R
     i, theta, xd = _check_failure(arm, xd, joint, angle)
 
     def nonsingular(q):
-        return gram_inverse(arm.jacob(q), None)[1] >= SINGULAR_RCOND
+        return singular or gram_inverse(arm.jacob(q), None)[1] >= SINGULAR_RCOND
 
     correct = list(
         unique_on_torus(
