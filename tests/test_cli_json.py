@@ -151,7 +151,7 @@ def test_sinks_count_manifolds_from_one_as_box_prints_them(capsys):
 
 
 def test_a_sequence_saved_before_it_counted_points_from_one_still_loads(capsys, tmp_path):
-    from fttools.analysis.sequence import SequenceResult
+    from fttools.analysis.sequence_result import SequenceResult
 
     run(capsys, *TASK, "--truth", "--json", str(tmp_path / "task.json"))
     new = json.loads((tmp_path / "task.json").read_text())

@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 
 from fttools import paper
 from fttools.analysis.grid import workspace_grid
-from fttools.analysis.sequence import SequenceResult, analyse_sequence
+from fttools.analysis.sequence import analyse_sequence
+from fttools.analysis.sequence_result import SequenceResult
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import SweepResult, sweep
 from fttools.analysis.target import TargetAnalysis, analyse_target

@@ -109,6 +109,8 @@ it checks (``tests/test_layering.py``):
       files, tables
   ``sequence``  Tasks that are sequences of point-to-point moves: the paper's general
       task class (§V)
+  ``sequence_result``  The result of a task of point-to-point moves: its measures,
+      breaks and findings, files, figure
   ``settings``  The settings of a §V analysis: the discretisation and the readings of
       the paper's definitions
   ``sweep``  The workspace analysis of §V: the six measures at every initial position of
@@ -183,7 +185,7 @@ _NAMES = {
     "truth_sweep": "fttools.analysis.truth",
     "TruthResult": "fttools.analysis.truth",
     "analyse_sequence": "fttools.analysis.sequence",
-    "SequenceResult": "fttools.analysis.sequence",
+    "SequenceResult": "fttools.analysis.sequence_result",
     # errors
     "JointNumberError": "fttools.errors",
     "MemoryLimitError": "fttools.errors",

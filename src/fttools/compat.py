@@ -63,7 +63,7 @@ MOVED_MODULES = {
         "fttools.theory.tracing",
         "fttools.model.ik3r",
     ),
-    "fttools.sequence": ("fttools.analysis.sequence",),
+    "fttools.sequence": ("fttools.analysis.sequence", "fttools.analysis.sequence_result"),
     "fttools.sink_scan": ("fttools.theory.sink_scan",),
     "fttools.sinks": ("fttools.theory.sinks",),
     "fttools.stability": ("fttools.theory.stability",),

@@ -20,7 +20,7 @@ from fttools.model.ik3r import critical_radii
 from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.util.validation import as_int
 
-__all__ = ["MIN_GRID_SIZE", "WorkspaceGrid", "workspace_grid"]
+__all__ = ["WorkspaceGrid", "workspace_grid"]
 
 #: The fewest points per side of a grid with a sample: with 2 or 3 every point lies at a
 #: corner, on the boundary of [-reach, reach]^2 or at the base, none strictly inside the

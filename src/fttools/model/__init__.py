@@ -10,7 +10,6 @@ from fttools.util.lazy import attach
 _NAMES = {
     "CheckedTarget": "fttools.model.checked",
     "ControlLaw": "fttools.model.law",
-    "MAX_REACH": "fttools.model.arm",
     "PlanarArm": "fttools.model.arm",
     "VelocityField": "fttools.model.field",
     "as_control_law": "fttools.model.law",

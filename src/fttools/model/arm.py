@@ -20,7 +20,7 @@ from fttools.errors import SingularConfigurationError, UnreachableTargetError, U
 from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
-__all__ = ["MAX_REACH", "PlanarArm"]
+__all__ = ["PlanarArm"]
 
 #: The largest reach (sum of the link lengths) an arm may have. The kinematics
 #: multiplies up to four lengths (|x|^2 against products of link lengths, J J^T and

@@ -26,14 +26,14 @@ def plot_sequence(result, *, figsize=(8.5, 3.6)):
 
     Parameters
     ----------
-    result : fttools.analysis.sequence.SequenceResult
+    result : fttools.analysis.sequence_result.SequenceResult
     figsize : (float, float)
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    from fttools.analysis.sequence import SequenceResult
+    from fttools.analysis.sequence_result import SequenceResult
 
     require_type(result, SequenceResult, "result", "analyse_sequence")
     fig, (left, right) = plt.subplots(1, 2, figsize=figsize, width_ratios=(1, 1.6))
