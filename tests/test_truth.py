@@ -299,3 +299,64 @@ def test_an_interrupted_truth_sweep_resumes_with_its_findings(
         np.testing.assert_array_equal(resumed.records[name], value)
     for name in COUNTS:
         np.testing.assert_array_equal(resumed.counts[name], paper_truth.counts[name])
+
+
+class TestTimeBudget:
+    """Under a time budget a false claim compares F with T, both within the budget."""
+
+    #: Long enough that F is more than the last point, short enough that many a lock the
+    #: guarantee covers (it ignores the budget) arrives late: F = T at every sample here.
+    BUDGET = 40.0
+
+    def _evaluate(self, paper_truth, paper_target):
+        settings = SweepSettings(
+            configs=SMALL.configs,
+            n_points=SMALL.n_points,
+            convergence_base="trajectory",
+            time_budget=self.BUDGET,
+        )
+        return evaluate_truth(PlanarArm(), PAPER_XD, paper_truth.grid.x, paper_target, settings)
+
+    def test_no_false_claim_where_the_procedure_is_the_truth(self, paper_truth, paper_target):
+        out = self._evaluate(paper_truth, paper_target)
+        for suffix in ("100", "avg", "sens"):
+            np.testing.assert_array_equal(out["F" + suffix], out["T" + suffix])
+        # Locks the guarantee covers that arrive late: not claims of arriving in time.
+        assert np.nanmean(out["Gavg"]) > np.nanmean(out["Tavg"]) + 1.0
+        assert out["false_claims"].sum() == 0
+        assert not np.any(out["records_kind"] == FALSE_CLAIM)
+
+    def test_a_lock_predicted_in_time_that_arrives_late_is_a_false_claim(
+        self, paper_truth, paper_target, monkeypatch
+    ):
+        import fttools.analysis.procedure as procedure
+        from fttools.theory.motion import simulate_motion
+
+        def instant(arm, q, xd, failed, **options):
+            # A prediction that every lock outside the sink ranges arrives at once: F
+            # then counts each of them within the budget without simulating it.
+            return np.zeros(len(q)), np.zeros(len(q))
+
+        monkeypatch.setattr(procedure, "predicted_time_to_converge", instant)
+        out = self._evaluate(paper_truth, paper_target)
+        assert out["time_checks"].sum() == 0
+        claims = out["false_claims"]
+        assert claims.sum() > 0
+        # F beyond T exactly where it claims falsely (no false unreachable here).
+        assert out["false_unreachable"].sum() == 0
+        beyond = out["Favg"][:, 1:] > out["Tavg"][:, 1:] + 1e-9
+        np.testing.assert_array_equal(beyond, claims > 0)
+        # Each one, simulated again on its own, does not arrive within the budget.
+        rows = np.flatnonzero(out["records_kind"] == FALSE_CLAIM)
+        assert rows.size == claims.sum()
+        for k in rows:
+            res = simulate_motion(
+                PlanarArm(),
+                out["records_q"][k][None],
+                PAPER_XD,
+                failed=int(out["records_joint"][k]),
+                unreachable="stop",
+                certify=False,
+            )
+            arrived = res.outcome[0] == Outcome.CORRECT and res.time_to_converge[0] <= self.BUDGET
+            assert not arrived

@@ -27,9 +27,18 @@ family    a point counts where
 Favg, Fsens`` — with the same ``convergence_base`` — from their flags.
 If the theory holds, ``G ≤ F = T ≤ R`` point by point. Two kinds of point
 contradict it and are kept as *findings* with their configuration and
-simulated outcome: a **false claim** (the guarantee ``G`` holds but the
-simulation misses ``x_d``) and a **false unreachable** (R says ``x_d`` is
-unreachable but the simulation reaches it).
+simulated outcome: a **false claim** (the procedure ``F`` says the failed arm
+converges but the simulation misses ``x_d``) and a **false unreachable** (R
+says ``x_d`` is unreachable but the simulation reaches it).
+
+A false claim compares ``F`` with ``T``, like with like. Without a time budget
+that is the guarantee ``G`` contradicted: where ``F`` goes beyond ``G`` it has
+simulated, and the truth reuses that very simulation. With a time budget
+(``settings.time_budget``) both ``F`` and ``T`` count a lock only if the arm
+reaches ``x_d`` within it, so a false claim is a lock ``F`` counts as arriving
+within the budget (its predicted time said so) that in truth does not; a lock
+that arrives late, and that ``F`` did not count either, is no claim at all.
+``G`` ignores the budget, and is not compared with a truth that has one.
 
 References
 ----------
@@ -144,7 +153,9 @@ def evaluate_truth(
         if family == "G":
             out.update({name: m[name] for name in MEASURES[:3]})
         out.update({family + name[1:]: m[name] for name in MEASURES[3:]})
-    false_claim = guaranteed & ~success
+    # F, not G: with a time budget G still claims eventual convergence, which a truth
+    # within the budget cannot contradict; without one, F & ~T is G & ~T (module doc).
+    false_claim = flags.converge & ~success
     false_unreachable = ~reach & success
     out["configurations"] = flags.configurations
     out["valid"] = flags.valid

@@ -73,8 +73,9 @@ def add_commands(sub) -> None:
             "failed arm stops (an x_d out of the failed arm's reach is decided without "
             "simulating). Prints the workspace means of the families R (reachability), "
             "G (the convergence guarantee alone), F (the section V procedure) and T (the "
-            "truth), and the findings: false claims (the guarantee holds, the arm fails) "
-            "and false unreachables. --json writes every measure per sample, the counts "
+            "truth), and the findings: false claims (the procedure counts the lock, the "
+            "arm fails; with --time-budget, F counts it as arriving in time and it does "
+            "not) and false unreachables. --json writes every measure per sample, the counts "
             "and the findings. G, F and T are shares of the whole trajectory here "
             "(--convergence-base trajectory), so that every family compares with R. "
             "Expect about n x points times the time of the sweep."
@@ -431,8 +432,15 @@ def _cmd_truth(args) -> int:
     _print_means(result, names, "initial positions")
     claims = len(result.findings(FALSE_CLAIM))
     unreachable = len(result.findings(FALSE_UNREACHABLE))
+    budget = result.settings.time_budget
+    # Like with like: under a budget F and T both count arrivals within it (truth.py).
+    claim = (
+        "guaranteed, but the failed arm misses x_d"
+        if budget is None
+        else f"F counts it within {budget:g} s, but the failed arm does not reach x_d in time"
+    )
     print(
-        f"false claims (guaranteed, but the failed arm misses x_d): {claims}; "
+        f"false claims ({claim}): {claims}; "
         f"false unreachables (R says no, the arm reaches x_d): {unreachable}"
     )
     return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="maps")
