@@ -508,6 +508,18 @@ def test_a_sweep_too_large_for_memory_is_refused_first(argv, named):
     assert time.monotonic() - start < 60  # refused from the estimate, not after running out
 
 
+@pytest.mark.parametrize("truth", [[], ["--truth"]])
+def test_a_sequence_too_large_for_memory_is_refused_first(truth):
+    start = time.monotonic()
+    status, out, err = shell(
+        "sequence", "--path", "1.5", "1.5", "-0.5", "1.8",
+        "--configs", "100000", "--points", "100000", *truth,
+    )  # fmt: skip
+    named = "--configs 100000 with --points 100000:"
+    assert_one_line_error(status, out, err, named, "the task would need about", "of memory")
+    assert time.monotonic() - start < 60  # refused from the estimate, not after running out
+
+
 @pytest.mark.parametrize(
     "argv",
     [

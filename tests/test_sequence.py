@@ -14,7 +14,7 @@ from fttools.analysis.sequence import analyse_sequence, task_path
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import evaluate_samples
 from fttools.analysis.target import analyse_target
-from fttools.errors import UnreachableTargetError
+from fttools.errors import MemoryLimitError, UnreachableTargetError
 from fttools.theory.sampling import self_motion_samples_many
 
 UNIT = PlanarArm(paper.LINKS)
@@ -123,3 +123,80 @@ def test_from_one_configuration():
 def test_bad_paths(path, error, message):
     with pytest.raises(error, match=message.replace("[", r"\[").replace("]", r"\]")):
         task_path(UNIT, path)
+
+
+class TestMemory:
+    """The memory of a task is estimated, and a task that cannot fit refused, first."""
+
+    PATH = ((1.5, 1.5), (-0.5, 1.8))
+
+    def test_a_huge_task_is_refused_before_anything_is_computed(self, monkeypatch):
+        import time
+
+        import fttools.analysis.sequence as sequence
+
+        def never(*args, **kw):
+            raise AssertionError("the trajectories were computed")
+
+        monkeypatch.setattr(sequence, "healthy_motion", never)
+        monkeypatch.setattr(sequence, "analyse_target", never)
+        q0 = self_motion_samples_many(UNIT, np.array(self.PATH[:1]), 1)[0][0]
+        start = time.monotonic()
+        for start_at, points, truth in [(None, 100_000, False), (None, 100_000, True),
+                                        (q0, 1_000_000_000, False)]:  # fmt: skip
+            settings = SweepSettings(configs=100_000, n_points=points)
+            with pytest.raises(MemoryLimitError, match="the task would need about") as info:
+                analyse_sequence(UNIT, self.PATH, q0=start_at, settings=settings, truth=truth)
+            assert info.value.parameters == {
+                "configs": settings.configs,
+                "n_points": settings.n_points,
+            }
+        assert time.monotonic() - start < 10
+
+    def test_a_normal_task_passes(self):
+        from fttools.analysis.memory import check_sequence_memory
+
+        estimate = check_sequence_memory(UNIT, 3, SweepSettings(), truth=True)
+        assert 0 < estimate.total < 1e9
+        task = analyse_sequence(UNIT, self.PATH, settings=SMALL)
+        assert task.valid > 0
+
+    def test_the_estimate_is_linear_in_configurations_points_and_moves(self):
+        from fttools.analysis.memory import sequence_memory_estimate
+
+        def total(configs, points, moves, **kw):
+            settings = SweepSettings(configs=configs, n_points=points)
+            return sequence_memory_estimate(UNIT, moves, settings, **kw).total
+
+        base = total(10, 20, 1)
+        assert base > 0
+        for configs, points, moves in [(20, 20, 1), (10, 40, 1), (10, 20, 2), (30, 60, 4)]:
+            factor = configs * points * moves / (10 * 20)
+            assert total(configs, points, moves) == pytest.approx(factor * base, rel=1e-12)
+            # Every lock simulated: still linear, and more per point.
+            truth = total(configs, points, moves, truth=True)
+            assert truth == pytest.approx(factor * total(10, 20, 1, truth=True), rel=1e-12)
+            assert truth > total(configs, points, moves)
+        assert total(10, 20, 1, configurations=1) * 20 == pytest.approx(base, rel=1e-12)
+
+    def test_the_locks_to_simulate_are_counted_before_they_are_simulated(self, monkeypatch):
+        """A budget the trajectories fit in but their brute-force chains do not."""
+        import fttools.analysis.memory as memory
+        import fttools.analysis.sequence as sequence
+
+        path = [[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9], [0.9, 0.7]]
+        settings = SweepSettings(configs=12, n_points=21)
+        task = analyse_sequence(TAPERED, path, settings=settings)
+        simulated = int(task.moves["simulated"].sum())
+        assert simulated > 0
+        fits = memory.sequence_memory_estimate(
+            TAPERED, 3, settings, configurations=task.configurations
+        ).total
+        monkeypatch.setattr(memory, "memory_budget", lambda: (fits, 2 * fits))
+
+        def never(*args, **kw):
+            raise AssertionError("the locks were simulated")
+
+        monkeypatch.setattr(sequence, "simulate_motion", never)
+        with pytest.raises(MemoryLimitError, match=f"{simulated} locks simulated"):
+            analyse_sequence(TAPERED, path, settings=settings)

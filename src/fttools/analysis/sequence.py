@@ -58,6 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from fttools.analysis.measures import MEASURES, case_measures, joint_labels, trajectory_weights
+from fttools.analysis.memory import check_sequence_memory
 from fttools.analysis.procedure import PointFlags, point_guarantees
 from fttools.analysis.settings import SweepSettings, sweep_settings
 from fttools.analysis.target import TargetAnalysis, analyse_target
@@ -525,6 +526,14 @@ def analyse_sequence(
     -------
     SequenceResult
 
+    Raises
+    ------
+    MemoryLimitError
+        A ``ValueError``: the configurations and points would need more than
+        their share of this machine's memory
+        (:func:`~fttools.analysis.memory.check_sequence_memory`, checked before
+        the start configurations are sampled, and before the locks are simulated).
+
     Examples
     --------
     >>> import numpy as np
@@ -553,6 +562,17 @@ def analyse_sequence(
                 f"q0 places the end effector at {np.round(arm.fkine(q0), 6).tolist()}, "
                 f"not at x_0 = {path[0].tolist()}"
             )
+    # Before anything is sampled: a discretisation too large for memory fails here, not
+    # in numpy (with the truth every lock is counted as simulated). One sample per
+    # manifold counts x_0's manifolds, so the estimate is not twice too large where x_0
+    # has only one.
+    configurations = (
+        1
+        if q0 is not None
+        else len(self_motion_samples_many(arm, path[:1], 1)[0]) * settings.configs
+    )
+    check_sequence_memory(arm, k, settings, configurations=configurations, truth=truth)
+    if q0 is not None:
         starts = q0[None]
     else:
         starts = self_motion_samples_many(arm, path[:1], settings.configs)[0]
@@ -598,6 +618,10 @@ def analyse_sequence(
         need.append(r & s)
     simulate = [r if truth else n for r, n in zip(reach, need, strict=True)]
     where = [np.nonzero(s) for s in simulate]
+    # The locks to simulate are known now: they are simulated in one batch.
+    check_sequence_memory(
+        arm, k, settings, configurations=len(starts), simulated=sum(w[0].size for w in where)
+    )
     q_lock = np.concatenate([moves[j][w[:2]] for j, w in enumerate(where)]).reshape(-1, n)
     point = np.concatenate([w[1] for w in where]).astype(np.int64)
     joint = np.concatenate([w[2] for w in where]).astype(np.int64)
