@@ -94,7 +94,9 @@ def add_commands(sub) -> None:
             "joint may lock at any point of any move; the task is completed if the failed "
             "arm reaches every remaining position in turn. Prints the six measures of the "
             "whole task (over the configurations of x_0; the guaranteed share of the "
-            "task's length) and, per move and joint, which failures break it."
+            "task's length) and, per move and joint, which failures break it. The memory "
+            "--configs and --points need is estimated first: a task that would not fit is "
+            "refused."
         ),
     )
     p.add_argument(
