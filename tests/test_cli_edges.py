@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import builtins
+import json
 import re
 import subprocess
 import sys
@@ -268,3 +269,70 @@ def test_stationary_json_counts_the_singular_configurations_left_out(capsys):
     assert status == 0, err
     document = json.loads(out)
     assert document["points"] == [] and document["singular_left_out"] == 4
+
+
+# Item 15: the arrival tolerance of --time-budget is stated, and settable (--arrival-tol).
+
+TOLERANCE_COMMANDS = ["simulate", "sweep", "truth"]
+
+
+@pytest.mark.parametrize("command", TOLERANCE_COMMANDS)
+def test_time_budget_help_states_the_arrival_tolerance(capsys, command):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    out = " ".join(capsys.readouterr()[0].split())
+    out = out[out.index("options:") :]  # the help of each option, not the usage line
+    budget = out[out.index("--time-budget T") : out.index("--arrival-tol R")]
+    assert "reaches x_d (within the arrival tolerance, default 1e-08 times the reach" in budget
+    tolerance = out[out.index("--arrival-tol R") :]
+    assert "fraction of the arm's reach, in (0, 1)" in tolerance
+    assert "(default 1e-08" in tolerance and "20/K_e s" in tolerance
+
+
+@pytest.mark.parametrize("command", TOLERANCE_COMMANDS)
+@pytest.mark.parametrize("value", ["0", "1", "-1e-3", "nan"])
+def test_a_bad_arrival_tolerance_is_one_line_naming_the_option(capsys, command, value):
+    argv = {
+        "simulate": ["--q0", "10", "20", "30", "--joint", "3"],
+        "sweep": ["--grid", "6"],
+        "truth": ["--grid", "6"],
+    }[command]
+    status, out, err = run(capsys, command, "--xd", *XD_ARGS, *argv, "--arrival-tol", value)
+    assert_one_line_error(status, out, err, "--arrival-tol")
+
+
+def test_simulate_times_to_the_arrival_tolerance(capsys):
+    status, out, err = run(capsys, *RESTING_MOVE, "--json")
+    default = json.loads(out)
+    assert default["arrival_tol"] == pytest.approx(1e-8 * 2.7)
+    status, out, err = run(capsys, *RESTING_MOVE, "--arrival-tol", "1e-3")
+    assert status == 0, err
+    timing = next(line for line in out.splitlines() if line.startswith("time to converge"))
+    assert "(|x_d - x| <= 2.7e-03 from then on" in timing
+    seconds = float(re.search(r"time to converge: ([\d.]+) s", timing).group(1))
+    assert seconds < default["time_to_converge"] / 2
+
+
+def test_sweep_budget_counts_more_with_a_looser_arrival_tolerance(capsys):
+    argv = ["sweep", "--links", "1", "0.7", "0.4", "--xd", "0.735", "0.735", "--grid", "6",
+            "--configs", "2", "--points", "5", "--time-budget", "10", "--json"]  # fmt: skip
+    status, out, err = run(capsys, *argv)
+    assert status == 0, err
+    default = json.loads(out)
+    assert default["settings"]["arrival_tol"] == 1e-8
+    status, out, err = run(capsys, *argv, "--arrival-tol", "1e-3")
+    assert status == 0, err
+    loose = json.loads(out)
+    assert loose["settings"]["arrival_tol"] == 1e-3
+    for case in ("any", "1", "2", "3"):  # undefined (None) where nothing is reachable
+        f100 = [np.array(doc["measures"]["F100"][case], dtype=float) for doc in (default, loose)]
+        assert np.all(np.nan_to_num(f100[0]) == 0.0), case
+        np.testing.assert_array_equal(np.isnan(f100[0]), np.isnan(f100[1]))
+        assert np.all(np.nan_to_num(f100[1]) >= 0.0)
+    assert max(loose["measures"]["F100"]["3"]) == 100.0  # joint 3: most locks, given 1e-3
+
+
+def test_truth_refuses_another_arrival_tolerance_its_simulations_do_not_use(capsys):
+    status, out, err = run(capsys, "truth", "--xd", *XD_ARGS, "--grid", "6", "--arrival-tol",
+                           "1e-3")  # fmt: skip
+    assert_one_line_error(status, out, err, "--arrival-tol", "truth")

@@ -349,6 +349,7 @@ class TestSweepSettings:
             {"zero_band": 0.03},
             {"law": ControlLaw(gain=2.0)},
             {"time_budget": 50.0},
+            {"arrival_tol": 1e-6},
         ):
             assert SweepSettings(**kw) != SweepSettings(), kw
         assert SweepSettings().__eq__("settings") is NotImplemented
@@ -376,6 +377,7 @@ class TestSweepSettings:
                 "weight": [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]],
             },
             "time_budget": None,  # the paper's eventual convergence
+            "arrival_tol": 1e-8,  # of the reach: the simulation's own "at x_d"
         }
         copy = dict(d)
         back = SweepSettings.from_dict(d)

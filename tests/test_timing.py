@@ -15,6 +15,7 @@ from fttools.analysis.target import analyse_target
 from fttools.model.inverse import generalized_inverse
 from fttools.theory.convergence import slowest_eigenvalues
 from fttools.theory.healthy import healthy_motion
+from fttools.theory.options import MotionOptions
 from fttools.theory.reachable import target_reachable
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.theory.timing import (
@@ -134,6 +135,11 @@ def direct_times():
     motion, the annulus of §III per lock, and one plain simulation (no certificate,
     no prediction) per reachable lock; ``inf`` where it does not reach x_d.
     """
+    return _direct_times()
+
+
+def _direct_times(arrival_tol=None):
+    """:func:`direct_times`, the time to ``arrival_tol`` (absolute; default the simulation's)."""
     q0, owner = self_motion_samples_many(TAPERED, DIRECT_X, DIRECT["configs"])
     nominal = healthy_motion(
         TAPERED, q0, np.broadcast_to(XD, (len(q0), 2)), n_points=DIRECT["n_points"]
@@ -144,7 +150,9 @@ def direct_times():
     t = np.full(q.shape, np.inf)
     for i in range(3):
         where = np.nonzero(reach[..., i])
-        res = simulate_motion(TAPERED, q[where], XD, failed=i + 1, unreachable="stop")
+        res = simulate_motion(
+            TAPERED, q[where], XD, failed=i + 1, unreachable="stop", arrival_tol=arrival_tol
+        )
         reached = res.outcome == Outcome.CORRECT
         t[where[0], where[1], i] = np.where(reached, res.time_to_converge, np.inf)
     return owner, reach, t
@@ -242,6 +250,63 @@ def test_the_prediction_decides_as_the_simulation_would(tapered_target):
         simulated = reached & (res.time_to_converge <= budget)
         decided = flags.converge[where[0], where[1], i]
         np.testing.assert_array_equal(decided[reached], simulated[reached])
+
+
+def test_the_default_arrival_tolerance_is_the_simulations_own(tapered_target):
+    """No result changes: the default is the 1e-8 × reach the times were always taken to."""
+    from fttools.analysis.driver import grid_parameters
+
+    assert SweepSettings().arrival_tol == 1e-8
+    assert SweepSettings().to_dict()["arrival_tol"] == 1e-8
+    assert MotionOptions().resolve(TAPERED.reach).arrival_tol == 1e-8 * TAPERED.reach
+    given = SweepSettings(**DIRECT, time_budget=20.0, arrival_tol=1e-8)
+    assert given == SweepSettings(**DIRECT, time_budget=20.0)
+    # A file written before the setting existed reads back with the default.
+    old = SweepSettings(**DIRECT, time_budget=20.0).to_dict()
+    del old["arrival_tol"]
+    assert SweepSettings.from_dict(old) == given
+    # Another tolerance is another result: another cache key, never a stale one.
+    loose = SweepSettings(**DIRECT, time_budget=20.0, arrival_tol=1e-3)
+    assert loose != given and SweepSettings.from_dict(loose.to_dict()) == loose
+    grid = workspace_grid(TAPERED, 6)
+    keys = [grid_parameters(TAPERED, grid, s, {}) for s in (given, loose)]
+    assert keys[0] != keys[1]
+
+
+#: A looser arrival tolerance than the default, of the reach: its times are not
+#: predicted (PREDICTION_RANGE holds at the default) but bounded by the default's.
+LOOSE_TOL = 1e-3
+#: A tighter one: bounded from below by the default's times.
+TIGHT_TOL = 1e-10
+
+
+@pytest.mark.parametrize("relative", [LOOSE_TOL, TIGHT_TOL])
+@pytest.mark.parametrize("budget", [5.0, 10.0, 20.0, 50.0])
+def test_budgeted_measures_to_another_arrival_tolerance(tapered_target, relative, budget):
+    """F(T) with ``arrival_tol`` counts the locks a plain simulation brings that close in T."""
+    owner, reach, t = _direct_times(relative * TAPERED.reach)
+    settings = SweepSettings(**DIRECT, time_budget=budget, arrival_tol=relative)
+    timed = evaluate_samples(TAPERED, XD, DIRECT_X, tapered_target, settings)
+    hand = _by_hand(owner, reach, reach & (t <= budget), "reachable")
+    for name in ("F100", "Favg"):
+        np.testing.assert_allclose(timed[name], hand[name], rtol=0, atol=MEASURE_TOL)
+
+
+def test_a_looser_arrival_tolerance_counts_a_short_budget(tapered_target):
+    """A budget under ~20/K_e s counts no lock at the default tolerance, some at a looser one."""
+    settings = SweepSettings(**DIRECT, time_budget=10.0)
+    default = evaluate_samples(TAPERED, XD, DIRECT_X, tapered_target, settings)
+    assert np.all(np.nan_to_num(default["F100"]) == 0.0)
+    loose = SweepSettings(**DIRECT, time_budget=10.0, arrival_tol=LOOSE_TOL)
+    looser = evaluate_samples(TAPERED, XD, DIRECT_X, tapered_target, loose)
+    assert np.nanmax(looser["F100"]) > 0.0
+    assert np.all(np.nan_to_num(looser["Favg"]) >= np.nan_to_num(default["Favg"]))
+
+
+@pytest.mark.parametrize("value", [0.0, 1.0, -1e-3, 2.0, float("nan"), float("inf"), "1e-3", True])
+def test_arrival_tol_input(value):
+    with pytest.raises(ValueError, match=r"arrival_tol must be a number in \(0, 1\)"):
+        SweepSettings(arrival_tol=value)
 
 
 def test_time_budget_input():

@@ -44,6 +44,7 @@ from fttools.model.arm import PlanarArm
 from fttools.model.checked import CheckedTarget, check_target, target_position
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.motion import simulate_motion
+from fttools.theory.options import RELATIVE_XTOL
 from fttools.theory.outcomes import Outcome
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
@@ -116,11 +117,13 @@ def _guarantees(target: TargetAnalysis, q: np.ndarray, reachability: str):
     return reach, check
 
 
-def _brute_force(arm, q, xd, joint_index, law, timed=False):
+def _brute_force(arm, q, xd, joint_index, law, timed=False, arrival_tol=None):
     """Where the arm with ``joint_index`` locked at ``q`` rests at ``x_d`` (one per row).
 
     Returns ``(reached, outcome, time to converge)``. ``timed``: integrate every
     motion to the end, for its time (else a certified motion is not followed further).
+    ``arrival_tol``: the radius of the time to converge, absolute (default the
+    simulation's ``xtol``).
     """
     if len(q) == 0:
         return np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int64), np.zeros(0)
@@ -128,9 +131,8 @@ def _brute_force(arm, q, xd, joint_index, law, timed=False):
     locked[np.arange(len(q)), joint_index] = True
     # Only "reaches x_d or not" counts here: an unreachable x_d is decided unsimulated,
     # and a motion provably inside the region of attraction of x_d is not followed further.
-    result = simulate_motion(
-        arm, q, xd, failed=locked, law=law, unreachable="stop", certify=not timed
-    )
+    result = simulate_motion(arm, q, xd, failed=locked, law=law, unreachable="stop",
+                             certify=not timed, arrival_tol=arrival_tol)  # fmt: skip
     return result.outcome == Outcome.CORRECT, result.outcome, result.time_to_converge
 
 
@@ -280,20 +282,20 @@ def trajectory_flags(
     outcome = np.full(reach.shape, NOT_SIMULATED, dtype=np.int64)
     time = np.full(reach.shape, np.nan)
     budget = settings.time_budget
+    tol = settings.arrival_tol * arm.reach
     for i in range(n):
         where = np.nonzero(check[..., i])
         if where[0].size == 0:
             continue
-        ok, codes, t = _brute_force(
-            arm, q[where], xds[owner[where[0]]], i, settings.law, timed=budget is not None
-        )
+        ok, codes, t = _brute_force(arm, q[where], xds[owner[where[0]]], i, settings.law,
+                                    timed=budget is not None, arrival_tol=tol)  # fmt: skip
         converge[where[0], where[1], i] = ok
         outcome[where[0], where[1], i] = codes
         time[where[0], where[1], i] = t
     time_check = None
     if budget is not None:
         converge, time_check = _within_budget(arm, q, owner, xds, reach & ~check, converge,
-                                              time, budget, settings.law)  # fmt: skip
+                                              time, budget, settings.law, tol=tol)  # fmt: skip
     return PointFlags(
         q=q,
         owner=owner,
@@ -308,14 +310,23 @@ def trajectory_flags(
     )
 
 
-def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law):
+def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law, tol=None):
     """The convergence flags with a time budget, and the points it had to simulate.
 
-    Simulated points count where their simulated time is within ``budget``; the
-    points §IV-C guarantees (``eventual``) by the predicted time where it is clear
+    Simulated points count where their simulated time (to within ``tol`` of ``x_d``,
+    default ``RELATIVE_XTOL × reach``) is within ``budget``; the points §IV-C
+    guarantees (``eventual``) by the predicted time where it is clear
     (:data:`~fttools.theory.timing.PREDICTION_RANGE`), else by a simulation.
     """
     low_factor, high_factor = PREDICTION_RANGE
+    # PREDICTION_RANGE brackets the time to the default tolerance only (a looser ball's
+    # time is dominated by the nonlinear start of the move, which the rate at x_d does
+    # not predict). A motion stays inside a ball once inside a smaller one, so the time
+    # to a looser tolerance is at most the default's, to a tighter one at least: the
+    # default's bracket still decides one side.
+    default_tol = RELATIVE_XTOL * arm.reach
+    tol = default_tol if tol is None else tol
+    decides_in, decides_out = tol >= default_tol, tol <= default_tol
     within = converge & (time <= budget)  # the simulated points
     simulated = np.zeros(converge.shape, dtype=bool)
     for i in range(arm.n):
@@ -324,9 +335,11 @@ def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law):
             continue
         checked_rows = xds[owner[where[0]]]
         xd_rows = np.asarray(checked_rows)
-        low, high = predicted_time_to_converge(arm, q[where], checked_rows, i + 1, law=law)
-        sure = high * high_factor <= budget
-        unsure = ~sure & ~(low * low_factor > budget)  # NaN (no prediction): unsure
+        low, high = predicted_time_to_converge(
+            arm, q[where], checked_rows, i + 1, law=law, tol=default_tol
+        )
+        sure = (high * high_factor <= budget) & decides_in
+        unsure = ~sure & ~((low * low_factor > budget) & decides_out)  # NaN: unsure
         if law.max_speed is not None:
             # The capped part of a move is predicted far less well (the rate along it is
             # not the rate at the solution): a lock that starts capped is simulated.
@@ -337,7 +350,9 @@ def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law):
         rows = np.flatnonzero(unsure)
         ok = sure.copy()
         if rows.size:
-            reached, _, t = _brute_force(arm, q[where][rows], xd_rows[rows], i, law, timed=True)
+            reached, _, t = _brute_force(
+                arm, q[where][rows], xd_rows[rows], i, law, timed=True, arrival_tol=tol
+            )
             ok[rows] = reached & (t <= budget)
         within[where[0], where[1], i] = ok
         simulated[where[0][rows], where[1][rows], i] = True

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.model.law import ControlLaw, as_control_law
+from fttools.theory.options import RELATIVE_XTOL
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
 from fttools.util.deprecation import warn_renamed
 from fttools.util.validation import (
@@ -81,10 +82,18 @@ class SweepSettings:
         ``None`` (default): the paper's eventual convergence. A time ``T`` in
         seconds (times scale as ``1/K_e``, so with a budget the gain and the
         speed limit change the F measures): a lock counts as converging only if
-        the failed arm comes within ``1e-8 × reach`` of ``x_d`` within ``T`` —
-        decided by the predicted time where it is clear (:mod:`fttools.theory.timing`;
-        a lock whose move starts under the speed cap is always simulated),
-        else by simulation (the ``time_checks`` count).
+        the failed arm comes within ``arrival_tol × reach`` of ``x_d`` within ``T``
+        and stays there — decided by the predicted time where it is clear
+        (:mod:`fttools.theory.timing`; a lock whose move starts under the speed
+        cap is always simulated), else by simulation (the ``time_checks`` count).
+    arrival_tol : float
+        The arrival tolerance of ``time_budget``, relative to the arm's reach, in
+        ``(0, 1)`` (default :data:`~fttools.theory.options.RELATIVE_XTOL`, 1e-8:
+        the simulation's "at ``x_d``"). The time to converge grows as
+        ``ln(‖e₀‖ / (arrival_tol × reach)) / |λ|``: about ``20 / K_e`` s at the
+        default for an error of the order of the reach, so a shorter budget
+        counts no lock at all; a looser tolerance counts the locks that come
+        that close in time. No measure depends on it without a time budget.
 
     Examples
     --------
@@ -106,6 +115,7 @@ class SweepSettings:
     zero_band: float = DEFAULT_ZERO_BAND
     law: ControlLaw = field(default_factory=ControlLaw)
     time_budget: float | None = None
+    arrival_tol: float = RELATIVE_XTOL
 
     def __post_init__(self):
         object.__setattr__(self, "configs", as_int(self.configs, "configs", minimum=1))
@@ -131,6 +141,16 @@ class SweepSettings:
             if not budget > 0:
                 raise ValueError(f"time_budget must be a positive time, got {self.time_budget!r}")
             object.__setattr__(self, "time_budget", budget)
+        try:
+            tol = as_real(self.arrival_tol, "arrival_tol")
+        except ValueError:
+            tol = None
+        if tol is None or not 0.0 < tol < 1.0:
+            raise ValueError(
+                f"arrival_tol must be a number in (0, 1), a fraction of the reach, got "
+                f"{self.arrival_tol!r}"
+            )
+        object.__setattr__(self, "arrival_tol", tol)
 
     def __eq__(self, other) -> bool:
         # NaN (the default empty value) must equal itself for settings to compare by value.
@@ -152,11 +172,16 @@ class SweepSettings:
             "zero_band": self.zero_band,
             "law": self.law.to_dict(),
             "time_budget": self.time_budget,
+            "arrival_tol": self.arrival_tol,
         }
 
     @classmethod
     def from_dict(cls, data: dict) -> SweepSettings:
-        """The settings of :meth:`to_dict` (``None`` as the empty value is NaN)."""
+        """The settings of :meth:`to_dict` (``None`` as the empty value is NaN).
+
+        A dict written before ``arrival_tol`` was a setting has none: the default,
+        the tolerance it was computed with.
+        """
         data = dict(data)
         data["n_points"] = data.pop("points")
         law = ControlLaw.from_dict(data.pop("law"))

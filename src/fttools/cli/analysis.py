@@ -217,7 +217,7 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
         # Said here: the library's message names its executor, which has no option.
         raise ValueError("give --workers N > 1 or --scheduler ADDR, not both")
     arm = arm_of(args)
-    settings = sweep_settings_of(args, time_budget=args.time_budget)
+    settings = sweep_settings_of(args, time_budget=args.time_budget, arrival_tol=args.arrival_tol)
     result = analyse(
         arm,
         args.xd if position is None else position,
@@ -409,6 +409,13 @@ def _undefined_note(result, names) -> str:
 def _cmd_truth(args) -> int:
     from fttools.analysis.truth import FALSE_CLAIM, FALSE_UNREACHABLE, FAMILIES, truth_sweep
 
+    if args.arrival_tol != DEFAULT_SETTINGS.arrival_tol:
+        # The truth's own simulations (T) time the locks to the default tolerance: F to
+        # another one would no longer compare with T.
+        raise ValueError(
+            f"--arrival-tol: truth times its locks to the default {DEFAULT_SETTINGS.arrival_tol:g}"
+            " only (yet); leave --arrival-tol out"
+        )
     arm, result = _run_grid_analysis(args, truth_sweep)
 
     def figure():

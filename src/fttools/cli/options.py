@@ -5,7 +5,8 @@ reads and is checked the same everywhere: ``--links``, ``--xd``, ``--json [PATH]
 and ``--plot PATH`` (the figures of the paper, Figs. 1-4), the control law of
 eqs. (5)-(6) and (10) (``--gain``, ``--max-speed``, ``--weight``), the sweep's
 settings of section V, ``--zero-band`` of the sink test (section IV-C) and
-``--time-budget``. The defaults come from the library's own defaults.
+``--time-budget`` with its ``--arrival-tol``. The defaults come from the library's
+own defaults.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ __all__ = [
     "OPTION_OF_KEYWORD",
     "Parser",
     "arm_of",
+    "arrival_tol_of",
     "common_options",
     "control_law",
     "failed_joint_option",
@@ -75,6 +77,7 @@ OPTION_OF_KEYWORD = {
     "zero_band": "zero-band",
     "max_speed": "max-speed",
     "time_budget": "time-budget",
+    "arrival_tol": "arrival-tol",
     "W": "weight",
     "q0": "q0",
     "workers": "workers",
@@ -250,15 +253,48 @@ def failed_joint_option(parser: argparse.ArgumentParser, text: str) -> None:
 
 
 def time_budget_option(parser: argparse.ArgumentParser) -> None:
-    """``--time-budget T``: converging counts only within ``T`` seconds (default: eventually)."""
+    """``--time-budget T`` and its tolerance ``--arrival-tol R``: converging within ``T`` seconds.
+
+    Without a budget the failed arm converges eventually (the paper); with one, it
+    must come within ``R × reach`` of ``x_d`` (and stay there) within ``T``.
+    """
     parser.add_argument(
         "--time-budget",
         type=float,
         default=None,
         metavar="T",
-        help="count a failed arm as converging only if it reaches x_d within T seconds (times "
-        "scale as 1/K_e; default: eventually, as the paper)",
+        help="count a failed arm as converging only if it reaches x_d (within the arrival "
+        f"tolerance, default {DEFAULT_SETTINGS.arrival_tol:g} times the reach: see "
+        "--arrival-tol) within T seconds (times scale as 1/K_e; default: eventually, as "
+        "the paper)",
     )
+    parser.add_argument(
+        "--arrival-tol",
+        type=float,
+        default=DEFAULT_SETTINGS.arrival_tol,
+        metavar="R",
+        help="the arrival tolerance of the time to converge and of --time-budget, as a "
+        "fraction of the arm's reach, in (0, 1): the failed arm has reached x_d once "
+        "|x_d - x| <= R times the reach from then on (default "
+        f"{DEFAULT_SETTINGS.arrival_tol:g}, the simulation's own tolerance: an error of "
+        "the order of the reach then takes about 20/K_e s or more, so a shorter budget "
+        "counts no lock)",
+    )
+
+
+def arrival_tol_of(args, arm: PlanarArm) -> float:
+    """The absolute arrival tolerance of ``--arrival-tol`` (a fraction of ``arm``'s reach).
+
+    Raises
+    ------
+    ValueError
+        Naming ``--arrival-tol``, for a value outside ``(0, 1)``.
+    """
+    try:
+        relative = SweepSettings(arrival_tol=args.arrival_tol).arrival_tol
+    except ValueError as exc:
+        raise ValueError(option_message(str(exc))) from None
+    return relative * arm.reach
 
 
 def zero_band_option(parser: argparse.ArgumentParser) -> None:

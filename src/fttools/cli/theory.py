@@ -16,6 +16,7 @@ from fttools.cli.options import (
     ANY_LINKS,
     THREE_LINKS,
     arm_of,
+    arrival_tol_of,
     common_options,
     control_law,
     failed_joint_option,
@@ -154,7 +155,8 @@ def _cmd_simulate(args) -> int:
     budget = args.time_budget
     if budget is not None and not budget > 0:
         raise ValueError(f"--time-budget must be a positive time, got {budget:g}")
-    result = simulate_motion(arm, q0, args.xd, failed=args.joint, law=law)
+    tolerance = arrival_tol_of(args, arm)
+    result = simulate_motion(arm, q0, args.xd, failed=args.joint, law=law, arrival_tol=tolerance)
     within = bool(result.time_to_converge <= budget) if budget is not None else None
 
     reach = arm.failed_workspace(q0, args.joint) if args.joint else None
@@ -164,6 +166,7 @@ def _cmd_simulate(args) -> int:
         out["outcome"] = Outcome(int(result.outcome)).name.lower()
         out["x0"] = arm.fkine(q0).tolist()
         out["time_budget"] = budget
+        out["arrival_tol"] = tolerance  # absolute: --arrival-tol times the reach
         out["within_budget"] = within
         if reach is not None:
             center, inner, outer = reach
@@ -195,7 +198,6 @@ def _cmd_simulate(args) -> int:
     if outcome == Outcome.CORRECT and float(result.slowest_eigenvalue) < 0:
         rate = -float(result.slowest_eigenvalue)
         converged = float(result.time_to_converge)
-        tolerance = MotionOptions().resolve(arm.reach).arrival_tol
         # Stopped (at rest, or certified) before the error fell to the tolerance: the
         # time to converge is the linearised motion's beyond the stop, not a measured one.
         how = (

@@ -36,6 +36,9 @@ STIFF_MAX_STEPS = 20_000
 #: where no accepted step can reach it without stopping first (1e-8 at the default
 #: threshold).
 FIELD_RCOND_RATIO = 1e-4
+#: The task-space tolerance of "at ``x_d``", relative to the arm's reach: the default
+#: ``xtol`` (times the reach), hence the default arrival tolerance of the time to converge.
+RELATIVE_XTOL = 1e-8
 
 _UNREACHABLE_CHOICES = ("simulate", "stop")
 
@@ -55,8 +58,8 @@ class MotionOptions:
     rtol, atol : float, optional
         Integration tolerances on the joint angles (defaults 1e-8, 1e-10).
     xtol : float, optional
-        Task-space tolerance for "at ``x_d``"; default ``1e-8 × reach``
-        (filled in by :meth:`resolve`).
+        Task-space tolerance for "at ``x_d``"; default :data:`RELATIVE_XTOL`
+        × reach, ``1e-8 × reach`` (filled in by :meth:`resolve`).
     rest_tol : float, optional
         Gain-free joint speed (rad per unit time at ``K_e = 1``) below which
         the arm is tested for rest (default 1e-6).
@@ -188,9 +191,10 @@ class MotionOptions:
     def resolve(self, reach: float) -> MotionOptions:
         """These options with the defaults that depend on the arm filled in.
 
-        ``xtol`` becomes ``1e-8 × reach`` and ``arrival_tol`` ``xtol``, where not given.
+        ``xtol`` becomes ``1e-8 × reach`` (:data:`RELATIVE_XTOL`) and ``arrival_tol``
+        ``xtol``, where not given.
         """
-        xtol = 1e-8 * reach if self.xtol is None else self.xtol
+        xtol = RELATIVE_XTOL * reach if self.xtol is None else self.xtol
         arrival_tol = xtol if self.arrival_tol is None else self.arrival_tol
         return dataclasses.replace(self, xtol=xtol, arrival_tol=arrival_tol)
 
