@@ -319,3 +319,106 @@ def test_a_healthy_motion_draws_one_trajectory(ax):
         ValueError, match=r"index must pick one trajectory of the batch of shape \(2,\)"
     ):
         traj.plot()
+
+
+# ---------------------------------- the maps' legend: the star and the undefined samples
+UNDEFINED_COLOR = "#b9d3ea"  # plot_measure_map's default
+
+
+def _legend_texts(ax) -> list[str]:
+    legend = ax.get_legend()
+    assert legend is not None
+    return [text.get_text() for text in legend.get_texts()]
+
+
+def _with_undefined(result, name, **settings):
+    """``result`` with ``name`` undefined at its first sample (every case), other settings."""
+    import dataclasses
+
+    measures = {k: {c: a.copy() for c, a in v.items()} for k, v in result.measures.items()}
+    for values in measures[name].values():
+        values[0] = np.nan
+    chosen = dataclasses.replace(result.settings, **settings)
+    return dataclasses.replace(result, measures=measures, settings=chosen)
+
+
+def test_a_map_names_the_star_and_the_undefined_samples(tiny_sweep):
+    from fttools.plotting import plot_measure_map
+
+    assert np.isnan(tiny_sweep.measure("F100")).any()  # F100 over nothing reachable all along
+    fig, ax = plt.subplots()
+    plot_measure_map(tiny_sweep, "F100", ax=ax)
+    assert _legend_texts(ax) == [
+        r"$\mathbf{x}_d$ (desired position)",
+        "undefined: no configuration reachable all along",
+    ]
+    patch = ax.get_legend().legend_handles[1]
+    assert matplotlib.colors.same_color(patch.get_facecolor(), UNDEFINED_COLOR)
+    plt.close(fig)
+
+
+def test_a_map_without_undefined_samples_has_no_entry_for_them(tiny_sweep):
+    from fttools.plotting import plot_measure_map
+
+    assert not np.isnan(tiny_sweep.measure("R100")).any()
+    fig, ax = plt.subplots()
+    plot_measure_map(tiny_sweep, "R100", ax=ax)
+    assert _legend_texts(ax) == [r"$\mathbf{x}_d$ (desired position)"]
+    plt.close(fig)
+
+
+@pytest.mark.parametrize(
+    "name, settings, meaning",
+    [
+        ("R100", {}, "no valid configuration (every trajectory singular)"),
+        ("Rsens", {}, "no valid configuration (every trajectory singular)"),
+        ("Favg", {}, "no configuration with a reachable part"),
+        ("Fsens", {}, "no configuration with a reachable part"),
+        ("F100", {"convergence_base": "trajectory"},
+         "no valid configuration (every trajectory singular)"),
+    ],
+)  # fmt: skip
+def test_the_undefined_entry_says_why_as_the_measures_define_it(tiny_sweep, name, settings,
+                                                                 meaning):  # fmt: skip
+    from fttools.plotting import plot_measure_map
+
+    fig, ax = plt.subplots()
+    plot_measure_map(_with_undefined(tiny_sweep, name, **settings), name, ax=ax)
+    assert _legend_texts(ax)[1:] == [f"undefined: {meaning}"]
+    plt.close(fig)
+
+
+def test_a_difference_map_says_either_measure_is_undefined(tiny_sweep):
+    from fttools.plotting import plot_measure_difference
+
+    fig, ax = plt.subplots()
+    plot_measure_difference(tiny_sweep, "F100", "R100", ax=ax)
+    assert _legend_texts(ax) == [
+        r"$\mathbf{x}_d$ (desired position)",
+        "undefined: F100 or R100 undefined",
+    ]
+    plt.close(fig)
+
+
+def test_every_panel_has_its_legend(tiny_sweep):
+    from fttools.plotting import plot_workspace_measures
+
+    fig = plot_workspace_measures(tiny_sweep)  # R100, F100, Ravg, Rsens
+    entries = [len(_legend_texts(ax)) for ax in fig.axes if ax.get_legend() is not None]
+    assert entries == [1, 2, 1, 1]  # only F100 has undefined samples
+    plt.close(fig)
+
+
+def test_the_star_of_a_sweep_over_targets_is_the_initial_position():
+    from fttools.analysis.grid import workspace_grid
+    from fttools.analysis.initial import initial_sweep
+    from fttools.plotting import plot_measure_map
+
+    arm = PlanarArm()
+    grid = workspace_grid(arm, 8)
+    result = initial_sweep(arm, [1.5, 1.5], grid=grid.subset(np.arange(0, len(grid), 4)),
+                           configs=2, n_points=5)  # fmt: skip
+    fig, ax = plt.subplots()
+    plot_measure_map(result, "Ravg", ax=ax)
+    assert _legend_texts(ax)[0] == r"$\mathbf{x}_i$ (initial position)"
+    plt.close(fig)

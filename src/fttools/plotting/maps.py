@@ -1,8 +1,10 @@
 """Workspace maps of the measures of a sweep (§V, Fig. 4), and of their differences.
 
 Each sample of the grid is shaded by a measure in percent, the workspace boundary
-and the fixed position (``x_d``, or ``x_i`` of a sweep over targets) marked;
-samples where the measure is undefined get a colour of their own.
+and the fixed position (``x_d``, or ``x_i`` of a sweep over targets) marked by a
+star; samples where the measure is undefined get a colour of their own. A legend
+under each map names the star and, where the map has undefined samples, says why
+they are undefined (:mod:`fttools.analysis.measures`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,27 @@ _MEASURE_TITLES = {
     "Favg": r"$\mathcal{F}_{avg}$",
     "Fsens": r"$\mathcal{F}_{sens}$",
 }
+
+
+#: What the star marks, by the result's fixed position (``FIXED_NAME``).
+_FIXED_MEANINGS = {"x_d": "desired position", "x_i": "initial position"}
+
+
+def _undefined_meaning(result, name: str) -> str:
+    """Why measure ``name`` of ``result`` is undefined (NaN) at a sample, for the legend.
+
+    Every measure is undefined at a sample without a valid configuration (every
+    nominal trajectory meets a singularity) unless the settings' ``empty_value``
+    fills it. Relative to the reachable portion (``convergence_base="reachable"``),
+    the convergence measures of any family but R (F; G and T of a truth sweep)
+    count only some configurations: ``*100`` those reachable all along, ``*avg``
+    and ``*sens`` those with some reachable length.
+    """
+    if name[:1] != "R" and result.settings.convergence_base == "reachable":
+        if name.endswith("100"):
+            return "undefined: no configuration reachable all along"
+        return "undefined: no configuration with a reachable part"
+    return "undefined: no valid configuration (every trajectory singular)"
 
 
 def _require_grid_result(result) -> None:
@@ -70,6 +93,8 @@ def plot_measure_map(
     Returns
     -------
     matplotlib.image.AxesImage
+        The map; its axes carry a legend: the star (the fixed position, ``x_d``
+        or ``x_i``) and, only where some sample is undefined, what its colour means.
     """
     _require_grid_result(result)
     case = "arbitrary joint" if str(joint) == "any" else f"joint {joint}"
@@ -79,7 +104,7 @@ def plot_measure_map(
         f"{_MEASURE_TITLES.get(name, name)} ({case})",
         ax,
         colorbar,
-        undefined_color,
+        (undefined_color, _undefined_meaning(result, name)),
         {"cmap": "gray", "vmin": 0.0, "vmax": 100.0, **imshow_kw},
     )
 
@@ -117,6 +142,7 @@ def plot_measure_difference(
     Returns
     -------
     matplotlib.image.AxesImage
+        The map, with the legend of :func:`plot_measure_map`.
     """
     _require_grid_result(result)
     values = result.image(minuend, joint) - result.image(subtrahend, joint)
@@ -129,10 +155,12 @@ def plot_measure_difference(
         f"{_MEASURE_TITLES.get(subtrahend, subtrahend)} ({case})"
     )
     kw = {"cmap": "RdBu", "vmin": -limit, "vmax": limit, **imshow_kw}
-    return _draw_map(result, values, title, ax, colorbar, undefined_color, kw, label="pp")
+    undefined = (undefined_color, f"undefined: {minuend} or {subtrahend} undefined")
+    return _draw_map(result, values, title, ax, colorbar, undefined, kw, label="pp")
 
 
-def _draw_map(result, values, title, ax, colorbar, undefined_color, kw, label="%"):
+def _draw_map(result, values, title, ax, colorbar, undefined_style, kw, label="%"):
+    """Draw ``values`` over the grid of ``result``; ``undefined_style``: (colour, legend text)."""
     ax = axes_or_new(ax)
     grid = result.grid
     half = grid.spacing / 2
@@ -141,6 +169,7 @@ def _draw_map(result, values, title, ax, colorbar, undefined_color, kw, label="%
     image = ax.imshow(values, interpolation="nearest", **kw)
     sampled = np.isfinite(grid.image(np.zeros(len(grid))))
     undefined = sampled & np.isnan(values)
+    undefined_color, undefined_text = undefined_style
     if np.any(undefined):
         from matplotlib.colors import ListedColormap
 
@@ -155,11 +184,21 @@ def _draw_map(result, values, title, ax, colorbar, undefined_color, kw, label="%
     for radius in {float(result.arm.reach), float(result.arm.inner_radius)} - {0.0}:
         ax.plot(radius * np.cos(theta), radius * np.sin(theta), color="0.5", lw=0.6)
     position, symbol = result.fixed_position
-    ax.plot(*position, marker="*", color="tab:red", ms=9, ls="none", label=symbol)
+    meaning = _FIXED_MEANINGS.get(result.FIXED_NAME, "fixed position")
+    (star,) = ax.plot(*position, marker="*", color="tab:red", ms=9, ls="none",
+                      label=f"{symbol} ({meaning})")  # fmt: skip
     ax.set_title(title)
     ax.set_aspect("equal")
     ax.set_xlabel("$x_1$")
     ax.set_ylabel("$x_2$")
+    handles = [star]
+    if np.any(undefined):
+        from matplotlib.patches import Patch
+
+        handles.append(Patch(facecolor=undefined_color, edgecolor="0.5", label=undefined_text))
+    # Under the axes, not on the map: a legend inside would hide samples.
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.17),
+              fontsize="small", frameon=False, borderaxespad=0.0)  # fmt: skip
     if colorbar:
         ax.figure.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label=label)
     return image
