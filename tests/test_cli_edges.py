@@ -332,7 +332,18 @@ def test_sweep_budget_counts_more_with_a_looser_arrival_tolerance(capsys):
     assert max(loose["measures"]["F100"]["3"]) == 100.0  # joint 3: most locks, given 1e-3
 
 
-def test_truth_refuses_another_arrival_tolerance_its_simulations_do_not_use(capsys):
-    status, out, err = run(capsys, "truth", "--xd", *XD_ARGS, "--grid", "6", "--arrival-tol",
-                           "1e-3")  # fmt: skip
-    assert_one_line_error(status, out, err, "--arrival-tol", "truth")
+def test_truth_times_its_locks_to_the_same_arrival_tolerance_as_the_procedure(capsys):
+    # T's own simulations time to --arrival-tol as F's do: with a 10 s budget no lock
+    # arrives within 1e-8 of the reach (T100 0 everywhere), most joint-3 locks within 1e-3.
+    argv = ["truth", "--links", "1", "0.7", "0.4", "--xd", "0.735", "0.735", "--grid", "6",
+            "--configs", "2", "--points", "5", "--time-budget", "10", "--json"]  # fmt: skip
+    docs = []
+    for extra in ((), ("--arrival-tol", "1e-3")):
+        status, out, err = run(capsys, *argv, *extra)
+        assert status == 0, err
+        docs.append(json.loads(out))
+    default, loose = (np.array(d["measures"]["T100"]["3"], dtype=float) for d in docs)
+    assert np.all(np.nan_to_num(default) == 0.0)
+    assert np.nanmax(loose) == 100.0
+    # Like with like: F and T timed to one ball leave no lock F counts and T does not.
+    assert np.sum(docs[1]["counts"]["false_claims"]) == 0 and docs[1]["findings"] == []

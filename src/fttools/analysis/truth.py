@@ -89,8 +89,11 @@ TRUTH_CHUNK_SIZE = 32
 FALSE_CLAIM, FALSE_UNREACHABLE = 0, 1
 
 
-def _simulated_outcomes(arm, xd, flags: PointFlags, law, timed=False):
+def _simulated_outcomes(arm, xd, flags: PointFlags, law, timed=False, arrival_tol=None):
     """Outcome of a lock of every joint at every point (reusing the procedure's checks).
+
+    ``arrival_tol`` is the radius of the time to converge (absolute), the same as
+    the procedure's (``settings.arrival_tol × reach``): T and F time to one ball.
 
     Returns the outcomes (M, k, n), the final configurations (M, k, n, n) and the
     times to converge (M, k, n; NaN where the arm did not reach ``x_d``).
@@ -108,8 +111,9 @@ def _simulated_outcomes(arm, xd, flags: PointFlags, law, timed=False):
             continue
         # With a time budget every motion is followed to the end, for its time.
         res = simulate_motion(
-            arm, q[where], xd, failed=i + 1, law=law, unreachable="stop", certify=not timed
-        )
+            arm, q[where], xd, failed=i + 1, law=law, unreachable="stop", certify=not timed,
+            arrival_tol=arrival_tol,
+        )  # fmt: skip
         outcome[where[0], where[1], i] = res.outcome
         q_final[where[0], where[1], i] = res.q_final
         time[where[0], where[1], i] = res.time_to_converge
@@ -139,8 +143,9 @@ def evaluate_truth(
     flags = procedure_flags(arm, xd, x, target, settings, validate=validate)
     budget = settings.time_budget
     outcome, q_final, time = _simulated_outcomes(
-        arm, np.asarray(xd, float), flags, settings.law, timed=budget is not None
-    )
+        arm, np.asarray(xd, float), flags, settings.law, timed=budget is not None,
+        arrival_tol=settings.arrival_tol * arm.reach,
+    )  # fmt: skip
     reach, check = flags.reach, flags.check
     guaranteed = reach & ~check
     success = outcome == Outcome.CORRECT

@@ -412,13 +412,6 @@ def _undefined_note(result, names) -> str:
 def _cmd_truth(args) -> int:
     from fttools.analysis.truth import FALSE_CLAIM, FALSE_UNREACHABLE, FAMILIES, truth_sweep
 
-    if args.arrival_tol != DEFAULT_SETTINGS.arrival_tol:
-        # The truth's own simulations (T) time the locks to the default tolerance: F to
-        # another one would no longer compare with T.
-        raise ValueError(
-            f"--arrival-tol: truth times its locks to the default {DEFAULT_SETTINGS.arrival_tol:g}"
-            " only (yet); leave --arrival-tol out"
-        )
     arm, result = _run_grid_analysis(args, truth_sweep)
 
     def figure():
