@@ -249,7 +249,10 @@ def test_reference_reaches():
 
 
 # --------------------------------------------------------------------------- 5. independence
-ALLOWED = {"errors", "law", "procedure", "circle", "paper"}
+#: What the reference shares with the package: the problem statement (the errors, the
+#: paper's facts, the control law's parameters and angle sets on the circle), no engine.
+#: tests/test_layering.py enforces the same at run time, by every import route.
+ALLOWED = {"fttools.errors", "fttools.paper", "fttools.model.law", "fttools.util.circle"}
 
 
 def test_imports_nothing_from_the_engine():
@@ -257,11 +260,9 @@ def test_imports_nothing_from_the_engine():
     used = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
-            if node.level > 0:
-                used |= {node.module.split(".")[0]} if node.module else {a.name for a in node.names}
-            elif (node.module or "").startswith("fttools"):
-                parts = node.module.split(".")
-                used |= {parts[1]} if len(parts) > 1 else {a.name for a in node.names}
+            assert node.level == 0, "the reference imports by absolute name only"
+            if (node.module or "").startswith("fttools"):
+                used.add(node.module)
         elif isinstance(node, ast.Import):
-            used |= {a.name.split(".")[1] for a in node.names if a.name.startswith("fttools.")}
+            used |= {a.name for a in node.names if a.name.startswith("fttools")}
     assert used <= ALLOWED, used - ALLOWED

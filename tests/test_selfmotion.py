@@ -9,7 +9,13 @@ from hypothesis import strategies as st
 
 import fttools.model.ik3r as ik3r
 import fttools.theory.sampling as sampling
-from fttools import PlanarArm, SingularConfigurationError, UnreachableTargetError, paper
+from fttools import (
+    PlanarArm,
+    SingularConfigurationError,
+    UnreachableTargetError,
+    UnsupportedArmError,
+    paper,
+)
 from fttools.model.ik3r import critical_radii, inverse_kinematics_3r
 from fttools.theory.boxes import bounding_boxes, extremum_configurations
 from fttools.theory.manifolds import CRITICAL_MARGIN, self_motion_manifolds
@@ -238,7 +244,8 @@ def test_singular_target_is_reported(x):
 
 
 def test_other_arms_are_refused_clearly():
-    with pytest.raises(ValueError, match="one degree of redundancy"):
+    # The one message of the 3R capability (PlanarArm.require), naming the arm it got.
+    with pytest.raises(UnsupportedArmError, match=r"planar 3R positioner.*this arm has 4 links"):
         self_motion_manifolds(PlanarArm([1, 1, 1, 1]), [1.0, 1.0])
 
 
@@ -369,10 +376,10 @@ def _accepted(arm, x):
 @st.composite
 def arms_and_target_batches(draw):
     """A 3R arm, a coarse grid of its workspace, and targets just off each critical radius."""
-    from fttools.analysis.grid import workspace_grid
+    from fttools.analysis.grid import MIN_GRID_SIZE, workspace_grid
 
     arm = PlanarArm(draw(st.lists(st.floats(0.3, 1.5), min_size=3, max_size=3)))
-    x = [workspace_grid(arm, draw(st.integers(3, 8))).x, np.zeros((1, 2))]
+    x = [workspace_grid(arm, draw(st.integers(MIN_GRID_SIZE, 8))).x, np.zeros((1, 2))]
     for rc in critical_radii(arm):
         for side in (-1.0, 1.0):
             r = rc + side * draw(st.floats(1.01, 100.0)) * CRITICAL_MARGIN * arm.reach

@@ -190,8 +190,10 @@ _NAMES = {
     "JointNumberError": "fttools.errors",
     "MemoryLimitError": "fttools.errors",
     "MissingMainGuardError": "fttools.errors",
+    "ResultFileNotFoundError": "fttools.errors",
     "SingularConfigurationError": "fttools.errors",
     "UnreachableTargetError": "fttools.errors",
+    "UnsupportedArmError": "fttools.errors",
 }
 
 #: Layers and top-level modules, available as attributes (``ft.plotting``, ``ft.theory``).
