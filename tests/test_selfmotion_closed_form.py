@@ -17,7 +17,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import fttools.theory.sampling as sampling
-from fttools import PlanarArm, paper
+from fttools import PlanarArm, UnsupportedArmError, paper
 from fttools.model.ik3r import critical_radii, inverse_kinematics_3r
 from fttools.theory.boxes import bounding_boxes, extremum_configurations
 from fttools.theory.manifolds import CLOSED_FORM_CHORD, CRITICAL_MARGIN, self_motion_manifolds
@@ -154,7 +154,11 @@ def test_the_papers_boxes_are_the_traced_ones_bit_for_bit():
         arm = PlanarArm(links)
         traced = bounding_boxes(arm, x, method="trace")
         closed = bounding_boxes(arm, x)
-        assert closed.to_dict() == traced.to_dict()
+        # The boxes themselves, bit for bit. Since results round-trip (issue 25) a box's
+        # dict also carries the manifolds it was found on, whose traced and closed-form
+        # curves differ within the tracer's tolerance (test_fixed_cases_match_the_tracer).
+        boxes = [{k: v for k, v in b.to_dict().items() if k != "motion"} for b in (closed, traced)]
+        assert "motion" in closed.to_dict() and boxes[0] == boxes[1]
 
 
 @st.composite
@@ -229,7 +233,7 @@ def test_bad_method():
 
 
 def test_other_arms_are_refused_as_before():
-    with pytest.raises(ValueError, match="one degree of redundancy"):
+    with pytest.raises(UnsupportedArmError, match=r"planar 3R positioner.*this arm has 4 links"):
         self_motion_manifolds(PlanarArm([1, 1, 1, 1]), [1.0, 1.0], method="closed_form")
 
 

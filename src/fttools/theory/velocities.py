@@ -79,7 +79,7 @@ def commanded_task_velocity(x, xd, *, law: ControlLaw | None = None) -> np.ndarr
     Examples
     --------
     >>> from fttools import ControlLaw, commanded_task_velocity, paper
-    >>> commanded_task_velocity([1.0, 0.0], paper.XD, ControlLaw(gain=2.0))
+    >>> commanded_task_velocity([1.0, 0.0], paper.XD, law=ControlLaw(gain=2.0))
     array([1., 3.])
     """
     return as_control_law(law).task_velocity(
