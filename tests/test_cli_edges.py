@@ -109,7 +109,7 @@ def test_the_library_checks_the_same_minimum():
 def test_huge_links_are_one_line_naming_the_links(capsys):
     status, out, err = run(capsys, "box", "--xd", "1", "1", "--links", "1e300", "1e300", "1e300")
     assert_one_line_error(status, out, err, "--links", "1e+50")
-    assert "warning" not in err
+    assert "warning" not in err and "links: links" not in err and "--links: links" not in err
 
 
 def test_the_arm_refuses_links_whose_reach_overflows():
@@ -304,7 +304,9 @@ def test_a_bad_arrival_tolerance_is_one_line_naming_the_option(capsys, command, 
 def test_simulate_times_to_the_arrival_tolerance(capsys):
     status, out, err = run(capsys, *RESTING_MOVE, "--json")
     default = json.loads(out)
-    assert default["arrival_tol"] == pytest.approx(1e-8 * 2.7)
+    # One meaning per key: relative to the reach, as in the sweep's settings; the radius beside.
+    assert default["arrival_tol"] == pytest.approx(1e-8)
+    assert default["arrival_radius"] == pytest.approx(1e-8 * 2.7)
     status, out, err = run(capsys, *RESTING_MOVE, "--arrival-tol", "1e-3")
     assert status == 0, err
     timing = next(line for line in out.splitlines() if line.startswith("time to converge"))
@@ -347,3 +349,25 @@ def test_truth_times_its_locks_to_the_same_arrival_tolerance_as_the_procedure(ca
     assert np.nanmax(loose) == 100.0
     # Like with like: F and T timed to one ball leave no lock F counts and T does not.
     assert np.sum(docs[1]["counts"]["false_claims"]) == 0 and docs[1]["findings"] == []
+
+
+def test_simulate_says_why_it_stopped_whatever_the_arrival_tolerance(capsys):
+    # The reason is the stop's (rest test or the xtol ball), not --arrival-tol's: the
+    # same motion stopped by the rest test says so under every arrival tolerance.
+    move = ["simulate", "--links", "1", "0.7", "0.4", "--q0", "30", "10", "40", "--xd", "0.735",
+            "0.735", "--joint", "3"]  # fmt: skip
+    lines = []
+    for tol in ("1e-8", "1e-3", "1e-12"):
+        status, out, err = run(capsys, *move, "--arrival-tol", tol)
+        assert status == 0, err
+        lines.append(next(line for line in out.splitlines() if line.startswith("outcome:")))
+    assert len(set(lines)) == 1 and "(speed below the rest test), its end polished" in lines[0]
+
+
+def test_the_start_configuration_a_user_sees_is_wrapped(capsys):
+    # The rule for every angle of a configuration in a document: (-180, 180] degrees.
+    status, out, err = run(capsys, "sequence", "--path", "2.266520517123786", "0.7713206551271686",
+                           "1.2", "1.2", "--q0", "370", "60", "-90", "--configs", "2", "--points",
+                           "5", "--json")  # fmt: skip
+    assert status == 0, err
+    np.testing.assert_allclose(json.loads(out)["q0_deg"], [10.0, 60.0, -90.0], atol=1e-9)

@@ -43,6 +43,7 @@ from fttools.analysis.sweep import SweepResult
 from fttools.analysis.target import analyse_targets, radial_sink_ranges
 from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.theory.sampling import self_motion_samples_many
+from fttools.util.circle import to_degrees
 from fttools.util.validation import as_angles
 
 __all__ = ["InitialSweepResult", "evaluate_targets", "initial_sweep"]
@@ -97,7 +98,7 @@ class InitialSweepResult(SweepResult):
         out.pop("xd")
         return {
             "xi": self.xi.tolist(),
-            "q0_deg": None if self.q0 is None else np.degrees(self.q0).tolist(),
+            "q0_deg": None if self.q0 is None else to_degrees(self.q0).tolist(),
             **out,
         }
 

@@ -157,7 +157,7 @@ class SequenceResult:
         return {
             "path": self.path.tolist(),
             "links": self.arm.links.tolist(),
-            "q0_deg": None if self.q0 is None else np.degrees(self.q0).tolist(),
+            "q0_deg": None if self.q0 is None else to_degrees(self.q0).tolist(),
             "settings": self.settings.to_dict(),
             "configurations": self.configurations,
             "valid_configurations": self.valid,

@@ -166,7 +166,9 @@ def arm_of(args) -> PlanarArm:
     try:
         return PlanarArm(args.links)
     except ValueError as exc:
-        raise ValueError(f"--links: {exc}") from None
+        # The library names its parameter ("links: ..."); the user typed --links.
+        message = str(exc).removeprefix("links: ").removeprefix("links ")
+        raise ValueError(f"--links: {message}") from None
 
 
 def xd_option(parser: argparse.ArgumentParser, *, required: bool = True, extra: str = "") -> None:

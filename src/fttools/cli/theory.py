@@ -157,6 +157,15 @@ def _cmd_simulate(args) -> int:
         raise ValueError(f"--time-budget must be a positive time, got {budget:g}")
     tolerance = arrival_tol_of(args, arm)
     result = simulate_motion(arm, q0, args.xd, failed=args.joint, law=law, arrival_tol=tolerance)
+    # Why the motion stopped is read from when it entered the stop ball (xtol): with
+    # another --arrival-tol the time to converge is to another ball, so the same motion
+    # is timed once more to the stop's own.
+    xtol = MotionOptions().resolve(arm.reach).xtol
+    stop_timing = (
+        result
+        if tolerance == xtol
+        else simulate_motion(arm, q0, args.xd, failed=args.joint, law=law, arrival_tol=xtol)
+    )
     within = bool(result.time_to_converge <= budget) if budget is not None else None
 
     reach = arm.failed_workspace(q0, args.joint) if args.joint else None
@@ -166,7 +175,10 @@ def _cmd_simulate(args) -> int:
         out["outcome"] = Outcome(int(result.outcome)).name.lower()
         out["x0"] = arm.fkine(q0).tolist()
         out["time_budget"] = budget
-        out["arrival_tol"] = tolerance  # absolute: --arrival-tol times the reach
+        # One meaning per key: "arrival_tol" relative to the reach, as in the settings of
+        # sweep and truth; the ball's radius beside it.
+        out["arrival_tol"] = tolerance / arm.reach
+        out["arrival_radius"] = tolerance
         out["within_budget"] = within
         if reach is not None:
             center, inner, outer = reach
@@ -193,7 +205,7 @@ def _cmd_simulate(args) -> int:
             f"x_d is out of reach with these locked angles: the failed arm reaches only "
             f"{float(inner):.4f} <= {around} <= {float(outer):.4f}"
         )
-    print(_outcome_line(arm, result, law))
+    print(_outcome_line(arm, result, law, float(stop_timing.time_to_converge)))
     outcome = Outcome(int(result.outcome))
     if outcome == Outcome.CORRECT and float(result.slowest_eigenvalue) < 0:
         rate = -float(result.slowest_eigenvalue)
@@ -218,7 +230,7 @@ def _cmd_simulate(args) -> int:
     return finish_outputs(args, document)
 
 
-def _outcome_line(arm, result, law) -> str:
+def _outcome_line(arm, result, law, stop_ball_time: float) -> str:
     """How the move ended: why and when it stopped, and which end the error is measured at.
 
     The stop time and the final error belong to different moments when the arm stopped
@@ -235,11 +247,11 @@ def _outcome_line(arm, result, law) -> str:
         words = "correct convergence"
         if bool(result.certified):
             why, end = "inside the certified region of attraction of x_d", f"final {error}"
-        elif float(result.time_to_converge) > stopped:
-            why, end = "speed below the rest test", polished
-        else:
+        elif stop_ball_time <= stopped:
             xtol = MotionOptions().resolve(arm.reach).xtol
             why, end = f"within {xtol:.1e} of x_d", error
+        else:  # entered the stop ball only past the stop (or never): the rest test stopped it
+            why, end = "speed below the rest test", polished
     elif outcome == Outcome.ERRONEOUS:
         words = "erroneous convergence, at rest away from x_d"
         why, end = "speed below the rest test", polished
