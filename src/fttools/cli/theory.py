@@ -31,7 +31,6 @@ from fttools.cli.output import (
     json_to_stdout,
     print_json,
 )
-from fttools.model.arm import PlanarArm
 from fttools.theory.boxes import bounding_boxes
 from fttools.theory.motion import simulate_motion
 from fttools.theory.options import MotionOptions
@@ -134,22 +133,12 @@ def add_commands(sub) -> None:
     p.set_defaults(func=_cmd_sinks)
 
 
-def _off_base(arm: PlanarArm, xd) -> np.ndarray:
-    """``x_d``, refused at the base of the arm with the message ``sinks`` and ``sweep`` give.
-
-    At the base joint 1 is free on every self-motion manifold, so the failed arm's
-    rest points are not isolated: no answer there would agree with the other subcommands.
-    """
-    return require_off_base(arm, xd)
-
-
 def _cmd_simulate(args) -> int:
     check_outputs(args)
     arm = arm_of(args)
     if len(args.q0) != arm.n:
         raise ValueError(f"--q0 needs {arm.n} angles for a {arm.n}-link arm, got {len(args.q0)}")
     as_angles(args.q0, "--q0", degrees=True)
-    _off_base(arm, args.xd)
     law = control_law(args)
     q0 = to_radians(args.q0)
     budget = args.time_budget
@@ -297,7 +286,9 @@ def _cmd_stationary(args) -> int:
     check_outputs(args)
     arm = arm_of(args)
     as_angles([args.angle], "--angle", degrees=True)
-    _off_base(arm, args.xd)
+    # At the base joint 1 is free on every self-motion manifold, so the failed arm's rest
+    # points are not isolated: refused with the message sinks and sweep give.
+    require_off_base(arm, args.xd)
     law = control_law(args)
     angle = float(to_radians(args.angle))
     points = stationary_points(arm, args.xd, args.joint, angle, law=law)
