@@ -30,6 +30,7 @@ _NAMES = {
     "case_measures": "fttools.analysis.measures",
     "check_memory": "fttools.analysis.memory",
     "check_sequence_memory": "fttools.analysis.memory",
+    "choose_workers": "fttools.analysis.chunked",
     "configuration_fractions": "fttools.analysis.measures",
     "evaluate_samples": "fttools.analysis.sweep",
     "evaluate_targets": "fttools.analysis.initial",
@@ -47,6 +48,7 @@ _NAMES = {
     "process_pool": "fttools.analysis.chunked",
     "radial_sink_ranges": "fttools.analysis.target",
     "require_main_guard": "fttools.analysis.chunked",
+    "resolve_workers": "fttools.analysis.driver",
     "run_chunks": "fttools.analysis.chunked",
     "run_grid": "fttools.analysis.driver",
     "sample_measures": "fttools.analysis.measures",
@@ -59,6 +61,7 @@ _NAMES = {
     "trajectory_flags": "fttools.analysis.procedure",
     "trajectory_weights": "fttools.analysis.measures",
     "truth_sweep": "fttools.analysis.truth",
+    "truth_work": "fttools.analysis.truth",
     "workspace_grid": "fttools.analysis.grid",
 }
 _MODULES = (

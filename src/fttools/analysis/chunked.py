@@ -20,7 +20,9 @@ from __future__ import annotations
 import ast
 import contextlib
 import inspect
+import math
 import multiprocessing
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -38,6 +40,7 @@ __all__ = [
     "RunOptions",
     "RunRecord",
     "cache_keys",
+    "choose_workers",
     "executor_for",
     "process_pool",
     "require_main_guard",
@@ -48,6 +51,17 @@ __all__ = [
 #: runs at full speed, small enough that a worker's chunk takes seconds.
 DEFAULT_CHUNK_SIZE = 128
 RECORDS_PREFIX = store.RECORDS_PREFIX
+#: ``workers="auto"``: as many local processes as pay (:func:`choose_workers`).
+AUTO = "auto"
+#: The work (in nominal trajectories of the sweep: initial positions x configurations per
+#: manifold) from which two workers pay for their start. Measured on a quiet 2-core machine
+#: (``benchmarks/workers_benchmark.py``; ``fttools sweep --xd 1.5 1.5 --grid G``, 48
+#: configurations, fresh processes, median of 3, 1 vs 2 workers): grid 8 (32 x 48 = 1 536)
+#: 1.75 vs 2.19 s, grid 16 (8 256) 2.06 vs 2.58 s, grid 26 (23 232) 2.88 vs 2.79 s, grid 36
+#: (45 696) 3.85 vs 3.58 s, grid 52 (97 536) 6.58 vs 5.52 s. A spawned worker costs about
+#: 0.85 s before it computes, so two pay once one process would compute for some 1.5 s:
+#: from about grid 26, a little above it to be sure.
+PARALLEL_WORK = 30_000
 
 
 @dataclass(frozen=True)
@@ -56,8 +70,10 @@ class RunOptions:
 
     Attributes
     ----------
-    workers : int
-        Local processes (default 1: this process).
+    workers : int or "auto"
+        Local processes (default 1: this process); ``"auto"``: as many as pay for
+        their start, given the run's work and the idle cores of this machine
+        (:func:`choose_workers`), and 1 in a script without a main guard.
     scheduler : str, optional
         Address of a Dask scheduler (``tcp://host:8786``) to run on instead.
     executor : concurrent.futures.Executor, optional
@@ -79,7 +95,7 @@ class RunOptions:
     ValueError: choose one of workers > 1, scheduler and executor
     """
 
-    workers: int = 1
+    workers: int | str = 1
     scheduler: str | None = None
     executor: Executor | None = None
     chunk_size: int | None = None
@@ -87,18 +103,25 @@ class RunOptions:
     progress: bool = False
 
     def __post_init__(self):
-        object.__setattr__(self, "workers", as_int(self.workers, "workers", minimum=1))
+        if not (isinstance(self.workers, str) and self.workers == AUTO):
+            object.__setattr__(self, "workers", as_int(self.workers, "workers", minimum=1))
         if self.chunk_size is not None:
             size = as_int(self.chunk_size, "chunk_size", minimum=1)
             object.__setattr__(self, "chunk_size", size)
-        places = sum(x is not None for x in (self.scheduler, self.executor)) + (self.workers > 1)
+        places = sum(x is not None for x in (self.scheduler, self.executor))
+        places += self.workers != AUTO and self.workers > 1
         if places > 1:
             raise ValueError("choose one of workers > 1, scheduler and executor")
 
     @property
     def local_workers(self) -> int:
-        """The worker processes on this machine (1 on a scheduler or an executor passed in)."""
-        return self.workers if self.scheduler is None and self.executor is None else 1
+        """The worker processes on this machine (1 on a scheduler or an executor passed in).
+
+        ``workers="auto"`` counts as 1 until the run resolves it (:func:`choose_workers`).
+        """
+        if self.workers == AUTO or self.scheduler is not None or self.executor is not None:
+            return 1
+        return self.workers
 
     @classmethod
     def from_keywords(
@@ -147,18 +170,27 @@ class RunRecord:
     seconds : float
         Wall time of this call (loading included): for a resumed run, this leg's
         only; the result's ``elapsed`` is the time over all legs.
+    workers : int, optional
+        The local processes the chunks ran on (``None``: not local — a Dask
+        cluster or an executor passed in — or nothing ran, a loaded result).
+    auto : str, optional
+        With ``workers="auto"``, why that many (:func:`choose_workers`).
 
     Examples
     --------
     >>> from fttools.analysis.chunked import RunRecord
     >>> RunRecord("resumed", chunks=16, reused_chunks=5, seconds=2.0).describe()
     'resumed 5 of 16 chunks from the cache, 2.0 s'
+    >>> RunRecord("computed", 16, 0, 5.5, workers=2, auto="load 0.2 of 2 cores").describe()
+    '5.5 s on 2 workers (auto: load 0.2 of 2 cores)'
     """
 
     source: str
     chunks: int
     reused_chunks: int
     seconds: float
+    workers: int | None = None
+    auto: str | None = None
 
     def describe(self, elapsed: float | None = None) -> str:
         """One phrase for a summary line; ``elapsed`` is the original computation's time.
@@ -176,14 +208,92 @@ class RunRecord:
         if self.source == "loaded":
             original = "" if elapsed is None else f" (computed in {elapsed:.1f} s)"
             return f"loaded from the cache in {self.seconds:.1f} s{original}"
+        where = ""
+        if self.workers is not None:
+            where = f" on {self.workers} worker" + ("s" if self.workers > 1 else "")
+            where += f" (auto: {self.auto})" if self.auto else ""
         if self.source == "resumed":
             # This leg's seconds alone would understate the computation's.
             total = "" if elapsed is None else f" (all legs: {elapsed:.1f} s)"
             return (
                 f"resumed {self.reused_chunks} of {self.chunks} chunks from the cache, "
-                f"{self.seconds:.1f} s{total}"
+                f"{self.seconds:.1f} s{total}{where}"
             )
-        return f"{self.seconds:.1f} s"
+        return f"{self.seconds:.1f} s{where}"
+
+
+def choose_workers(
+    work: float,
+    *,
+    chunks: int | None = None,
+    cpus: int | None = None,
+    load: float | None = None,
+    threshold: float = PARALLEL_WORK,
+) -> tuple[int, str]:
+    """How many local worker processes pay for a run of ``work``, and why: ``workers="auto"``.
+
+    One, unless the run is large enough that a second worker pays for its start
+    (``work >= threshold``) *and* the machine has a free core besides the one
+    this process runs on: the usable CPUs (``os.sched_getaffinity``, else
+    ``os.cpu_count()``) less the 1-minute load average (``os.getloadavg()``,
+    0 where there is none), rounded (a core counts as free when the load leaves
+    at least half of it). Then as many as the free cores, the CPUs, the chunks
+    and the work allow (each worker at least ``threshold / 2``). On a busy
+    machine workers only compete for the same cores: measured on 2 cores, two
+    workers took 15.1 s where one took 7.1 s, while on a quiet one two save
+    some 16 % of the default sweep (:data:`PARALLEL_WORK`). The load average
+    lags by a minute: an explicit number of workers is always taken as given.
+
+    Parameters
+    ----------
+    work : float
+        The run's work in nominal trajectories of the sweep (initial positions
+        x configurations per manifold; a heavier analysis counts more per sample).
+    chunks : int, optional
+        The run's chunks (no more workers than chunks).
+    cpus, load : optional
+        The usable CPUs and the load average (default: this machine's, now).
+    threshold : float
+        The work from which two workers pay (default :data:`PARALLEL_WORK`).
+
+    Returns
+    -------
+    (int, str)
+        The workers, and the reason in a few words (for a summary line).
+
+    Examples
+    --------
+    >>> from fttools.analysis.chunked import choose_workers
+    >>> choose_workers(97_536, cpus=2, load=0.1)
+    (2, 'load 0.1 of 2 cores')
+    >>> choose_workers(97_536, cpus=2, load=1.3)
+    (1, 'load 1.3 of 2 cores')
+    >>> choose_workers(1_536, cpus=2, load=0.0)
+    (1, 'a small run')
+    """
+    if cpus is None:
+        try:
+            cpus = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):  # pragma: no cover - not on Linux
+            cpus = os.cpu_count() or 1
+    if load is None:
+        try:
+            load = os.getloadavg()[0]
+        except (AttributeError, OSError):  # pragma: no cover - Windows
+            load = 0.0
+    cpus = as_int(cpus, "cpus", minimum=1)
+    if cpus == 1:
+        return 1, "1 core"
+    if not work >= threshold:
+        return 1, "a small run"
+    busy = f"load {load:.1f} of {cpus} cores"
+    free = math.floor(cpus - load + 0.5)
+    if free < 2:
+        return 1, busy
+    workers = min(cpus, free, math.floor(2 * work / threshold))
+    if chunks is not None:
+        workers = min(workers, chunks)
+    return (workers, busy) if workers > 1 else (1, "1 chunk")
 
 
 def require_main_guard(stack=None) -> None:
@@ -380,7 +490,8 @@ def run_chunks(
     run : RunOptions, optional
         Where to run (:func:`executor_for`), the chunk size (default
         :data:`DEFAULT_CHUNK_SIZE`), the cache directory and the progress bar;
-        default: this process, no cache.
+        default: this process, no cache. ``workers="auto"`` is the caller's to
+        resolve (:func:`choose_workers` needs the run's work); here it is 1.
     prepare_step : str, optional
         If ``prepare`` does real work (e.g. ``"analysing x_d"``), its name: the
         progress bar then counts it as a first step, shown by this name, before
@@ -447,7 +558,7 @@ def run_chunks(
         file=sys.stderr,
     )
     try:
-        with executor_for(run.workers, run.scheduler, run.executor) as ex:
+        with executor_for(run.local_workers, run.scheduler, run.executor) as ex:
             context = prepare(ex)
             if steps:
                 bar.set_description(prefix, refresh=False)
@@ -486,7 +597,8 @@ def run_chunks(
 
     arrays = _joined([parts[k] for k in range(len(chunks))], n)
     leg = time.perf_counter() - start
-    record = RunRecord("resumed" if reused else "computed", len(chunks), reused, leg)
+    local = run.local_workers if run.scheduler is None and run.executor is None else None
+    record = RunRecord("resumed" if reused else "computed", len(chunks), reused, leg, local)
     result = finish(arrays, context, key, earlier + leg, record)
     if final is not None:
         result.save(final)

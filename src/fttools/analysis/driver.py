@@ -35,15 +35,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions, run_chunks
+from fttools.analysis.chunked import (
+    AUTO,
+    DEFAULT_CHUNK_SIZE,
+    RunOptions,
+    choose_workers,
+    require_main_guard,
+    run_chunks,
+)
 from fttools.analysis.grid import WorkspaceGrid, workspace_grid
-from fttools.analysis.memory import check_memory
+from fttools.analysis.memory import check_memory, memory_estimate
 from fttools.analysis.results import GridResult
 from fttools.analysis.settings import SweepSettings, sweep_settings
+from fttools.errors import MissingMainGuardError
 from fttools.model.arm import PlanarArm
 from fttools.util import store
 
-__all__ = ["GridAnalysis", "grid_options", "grid_parameters", "run_grid"]
+__all__ = ["GridAnalysis", "grid_options", "grid_parameters", "resolve_workers", "run_grid"]
 
 
 @dataclass(frozen=True)
@@ -77,6 +85,10 @@ class GridAnalysis:
         If ``prepare`` does real work, its name for the progress bar.
     chunk_size : int
         Positions per chunk unless the run options give one.
+    work_per_sample : float, optional
+        The work of one sample in nominal trajectories of the sweep, for
+        ``workers="auto"`` (:func:`~fttools.analysis.chunked.choose_workers`);
+        default: the sweep's own, the settings' configurations per manifold.
     """
 
     result_type: type[GridResult]
@@ -86,6 +98,7 @@ class GridAnalysis:
     fields: Callable[[tuple, WorkspaceGrid], dict]
     prepare_step: str | None = None
     chunk_size: int = DEFAULT_CHUNK_SIZE
+    work_per_sample: float | None = None
 
 
 def grid_options(
@@ -185,6 +198,7 @@ def run_grid(
     """
     if run.chunk_size is None:
         run = dataclasses.replace(run, chunk_size=analysis.chunk_size)
+    run, auto = resolve_workers(run, analysis, arm, grid, settings)
     # Before the grid is built: a grid too large for memory fails here, not in numpy.
     check_memory(arm, grid, settings, chunk_size=run.chunk_size, workers=run.local_workers)
     if not isinstance(grid, WorkspaceGrid):
@@ -208,7 +222,7 @@ def run_grid(
             elapsed=elapsed,
             version=__version__,
             parameters=parameters,
-            run=record,
+            run=dataclasses.replace(record, auto=auto),
             **analysis.fields(context, grid),
         )
 
@@ -223,3 +237,38 @@ def run_grid(
         run=run,
         prepare_step=analysis.prepare_step,
     )
+
+
+def resolve_workers(
+    run: RunOptions,
+    analysis: GridAnalysis,
+    arm: PlanarArm,
+    grid: int | WorkspaceGrid,
+    settings: SweepSettings,
+) -> tuple[RunOptions, str | None]:
+    """``run`` with ``workers="auto"`` resolved for this analysis, and why (``None``: not auto).
+
+    The work is what the driver knows before running: the samples (estimated for a
+    grid size, :func:`~fttools.analysis.memory.memory_estimate`) times the
+    analysis's ``work_per_sample``; :func:`~fttools.analysis.chunked.choose_workers`
+    decides. More than one worker in a script without a main guard would stop the
+    run (:func:`~fttools.analysis.chunked.require_main_guard`): auto then takes 1.
+    On a scheduler or an executor passed in, auto runs nothing locally.
+    """
+    if run.workers != AUTO:
+        return run, None
+    if run.scheduler is not None or run.executor is not None:
+        return dataclasses.replace(run, workers=1), None
+    samples = len(grid) if isinstance(grid, WorkspaceGrid) else None
+    if samples is None:
+        samples = memory_estimate(arm, grid, settings, chunk_size=run.chunk_size).samples
+    per_sample = analysis.work_per_sample
+    work = samples * (settings.configs if per_sample is None else per_sample)
+    chunks = -(-samples // run.chunk_size)
+    workers, why = choose_workers(work, chunks=chunks)
+    if workers > 1:
+        try:
+            require_main_guard()
+        except MissingMainGuardError:
+            workers, why = 1, "no main guard in the script"
+    return dataclasses.replace(run, workers=workers), why

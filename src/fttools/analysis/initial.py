@@ -51,6 +51,10 @@ __all__ = ["InitialSweepResult", "evaluate_targets", "initial_sweep"]
 #: A candidate within this distance of ``x_i`` (a fraction of the reach) is ``x_i``
 #: itself: its trajectories have no length, and its measures are the empty value.
 SAME_POSITION_TOL = 1e-12
+#: The work of a candidate's sink ranges for ``workers="auto"``, in nominal trajectories of
+#: the sweep: about 20 ms a candidate (the paper's 2032 candidates, some 40 s on one worker)
+#: against some 0.05 ms a trajectory (the default sweep, 4.8 s for 2032 x 48).
+SINK_SCAN_WORK = 400
 
 
 @dataclass(frozen=True, eq=False, repr=False)  # repr=False: keep GridResult's summary
@@ -278,6 +282,7 @@ def initial_sweep(
             prepare=prepare,
             fields=fields,
             prepare_step="sink ranges of the candidates",
+            work_per_sample=settings.configs + SINK_SCAN_WORK,
         ),
         arm,
         grid,

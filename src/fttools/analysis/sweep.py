@@ -277,6 +277,7 @@ def analyse_positions(
     target: TargetAnalysis | None = None,
     run: RunOptions | None = None,
     caller=None,
+    work_per_sample=None,
     **options,
 ) -> GridResult:
     """Run ``evaluate(arm, xd, x, target, settings)`` over a grid of initial positions for ``x_d``.
@@ -292,6 +293,8 @@ def analyse_positions(
     ``validate=False`` (their inputs are checked here), and it is sent to them,
     so it must be a module-level function. ``caller`` is the public function
     the user called (:func:`sweep`), named in the error for an unknown keyword.
+    ``work_per_sample(arm, settings)``, if given, is a sample's work for
+    ``workers="auto"`` (:class:`~fttools.analysis.driver.GridAnalysis`; default the sweep's).
     """
     caller = analyse_positions if caller is None else caller
     settings, run = grid_options(settings, run, options, caller=caller)
@@ -327,6 +330,7 @@ def analyse_positions(
             fields=fields,
             prepare_step="analysing x_d" if target is None else None,
             chunk_size=default_chunk_size,
+            work_per_sample=None if work_per_sample is None else work_per_sample(arm, settings),
         ),
         arm,
         grid,

@@ -65,7 +65,7 @@ from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
 from fttools.util.circle import to_degrees
 
-__all__ = ["TruthResult", "evaluate_truth", "truth_sweep"]
+__all__ = ["TruthResult", "evaluate_truth", "truth_sweep", "truth_work"]
 
 #: Measure families: reachability, guarantee alone, §V procedure, truth.
 FAMILIES = ("R", "G", "F", "T")
@@ -87,6 +87,25 @@ COUNTS = (
 TRUTH_CHUNK_SIZE = 32
 #: Kinds of finding.
 FALSE_CLAIM, FALSE_UNREACHABLE = 0, 1
+
+
+def truth_work(arm, settings) -> float:
+    """The work of one initial position of a truth sweep, in nominal trajectories of the sweep.
+
+    Its trajectories, and a lock of each of the ``n`` joints at each of their points
+    simulated until the failed arm stops: measured, a lock costs about what a
+    nominal trajectory does (1.2 times, configs 4, points 6, against the sweep's).
+    For ``workers="auto"`` (:func:`fttools.analysis.chunked.choose_workers`).
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm
+    >>> from fttools.analysis.settings import SweepSettings
+    >>> from fttools.analysis.truth import truth_work
+    >>> truth_work(PlanarArm(), SweepSettings(configs=4, n_points=6))
+    76
+    """
+    return settings.configs * (1 + arm.n * settings.n_points)
 
 
 def _simulated_outcomes(arm, xd, flags: PointFlags, law, timed=False, arrival_tol=None):
@@ -347,6 +366,7 @@ def truth_sweep(
         xd,
         analysis="truth",
         default_chunk_size=TRUTH_CHUNK_SIZE,
+        work_per_sample=truth_work,
         grid=grid,
         settings=settings,
         target=target,
