@@ -601,7 +601,7 @@ def test_a_resumed_sweep_says_how_many_chunks_it_reused(capsys, monkeypatch, tmp
     status, out, _ = run(capsys, *argv)
     assert status == 0
     assert re.search(r"brute-force checks, resumed 1 of 2 chunks from the cache, \d+\.\d s "
-                     r"\(all legs: \d+\.\d s\)$",
+                     r"\(all legs: \d+\.\d s\) on 1 worker \(auto: a small run\)$",
                      out.splitlines()[0])  # fmt: skip
 
 

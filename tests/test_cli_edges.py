@@ -198,7 +198,7 @@ def test_a_resumed_run_reports_the_time_of_all_legs(tmp_path):
     assert result.record.source == "resumed" and result.record.seconds < 0.3
     assert result.elapsed >= 0.4
     assert re.fullmatch(
-        r"resumed 1 of 2 chunks from the cache, \d\.\d s \(all legs: 0\.[4-9] s\)",
+        r"resumed 1 of 2 chunks from the cache, \d\.\d s \(all legs: 0\.[4-9] s\) on 1 worker",
         result.record.describe(result.elapsed),
     )
 

@@ -15,6 +15,7 @@ import sys
 import numpy as np
 
 from fttools import paper
+from fttools.analysis.chunked import AUTO, PARALLEL_WORK
 from fttools.analysis.grid import MIN_GRID_SIZE
 from fttools.analysis.measures import MEASURES
 from fttools.cli.options import (
@@ -179,7 +180,15 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
     law_options(p, gain="; it only rescales time and changes no measure without --time-budget")
     time_budget_option(p)
     p.add_argument(
-        "--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)"
+        "--workers",
+        type=_workers,
+        default=AUTO,
+        metavar="N",
+        help="local worker processes, or auto (the default): one, unless the run is large "
+        "enough for a second to pay for its start (a sweep of about "
+        f"{PARALLEL_WORK} initial positions x configurations, grid 30 at the default 48; "
+        "truth and --xi weigh more per position) and the 1-minute load average leaves "
+        "this machine a free core for it; the summary says how many ran and why",
     )
     p.add_argument(
         "--scheduler",
@@ -196,6 +205,18 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
         "(an empty DIR: no cache)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _workers(value: str) -> int | str:
+    """``--workers N`` or ``auto``; a count below 1 is refused later, naming --workers."""
+    if value == AUTO:
+        return value
+    try:
+        return int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be a positive integer or auto, got {value!r}"
+        ) from None
 
 
 def _cache_dir(value: str) -> str | None:
@@ -216,7 +237,9 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
             "size puts no point inside the workspace)"
         )
     check_outputs(args)
-    if args.workers > 1 and args.scheduler is not None:
+    if args.workers != AUTO and args.workers < 1:
+        raise ValueError(f"--workers must be a positive integer or auto, got {args.workers}")
+    if args.workers != AUTO and args.workers > 1 and args.scheduler is not None:
         # Said here: the library's message names its executor, which has no option.
         raise ValueError("give --workers N > 1 or --scheduler ADDR, not both")
     arm = arm_of(args)
