@@ -27,7 +27,7 @@ import pytest
 from conftest import UNEQUAL_LINKS, UNEQUAL_XD
 
 import fttools.reference as ref
-from fttools import AngleSet, PlanarArm, paper
+from fttools import AngleSet, ControlLaw, PlanarArm, paper
 from fttools.analysis.grid import workspace_grid
 from fttools.analysis.measures import MEASURES
 from fttools.analysis.settings import SweepSettings
@@ -246,6 +246,20 @@ def test_reference_reaches():
         reference_reaches(arm, q[:2], paper.XD, 1)
     with pytest.raises(UnreachableTargetError):
         reference_reaches(arm, q, [4.0, 0.0], 1)
+
+
+@pytest.mark.parametrize(
+    "law",
+    [ControlLaw(gain=1e-7), ControlLaw(max_speed=1e-7), ControlLaw(gain=1e7, max_speed=1e-3)],
+    ids=["slow gain", "slow cap", "fast gain, slow cap"],
+)
+def test_reference_reaches_whatever_the_time_scale(law):
+    # The gain and the cap only rescale time (§II): the outcome is the default law's. With
+    # its horizon in seconds (1e6 s) the reference gave up on these before it arrived.
+    arm = PlanarArm(paper.LINKS)
+    q = np.radians([0.0, 90.0, 45.0])
+    assert reference_reaches(arm, q, paper.XD, 3, law=law)
+    assert not reference_reaches(arm, np.radians([150.0, 30.0, 30.0]), paper.XD, 1, law=law)
 
 
 # --------------------------------------------------------------------------- 5. independence

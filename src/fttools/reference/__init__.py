@@ -84,6 +84,21 @@ SINK_TOL = 1e-8
 #: erroneous sink that close to ``x_d`` exists only within ~1e-8 rad of a range end.
 AT_TARGET_TOL = 1e-8
 
+#: A failed arm within ``ARRIVAL_TOL × reach`` of ``x_d`` has reached it (the stop of
+#: :func:`reference_reaches`' integration).
+ARRIVAL_TOL = 1e-8
+#: The failed arm is at rest where the gain-free joint speed ``‖P G(q) e‖`` (rad per unit
+#: time at ``K_e = 1``) drops below this; it then counts as having reached ``x_d`` if it is
+#: within ``REST_AT_TARGET_TOL × reach`` of it.
+REST_SPEED = 1e-12
+#: See :data:`REST_SPEED`: next to a degenerate sink at ``x_d`` the error decays only like
+#: ``1/t``, while an erroneous sink lies a finite distance away.
+REST_AT_TARGET_TOL = 1e-4
+#: The integration's horizon in gain-free time: the failed arm's time is ``1/σ`` times it,
+#: ``σ`` the smallest speed factor any motion can have (the gain and the cap only rescale
+#: time, §II; a horizon in seconds would make outcomes depend on them).
+HORIZON = 1e6
+
 _FD_STEP = 1e-5  # central differences for the classification (eigenvalues)
 _NEWTON_FD_STEP = 1e-7  # central differences for Newton's Jacobian
 _NEWTON_ITERATIONS = 40
@@ -785,18 +800,19 @@ def _healthy_path(links, W_inv, q0, xd, s):
     return sol.y.T
 
 
-def _reaches(links, q, xd, joint, law, W_inv, t_end=1e6):
+def _reaches(links, q, xd, joint, law, W_inv):
     """Whether the arm with ``joint`` (0-based) locked at ``q`` comes to rest at ``x_d``.
 
     LSODA in time on ``q̇ = σ P G(q)(x_d − f(q))`` until the arm is within
-    ``1e-8 × reach`` of ``x_d`` (reached), the gain-free speed ``‖P G e‖``
-    drops below 1e-12 (at rest: reached if within ``1e-4 × reach`` of ``x_d``
-    — next to a degenerate sink at ``x_d`` the error decays only like ``1/t``,
-    while an erroneous sink lies a finite distance away), or ``σ_min/σ_max``
-    falls below :data:`SINGULAR_RATIO` (not reached).
+    ``ARRIVAL_TOL × reach`` of ``x_d`` (reached), the gain-free speed ``‖P G e‖``
+    drops below :data:`REST_SPEED` (at rest: reached if within
+    ``REST_AT_TARGET_TOL × reach`` of ``x_d``), or ``σ_min/σ_max`` falls below
+    :data:`SINGULAR_RATIO` (not reached); at the latest after :data:`HORIZON`
+    divided by the smallest speed factor (``‖x_d − f(q)‖ < 2 × reach``).
     """
     reach = float(np.sum(links))
-    xtol = 1e-8 * reach
+    xtol = ARRIVAL_TOL * reach
+    t_end = HORIZON / _speed_factor(law, 2.0 * reach)
     free = np.ones(len(q))
     free[joint] = 0.0
 
@@ -813,7 +829,7 @@ def _reaches(links, q, xd, joint, law, W_inv, t_end=1e6):
         return float(np.hypot(*(xd - _fk(links, qq)))) - xtol
 
     def at_rest(_t, qq):
-        return float(np.linalg.norm(gain_free(qq)[0])) - 1e-12
+        return float(np.linalg.norm(gain_free(qq)[0])) - REST_SPEED
 
     def singular(_t, qq):
         return float(_ratio(_jac(links, qq))) - SINGULAR_RATIO
@@ -835,7 +851,7 @@ def _reaches(links, q, xd, joint, law, W_inv, t_end=1e6):
     )
     if sol.t_events[2].size:
         return False
-    return bool(np.hypot(*(xd - _fk(links, sol.y[:, -1]))) <= 1e-4 * reach)
+    return bool(np.hypot(*(xd - _fk(links, sol.y[:, -1]))) <= REST_AT_TARGET_TOL * reach)
 
 
 def reference_reaches(arm, q, xd, joint: int, *, law=None) -> bool:
