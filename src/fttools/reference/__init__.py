@@ -1,4 +1,4 @@
-"""An independent reference for the workspace analysis of §V, sharing only the problem statement.
+"""An independent reference for the workspace analysis of §V: the problem statement, written again.
 
 Everything here is written again from the paper (and the engine's
 docstrings, for the readings the paper leaves open), so that the engine's
@@ -34,6 +34,56 @@ The steps, for a planar 3R arm with the position task:
    each joint, from per-point flags with their own trapezoidal weights.
 
 Slow on purpose: one trajectory and one failure at a time.
+
+**What it shares with the engine, and what it does not.** An agreement can only
+check what is computed twice. **Shared** — choices of the problem or conventions,
+made once, so a bug in one of them would hide from the comparison
+(``tests/test_reference_assumptions.py`` varies those that the answer must not
+depend on):
+
+* the **initial positions**: the caller passes them; the tests use the engine's
+  grid (:func:`fttools.analysis.grid.workspace_grid`), the paper's reading of it;
+* the **sampler's convention**: ``configs`` configurations per manifold, evenly
+  spaced by joint-space arc length, the first at the curve's start (the ccw start
+  of a feasible arc of ``q₁`` on the elbow ``q₃ ≥ 0``, or ``q₁ = −π``) — the same
+  start, so the two samplers give the same configurations (to their polylines'
+  ~1e-4 rad); the ``phase`` of :func:`reference_samples` moves it;
+* the **trajectories' discretisation and the measures' definitions**:
+  ``n_points`` evenly spaced ``s``, the trapezoidal weights, the readings
+  ``reachability``, ``length`` and ``convergence_base`` of the settings, the
+  arbitrary-joint case as "every joint", the procedure of §V (simulate only
+  where a reachable lock lies in a sink range);
+* the **control law's definition**, ``G = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹`` and
+  ``σ = min(K_e, v_max/‖e‖)``, read from the same :class:`ControlLaw`;
+* the **singular threshold**, 1e-4 on ``σ_min/σ_max`` (:data:`SINGULAR_RATIO`,
+  the engine's ``SINGULAR_RCOND``) — of ``J`` here but of ``J W^{-1/2}`` in the
+  engine, the same rule only where ``W = I``; it decides which trajectories are
+  left out and where a failed arm stops;
+* the **range tolerance**, 1e-9 rad (:data:`RANGE_TOLERANCE`, the engine's
+  ``RANGE_TOL``);
+* the **arrival tolerance**, ``1e-8 × reach`` (:data:`ARRIVAL_TOL`, the engine's
+  ``RELATIVE_XTOL``).
+
+**Independent** — computed here by other means from the same definitions:
+
+* kinematics, Jacobian, the generalized inverse and the singular-value ratio
+  (closed forms, batched numpy);
+* the self-motion manifolds (own 2-link inverse kinematics on 4000 points per
+  branch against the engine's 721, own resampling and projection);
+* the reachable ranges (a closed-form solvability margin, ends by ``brentq``;
+  the engine: extremum equations) and the per-manifold boxes;
+* the sink ranges (a scan of lock angles with multi-start Newton on
+  ``det(A)·h``, eigenvalue classification with :data:`SINK_TOL`, ends by
+  bisection; the engine: stationary manifolds classified by segments with a
+  zero band — the band has no counterpart here, :func:`reference_target`
+  accepts and ignores it — and its own rest-point polishing);
+* "at ``x_d``" of a rest point (:data:`AT_TARGET_TOL`) and "at rest" of a
+  failed arm (:data:`REST_SPEED`, :data:`REST_AT_TARGET_TOL`; the engine tests
+  rest at a gain-free speed of 1e-6 and polishes the rest point);
+* the integrators: ``solve_ivp`` DOP853 (healthy) and LSODA (failed) against
+  the engine's compiled DOP853 and Dormand–Prince 5(4), with event location
+  for the singular stop and a horizon in gain-free time (:data:`HORIZON`);
+* the measures' arithmetic (own weights, fractions, ratios, NaN rules).
 
 References
 ----------
@@ -350,7 +400,7 @@ def _project(links, q, x, iterations=8):
     return q
 
 
-def reference_samples(links, x, configs: int) -> list[np.ndarray]:
+def reference_samples(links, x, configs: int, *, phase: float = 0.0) -> list[np.ndarray]:
     """Configurations evenly spaced by joint-space arc length on each self-motion manifold of ``x``.
 
     Joint 1 is swept densely over the arcs at which links 2–3 can reach ``x``
@@ -372,6 +422,12 @@ def reference_samples(links, x, configs: int) -> list[np.ndarray]:
     x : array_like, shape (2,)
     configs : int
         Configurations per manifold.
+    phase : float, optional
+        Shift of every sample along its curve, in spacings (default 0: the first
+        sample at the curve's start, the engine's convention). A measure averages
+        over the samples, so it must not depend on where they start beyond the
+        discretisation error: ``phase=1`` gives the same configurations as
+        ``phase=0`` (in another order), any other phase a sampler with another start.
 
     Returns
     -------
@@ -389,11 +445,14 @@ def reference_samples(links, x, configs: int) -> list[np.ndarray]:
     links, x = _check_3r_target(links, x)
     if int(configs) != configs or configs < 1:
         raise ValueError(f"configs must be a positive integer, got {configs!r}")
+    phase = float(phase)
+    if not np.isfinite(phase):
+        raise ValueError(f"phase must be a finite number of spacings, got {phase!r}")
     out = []
     for curve in _dense_curves(links, x):
         seg = np.linalg.norm(np.diff(curve, axis=0), axis=-1)
         cum = np.concatenate([[0.0], np.cumsum(seg)])
-        at = np.linspace(0.0, cum[-1], int(configs), endpoint=False)
+        at = np.mod((np.arange(int(configs)) + phase) * (cum[-1] / int(configs)), cum[-1])
         q = np.stack([np.interp(at, cum, curve[:, j]) for j in range(3)], axis=-1)
         out.append(_project(links, q, x))
     return out
