@@ -47,7 +47,7 @@ def test_simulate_says_when_it_stopped_and_what_the_final_error_is(capsys):
     assert "came to rest at x_d (|x_d - x|" not in outcome
     timing = next(line for line in out.splitlines() if line.startswith("time to converge"))
     assert re.search(r"time to converge: 22\.\d\d s \(\|x_d - x\| <= 2\.7e-08 from then on; "
-                     r"extrapolated past the stop", timing)  # fmt: skip
+                     r"measured, the motion followed on past the rest stop", timing)  # fmt: skip
     assert "(time constant 1.35 s)" in timing
 
 

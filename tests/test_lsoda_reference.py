@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
+from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location(
@@ -50,17 +51,22 @@ _spec.loader.exec_module(rec)
 MAX_EXCLUDED = {"open": 80, "singular band": 5, "saddle": 5}
 
 #: The time to converge, relative to LSODA's (first ``‖x_d − f(q)‖ = 1e-8 reach``).
-#: Every one of the engines' correct motions is stopped by the rest test (gain-free speed
-#: ≤ 1e-6, Newton polish) before it enters that ball, so every reported time is the
-#: extrapolation ``t_rest + ln(‖e‖/tol)/|λ|`` of eq. 17 (issue 26). Measured over the
-#: sample (both engines alike, to 1e-9): median |error| 2.5e-4, 95th percentile 3.5e-3,
-#: worst +3.7 % (arm 1 0.7 0.4, K_e = 3, q0 = (69.629342, −80.72479, −14.756157)°,
-#: x_d = (1.398279, −0.016081), joint 3: 5.8985 s reported, 5.6902 s by LSODA); LSODA's
-#: own error, against LSODA at rtol 1e-13, atol 1e-15 on 25 of them: median 2e-6, worst
-#: 2.4e-5 relative, a thousand times inside the band.
-TIME_RTOL = 0.05  # the measured worst, 3.7 %, with a margin of 1.35
-TIME_MEDIAN_RTOL = 1e-3  # measured 2.5e-4
-TIME_P95_RTOL = 1e-2  # measured 3.5e-3
+#: The rest test (gain-free speed ≤ 1e-6, Newton polish) stops every one of the engines'
+#: correct motions before it enters that ball; the dispatcher then follows each on to the
+#: ball at tighter tolerances (``fttools.theory.motion.FOLLOW_RTOL``), measuring its entry.
+#: Measured over the sample (compiled engine, 560 motions): median |error| 1.6e-6, 95th
+#: percentile 2.5e-5, worst 1.0e-4 (row 689) — LSODA's own error, against LSODA at rtol
+#: 1e-13, atol 1e-15 (25 motions), is median 2e-6, worst 2.4e-5. Before the motions were
+#: followed on, the time was the extrapolation ``t_rest + ln(‖e‖/tol)/|λ|`` of eq. 17:
+#: median 2.5e-4, 95th percentile 3.5e-3, worst +3.7 % here, all three beyond these bands.
+TIME_RTOL = 1e-3  # the measured worst, 1.0e-4, with a margin of 10
+TIME_MEDIAN_RTOL = 2e-5  # measured 1.6e-6
+TIME_P95_RTOL = 2.5e-4  # measured 2.5e-5
+#: The issue's case (+9.4 % when extrapolated): its slow mode is barely excited, so the
+#: amplitude that sets the entry time comes from the path's last digits. Measured against
+#: LSODA: 1.7e-3 with the followed motion at rtol 1e-11, 8.2e-4 at FOLLOW_RTOL = 1e-12,
+#: 2.9e-4 at 1e-13 — converging on LSODA's 16.998 s.
+ISSUE_CASE_RTOL = 2e-3
 #: The time of a SINGULAR stop against LSODA's crossing of ``RCOND`` (event located):
 #: measured median 8.5e-9, worst 1.9e-7 relative over the 49.
 SINGULAR_TIME_RTOL = 1e-5
@@ -194,13 +200,9 @@ def test_time_to_converge_within_the_measured_band(recording, engines, engine):
     assert np.percentile(np.abs(rel), 95) <= TIME_P95_RTOL
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 26: time_to_converge extrapolated past the rest stop along the slowest "
-    "eigenvalue overestimates this motion by 9.4 % (18.588 s reported, 16.998 s true)",
-)
 @pytest.mark.parametrize("engine", ["compiled", "numpy"])
 def test_time_to_converge_of_the_issue_case(engine):
+    """Issue 26: extrapolated past the rest stop, this motion's time was 9.4 % too long."""
     links, xd, joint = (0.6, 1.0, 0.8), (-0.5, 1.5), 3
     q0 = np.radians([34.643653, 75.594755, -75.195032])
     reference = rec.integrate(rec.Motion(links, 1.0, np.nan, rec.WEIGHT, xd, joint), q0)
@@ -213,9 +215,9 @@ def test_time_to_converge_of_the_issue_case(engine):
         law=ControlLaw(weight=rec.WEIGHT),
         engine=engine,
     )
-    assert result.outcome == Outcome.CORRECT
+    assert result.outcome == Outcome.CORRECT and not result.time_extrapolated
     rel = (result.time_to_converge - reference["t_arrival"]) / reference["t_arrival"]
-    assert abs(rel) <= TIME_RTOL
+    assert abs(rel) <= ISSUE_CASE_RTOL
 
 
 @pytest.mark.parametrize("engine", ["compiled", "numpy"])
@@ -239,3 +241,35 @@ def test_a_few_motions_integrated_live_match_the_recording(recording):
         assert live["outcome"] == recording["outcome"][k], k
         for name in ("t_arrival", "t_singular", "t_end"):
             np.testing.assert_allclose(live[name], recording[name][k], rtol=LIVE_RTOL, err_msg=name)
+
+
+#: The least LSODA time over the faster predicted time, over the sample's correct motions
+#: (four arms, twelve laws): measured 0.536 (arm 1 0.7 0.4 under the speed cap).
+LEAST_MEASURED_RATIO = 0.536
+
+
+def test_no_motion_arrives_much_sooner_than_predicted_on_any_arm(recording):
+    """The one decision the prediction makes for the budgeted measures holds on every arm.
+
+    ``budget_decisions`` counts a lock unsimulated as too slow where its predicted time
+    exceeds ``T / PREDICTION_RANGE[0]``: no independently integrated motion may arrive
+    sooner than that factor times the faster prediction."""
+    ratios, arms = [], set()
+    for rows in _cells(recording):
+        k = rows[0]
+        done = rows[recording["outcome"][rows] == rec.CORRECT]
+        if done.size == 0:
+            continue
+        locked = np.zeros((len(done), 3), dtype=bool)
+        locked[np.arange(len(done)), recording["joint"][done] - 1] = True
+        low, _ = predicted_time_to_converge(
+            PlanarArm(recording["links"][k]), recording["q0"][done], recording["xd"][done],
+            locked, law=_law(recording, k),
+        )  # fmt: skip
+        ratios.append(recording["t_arrival"][done] / low)
+        arms.add(tuple(recording["links"][k]))
+    ratios = np.concatenate(ratios)
+    assert len(arms) == len(rec.ARMS) and len(ratios) >= 500
+    assert np.all(np.isfinite(ratios))
+    assert ratios.min() >= PREDICTION_RANGE[0]
+    assert ratios.min() == pytest.approx(LEAST_MEASURED_RATIO, abs=1e-3)

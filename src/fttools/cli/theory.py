@@ -199,13 +199,14 @@ def _cmd_simulate(args) -> int:
     if outcome == Outcome.CORRECT and float(result.slowest_eigenvalue) < 0:
         rate = -float(result.slowest_eigenvalue)
         converged = float(result.time_to_converge)
-        # Stopped (at rest, or certified) before the error fell to the tolerance: the
-        # time to converge is the linearised motion's beyond the stop, not a measured one.
-        how = (
-            "; extrapolated past the stop along the slowest eigenvalue"
-            if converged > float(result.time)
-            else ""
-        )
+        # Stopped at rest before the error fell to the tolerance: the motion was followed
+        # on to the ball, or (where it did not enter within the step budget) extrapolated.
+        if bool(result.time_extrapolated):
+            how = "; extrapolated past the stop along the slowest eigenvalue"
+        elif converged > float(result.time):
+            how = "; measured, the motion followed on past the rest stop"
+        else:
+            how = ""
         line = (
             f"time to converge: {converged:.4g} s (|x_d - x| <= {tolerance:.1e} from then on"
             f"{how}); slowest eigenvalue at the solution {-rate:.3g} 1/s "

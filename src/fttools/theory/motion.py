@@ -21,6 +21,8 @@ gain either. The tests check this on integrations, not by assumption.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from fttools.model.arm import PlanarArm
@@ -38,6 +40,18 @@ from fttools.theory.velocities import broadcast_inputs
 from fttools.util.deprecation import renamed_keywords
 
 __all__ = ["simulate_motion"]
+
+#: The rest test's speed of a motion followed on to the arrival ball: never reached by
+#: an arm still moving toward ``x_d`` before it is inside the ball (whose entry stops it).
+FOLLOW_REST_TOL = 1e-300
+#: The integration tolerances of a motion followed on to the arrival ball. At the
+#: defaults (rtol 1e-8, atol 1e-10 on angles of order 1) the path's own error, ~3e-8
+#: in ``x`` near rest, is as large as the default ball (1e-8 × reach): the error chatters
+#: there and may never enter (seen: 95 s by LSODA, 1 011 s at the defaults). Four
+#: decades tighter puts the path's error far inside the ball: against LSODA on 560
+#: motions the worst time is 1.0e-4 relative (1.4e-4 at three decades), and a motion
+#: whose slow mode is barely excited 8.2e-4 (1.7e-3 at three; tests/test_lsoda_reference.py).
+FOLLOW_RTOL, FOLLOW_ATOL = 1e-12, 1e-14
 
 
 @renamed_keywords(singular_rcond="rcond")
@@ -184,6 +198,8 @@ def simulate_motion(
         if paths is not None:
             for k, i in enumerate(rows):
                 paths[i] = run.paths[k]
+    if rows.size and options.follow and not options.certify:
+        _follow_to_ball(chosen, arm, law, options, y0, xdf, lockf, status, arrival)
     slowest = np.full(N, np.nan)
     at_rest = np.flatnonzero((status == Outcome.CORRECT) | (status == Outcome.ERRONEOUS))
     if at_rest.size:
@@ -216,6 +232,37 @@ def simulate_motion(
         stiff=stiff.reshape(batch),
         certified=certified.reshape(batch),
         time_to_converge=converged.reshape(batch),
+        time_extrapolated=((status == Outcome.CORRECT) & np.isnan(arrival)).reshape(batch),
         slowest_eigenvalue=slowest.reshape(batch),
         _paths=paths,
     )
+
+
+def _follow_to_ball(engine, arm, law, options, y0, xdf, lockf, status, arrival) -> None:
+    """Measure when the rows found at rest at ``x_d`` outside the arrival ball enter it.
+
+    The rest test stops a motion once it barely moves (``rest_tol``), usually
+    before ``‖x_d − x‖`` is within ``arrival_tol``: extrapolating from there along
+    the slowest eigenvalue overstates the time where faster modes are still
+    present (up to 9 % seen). These rows are integrated again from their start,
+    by the same engine, at the tighter :data:`FOLLOW_RTOL` and :data:`FOLLOW_ATOL`
+    and without the rest test, until they enter the ball (the ``xtol`` stop at
+    ``min(xtol, arrival_tol)``). ``arrival`` is filled in place where they did
+    within the step budget; elsewhere the extrapolation stays.
+    """
+    late = np.flatnonzero((status == Outcome.CORRECT) & np.isnan(arrival))
+    if late.size == 0:
+        return
+    follow = dataclasses.replace(
+        options,
+        rest_tol=FOLLOW_REST_TOL,
+        rtol=min(options.rtol, FOLLOW_RTOL),
+        atol=min(options.atol, FOLLOW_ATOL),
+        xtol=min(options.xtol, options.arrival_tol),
+        unreachable="simulate",
+        record=False,
+    )
+    problem = MotionProblem(arm, law, y0[late], xdf[late], lockf[late], follow)
+    run = engine.run(problem)
+    entered = (run.status == Outcome.CORRECT) & np.isfinite(run.arrival)
+    arrival[late[entered]] = run.arrival[entered]

@@ -95,6 +95,14 @@ class MotionOptions:
         What to do with a row whose ``x_d`` is out of the failed arm's reach:
         simulate it (default) or report
         :attr:`~fttools.theory.outcomes.Outcome.UNREACHABLE` at once.
+    follow : bool, optional
+        Without the certificate, follow a motion found at rest at ``x_d`` before it
+        entered the ball of ``arrival_tol`` on until it does, to measure its
+        :attr:`~fttools.theory.outcomes.MotionResult.time_to_converge` (default
+        True; it integrates those motions again at tighter tolerances,
+        :func:`fttools.theory.motion.simulate_motion`). False: the time is
+        extrapolated past the rest stop along the slowest eigenvalue (measured
+        error up to 9.4 %; :attr:`~fttools.theory.outcomes.MotionResult.time_extrapolated`).
     record : bool, optional
         Keep every accepted step, for :meth:`~fttools.theory.outcomes.MotionResult.path`
         (the numpy engine only; no implicit continuation then).
@@ -126,6 +134,7 @@ class MotionOptions:
     certify: bool = False
     arrival_tol: float | None = None
     unreachable: str = "simulate"
+    follow: bool = True
     record: bool = False
 
     def __post_init__(self):
@@ -153,6 +162,7 @@ class MotionOptions:
             put(self, "arrival_tol", as_positive_scalar(self.arrival_tol, "arrival_tol"))
         if self.unreachable not in _UNREACHABLE_CHOICES:
             raise ValueError(f"unreachable must be 'simulate' or 'stop', got {self.unreachable!r}")
+        put(self, "follow", _check_flag(self.follow, "follow"))
         put(self, "record", _check_flag(self.record, "record"))
 
     @classmethod

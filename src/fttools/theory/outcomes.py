@@ -33,6 +33,7 @@ _EXACT = {
     "steps": np.int64,
     "stiff": bool,
     "certified": bool,
+    "time_extrapolated": bool,
 }
 #: The fields whose keys of :meth:`MotionResult.to_dict` are exact already.
 _AS_SAVED = {
@@ -44,6 +45,8 @@ _AS_SAVED = {
     "time_to_converge": np.float64,
     "slowest_eigenvalue": np.float64,
 }
+#: Fields added since 0.2's first files: an older file lacks them (derived on loading).
+_ADDED = frozenset({"time_extrapolated"})
 #: The array fields of a :class:`MotionResult`, as its file names them.
 _FIELDS = (*(k for k in _EXACT if k != "outcome_code"), "outcome", *_AS_SAVED)
 
@@ -107,13 +110,19 @@ class MotionResult:
     time_to_converge : numpy.ndarray, shape (...)
         For :attr:`Outcome.CORRECT`: when ``‖x_d − x‖`` entered the ball of
         radius ``arrival_tol`` to stay in it (interpolated between accepted
-        steps), in seconds (times scale as ``1/K_e``); NaN for the other outcomes. A
-        motion stopped outside the ball — certified, or found at rest at
-        ``x_d`` while still creeping toward it — adds the time its linearised
-        motion takes from there (``ln(‖e‖/arrival_tol)/|λ|``, with
-        :attr:`slowest_eigenvalue`). A speed limit slows the motion only while
+        steps), in seconds (times scale as ``1/K_e``); NaN for the other outcomes.
+        A motion found at rest at ``x_d`` before it entered the ball is followed
+        on until it does (``follow``, the default). Where the motion was not
+        followed — certified, ``follow=False``, or not inside the ball within the
+        step budget — the time its linearised motion takes from the stop is
+        added (``ln(‖e‖/arrival_tol)/|λ|``, with :attr:`slowest_eigenvalue`;
+        :attr:`time_extrapolated`). A speed limit slows the motion only while
         ``‖x_d − x‖ > v_max/K_e``: it lengthens the first part of the move, not
         the final convergence.
+    time_extrapolated : numpy.ndarray of bool, shape (...)
+        Where :attr:`time_to_converge` is the linearised extrapolation beyond the
+        stop, not a measured entry into the ball (measured error of the
+        extrapolation up to 9.4 %).
     slowest_eigenvalue : numpy.ndarray, shape (...)
         At the rest point reached (:attr:`Outcome.CORRECT` or
         :attr:`Outcome.ERRONEOUS`), the eigenvalue of the linearised motion
@@ -138,7 +147,16 @@ class MotionResult:
     certified: np.ndarray
     time_to_converge: np.ndarray
     slowest_eigenvalue: np.ndarray
+    time_extrapolated: np.ndarray | None = None
     _paths: list | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if self.time_extrapolated is None:
+            # Results made before the flag: every time past the stop was extrapolated
+            # then (a measured entry lies at or before the stop).
+            with np.errstate(invalid="ignore"):
+                late = (self.outcome == Outcome.CORRECT) & (self.time_to_converge > self.time)
+            object.__setattr__(self, "time_extrapolated", np.asarray(late))
 
     @property
     def reached(self) -> np.ndarray:
@@ -231,6 +249,8 @@ class MotionResult:
         tails.update(q0=(arm.n,), q_final=(arm.n,))
         fields = {}
         for name, dtype in {**_EXACT, **_AS_SAVED}.items():
+            if name not in data and name in _ADDED:
+                continue  # written before the field: derived in __post_init__
             a = array_from_json(data[name], dtype)
             # An empty batch is [] in JSON: its shape comes from the outcomes'.
             fields[name] = a.reshape(*shape, *tails.get(name, ())) if a.size == 0 else a
@@ -287,7 +307,7 @@ class MotionResult:
             arm=PlanarArm.from_dict(meta["arm"]),
             law=ControlLaw.from_dict(meta["law"]),
             _paths=paths,
-            **{name: arrays[name] for name in _FIELDS},
+            **{name: arrays[name] for name in _FIELDS if name in arrays or name not in _ADDED},
         )
 
     def plot(self, index=(), ax=None, **kwargs):
