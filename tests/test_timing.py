@@ -7,7 +7,7 @@ import pytest
 
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
 from fttools.analysis.grid import workspace_grid
-from fttools.analysis.procedure import procedure_flags
+from fttools.analysis.procedure import budget_decisions, procedure_flags
 from fttools.analysis.sequence import analyse_sequence
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import evaluate_samples, sweep
@@ -202,22 +202,22 @@ def test_budgeted_measures_are_those_of_a_direct_simulation(
 
 
 @pytest.mark.parametrize("budget", [10.0, 20.0, 50.0, 200.0])
-def test_time_checks_are_the_locks_the_prediction_leaves_open(tapered_target, budget):
-    """Outside the sink ranges a lock is simulated where its predicted bracket straddles T."""
+def test_time_checks_are_the_guaranteed_locks_not_predicted_far_too_slow(tapered_target, budget):
+    """Outside the sink ranges every lock is simulated but those predicted far beyond T."""
     settings = SweepSettings(**DIRECT, time_budget=budget)
     timed = evaluate_samples(TAPERED, XD, DIRECT_X, tapered_target, settings)
     flags = procedure_flags(TAPERED, XD, DIRECT_X, tapered_target, SweepSettings(**DIRECT))
     expected = np.zeros((len(DIRECT_X), 3), dtype=np.int64)
-    low_factor, high_factor = PREDICTION_RANGE
     for i in range(3):
         where = np.nonzero(flags.reach[..., i] & ~flags.check[..., i])
-        low, high = predicted_time_to_converge(TAPERED, flags.q[where], XD, i + 1)
-        sure_in = high * high_factor <= budget
-        sure_out = low * low_factor > budget
-        open_ = ~sure_in & ~sure_out  # NaN compares False both ways: open
-        np.add.at(expected[:, i], flags.owner[where[0]], open_.astype(np.int64))
+        low, _ = predicted_time_to_converge(TAPERED, flags.q[where], XD, i + 1)
+        too_slow = low * PREDICTION_RANGE[0] > budget  # NaN compares False: simulated
+        np.add.at(expected[:, i], flags.owner[where[0]], (~too_slow).astype(np.int64))
     np.testing.assert_array_equal(timed["time_checks"], expected)
     np.testing.assert_array_equal(timed["brute_force"], flags.per_sample(flags.check))
+    # A short budget leaves most locks to the prediction, a long one simulates most.
+    if budget == 10.0:
+        assert expected.sum() < 0.5 * flags.per_sample(flags.reach & ~flags.check).sum()
 
 
 def test_a_budget_longer_than_every_motion_gives_the_eventual_measures(tapered_target):
@@ -229,27 +229,24 @@ def test_a_budget_longer_than_every_motion_gives_the_eventual_measures(tapered_t
         np.testing.assert_array_equal(timed.measure(name), eventual.measure(name))
 
 
-def test_the_prediction_decides_as_the_simulation_would(tapered_target):
-    """Where the predicted time decides a lock without simulating, a simulation agrees.
-
-    The prediction assumes what §IV-C guarantees, that the arm reaches x_d; the locks
-    where it does not (a lock on the singular surface, the exception of Chapter 8)
-    are the guarantee's exceptions, not the prediction's, and end singular."""
-    budget = 60.0
+@pytest.mark.parametrize("budget", [10.0, 60.0])
+def test_the_prediction_decides_as_the_simulation_would(tapered_target, budget):
+    """Where the predicted time decides a lock without simulating (far too slow), a
+    simulation agrees: the arm does not reach x_d within the budget."""
     settings = SweepSettings(configs=6, n_points=9, time_budget=budget)
     x = workspace_grid(TAPERED, 12).x[::5]
     flags = procedure_flags(TAPERED, XD, x, tapered_target, settings)
     eventual = flags.reach & ~flags.check
+    decided = 0
     for i in range(3):
         where = np.nonzero(eventual[..., i] & ~flags.time_check[..., i])
         if where[0].size == 0:
             continue
+        decided += where[0].size
+        assert not flags.converge[where[0], where[1], i].any()
         res = simulate_motion(TAPERED, flags.q[where], XD, failed=i + 1, unreachable="stop")
-        reached = res.outcome == Outcome.CORRECT
-        assert np.all(res.outcome[~reached] == Outcome.SINGULAR)
-        simulated = reached & (res.time_to_converge <= budget)
-        decided = flags.converge[where[0], where[1], i]
-        np.testing.assert_array_equal(decided[reached], simulated[reached])
+        assert not np.any((res.outcome == Outcome.CORRECT) & (res.time_to_converge <= budget))
+    assert decided > 0
 
 
 def test_the_default_arrival_tolerance_is_the_simulations_own(tapered_target):
@@ -345,22 +342,46 @@ def test_a_certificate_in_the_implicit_continuation_is_reported_correct():
 
 def test_a_capped_move_is_decided_by_simulation():
     """Under a tight speed cap the prediction is off by more than PREDICTION_RANGE: simulate."""
-    from fttools.analysis.procedure import _within_budget
-
     arm = PlanarArm()
     xd = np.array([1.5, 1.5])
     law = ControlLaw(max_speed=0.02)
-    q = np.radians([[[76.798, -111.667, -60.38]]])
-    eventual = np.zeros((1, 1, 3), dtype=bool)
-    eventual[..., 1] = True
-    converge = np.zeros_like(eventual)
-    time = np.full((1, 1, 3), np.nan)
-    within, simulated = _within_budget(
-        arm, q, np.array([0]), xd[None], eventual, converge, time, 1e4, law
-    )
-    assert simulated[0, 0, 1]
-    truth = simulate_motion(arm, q[0, 0], xd, failed=2, law=law)
-    assert within[0, 0, 1] == (truth.outcome == Outcome.CORRECT and truth.time_to_converge <= 1e4)
+    q = np.radians([[76.798, -111.667, -60.38]])
+    within, simulated = budget_decisions(arm, q, xd, 2, 1e4, law=law)
+    assert simulated[0]
+    truth = simulate_motion(arm, q[0], xd, failed=2, law=law)
+    assert within[0] == (truth.outcome == Outcome.CORRECT and truth.time_to_converge <= 1e4)
+
+
+#: Issue 26's counterexample to "predicted within T/1.8 ⇒ arrives within T": on the unit
+#: arm (l2 = l3) the folded line q3 = 180° makes the free columns' Jacobian rank-deficient
+#: while J stays regular, and the failed arm creeps along it.
+FOLD = {"q": np.radians([97.621106, 56.698152, -123.024744]), "xd": [-0.51138, 0.940911]}
+
+
+def test_the_prediction_can_be_far_too_short_and_decides_nothing_in_time():
+    arm = PlanarArm()
+    low, high = predicted_time_to_converge(arm, FOLD["q"], FOLD["xd"], 1)
+    motion = simulate_motion(arm, FOLD["q"], FOLD["xd"], failed=1)
+    assert motion.outcome == Outcome.CORRECT and not motion.time_extrapolated
+    # Predicted 39.6–75.2 s; simulated 6 578 s: 87 times the slower prediction.
+    assert 39 < low < high < 76 and 6500 < motion.time_to_converge < 6650
+    assert motion.time_to_converge > 80 * high
+    for budget in (150.0, 300.0, 7000.0):  # 150, 300 ≥ 1.8 × 75.2: "sure" by prediction once
+        within, simulated = budget_decisions(arm, FOLD["q"][None], FOLD["xd"], 1, budget)
+        assert simulated[0] and within[0] == (budget > motion.time_to_converge)
+
+
+def test_budget_decisions_input():
+    arm = PlanarArm()
+    q = FOLD["q"][None]
+    with pytest.raises(ValueError, match="joint"):
+        budget_decisions(arm, q, FOLD["xd"], 4, 10.0)
+    with pytest.raises(ValueError, match="joint"):
+        budget_decisions(arm, q, FOLD["xd"], [1, 2], 10.0)
+    with pytest.raises(ValueError, match="budget"):
+        budget_decisions(arm, q, FOLD["xd"], 1, 0.0)
+    with pytest.raises(ValueError, match=r"q must have shape \(N, 3\)"):
+        budget_decisions(arm, FOLD["q"], FOLD["xd"], 1, 10.0)
 
 
 def test_timing_input():

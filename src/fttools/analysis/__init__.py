@@ -26,6 +26,7 @@ _NAMES = {
     "analyse_sequence": "fttools.analysis.sequence",
     "analyse_target": "fttools.analysis.target",
     "analyse_targets": "fttools.analysis.target",
+    "budget_decisions": "fttools.analysis.procedure",
     "cache_keys": "fttools.analysis.chunked",
     "case_measures": "fttools.analysis.measures",
     "check_memory": "fttools.analysis.memory",

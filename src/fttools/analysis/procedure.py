@@ -42,6 +42,7 @@ from fttools.analysis.settings import REACHABILITY_TESTS, SweepSettings
 from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
 from fttools.model.checked import CheckedTarget, check_target, target_position
+from fttools.model.law import as_control_law
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.motion import simulate_motion
 from fttools.theory.options import RELATIVE_XTOL
@@ -49,9 +50,21 @@ from fttools.theory.outcomes import Outcome
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 from fttools.util.circle import wrap
-from fttools.util.validation import as_choice, as_float_array
+from fttools.util.validation import (
+    as_batch,
+    as_choice,
+    as_float_array,
+    as_positive_scalar,
+    joint_indices,
+)
 
-__all__ = ["PointFlags", "point_guarantees", "procedure_flags", "trajectory_flags"]
+__all__ = [
+    "PointFlags",
+    "budget_decisions",
+    "point_guarantees",
+    "procedure_flags",
+    "trajectory_flags",
+]
 
 #: Angles within this distance (radians) of a range count as inside: the
 #: nominal trajectory ends on x_d's own manifold, at its box's edge when a
@@ -313,47 +326,130 @@ def trajectory_flags(
 def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law, tol=None):
     """The convergence flags with a time budget, and the points it had to simulate.
 
-    Simulated points count where their simulated time (to within ``tol`` of ``x_d``,
-    default ``RELATIVE_XTOL × reach``) is within ``budget``; the points §IV-C
-    guarantees (``eventual``) by the predicted time where it is clear
-    (:data:`~fttools.theory.timing.PREDICTION_RANGE`), else by a simulation.
+    Simulated points count where their simulated time is within ``budget``; the
+    points §IV-C guarantees (``eventual``) as :func:`budget_decisions` decides.
     """
-    low_factor, high_factor = PREDICTION_RANGE
-    # PREDICTION_RANGE brackets the time to the default tolerance only (a looser ball's
-    # time is dominated by the nonlinear start of the move, which the rate at x_d does
-    # not predict). A motion stays inside a ball once inside a smaller one, so the time
-    # to a looser tolerance is at most the default's, to a tighter one at least: the
-    # default's bracket still decides one side.
-    default_tol = RELATIVE_XTOL * arm.reach
-    tol = default_tol if tol is None else tol
-    decides_in, decides_out = tol >= default_tol, tol <= default_tol
     within = converge & (time <= budget)  # the simulated points
     simulated = np.zeros(converge.shape, dtype=bool)
     for i in range(arm.n):
         where = np.nonzero(eventual[..., i])
         if where[0].size == 0:
             continue
-        checked_rows = xds[owner[where[0]]]
-        xd_rows = np.asarray(checked_rows)
-        low, high = predicted_time_to_converge(
-            arm, q[where], checked_rows, i + 1, law=law, tol=default_tol
-        )
-        sure = (high * high_factor <= budget) & decides_in
-        unsure = ~sure & ~((low * low_factor > budget) & decides_out)  # NaN: unsure
-        if law.max_speed is not None:
-            # The capped part of a move is predicted far less well (the rate along it is
-            # not the rate at the solution): a lock that starts capped is simulated.
-            error = np.linalg.norm(xd_rows - arm.fkine(q[where]), axis=-1)
-            capped = error > law.max_speed / law.gain
-            sure &= ~capped
-            unsure |= capped
-        rows = np.flatnonzero(unsure)
-        ok = sure.copy()
-        if rows.size:
-            reached, _, t = _brute_force(
-                arm, q[where][rows], xd_rows[rows], i, law, timed=True, arrival_tol=tol
-            )
-            ok[rows] = reached & (t <= budget)
+        ok, sim = budget_decisions(arm, q[where], np.asarray(xds[owner[where[0]]]), i + 1,
+                                   budget, law=law, arrival_tol=tol, validate=False)  # fmt: skip
         within[where[0], where[1], i] = ok
-        simulated[where[0][rows], where[1][rows], i] = True
+        simulated[where[0], where[1], i] = sim
     return within, simulated
+
+
+def budget_decisions(
+    arm: PlanarArm, q, xd, joint: int, budget: float, *, law=None, arrival_tol=None,
+    validate=True,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Whether guaranteed locks reach ``x_d`` within ``budget``, as the budgeted measures decide.
+
+    A lock that §IV-C guarantees (outside every sink range) converges, but the
+    guarantee says nothing of when. Each is simulated
+    (:func:`~fttools.theory.motion.simulate_motion`; a time extrapolated past the
+    rest stop is measured where it lies within :data:`EXTRAPOLATION_RTOL` of the
+    budget) — except where the time predicted from the slowest eigenvalue at the
+    post-failure solution (:func:`~fttools.theory.timing.predicted_time_to_converge`)
+    is far beyond the budget, over ``budget / PREDICTION_RANGE[0]``
+    (:data:`~fttools.theory.timing.PREDICTION_RANGE`): no simulation of the
+    calibration, nor of the independent LSODA sample of four arms and twelve laws
+    (``tests/test_lsoda_reference.py``), arrived that much sooner than predicted
+    (least ratios 0.49 and 0.54). The prediction never decides that a lock arrives
+    in time: on some arms it is far too short (a failed arm creeping along the fold of
+    two equal links, 6 578 s where 39.6–75.2 s were predicted; a motion that ends
+    singular). Under a speed cap a lock whose move starts capped is always simulated.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+        A planar 3R arm with the position task.
+    q : array_like, shape (N, 3)
+        Configurations at the lock.
+    xd : array_like, shape (2,) or (N, 2)
+    joint : int
+        The locked joint, from 1.
+    budget : float
+        Seconds.
+    law : ControlLaw, optional
+    arrival_tol : float, optional
+        The arrival ball's radius, absolute (default ``RELATIVE_XTOL × reach``).
+
+    Returns
+    -------
+    within, simulated : numpy.ndarray of bool, shape (N,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools import PlanarArm
+    >>> from fttools.analysis.procedure import budget_decisions
+    >>> arm = PlanarArm()
+    >>> q = np.radians([[97.621106, 56.698152, -123.024744]])  # creeps along q3 = 180°
+    >>> budget_decisions(arm, q, [-0.51138, 0.940911], 1, 300.0)
+    (array([False]), array([ True]))
+    """
+    law = as_control_law(law)
+    if validate:
+        q = as_batch(q, arm.n, "q")
+        if q.ndim != 2:
+            raise ValueError(f"q must have shape (N, {arm.n}), got {q.shape}")
+        indices = joint_indices(joint, arm.n)
+        if len(indices) != 1:
+            raise ValueError(f"joint must be one joint number in 1..{arm.n}, got {joint!r}")
+        joint = indices[0] + 1
+        budget = as_positive_scalar(budget, "budget")
+        xd = np.broadcast_to(check_target(arm, xd), (len(q), arm.m))
+        if arrival_tol is not None:
+            arrival_tol = as_positive_scalar(arrival_tol, "arrival_tol")
+    xd = np.asarray(xd, dtype=np.float64)
+    # The bracket holds for the time to the default tolerance; a motion stays inside a
+    # ball once inside a smaller one, so the time to a tighter tolerance is at least the
+    # default's: "too slow" still holds there, not for a looser ball.
+    default_tol = RELATIVE_XTOL * arm.reach
+    tol = default_tol if arrival_tol is None else arrival_tol
+    low, _ = predicted_time_to_converge(arm, q, xd, joint, law=law, tol=default_tol)
+    too_slow = (low * PREDICTION_RANGE[0] > budget) & (tol <= default_tol)  # NaN: simulated
+    if law.max_speed is not None:
+        # The capped part of a move is predicted far less well (the rate along it is not
+        # the rate at the solution): a lock that starts capped is simulated.
+        error = np.linalg.norm(xd - arm.fkine(q), axis=-1)
+        too_slow &= error <= law.max_speed / law.gain
+    rows = np.flatnonzero(~too_slow)
+    within = np.zeros(len(q), dtype=bool)
+    if rows.size:
+        within[rows] = _arrives_within(arm, q[rows], xd[rows], joint - 1, law, budget, tol)
+    return within, ~too_slow
+
+
+#: A simulated time extrapolated past the rest stop (``follow=False``) is measured
+#: instead where it lies this close to the budget, relatively: the extrapolation's
+#: error, against LSODA, was at most 3.7 % over 560 motions and 9.4 % in the worst case
+#: seen (tests/test_lsoda_reference.py), well inside.
+EXTRAPOLATION_RTOL = 0.25
+
+
+def _arrives_within(arm, q, xd, joint_index, law, budget, arrival_tol) -> np.ndarray:
+    """Where the arm locked at ``q`` reaches ``x_d`` within ``budget``, by simulation.
+
+    Each motion is simulated to rest and its time extrapolated past the rest stop
+    (cheap); only where that time lies within :data:`EXTRAPOLATION_RTOL` of the budget
+    is the motion followed on to the ball and its arrival measured.
+    """
+    locked = np.zeros(q.shape, dtype=bool)
+    locked[np.arange(len(q)), joint_index] = True
+    quick = simulate_motion(arm, q, xd, failed=locked, law=law, unreachable="stop",
+                            arrival_tol=arrival_tol, follow=False)  # fmt: skip
+    reached, t = quick.outcome == Outcome.CORRECT, quick.time_to_converge.copy()
+    near = np.flatnonzero(
+        reached & quick.time_extrapolated & (np.abs(t - budget) <= EXTRAPOLATION_RTOL * budget)
+    )
+    if near.size:
+        exact = simulate_motion(arm, q[near], xd[near], failed=locked[near], law=law,
+                                unreachable="stop", arrival_tol=arrival_tol)  # fmt: skip
+        t[near] = np.where(exact.outcome == Outcome.CORRECT, exact.time_to_converge, np.inf)
+    with np.errstate(invalid="ignore"):
+        return reached & (t <= budget)

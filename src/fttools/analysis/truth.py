@@ -36,8 +36,12 @@ that is the guarantee ``G`` contradicted: where ``F`` goes beyond ``G`` it has
 simulated, and the truth reuses that very simulation. With a time budget
 (``settings.time_budget``) both ``F`` and ``T`` count a lock only if the arm
 reaches ``x_d`` within it, so a false claim is a lock ``F`` counts as arriving
-within the budget (its predicted time said so) that in truth does not; a lock
-that arrives late, and that ``F`` did not count either, is no claim at all.
+within the budget that in truth does not; a lock that arrives late, and that ``F``
+did not count either, is no claim at all. The other way round, a lock ``T``
+counts that ``F`` does not is *missed* (``counts["missed"]``): ``F`` simulates
+every guaranteed lock under a budget but those its predicted time puts far
+beyond it (:func:`~fttools.analysis.procedure.procedure_flags`), so a miss is a
+prediction that was wrong; without a budget there is none.
 ``G`` ignores the budget, and is not compared with a truth that has one.
 
 References
@@ -81,6 +85,7 @@ COUNTS = (
     "succeeded",
     "false_claims",
     "false_unreachable",
+    "missed",
 )
 #: Initial positions per task of a truth sweep: a chunk is already tens of
 #: thousands of simulations.
@@ -162,6 +167,9 @@ def evaluate_truth(
     # within the budget cannot contradict; without one, F & ~T is G & ~T (module doc).
     false_claim = flags.converge & ~success
     false_unreachable = ~reach & success
+    # T beyond F: never without a budget (F simulates wherever it goes beyond G and
+    # claims the rest); with one, a lock F's prediction left out as far too slow.
+    missed = reach & success & ~flags.converge
     out["configurations"] = flags.configurations
     out["valid"] = flags.valid
     # The procedure's own simulations, counted as the sweep counts them: the same run
@@ -176,6 +184,7 @@ def evaluate_truth(
         ("succeeded", success),
         ("false_claims", false_claim),
         ("false_unreachable", false_unreachable),
+        ("missed", missed),
     ):
         out[name] = flags.per_sample(mask)
     out["outcomes"] = np.stack([flags.per_sample(outcome == code) for code in Outcome], axis=-1)
@@ -223,7 +232,7 @@ class TruthResult(GridResult):
     COUNT_NAMES = (*COUNTS, "configurations", "valid", "outcomes", "brute_force", "time_checks")
     #: A file saved before the truth kept the sweep's counts has no time checks: zeros, as
     #: for a sweep's file (exact without a time budget; with one, they were not counted).
-    ADDED_COUNTS: ClassVar[dict[str, str]] = {"time_checks": "points"}
+    ADDED_COUNTS: ClassVar[dict[str, str]] = {"time_checks": "points", "missed": "points"}
 
     @classmethod
     def count_from(cls, arrays: dict, name: str) -> np.ndarray:

@@ -441,8 +441,14 @@ def _cmd_truth(args) -> int:
         if budget is None
         else f"F counts it within {budget:g} s, but the failed arm does not reach x_d in time"
     )
+    missed = ""
+    if budget is not None:  # F below T: a lock decided "too slow" unsimulated that is not
+        missed = (
+            f"; missed (F leaves it out as too slow, but the failed arm reaches x_d within "
+            f"{budget:g} s): {int(result.counts['missed'].sum())}"
+        )
     print(
         f"false claims ({claim}): {claims}; "
-        f"false unreachables (R says no, the arm reaches x_d): {unreachable}"
+        f"false unreachables (R says no, the arm reaches x_d): {unreachable}{missed}"
     )
     return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="maps")
