@@ -103,6 +103,14 @@ def test_the_library_checks_the_same_minimum():
     assert len(workspace_grid(PlanarArm(), MIN_GRID_SIZE)) > 0
 
 
+def test_a_grid_that_misses_a_thin_annulus_names_the_option(capsys):
+    """Links 3, 0.1, 0.1 reach only 2.8 < |x| < 3.2: a 4 x 4 grid has no point there."""
+    status, out, err = run(capsys, "sweep", "--links", "3", "0.1", "0.1", "--xd", "3", "0.1",
+                           "--grid", "4")  # fmt: skip
+    assert_one_line_error(status, out, err, "--grid has no samples", "2.8 < |x| < 3.2",
+                          "finer grid")  # fmt: skip
+
+
 # Item 12: links whose kinematics overflows.
 
 

@@ -169,6 +169,18 @@ def test_a_misspelt_keyword_names_the_function_and_the_valid_keywords(call, name
         assert keyword in message, (keyword, message)
 
 
+def test_a_misspelt_keyword_offers_only_what_the_function_takes():
+    """analyse_sequence refuses a time budget: its keyword list must not offer one."""
+    from fttools.analysis.sequence import analyse_sequence
+
+    with pytest.raises(TypeError) as info:
+        analyse_sequence(ARM, [[1.5, 1.5], [-0.5, 1.8]], confgs=4)
+    message = str(info.value)
+    assert message.startswith("analyse_sequence() got an unexpected keyword argument 'confgs'")
+    assert "configs" in message and "arrival_tol" in message
+    assert "time_budget" not in message, message
+
+
 def test_a_misspelt_keyword_beside_settings_is_still_a_misspelt_keyword():
     from fttools.analysis.settings import SweepSettings
 

@@ -190,7 +190,11 @@ def run_grid(
     if not isinstance(grid, WorkspaceGrid):
         grid = workspace_grid(arm, grid)
     if len(grid) == 0:
-        raise ValueError("the grid has no samples")
+        # A thin annulus can fall between the points of a coarse grid.
+        raise ValueError(
+            f"grid has no samples: none of its {grid.size} x {grid.size} points lies inside "
+            f"the workspace ({arm.inner_radius:.4g} < |x| < {arm.reach:.4g}); take a finer grid"
+        )
     parameters = grid_parameters(arm, grid, settings, analysis.keys)
     result_type = analysis.result_type
 

@@ -207,7 +207,7 @@ def analyse_sequence(
     True
     """
     start = time.perf_counter()
-    settings = sweep_settings(settings, options, caller=analyse_sequence)
+    settings = sweep_settings(settings, options, caller=analyse_sequence, refused=("time_budget",))
     if settings.time_budget is not None:
         raise ValueError("analyse_sequence has no time budget yet: leave time_budget None")
     arm.require(CLOSED_FORM_3R, "the analysis of a sequence of moves (§V)")

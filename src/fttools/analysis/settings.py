@@ -213,14 +213,15 @@ SweepSettings.points = property(_points, doc="Deprecated name of :attr:`n_points
 
 
 def sweep_settings(
-    settings: SweepSettings | None, options: dict, *, caller=None, accepted=()
+    settings: SweepSettings | None, options: dict, *, caller=None, accepted=(), refused=()
 ) -> SweepSettings:
     """The settings of an analysis: ``settings``, or its fields given as keyword ``options``.
 
     Raises ``ValueError`` if both are given, ``TypeError`` if ``settings`` is not a
     :class:`SweepSettings` or an option is none of its fields (naming ``caller``,
     the analysis the options were passed to, and listing its keywords with
-    ``accepted``: :func:`fttools.util.validation.options_object`).
+    ``accepted``, without the fields it ``refused``:
+    :func:`fttools.util.validation.options_object`).
 
     Examples
     --------
@@ -233,5 +234,6 @@ def sweep_settings(
     ValueError: pass either settings or its fields, not both (configs)
     """
     return options_object(
-        settings, options, SweepSettings, "settings", caller=caller, accepted=accepted
-    )
+        settings, options, SweepSettings, "settings", caller=caller, accepted=accepted,
+        refused=refused,
+    )  # fmt: skip

@@ -85,6 +85,7 @@ OPTION_OF_KEYWORD = {
     "x_d": "xd",
     "x_i": "xi",
     "path": "path",
+    "grid": "grid",
 }
 
 

@@ -235,7 +235,9 @@ def validate_weight(weight, n: int) -> np.ndarray:
     return W
 
 
-def options_object(value, keywords: dict, cls: type, name: str, *, caller=None, accepted=()):
+def options_object(
+    value, keywords: dict, cls: type, name: str, *, caller=None, accepted=(), refused=()
+):
     """``value``, an instance of ``cls``, or ``cls(**keywords)`` when it is ``None``.
 
     The one rule for an options object offered with its fields as flat keywords
@@ -257,6 +259,9 @@ def options_object(value, keywords: dict, cls: type, name: str, *, caller=None, 
     accepted : iterable of str, optional
         Other keywords that ``caller`` takes as flat keywords (another options
         object's fields), listed among the valid ones.
+    refused : iterable of str, optional
+        Fields of ``cls`` that ``caller`` refuses (it raises for them itself): not
+        offered among the valid keywords.
 
     Raises
     ------
@@ -285,7 +290,7 @@ def options_object(value, keywords: dict, cls: type, name: str, *, caller=None, 
     fields = _field_names(cls)
     unknown = [] if fields is None else [k for k in keywords if k not in fields]
     if unknown:
-        raise TypeError(_unexpected_keywords(unknown, cls, caller, accepted))
+        raise TypeError(_unexpected_keywords(unknown, cls, caller, accepted, refused))
     if value is None:
         return cls(**keywords)
     if keywords:
@@ -321,7 +326,7 @@ def _field_names(cls: type, *, offered: bool = False) -> tuple[str, ...] | None:
     return names + tuple(p.name for p in wrapper[1:] if p.kind in _NAMED and p.name not in names)
 
 
-def _unexpected_keywords(unknown: list, cls: type, caller, accepted) -> str:
+def _unexpected_keywords(unknown: list, cls: type, caller, accepted, refused=()) -> str:
     """The message of Python's own ``TypeError`` for ``unknown``, with the valid keywords."""
     caller = cls if caller is None else caller
     own = []
@@ -329,6 +334,7 @@ def _unexpected_keywords(unknown: list, cls: type, caller, accepted) -> str:
         params = inspect.signature(caller).parameters.values()
         own = [p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY]
     valid = list(dict.fromkeys([*own, *(_field_names(cls, offered=True) or ()), *accepted]))
+    valid = [name for name in valid if name not in refused]
     title = caller if isinstance(caller, str) else caller.__qualname__
     plural = "s" if len(unknown) > 1 else ""
     close = difflib.get_close_matches(unknown[0], valid, n=1)
