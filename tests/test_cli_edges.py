@@ -130,6 +130,19 @@ def test_the_arm_refuses_links_whose_reach_overflows():
     assert PlanarArm([MAX_REACH / 3] * 3).reach == pytest.approx(MAX_REACH)
 
 
+def test_tiny_links_are_refused_not_simulated_for_ever(capsys):
+    """At links of 1e-100 det(J Jᵀ) underflows to 0 and simulate ran for minutes."""
+    from fttools.model.arm import MIN_REACH, PlanarArm
+
+    tiny = ["1e-100"] * 3
+    status, out, err = run(capsys, "simulate", "--links", *tiny, "--q0", "10", "20", "30",
+                           "--xd", *tiny[:2], "--joint", "3")  # fmt: skip
+    assert_one_line_error(status, out, err, "--links", "1e-50")
+    with pytest.raises(ValueError, match="between 1e-50 and 1e"):
+        PlanarArm([1e-100] * 3)
+    assert PlanarArm([MIN_REACH / 3] * 3).reach == pytest.approx(MIN_REACH)
+
+
 # Item 13: Ctrl-C while the command line is still importing.
 
 

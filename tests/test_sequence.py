@@ -200,3 +200,25 @@ class TestMemory:
         monkeypatch.setattr(sequence, "simulate_motion", never)
         with pytest.raises(MemoryLimitError, match=f"{simulated} locks simulated"):
             analyse_sequence(TAPERED, path, settings=settings)
+
+    def test_a_truth_that_fits_is_not_refused_by_counting_every_lock(self, monkeypatch):
+        """Only the reachable locks are simulated: a budget they fit in runs the truth."""
+        import fttools.analysis.memory as memory
+
+        path = [[0.9, 0.7], [1.6, 0.2]]  # x_1 near the edge: many locks leave it unreachable
+        settings = SweepSettings(configs=6, n_points=11)
+        task = analyse_sequence(TAPERED, path, settings=settings, truth=True)
+        # With the truth every reachable lock is simulated.
+        simulated = int((task.moves["locks"] - task.moves["unreachable"]).sum())
+        every = int(task.moves["locks"].sum())
+        assert 0 < simulated < every
+        fits = memory.sequence_memory_estimate(
+            TAPERED, 1, settings, configurations=task.configurations, simulated=simulated
+        ).total
+        all_locks = memory.sequence_memory_estimate(
+            TAPERED, 1, settings, configurations=task.configurations, truth=True
+        ).total
+        assert fits < all_locks
+        monkeypatch.setattr(memory, "memory_budget", lambda: (fits, 2 * fits))
+        again = analyse_sequence(TAPERED, path, settings=settings, truth=True)
+        np.testing.assert_array_equal(again.moves["locks"], task.moves["locks"])

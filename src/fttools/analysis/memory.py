@@ -327,8 +327,9 @@ def check_sequence_memory(
     Takes the arguments of :func:`sequence_memory_estimate`.
     :func:`~fttools.analysis.sequence.analyse_sequence` calls it before it
     samples the start configurations (``configs`` per self-motion manifold of
-    ``x_0``; with the truth, every lock counted as simulated) and again once
-    the sink ranges have said which locks to simulate, before it simulates them. The error names the
+    ``x_0``: the trajectories and flags) and again once the sink ranges — or,
+    with the truth, reachability — have said which locks to simulate, before it
+    simulates them. The error names the
     configurations and the points per trajectory, as :func:`check_memory` does.
 
     Raises

@@ -223,15 +223,15 @@ def analyse_sequence(
                 f"not at x_0 = {path[0].tolist()}"
             )
     # Before anything is sampled: a discretisation too large for memory fails here, not
-    # in numpy (with the truth every lock is counted as simulated). One sample per
-    # manifold counts x_0's manifolds, so the estimate is not twice too large where x_0
-    # has only one.
+    # in numpy. The simulations are checked below, once the reachable locks are known
+    # (counting every lock here would refuse a truth that fits). One sample per manifold
+    # counts x_0's manifolds, so the estimate is not twice too large where x_0 has only one.
     configurations = (
         1
         if q0 is not None
         else len(self_motion_samples_many(arm, path[:1], 1)[0]) * settings.configs
     )
-    check_sequence_memory(arm, k, settings, configurations=configurations, truth=truth)
+    check_sequence_memory(arm, k, settings, configurations=configurations)
     if q0 is not None:
         starts = q0[None]
     else:

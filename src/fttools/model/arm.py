@@ -27,6 +27,10 @@ __all__ = ["PlanarArm"]
 #: its determinant); 1e50 keeps those far below the float range (1.8e308), so that
 #: no step overflows to inf or NaN (at 1e100 the motion already breaks down).
 MAX_REACH = 1e50
+#: The smallest, for the same products the other way: at 1e-50 they stay far above the
+#: smallest normal float (2.2e-308); at 1e-100 the determinant of J J^T (~1e-400)
+#: underflows to 0 and a simulation never ends.
+MIN_REACH = 1e-50
 
 _TASK_DIMENSIONS = {"position": 2, "pose": 3}
 
@@ -71,8 +75,9 @@ class PlanarArm:
     Parameters
     ----------
     links : array_like of float, optional
-        Link lengths ``l₁, …, lₙ`` (positive, their sum at most
-        :data:`MAX_REACH`). Default: three unit links, the paper's 3-DOF arm.
+        Link lengths ``l₁, …, lₙ`` (positive, their sum between
+        :data:`MIN_REACH` and :data:`MAX_REACH`). Default: three unit links, the
+        paper's 3-DOF arm.
     task : {"position", "pose"}, optional
         ``"position"`` (default) controls the end-effector position
         (``m = 2``); ``"pose"`` adds its orientation (``m = 3``).
@@ -80,8 +85,8 @@ class PlanarArm:
     Raises
     ------
     ValueError
-        If a link length is not a positive finite number, the reach exceeds
-        :data:`MAX_REACH`, or the task is unknown.
+        If a link length is not a positive finite number, the reach lies outside
+        :data:`MIN_REACH` … :data:`MAX_REACH`, or the task is unknown.
 
     Examples
     --------
@@ -106,10 +111,10 @@ class PlanarArm:
             raise ValueError(f"link lengths must be positive, got {links.tolist()}")
         with np.errstate(over="ignore"):  # a sum that overflows is inf, refused below
             reach = links.sum()
-        if not reach <= MAX_REACH:
+        if not MIN_REACH <= reach <= MAX_REACH:
             raise ValueError(
-                f"links: the reach (sum of the link lengths) must be at most {MAX_REACH:g}, "
-                f"got {links.tolist()}"
+                f"links: the reach (sum of the link lengths) must be between {MIN_REACH:g} "
+                f"and {MAX_REACH:g}, got {links.tolist()}"
             )
         if task not in _TASK_DIMENSIONS:
             raise ValueError(f"task must be one of {sorted(_TASK_DIMENSIONS)}, got {task!r}")
