@@ -244,8 +244,11 @@ def test_a_few_motions_integrated_live_match_the_recording(recording):
 
 
 #: The least LSODA time over the faster predicted time, over the sample's correct motions
-#: (four arms, twelve laws): measured 0.536 (arm 1 0.7 0.4 under the speed cap).
-LEAST_MEASURED_RATIO = 0.536
+#: (four arms, twelve laws): measured 0.536 (arm 1 0.7 0.4 under the speed cap); the
+#: largest over the slower predicted time 1.557 (the unit arm under the cap): random locks
+#: rarely find the fold along which a failed unit arm creeps 87 times longer than
+#: predicted (tests/test_timing.py), so the upper factor decides nothing.
+LEAST_MEASURED_RATIO, LARGEST_MEASURED_RATIO = 0.536, 1.557
 
 
 def test_no_motion_arrives_much_sooner_than_predicted_on_any_arm(recording):
@@ -254,7 +257,7 @@ def test_no_motion_arrives_much_sooner_than_predicted_on_any_arm(recording):
     ``budget_decisions`` counts a lock unsimulated as too slow where its predicted time
     exceeds ``T / PREDICTION_RANGE[0]``: no independently integrated motion may arrive
     sooner than that factor times the faster prediction."""
-    ratios, arms = [], set()
+    ratios, highs, arms = [], [], set()
     for rows in _cells(recording):
         k = rows[0]
         done = rows[recording["outcome"][rows] == rec.CORRECT]
@@ -262,14 +265,16 @@ def test_no_motion_arrives_much_sooner_than_predicted_on_any_arm(recording):
             continue
         locked = np.zeros((len(done), 3), dtype=bool)
         locked[np.arange(len(done)), recording["joint"][done] - 1] = True
-        low, _ = predicted_time_to_converge(
+        low, high = predicted_time_to_converge(
             PlanarArm(recording["links"][k]), recording["q0"][done], recording["xd"][done],
             locked, law=_law(recording, k),
         )  # fmt: skip
         ratios.append(recording["t_arrival"][done] / low)
+        highs.append(recording["t_arrival"][done] / high)
         arms.add(tuple(recording["links"][k]))
-    ratios = np.concatenate(ratios)
+    ratios, highs = np.concatenate(ratios), np.concatenate(highs)
     assert len(arms) == len(rec.ARMS) and len(ratios) >= 500
     assert np.all(np.isfinite(ratios))
     assert ratios.min() >= PREDICTION_RANGE[0]
     assert ratios.min() == pytest.approx(LEAST_MEASURED_RATIO, abs=1e-3)
+    assert highs.max() == pytest.approx(LARGEST_MEASURED_RATIO, abs=1e-3)

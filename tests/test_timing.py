@@ -215,9 +215,9 @@ def test_time_checks_are_the_guaranteed_locks_not_predicted_far_too_slow(tapered
         np.add.at(expected[:, i], flags.owner[where[0]], (~too_slow).astype(np.int64))
     np.testing.assert_array_equal(timed["time_checks"], expected)
     np.testing.assert_array_equal(timed["brute_force"], flags.per_sample(flags.check))
-    # A short budget leaves most locks to the prediction, a long one simulates most.
+    # A short budget leaves locks to the prediction (those far beyond it).
     if budget == 10.0:
-        assert expected.sum() < 0.5 * flags.per_sample(flags.reach & ~flags.check).sum()
+        assert expected.sum() < flags.per_sample(flags.reach & ~flags.check).sum()
 
 
 def test_a_budget_longer_than_every_motion_gives_the_eventual_measures(tapered_target):

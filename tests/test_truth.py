@@ -326,37 +326,43 @@ class TestTimeBudget:
         assert out["false_claims"].sum() == 0
         assert not np.any(out["records_kind"] == FALSE_CLAIM)
 
-    def test_a_lock_predicted_in_time_that_arrives_late_is_a_false_claim(
+    def test_a_prediction_that_every_lock_arrives_at_once_claims_nothing(
+        self, paper_truth, paper_target, monkeypatch
+    ):
+        """F never counts a lock as arriving in time on the prediction's word."""
+        import fttools.analysis.procedure as procedure
+
+        def instant(arm, q, xd, failed, **options):
+            return np.zeros(len(q)), np.zeros(len(q))
+
+        honest = self._evaluate(paper_truth, paper_target)
+        monkeypatch.setattr(procedure, "predicted_time_to_converge", instant)
+        out = self._evaluate(paper_truth, paper_target)
+        assert out["false_claims"].sum() == 0 and out["missed"].sum() == 0
+        for suffix in ("100", "avg", "sens"):
+            np.testing.assert_array_equal(out["F" + suffix], out["T" + suffix])
+        # Nothing was left to the prediction: every guaranteed lock was simulated.
+        np.testing.assert_array_equal(out["time_checks"], out["guaranteed"])
+        assert out["time_checks"].sum() >= honest["time_checks"].sum()
+
+    def test_a_lock_predicted_far_too_slow_that_arrives_in_time_is_missed(
         self, paper_truth, paper_target, monkeypatch
     ):
         import fttools.analysis.procedure as procedure
-        from fttools.theory.motion import simulate_motion
 
-        def instant(arm, q, xd, failed, **options):
-            # A prediction that every lock outside the sink ranges arrives at once: F
-            # then counts each of them within the budget without simulating it.
-            return np.zeros(len(q)), np.zeros(len(q))
+        def never(arm, q, xd, failed, **options):
+            # A prediction that every lock takes for ever: F then leaves each lock the
+            # guarantee covers out, unsimulated.
+            return np.full(len(q), np.inf), np.full(len(q), np.inf)
 
-        monkeypatch.setattr(procedure, "predicted_time_to_converge", instant)
+        monkeypatch.setattr(procedure, "predicted_time_to_converge", never)
         out = self._evaluate(paper_truth, paper_target)
         assert out["time_checks"].sum() == 0
-        claims = out["false_claims"]
-        assert claims.sum() > 0
-        # F beyond T exactly where it claims falsely (no false unreachable here).
-        assert out["false_unreachable"].sum() == 0
-        beyond = out["Favg"][:, 1:] > out["Tavg"][:, 1:] + 1e-9
-        np.testing.assert_array_equal(beyond, claims > 0)
-        # Each one, simulated again on its own, does not arrive within the budget.
-        rows = np.flatnonzero(out["records_kind"] == FALSE_CLAIM)
-        assert rows.size == claims.sum()
-        for k in rows:
-            res = simulate_motion(
-                PlanarArm(),
-                out["records_q"][k][None],
-                PAPER_XD,
-                failed=int(out["records_joint"][k]),
-                unreachable="stop",
-                certify=False,
-            )
-            arrived = res.outcome[0] == Outcome.CORRECT and res.time_to_converge[0] <= self.BUDGET
-            assert not arrived
+        missed = out["missed"]
+        assert missed.sum() > 0 and out["false_claims"].sum() == 0
+        # F below T exactly where it missed.
+        below = out["Tavg"][:, 1:] > out["Favg"][:, 1:] + 1e-9
+        np.testing.assert_array_equal(below, missed > 0)
+        # A missed lock is one the guarantee covers and a simulation brings in time.
+        assert np.all(missed <= out["guaranteed"])
+        assert np.all(missed <= out["succeeded"])
