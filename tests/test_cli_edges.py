@@ -140,7 +140,7 @@ def test_tiny_links_are_refused_not_simulated_for_ever(capsys):
     assert_one_line_error(status, out, err, "--links", "1e-50")
     with pytest.raises(ValueError, match="between 1e-50 and 1e"):
         PlanarArm([1e-100] * 3)
-    assert PlanarArm([MIN_REACH / 3] * 3).reach == pytest.approx(MIN_REACH)
+    assert PlanarArm([MIN_REACH / 2, MIN_REACH / 4, MIN_REACH / 4]).reach == MIN_REACH
 
 
 # Item 13: Ctrl-C while the command line is still importing.
