@@ -43,6 +43,5 @@ def test_budgeted_measures_agree_with_the_brute_force(links, xd, budget):
             assert row[case][f] == row[case][t] or (
                 np.isnan(row[case][f]) and np.isnan(row[case][t])
             ), (case, f, row[case])
-    # The comparison is not empty: the budget binds (some guaranteed locks arrive late)
-    # and the prediction decides some locks unsimulated.
+    # The comparison is not empty: guaranteed locks were decided by the budget.
     assert 0 < row["time_checks"]

@@ -251,12 +251,10 @@ def test_a_few_motions_integrated_live_match_the_recording(recording):
 LEAST_MEASURED_RATIO, LARGEST_MEASURED_RATIO = 0.536, 1.557
 
 
-def test_no_motion_arrives_much_sooner_than_predicted_on_any_arm(recording):
-    """The one decision the prediction makes for the budgeted measures holds on every arm.
-
-    ``budget_decisions`` counts a lock unsimulated as too slow where its predicted time
-    exceeds ``T / PREDICTION_RANGE[0]``: no independently integrated motion may arrive
-    sooner than that factor times the faster prediction."""
+def test_the_prediction_range_describes_random_locks_of_every_arm(recording):
+    """PREDICTION_RANGE, calibrated on one arm, on four arms and twelve laws integrated
+    independently (a description of typical locks: single locks fall outside it, see
+    tests/test_timing.py, and no decision rests on it)."""
     ratios, highs, arms = [], [], set()
     for rows in _cells(recording):
         k = rows[0]
@@ -275,6 +273,6 @@ def test_no_motion_arrives_much_sooner_than_predicted_on_any_arm(recording):
     ratios, highs = np.concatenate(ratios), np.concatenate(highs)
     assert len(arms) == len(rec.ARMS) and len(ratios) >= 500
     assert np.all(np.isfinite(ratios))
-    assert ratios.min() >= PREDICTION_RANGE[0]
+    assert ratios.min() >= PREDICTION_RANGE[0] and highs.max() <= PREDICTION_RANGE[1]
     assert ratios.min() == pytest.approx(LEAST_MEASURED_RATIO, abs=1e-3)
     assert highs.max() == pytest.approx(LARGEST_MEASURED_RATIO, abs=1e-3)

@@ -201,23 +201,16 @@ def test_budgeted_measures_are_those_of_a_direct_simulation(
     assert np.any(hand["Favg"] < eventual["Favg"] - 1.0)
 
 
-@pytest.mark.parametrize("budget", [10.0, 20.0, 50.0, 200.0])
-def test_time_checks_are_the_guaranteed_locks_not_predicted_far_too_slow(tapered_target, budget):
-    """Outside the sink ranges every lock is simulated but those predicted far beyond T."""
+@pytest.mark.parametrize("budget", [10.0, 200.0])
+def test_every_guaranteed_lock_is_simulated_under_a_budget(tapered_target, budget):
+    """No lock is decided by the predicted time: every one outside the sink ranges is simulated."""
     settings = SweepSettings(**DIRECT, time_budget=budget)
     timed = evaluate_samples(TAPERED, XD, DIRECT_X, tapered_target, settings)
     flags = procedure_flags(TAPERED, XD, DIRECT_X, tapered_target, SweepSettings(**DIRECT))
-    expected = np.zeros((len(DIRECT_X), 3), dtype=np.int64)
-    for i in range(3):
-        where = np.nonzero(flags.reach[..., i] & ~flags.check[..., i])
-        low, _ = predicted_time_to_converge(TAPERED, flags.q[where], XD, i + 1)
-        too_slow = low * PREDICTION_RANGE[0] > budget  # NaN compares False: simulated
-        np.add.at(expected[:, i], flags.owner[where[0]], (~too_slow).astype(np.int64))
-    np.testing.assert_array_equal(timed["time_checks"], expected)
+    np.testing.assert_array_equal(
+        timed["time_checks"], flags.per_sample(flags.reach & ~flags.check)
+    )
     np.testing.assert_array_equal(timed["brute_force"], flags.per_sample(flags.check))
-    # A short budget leaves locks to the prediction (those far beyond it).
-    if budget == 10.0:
-        assert expected.sum() < flags.per_sample(flags.reach & ~flags.check).sum()
 
 
 def test_a_budget_longer_than_every_motion_gives_the_eventual_measures(tapered_target):
@@ -230,23 +223,22 @@ def test_a_budget_longer_than_every_motion_gives_the_eventual_measures(tapered_t
 
 
 @pytest.mark.parametrize("budget", [10.0, 60.0])
-def test_the_prediction_decides_as_the_simulation_would(tapered_target, budget):
-    """Where the predicted time decides a lock without simulating (far too slow), a
-    simulation agrees: the arm does not reach x_d within the budget."""
-    settings = SweepSettings(configs=6, n_points=9, time_budget=budget)
-    x = workspace_grid(TAPERED, 12).x[::5]
-    flags = procedure_flags(TAPERED, XD, x, tapered_target, settings)
-    eventual = flags.reach & ~flags.check
-    decided = 0
-    for i in range(3):
-        where = np.nonzero(eventual[..., i] & ~flags.time_check[..., i])
-        if where[0].size == 0:
-            continue
-        decided += where[0].size
-        assert not flags.converge[where[0], where[1], i].any()
-        res = simulate_motion(TAPERED, flags.q[where], XD, failed=i + 1, unreachable="stop")
-        assert not np.any((res.outcome == Outcome.CORRECT) & (res.time_to_converge <= budget))
-    assert decided > 0
+def test_budget_decisions_are_those_of_a_full_simulation(budget):
+    """Decided from a cheap simulation (stopped at rest, extrapolated), as the motion
+    followed all the way into the ball decides."""
+    q, locked = _locks(TAPERED, 600, 21)
+    joint = np.argmax(locked, axis=-1) + 1
+    followed = 0
+    for j in (1, 2, 3):
+        rows = joint == j
+        within, unsure = budget_decisions(TAPERED, q[rows], XD, j, budget)
+        full = simulate_motion(TAPERED, q[rows], XD, failed=j, unreachable="stop")
+        assert not full.time_extrapolated.any()
+        truth = (full.outcome == Outcome.CORRECT) & (full.time_to_converge <= budget)
+        np.testing.assert_array_equal(within, truth)
+        followed += int(unsure.sum())
+    # The cheap decision left few to follow on.
+    assert followed < 0.1 * len(q)
 
 
 def test_the_default_arrival_tolerance_is_the_simulations_own(tapered_target):
@@ -341,13 +333,12 @@ def test_a_certificate_in_the_implicit_continuation_is_reported_correct():
 
 
 def test_a_capped_move_is_decided_by_simulation():
-    """Under a tight speed cap the prediction is off by more than PREDICTION_RANGE: simulate."""
+    """Under a tight speed cap the prediction is off by more than PREDICTION_RANGE."""
     arm = PlanarArm()
     xd = np.array([1.5, 1.5])
     law = ControlLaw(max_speed=0.02)
     q = np.radians([[76.798, -111.667, -60.38]])
-    within, simulated = budget_decisions(arm, q, xd, 2, 1e4, law=law)
-    assert simulated[0]
+    within, _ = budget_decisions(arm, q, xd, 2, 1e4, law=law)
     truth = simulate_motion(arm, q[0], xd, failed=2, law=law)
     assert within[0] == (truth.outcome == Outcome.CORRECT and truth.time_to_converge <= 1e4)
 
@@ -358,7 +349,7 @@ def test_a_capped_move_is_decided_by_simulation():
 FOLD = {"q": np.radians([97.621106, 56.698152, -123.024744]), "xd": [-0.51138, 0.940911]}
 
 
-def test_the_prediction_can_be_far_too_short_and_decides_nothing_in_time():
+def test_the_prediction_can_be_far_too_short():
     arm = PlanarArm()
     low, high = predicted_time_to_converge(arm, FOLD["q"], FOLD["xd"], 1)
     motion = simulate_motion(arm, FOLD["q"], FOLD["xd"], failed=1)
@@ -367,8 +358,32 @@ def test_the_prediction_can_be_far_too_short_and_decides_nothing_in_time():
     assert 39 < low < high < 76 and 6500 < motion.time_to_converge < 6650
     assert motion.time_to_converge > 80 * high
     for budget in (150.0, 300.0, 7000.0):  # 150, 300 ≥ 1.8 × 75.2: "sure" by prediction once
-        within, simulated = budget_decisions(arm, FOLD["q"][None], FOLD["xd"], 1, budget)
-        assert simulated[0] and within[0] == (budget > motion.time_to_converge)
+        within, _ = budget_decisions(arm, FOLD["q"][None], FOLD["xd"], 1, budget)
+        assert within[0] == (budget > motion.time_to_converge)
+
+
+#: A lock of the tapered arm whose slow mode is barely excited (Chapter 9's random lock
+#: 220): it arrives in 168 990 s (LSODA: 168 990), 0.35 times the faster prediction, and
+#: 29 % sooner than its time extrapolated past the rest stop.
+FAST_SLOW_LOCK = {"q": np.radians([9.26446784, 65.43627615, 11.87873659]), "joint": 2}
+
+
+def test_the_prediction_can_be_far_too_long():
+    low, _ = predicted_time_to_converge(TAPERED, FAST_SLOW_LOCK["q"], XD, FAST_SLOW_LOCK["joint"])
+    motion = simulate_motion(TAPERED, FAST_SLOW_LOCK["q"], XD, failed=FAST_SLOW_LOCK["joint"])
+    assert motion.outcome == Outcome.CORRECT and not motion.time_extrapolated
+    assert motion.time_to_converge < PREDICTION_RANGE[0] * low  # below the calibrated factor
+    assert motion.time_to_converge == pytest.approx(168990.0, rel=1e-3)
+    guess = simulate_motion(
+        TAPERED, FAST_SLOW_LOCK["q"], XD, failed=FAST_SLOW_LOCK["joint"], follow=False
+    )
+    assert guess.time_extrapolated and guess.time_to_converge > 1.25 * motion.time_to_converge
+    # Decided by its simulation, on both sides of its arrival.
+    for budget, expected in ((1.8e5, True), (1.6e5, False)):
+        within, unsure = budget_decisions(
+            TAPERED, FAST_SLOW_LOCK["q"][None], XD, FAST_SLOW_LOCK["joint"], budget
+        )
+        assert within[0] == expected and unsure[0]
 
 
 def test_budget_decisions_input():

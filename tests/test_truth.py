@@ -326,43 +326,25 @@ class TestTimeBudget:
         assert out["false_claims"].sum() == 0
         assert not np.any(out["records_kind"] == FALSE_CLAIM)
 
-    def test_a_prediction_that_every_lock_arrives_at_once_claims_nothing(
-        self, paper_truth, paper_target, monkeypatch
-    ):
-        """F never counts a lock as arriving in time on the prediction's word."""
-        import fttools.analysis.procedure as procedure
-
-        def instant(arm, q, xd, failed, **options):
-            return np.zeros(len(q)), np.zeros(len(q))
-
-        honest = self._evaluate(paper_truth, paper_target)
-        monkeypatch.setattr(procedure, "predicted_time_to_converge", instant)
+    def test_every_guaranteed_lock_is_simulated_and_none_is_missed(self, paper_truth, paper_target):
         out = self._evaluate(paper_truth, paper_target)
-        assert out["false_claims"].sum() == 0 and out["missed"].sum() == 0
-        for suffix in ("100", "avg", "sens"):
-            np.testing.assert_array_equal(out["F" + suffix], out["T" + suffix])
-        # Nothing was left to the prediction: every guaranteed lock was simulated.
         np.testing.assert_array_equal(out["time_checks"], out["guaranteed"])
-        assert out["time_checks"].sum() >= honest["time_checks"].sum()
+        assert out["missed"].sum() == 0
 
-    def test_a_lock_predicted_far_too_slow_that_arrives_in_time_is_missed(
+    def test_a_lock_whose_simulation_is_wrong_is_missed_or_claimed(
         self, paper_truth, paper_target, monkeypatch
     ):
+        """The counts compare F with T: a budget decision that is wrong shows in them."""
         import fttools.analysis.procedure as procedure
 
-        def never(arm, q, xd, failed, **options):
-            # A prediction that every lock takes for ever: F then leaves each lock the
-            # guarantee covers out, unsimulated.
-            return np.full(len(q), np.inf), np.full(len(q), np.inf)
+        def never(arm, q, xd, joint, budget, **options):
+            return np.zeros(len(q), dtype=bool), np.zeros(len(q), dtype=bool)
 
-        monkeypatch.setattr(procedure, "predicted_time_to_converge", never)
+        monkeypatch.setattr(procedure, "budget_decisions", never)
         out = self._evaluate(paper_truth, paper_target)
-        assert out["time_checks"].sum() == 0
         missed = out["missed"]
         assert missed.sum() > 0 and out["false_claims"].sum() == 0
         # F below T exactly where it missed.
         below = out["Tavg"][:, 1:] > out["Favg"][:, 1:] + 1e-9
         np.testing.assert_array_equal(below, missed > 0)
-        # A missed lock is one the guarantee covers and a simulation brings in time.
-        assert np.all(missed <= out["guaranteed"])
-        assert np.all(missed <= out["succeeded"])
+        assert np.all(missed <= out["guaranteed"]) and np.all(missed <= out["succeeded"])

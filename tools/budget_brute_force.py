@@ -4,8 +4,9 @@ Issue 26: "the time-budget measures agree with a brute force that simulates ever
 reachable lock on three arms (or each disagreement is named and explained)". For each
 case a truth sweep (:func:`fttools.truth_sweep` with ``time_budget``) computes, at every
 point of every nominal trajectory and for every joint, both the §V procedure's flag
-(``F``: within the budget, the predicted time deciding only "far too slow") and the
-truth's (``T``: the lock simulated to the end, its arrival measured). Per case and joint
+(``F``: within the budget, as :func:`fttools.analysis.procedure.budget_decisions`
+decides from a simulation to rest) and the truth's (``T``: the lock simulated into the
+arrival ball, its arrival measured). Per case and joint
 this prints the workspace means of F100/T100 and Favg/Tavg and the point counts that
 disagree: false claims (F but not T) and misses (T but not F).
 
@@ -21,8 +22,6 @@ import argparse
 import json
 import sys
 import time
-
-import numpy as np
 
 from fttools import PlanarArm, SweepSettings, analyse_target, truth_sweep
 from fttools.analysis import process_pool

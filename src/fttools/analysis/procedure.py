@@ -48,7 +48,6 @@ from fttools.theory.motion import simulate_motion
 from fttools.theory.options import RELATIVE_XTOL
 from fttools.theory.outcomes import Outcome
 from fttools.theory.sampling import self_motion_samples_many
-from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 from fttools.util.circle import wrap
 from fttools.util.validation import (
     as_batch,
@@ -327,7 +326,8 @@ def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law, to
     """The convergence flags with a time budget, and the points it had to simulate.
 
     Simulated points count where their simulated time is within ``budget``; the
-    points §IV-C guarantees (``eventual``) as :func:`budget_decisions` decides.
+    points §IV-C guarantees (``eventual``) as :func:`budget_decisions` decides, every
+    one of them simulated.
     """
     within = converge & (time <= budget)  # the simulated points
     simulated = np.zeros(converge.shape, dtype=bool)
@@ -335,11 +335,20 @@ def _within_budget(arm, q, owner, xds, eventual, converge, time, budget, law, to
         where = np.nonzero(eventual[..., i])
         if where[0].size == 0:
             continue
-        ok, sim = budget_decisions(arm, q[where], np.asarray(xds[owner[where[0]]]), i + 1,
-                                   budget, law=law, arrival_tol=tol, validate=False)  # fmt: skip
+        ok, _ = budget_decisions(arm, q[where], np.asarray(xds[owner[where[0]]]), i + 1,
+                                 budget, law=law, arrival_tol=tol, validate=False)  # fmt: skip
         within[where[0], where[1], i] = ok
-        simulated[where[0], where[1], i] = sim
+        simulated[where[0], where[1], i] = True
     return within, simulated
+
+
+#: A simulated time extrapolated past the rest stop (``follow=False``) at most this
+#: fraction of the budget counts as arriving in time without following the motion on.
+#: The extrapolation underestimated the measured arrival by at most 3.4 % over 31 733
+#: random locks (three arms; pinv, a speed cap, a weight; two seeds); its errors are
+#: mostly overestimates (up to +29 % seen, where the slow mode is barely excited), which
+#: this side of the budget cannot turn into a wrong "in time".
+EXTRAPOLATED_IN_TIME = 0.9
 
 
 def budget_decisions(
@@ -349,19 +358,20 @@ def budget_decisions(
     """Whether guaranteed locks reach ``x_d`` within ``budget``, as the budgeted measures decide.
 
     A lock that §IV-C guarantees (outside every sink range) converges, but the
-    guarantee says nothing of when. Each is simulated
-    (:func:`~fttools.theory.motion.simulate_motion`; a time extrapolated past the
-    rest stop is measured where it lies within :data:`EXTRAPOLATION_RTOL` of the
-    budget) — except where the time predicted from the slowest eigenvalue at the
-    post-failure solution (:func:`~fttools.theory.timing.predicted_time_to_converge`)
-    is far beyond the budget, over ``budget / PREDICTION_RANGE[0]``
-    (:data:`~fttools.theory.timing.PREDICTION_RANGE`): no simulation of the
-    calibration, nor of the independent LSODA sample of four arms and twelve laws
-    (``tests/test_lsoda_reference.py``), arrived that much sooner than predicted
-    (least ratios 0.49 and 0.54). The prediction never decides that a lock arrives
-    in time: on some arms it is far too short (a failed arm creeping along the fold of
-    two equal links, 6 578 s where 39.6–75.2 s were predicted; a motion that ends
-    singular). Under a speed cap a lock whose move starts capped is always simulated.
+    guarantee says nothing of when, and neither does a closed form reliably: the
+    time predicted from the slowest eigenvalue at the post-failure solution
+    (:func:`~fttools.theory.timing.predicted_time_to_converge`) can be far too short
+    (a failed arm creeping along the fold of two equal links: 6 578 s where 39.6–75.2 s
+    were predicted; a motion that ends singular) and far too long (a slow mode
+    barely excited: 169 000 s where 488 000 s were predicted). So every lock is
+    simulated (:func:`~fttools.theory.motion.simulate_motion`, to rest) and decided
+    from its simulation:
+
+    * by its arrival, where the motion entered the arrival ball before it stopped;
+    * late, where it stopped at rest outside the ball at or after ``budget``;
+    * in time, where its time extrapolated past the rest stop is at most
+      :data:`EXTRAPOLATED_IN_TIME` of the budget;
+    * otherwise by following the motion on to the ball, its arrival measured.
 
     Parameters
     ----------
@@ -380,7 +390,9 @@ def budget_decisions(
 
     Returns
     -------
-    within, simulated : numpy.ndarray of bool, shape (N,)
+    within : numpy.ndarray of bool, shape (N,)
+    followed : numpy.ndarray of bool, shape (N,)
+        The locks whose motion had to be followed on to the ball.
 
     Examples
     --------
@@ -389,8 +401,8 @@ def budget_decisions(
     >>> from fttools.analysis.procedure import budget_decisions
     >>> arm = PlanarArm()
     >>> q = np.radians([[97.621106, 56.698152, -123.024744]])  # creeps along q3 = 180°
-    >>> budget_decisions(arm, q, [-0.51138, 0.940911], 1, 300.0)
-    (array([False]), array([ True]))
+    >>> budget_decisions(arm, q, [-0.51138, 0.940911], 1, 300.0)  # arrives at 6 578 s
+    (array([False]), array([False]))
     """
     law = as_control_law(law)
     if validate:
@@ -406,50 +418,21 @@ def budget_decisions(
         if arrival_tol is not None:
             arrival_tol = as_positive_scalar(arrival_tol, "arrival_tol")
     xd = np.asarray(xd, dtype=np.float64)
-    # The bracket holds for the time to the default tolerance; a motion stays inside a
-    # ball once inside a smaller one, so the time to a tighter tolerance is at least the
-    # default's: "too slow" still holds there, not for a looser ball.
-    default_tol = RELATIVE_XTOL * arm.reach
-    tol = default_tol if arrival_tol is None else arrival_tol
-    low, _ = predicted_time_to_converge(arm, q, xd, joint, law=law, tol=default_tol)
-    too_slow = (low * PREDICTION_RANGE[0] > budget) & (tol <= default_tol)  # NaN: simulated
-    if law.max_speed is not None:
-        # The capped part of a move is predicted far less well (the rate along it is not
-        # the rate at the solution): a lock that starts capped is simulated.
-        error = np.linalg.norm(xd - arm.fkine(q), axis=-1)
-        too_slow &= error <= law.max_speed / law.gain
-    rows = np.flatnonzero(~too_slow)
-    within = np.zeros(len(q), dtype=bool)
-    if rows.size:
-        within[rows] = _arrives_within(arm, q[rows], xd[rows], joint - 1, law, budget, tol)
-    return within, ~too_slow
-
-
-#: A simulated time extrapolated past the rest stop (``follow=False``) is measured
-#: instead where it lies this close to the budget, relatively: the extrapolation's
-#: error, against LSODA, was at most 3.7 % over 560 motions and 9.4 % in the worst case
-#: seen (tests/test_lsoda_reference.py), well inside.
-EXTRAPOLATION_RTOL = 0.25
-
-
-def _arrives_within(arm, q, xd, joint_index, law, budget, arrival_tol) -> np.ndarray:
-    """Where the arm locked at ``q`` reaches ``x_d`` within ``budget``, by simulation.
-
-    Each motion is simulated to rest and its time extrapolated past the rest stop
-    (cheap); only where that time lies within :data:`EXTRAPOLATION_RTOL` of the budget
-    is the motion followed on to the ball and its arrival measured.
-    """
+    tol = RELATIVE_XTOL * arm.reach if arrival_tol is None else arrival_tol
     locked = np.zeros(q.shape, dtype=bool)
-    locked[np.arange(len(q)), joint_index] = True
+    locked[:, joint - 1] = True
     quick = simulate_motion(arm, q, xd, failed=locked, law=law, unreachable="stop",
-                            arrival_tol=arrival_tol, follow=False)  # fmt: skip
+                            arrival_tol=tol, follow=False)  # fmt: skip
     reached, t = quick.outcome == Outcome.CORRECT, quick.time_to_converge.copy()
-    near = np.flatnonzero(
-        reached & quick.time_extrapolated & (np.abs(t - budget) <= EXTRAPOLATION_RTOL * budget)
-    )
-    if near.size:
-        exact = simulate_motion(arm, q[near], xd[near], failed=locked[near], law=law,
-                                unreachable="stop", arrival_tol=arrival_tol)  # fmt: skip
-        t[near] = np.where(exact.outcome == Outcome.CORRECT, exact.time_to_converge, np.inf)
+    # Outside the ball when stopped, so its arrival is later than the stop: late if the
+    # stop is at or after the budget, whatever the extrapolation says.
+    guessed = reached & quick.time_extrapolated
+    late = guessed & (quick.time >= budget)
+    unsure = guessed & ~late & (t > EXTRAPOLATED_IN_TIME * budget)
+    follow = np.flatnonzero(unsure)
+    if follow.size:
+        exact = simulate_motion(arm, q[follow], xd[follow], failed=locked[follow], law=law,
+                                unreachable="stop", arrival_tol=tol)  # fmt: skip
+        t[follow] = np.where(exact.outcome == Outcome.CORRECT, exact.time_to_converge, np.inf)
     with np.errstate(invalid="ignore"):
-        return reached & (t <= budget)
+        return reached & ~late & (t <= budget), unsure

@@ -38,10 +38,10 @@ simulated, and the truth reuses that very simulation. With a time budget
 reaches ``x_d`` within it, so a false claim is a lock ``F`` counts as arriving
 within the budget that in truth does not; a lock that arrives late, and that ``F``
 did not count either, is no claim at all. The other way round, a lock ``T``
-counts that ``F`` does not is *missed* (``counts["missed"]``): ``F`` simulates
-every guaranteed lock under a budget but those its predicted time puts far
-beyond it (:func:`~fttools.analysis.procedure.procedure_flags`), so a miss is a
-prediction that was wrong; without a budget there is none.
+counts that ``F`` does not is *missed* (``counts["missed"]``). ``F`` simulates
+every guaranteed lock under a budget
+(:func:`~fttools.analysis.procedure.budget_decisions`), so a miss, like a false
+claim, is a simulation that decided wrongly; without a budget there is none.
 ``G`` ignores the budget, and is not compared with a truth that has one.
 
 References
@@ -187,7 +187,7 @@ def evaluate_truth(
     false_claim = flags.converge & ~success
     false_unreachable = ~reach & success
     # T beyond F: never without a budget (F simulates wherever it goes beyond G and
-    # claims the rest); with one, a lock F's prediction left out as far too slow.
+    # claims the rest); with one, a budget decision that was wrong.
     missed = reach & success & ~flags.converge
     out["configurations"] = flags.configurations
     out["valid"] = flags.valid

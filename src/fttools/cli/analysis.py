@@ -465,9 +465,9 @@ def _cmd_truth(args) -> int:
         else f"F counts it within {budget:g} s, but the failed arm does not reach x_d in time"
     )
     missed = ""
-    if budget is not None:  # F below T: a lock decided "too slow" unsimulated that is not
+    if budget is not None:  # F below T: a lock F decided late that arrives in time
         missed = (
-            f"; missed (F leaves it out as too slow, but the failed arm reaches x_d within "
+            f"; missed (F counts it late, but the failed arm reaches x_d within "
             f"{budget:g} s): {int(result.counts['missed'].sum())}"
         )
     print(

@@ -17,9 +17,11 @@ simulated times, but on other arms the path can make it far too short — on the
 unit arm a failed arm creeps along the folded line ``q₃ = 180°`` (with
 ``l₂ = l₃`` the free columns' Jacobian is rank-deficient there while ``J`` is
 regular) for 6 578 s where 39.6–75.2 s are predicted, and a lock near
-``q₃ = 0`` can end singular. The time-budgeted measures therefore let it decide
-only that a lock is far too slow (its lower factor, which held on every arm
-tried; :func:`fttools.analysis.procedure.budget_decisions`).
+``q₃ = 0`` can end singular; and where the motion approaches the solution with
+its slow mode barely excited it arrives far sooner than predicted (0.35 times,
+a lock of the tapered arm). The time-budgeted measures therefore simulate every
+lock (:func:`fttools.analysis.procedure.budget_decisions`): the prediction
+explains where the slow locks are (Chapter 9), it decides nothing.
 
 A speed limit ``v_max`` caps ``‖ẋ_c‖`` while ``‖e‖ > v_max/K_e``: the
 prediction adds the time the capped part takes, ``(‖e₀‖ − v_max/K_e)/(v_max ρ)``
@@ -44,17 +46,15 @@ from fttools.util.validation import as_batch, as_positive_scalar
 __all__ = ["post_failure_solutions", "predicted_time_to_converge"]
 
 #: Simulated time to converge over predicted time (the smallest and the largest over
-#: the attracting solutions), at most these factors apart: measured 0.49 … 1.50 over
-#: 4 × 3000 random locks of the tapered arm (links 1, 0.7, 0.4; x_d = [0.735, 0.735];
-#: pseudoinverse, a speed cap of 0.3, W = diag(1, 2, 3)), 0.80 … 1.05 for 90 % of them,
-#: widened by a fifth. The lower factor held on every arm tried: 0.54 at the least over
-#: the 560 correct motions of the LSODA sample (four arms, twelve laws;
-#: tests/test_lsoda_reference.py), so a lock predicted to need more than
-#: ``T / PREDICTION_RANGE[0]`` does not arrive within ``T``. The upper factor does not
-#: transfer: up to 88 on the unit arm (the fold above) and 210 with W = diag(1, 2, 3),
-#: so no lock is counted as arriving on the prediction's word. Under a tight speed cap
-#: the capped part is predicted far less well (measured 0.11 … 2.4 at ``v_max = 0.02``):
-#: the measures simulate every lock whose move starts capped.
+#: the attracting solutions) on random locks: measured 0.49 … 1.50 over 4 × 3000 random
+#: locks of the tapered arm (links 1, 0.7, 0.4; x_d = [0.735, 0.735]; pseudoinverse, a
+#: speed cap of 0.3, W = diag(1, 2, 3)), 0.80 … 1.05 for 90 % of them, widened by a fifth;
+#: 0.54 … 1.56 over the 560 correct motions of the LSODA sample (four arms, twelve laws;
+#: tests/test_lsoda_reference.py). A description of typical locks, not a bound: single
+#: locks fall far outside on both sides (tests/test_timing.py: 87 times longer along the
+#: fold of the unit arm, 0.35 times where the slow mode is barely excited), so no
+#: decision rests on it. Under a tight speed cap the capped part is predicted far less
+#: well (measured 0.11 … 2.4 at ``v_max = 0.02``).
 PREDICTION_RANGE = (0.4, 1.8)
 
 
