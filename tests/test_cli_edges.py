@@ -47,7 +47,7 @@ def test_simulate_says_when_it_stopped_and_what_the_final_error_is(capsys):
     assert "came to rest at x_d (|x_d - x|" not in outcome
     timing = next(line for line in out.splitlines() if line.startswith("time to converge"))
     assert re.search(r"time to converge: 22\.\d\d s \(\|x_d - x\| <= 2\.7e-08 from then on; "
-                     r"extrapolated past the stop", timing)  # fmt: skip
+                     r"measured, the motion followed on past the rest stop", timing)  # fmt: skip
     assert "(time constant 1.35 s)" in timing
 
 
@@ -103,6 +103,14 @@ def test_the_library_checks_the_same_minimum():
     assert len(workspace_grid(PlanarArm(), MIN_GRID_SIZE)) > 0
 
 
+def test_a_grid_that_misses_a_thin_annulus_names_the_option(capsys):
+    """Links 3, 0.1, 0.1 reach only 2.8 < |x| < 3.2: a 4 x 4 grid has no point there."""
+    status, out, err = run(capsys, "sweep", "--links", "3", "0.1", "0.1", "--xd", "3", "0.1",
+                           "--grid", "4")  # fmt: skip
+    assert_one_line_error(status, out, err, "--grid has no samples", "2.8 < |x| < 3.2",
+                          "finer grid")  # fmt: skip
+
+
 # Item 12: links whose kinematics overflows.
 
 
@@ -120,6 +128,19 @@ def test_the_arm_refuses_links_whose_reach_overflows():
     with pytest.raises(ValueError, match="links"):
         PlanarArm([np.finfo(float).max] * 2)
     assert PlanarArm([MAX_REACH / 3] * 3).reach == pytest.approx(MAX_REACH)
+
+
+def test_tiny_links_are_refused_not_simulated_for_ever(capsys):
+    """At links of 1e-100 det(J Jᵀ) underflows to 0 and simulate ran for minutes."""
+    from fttools.model.arm import MIN_REACH, PlanarArm
+
+    tiny = ["1e-100"] * 3
+    status, out, err = run(capsys, "simulate", "--links", *tiny, "--q0", "10", "20", "30",
+                           "--xd", *tiny[:2], "--joint", "3")  # fmt: skip
+    assert_one_line_error(status, out, err, "--links", "1e-50")
+    with pytest.raises(ValueError, match="between 1e-50 and 1e"):
+        PlanarArm([1e-100] * 3)
+    assert PlanarArm([MIN_REACH / 2, MIN_REACH / 4, MIN_REACH / 4]).reach == MIN_REACH
 
 
 # Item 13: Ctrl-C while the command line is still importing.
