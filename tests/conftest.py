@@ -226,3 +226,42 @@ def plain_task_measures(arm, path, starts, P, length="task"):
         "T100": t_100,
     }
     return measures, reach, ok
+
+
+def run_cli(capsys, *argv):
+    """The command line in this process: ``(exit status, stdout, stderr)``.
+
+    A usage error of the parser (``SystemExit``) counts as its exit status.
+    """
+    from fttools.cli import main
+
+    try:
+        status = main(list(argv))
+    except SystemExit as exc:
+        status = exc.code
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def assert_one_line_error(status, out, err, *fragments):
+    """Exit status 2, nothing on stdout, one line on stderr (no traceback, no warning)."""
+    assert status == 2 and out == "", (status, out, err)
+    assert err.count("\n") == 1 and "Traceback" not in err and "Warning" not in err, err
+    for fragment in fragments:
+        assert fragment in err, err
+
+
+@pytest.fixture(scope="module")
+def own_paper_target():
+    """The reference's own analysis of the paper's x_d (fttools.reference)."""
+    from fttools.reference import reference_target
+
+    return reference_target(paper.LINKS, paper.XD)
+
+
+@pytest.fixture(scope="module")
+def own_unequal_target():
+    """The reference's own analysis of the unequal arm's x_d."""
+    from fttools.reference import reference_target
+
+    return reference_target(UNEQUAL_LINKS, UNEQUAL_XD)

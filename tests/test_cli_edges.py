@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import assert_one_line_error, run_cli
 
 from fttools import paper
 from fttools.cli import build_parser, main
@@ -21,23 +22,11 @@ RESTING_MOVE = ["simulate", "--links", "1.2", "0.9", "0.6", "--q0", "10", "70", 
                 "--xd", "1.2", "1.1", "--joint", "3"]  # fmt: skip
 
 
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(status, out, err, *fragments):
-    assert status == 2 and out == "" and err.count("\n") == 1, err
-    for fragment in fragments:
-        assert fragment in err, err
-
-
 # Item 2: each number of simulate's summary says what it is, times in seconds.
 
 
 def test_simulate_says_when_it_stopped_and_what_the_final_error_is(capsys):
-    status, out, err = run(capsys, *RESTING_MOVE)
+    status, out, err = run_cli(capsys, *RESTING_MOVE)
     assert status == 0, err
     outcome = next(line for line in out.splitlines() if line.startswith("outcome:"))
     # Stopped by the rest test at 18.15 s, where the error is ~6e-7; the tiny error is the
@@ -52,7 +41,7 @@ def test_simulate_says_when_it_stopped_and_what_the_final_error_is(capsys):
 
 
 def test_simulate_time_budget_in_seconds(capsys):
-    status, out, err = run(capsys, *RESTING_MOVE, "--time-budget", "50")
+    status, out, err = run_cli(capsys, *RESTING_MOVE, "--time-budget", "50")
     assert status == 0, err
     assert "within the time budget 50 s" in out
 
@@ -64,7 +53,7 @@ def test_simulate_time_budget_in_seconds(capsys):
 def test_json_and_plot_to_the_same_file_are_refused(capsys, tmp_path, monkeypatch, same):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "sub").mkdir()
-    status, out, err = run(capsys, "box", "--xd", "1.5", "1.5", "--json", "out.png",
+    status, out, err = run_cli(capsys, "box", "--xd", "1.5", "1.5", "--json", "out.png",
                            "--plot", same)  # fmt: skip
     assert_one_line_error(status, out, err, "--json", "--plot", "same file")
     assert not (tmp_path / "out.png").exists()
@@ -90,7 +79,7 @@ def test_a_grid_without_samples_is_refused_first(capsys, monkeypatch, size):
     from fttools.analysis.grid import MIN_GRID_SIZE
 
     assert MIN_GRID_SIZE == 4
-    status, out, err = run(capsys, "sweep", "--xd", *XD_ARGS, "--grid", size)
+    status, out, err = run_cli(capsys, "sweep", "--xd", *XD_ARGS, "--grid", size)
     assert_one_line_error(status, out, err, f"--grid must be an integer >= 4, got {size}")
 
 
@@ -105,7 +94,7 @@ def test_the_library_checks_the_same_minimum():
 
 def test_a_grid_that_misses_a_thin_annulus_names_the_option(capsys):
     """Links 3, 0.1, 0.1 reach only 2.8 < |x| < 3.2: a 4 x 4 grid has no point there."""
-    status, out, err = run(capsys, "sweep", "--links", "3", "0.1", "0.1", "--xd", "3", "0.1",
+    status, out, err = run_cli(capsys, "sweep", "--links", "3", "0.1", "0.1", "--xd", "3", "0.1",
                            "--grid", "4")  # fmt: skip
     assert_one_line_error(status, out, err, "--grid has no samples", "2.8 < |x| < 3.2",
                           "finer grid")  # fmt: skip
@@ -115,7 +104,9 @@ def test_a_grid_that_misses_a_thin_annulus_names_the_option(capsys):
 
 
 def test_huge_links_are_one_line_naming_the_links(capsys):
-    status, out, err = run(capsys, "box", "--xd", "1", "1", "--links", "1e300", "1e300", "1e300")
+    status, out, err = run_cli(
+        capsys, "box", "--xd", "1", "1", "--links", "1e300", "1e300", "1e300"
+    )
     assert_one_line_error(status, out, err, "--links", "1e+50")
     assert "warning" not in err and "links: links" not in err and "--links: links" not in err
 
@@ -135,7 +126,7 @@ def test_tiny_links_are_refused_not_simulated_for_ever(capsys):
     from fttools.model.arm import MIN_REACH, PlanarArm
 
     tiny = ["1e-100"] * 3
-    status, out, err = run(capsys, "simulate", "--links", *tiny, "--q0", "10", "20", "30",
+    status, out, err = run_cli(capsys, "simulate", "--links", *tiny, "--q0", "10", "20", "30",
                            "--xd", *tiny[:2], "--joint", "3")  # fmt: skip
     assert_one_line_error(status, out, err, "--links", "1e-50")
     with pytest.raises(ValueError, match="between 1e-50 and 1e"):
@@ -253,7 +244,7 @@ def test_a_resumed_run_reports_the_time_of_all_legs(tmp_path):
     ],
 )  # fmt: skip
 def test_errors_name_the_option(capsys, argv, named):
-    status, out, err = run(capsys, *argv)
+    status, out, err = run_cli(capsys, *argv)
     assert_one_line_error(status, out, err, f": error: {named}")
     assert "executor" not in err
 
@@ -275,18 +266,18 @@ FOLDED = ["stationary", "--links", "1", "0.7", "0.4", "--xd", "0.9", "0.7", "--j
 
 
 def test_stationary_at_a_folded_angle_names_the_singular_configurations(capsys):
-    status, out, err = run(capsys, *FOLDED, "--angle", "180")
+    status, out, err = run_cli(capsys, *FOLDED, "--angle", "180")
     assert status == 0, err
     assert "0 rest configuration(s)" in out
     assert "4 singular configuration(s)" in out
-    status, out, err = run(capsys, *FOLDED, "--angle", "179.99")
+    status, out, err = run_cli(capsys, *FOLDED, "--angle", "179.99")
     assert status == 0 and "4 rest configuration(s)" in out and "singular" not in out, out
 
 
 def test_stationary_json_counts_the_singular_configurations_left_out(capsys):
     import json
 
-    status, out, err = run(capsys, *FOLDED, "--angle", "180", "--json")
+    status, out, err = run_cli(capsys, *FOLDED, "--angle", "180", "--json")
     assert status == 0, err
     document = json.loads(out)
     assert document["points"] == [] and document["singular_left_out"] == 4
@@ -318,17 +309,17 @@ def test_a_bad_arrival_tolerance_is_one_line_naming_the_option(capsys, command, 
         "sweep": ["--grid", "6"],
         "truth": ["--grid", "6"],
     }[command]
-    status, out, err = run(capsys, command, "--xd", *XD_ARGS, *argv, "--arrival-tol", value)
+    status, out, err = run_cli(capsys, command, "--xd", *XD_ARGS, *argv, "--arrival-tol", value)
     assert_one_line_error(status, out, err, "--arrival-tol")
 
 
 def test_simulate_times_to_the_arrival_tolerance(capsys):
-    status, out, err = run(capsys, *RESTING_MOVE, "--json")
+    status, out, err = run_cli(capsys, *RESTING_MOVE, "--json")
     default = json.loads(out)
     # One meaning per key: relative to the reach, as in the sweep's settings; the radius beside.
     assert default["arrival_tol"] == pytest.approx(1e-8)
     assert default["arrival_radius"] == pytest.approx(1e-8 * 2.7)
-    status, out, err = run(capsys, *RESTING_MOVE, "--arrival-tol", "1e-3")
+    status, out, err = run_cli(capsys, *RESTING_MOVE, "--arrival-tol", "1e-3")
     assert status == 0, err
     timing = next(line for line in out.splitlines() if line.startswith("time to converge"))
     assert "(|x_d - x| <= 2.7e-03 from then on" in timing
@@ -339,11 +330,11 @@ def test_simulate_times_to_the_arrival_tolerance(capsys):
 def test_sweep_budget_counts_more_with_a_looser_arrival_tolerance(capsys):
     argv = ["sweep", "--links", "1", "0.7", "0.4", "--xd", "0.735", "0.735", "--grid", "6",
             "--configs", "2", "--points", "5", "--time-budget", "10", "--json"]  # fmt: skip
-    status, out, err = run(capsys, *argv)
+    status, out, err = run_cli(capsys, *argv)
     assert status == 0, err
     default = json.loads(out)
     assert default["settings"]["arrival_tol"] == 1e-8
-    status, out, err = run(capsys, *argv, "--arrival-tol", "1e-3")
+    status, out, err = run_cli(capsys, *argv, "--arrival-tol", "1e-3")
     assert status == 0, err
     loose = json.loads(out)
     assert loose["settings"]["arrival_tol"] == 1e-3
@@ -362,7 +353,7 @@ def test_truth_times_its_locks_to_the_same_arrival_tolerance_as_the_procedure(ca
             "--configs", "2", "--points", "5", "--time-budget", "10", "--json"]  # fmt: skip
     docs = []
     for extra in ((), ("--arrival-tol", "1e-3")):
-        status, out, err = run(capsys, *argv, *extra)
+        status, out, err = run_cli(capsys, *argv, *extra)
         assert status == 0, err
         docs.append(json.loads(out))
     default, loose = (np.array(d["measures"]["T100"]["3"], dtype=float) for d in docs)
@@ -379,7 +370,7 @@ def test_simulate_says_why_it_stopped_whatever_the_arrival_tolerance(capsys):
             "0.735", "--joint", "3"]  # fmt: skip
     lines = []
     for tol in ("1e-8", "1e-3", "1e-12"):
-        status, out, err = run(capsys, *move, "--arrival-tol", tol)
+        status, out, err = run_cli(capsys, *move, "--arrival-tol", tol)
         assert status == 0, err
         lines.append(next(line for line in out.splitlines() if line.startswith("outcome:")))
     assert len(set(lines)) == 1 and "(speed below the rest test), its end polished" in lines[0]
@@ -387,8 +378,8 @@ def test_simulate_says_why_it_stopped_whatever_the_arrival_tolerance(capsys):
 
 def test_the_start_configuration_a_user_sees_is_wrapped(capsys):
     # The rule for every angle of a configuration in a document: (-180, 180] degrees.
-    status, out, err = run(capsys, "sequence", "--path", "2.266520517123786", "0.7713206551271686",
-                           "1.2", "1.2", "--q0", "370", "60", "-90", "--configs", "2", "--points",
-                           "5", "--json")  # fmt: skip
+    path = ["2.266520517123786", "0.7713206551271686", "1.2", "1.2"]
+    status, out, err = run_cli(capsys, "sequence", "--path", *path, "--q0", "370", "60", "-90",
+                               "--configs", "2", "--points", "5", "--json")  # fmt: skip
     assert status == 0, err
     np.testing.assert_allclose(json.loads(out)["q0_deg"], [10.0, 60.0, -90.0], atol=1e-9)

@@ -37,7 +37,6 @@ from fttools.reference import (
     reference_evaluate,
     reference_reaches,
     reference_samples,
-    reference_target,
 )
 from fttools.theory.sampling import self_motion_samples
 from fttools.util.circle import wrap
@@ -83,16 +82,6 @@ def assert_agree(fast, plain, tol_pp):
 
 def spread(grid, k):
     return grid.x[np.linspace(0, len(grid) - 1, k).astype(int)]
-
-
-@pytest.fixture(scope="module")
-def own_paper_target():
-    return reference_target(paper.LINKS, paper.XD)
-
-
-@pytest.fixture(scope="module")
-def own_unequal_target():
-    return reference_target(UNEQUAL_LINKS, UNEQUAL_XD)
 
 
 # --------------------------------------------------------------------------- 1. isolated steps

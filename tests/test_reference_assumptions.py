@@ -86,16 +86,6 @@ def unequal_weighted():
     )
 
 
-@pytest.fixture(scope="module")
-def own_paper_target():
-    return reference_target(paper.LINKS, paper.XD)
-
-
-@pytest.fixture(scope="module")
-def own_unequal_target():
-    return reference_target(UNEQUAL_LINKS, UNEQUAL_XD)
-
-
 # --------------------------------------------------------------------------- 1. the law
 class TestWithWeightGainAndCap:
     def test_targets(self, unequal_weighted):

@@ -13,6 +13,7 @@ import sys
 import textwrap
 
 import pytest
+from conftest import assert_one_line_error, run_cli
 
 from fttools import PlanarArm, paper
 from fttools.analysis import chunked, driver
@@ -29,21 +30,6 @@ XD_ARGS = [*map(str, paper.XD)]
 TINY_SWEEP = ["sweep", "--xd", *XD_ARGS, "--grid", "6", "--configs", "2", "--points", "5"]
 #: The default sweep's work: 2032 initial positions x 48 configurations per manifold.
 DEFAULT_WORK = 2032 * 48
-
-
-def run(capsys, *argv):
-    try:
-        status = main(list(argv))
-    except SystemExit as exc:  # a usage error of the parser
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_one_line_error(status, out, err, *fragments):
-    assert status == 2 and out == "" and err.count("\n") == 1, err
-    for fragment in fragments:
-        assert fragment in err, err
 
 
 # The choice itself.
@@ -202,7 +188,7 @@ def test_a_record_says_how_many_workers_ran_and_why():
 
 @pytest.mark.parametrize("argv", [[], ["--workers", "auto"]])
 def test_the_default_is_auto_and_the_summary_says_so(capsys, argv):
-    status, out, err = run(capsys, *TINY_SWEEP, "--quiet", *argv)
+    status, out, err = run_cli(capsys, *TINY_SWEEP, "--quiet", *argv)
     assert status == 0, err
     headline = out.splitlines()[0]
     assert re.search(r"brute-force checks, \d+\.\d s on 1 worker \(auto: a small run\)$",
@@ -210,7 +196,7 @@ def test_the_default_is_auto_and_the_summary_says_so(capsys, argv):
 
 
 def test_an_explicit_count_is_respected(capsys):
-    status, out, err = run(capsys, *TINY_SWEEP, "--quiet", "--workers", "1")
+    status, out, err = run_cli(capsys, *TINY_SWEEP, "--quiet", "--workers", "1")
     assert status == 0, err
     assert re.search(r"brute-force checks, \d+\.\d s on 1 worker$", out.splitlines()[0])
 
@@ -234,5 +220,5 @@ def test_auto_is_in_the_help(capsys):
 )
 @pytest.mark.parametrize("command", ["sweep", "truth"])
 def test_a_bad_count_of_workers_is_one_line(capsys, command, value, message):
-    status, out, err = run(capsys, command, "--xd", *XD_ARGS, "--grid", "6", "--workers", value)
+    status, out, err = run_cli(capsys, command, "--xd", *XD_ARGS, "--grid", "6", "--workers", value)
     assert_one_line_error(status, out, err, f"fttools {command}: error: {message}")
