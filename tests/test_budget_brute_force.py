@@ -13,18 +13,11 @@ comparison at larger sizes.
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import load_tool
 
-ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location(
-    "budget_brute_force", ROOT / "tools/budget_brute_force.py"
-)
-tool = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(tool)
+tool = load_tool("budget_brute_force")
 
 #: Small enough for the suite (each case a few seconds), large enough that every
 #: joint has guaranteed locks decided each way at both budgets.

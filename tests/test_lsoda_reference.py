@@ -20,21 +20,17 @@ recording is what the tool computes now.
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import load_tool
 
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
 from fttools.theory.timing import PREDICTION_RANGE, predicted_time_to_converge
 
 ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location(
-    "record_lsoda_locks", ROOT / "tools/record_lsoda_locks.py"
-)
-rec = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(rec)
+rec = load_tool("record_lsoda_locks")
 
 #: Exclusions, each a stated and counted rule (the counts are asserted below):
 #: * LSODA ``OPEN`` — no stop event within its budget (``T_BUDGET`` gain-free time units,
