@@ -1,0 +1,112 @@
+"""Fast unit tests of the sink scan (`fttools.theory.sink_scan`), for ``make mutation``.
+
+Expectations independent of the scan: the sink ranges recorded from the traced
+manifolds (``analyse_sinks``, before the scan replaced them; in ``tests/test_sink_scan.py``,
+whose slow comparisons on random arms these leave out), the paper's box of joint 1
+(§V), and ``S(θ)`` of :func:`sink_exists` on both sides of every end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import UNEQUAL_LINKS, UNEQUAL_XD
+from test_sink_scan import TRACED_PAPER_DEG, TRACED_TOL, TRACED_UNEQUAL_DEG, assert_same_range
+
+from fttools import ControlLaw, PlanarArm, paper
+from fttools.theory.sink_scan import scan_sink_range, sink_exists
+from fttools.util.circle import AngleSet
+
+ARM = PlanarArm()
+UNEQUAL = PlanarArm(UNEQUAL_LINKS)
+
+
+def _recorded(arcs) -> AngleSet:
+    return AngleSet.from_arcs(np.radians(arcs)) if arcs else AngleSet.empty()
+
+
+@pytest.mark.parametrize(
+    "arm, xd, recorded",
+    [(ARM, paper.XD, TRACED_PAPER_DEG), (UNEQUAL, UNEQUAL_XD, TRACED_UNEQUAL_DEG)],
+    ids=["paper", "unequal"],
+)
+@pytest.mark.parametrize("joint", [1, 2, 3])
+def test_the_traced_ranges_from_a_coarse_scan(arm, xd, recorded, joint):
+    # 24 samples (15° apart): the refinement has to find every end; the ends as
+    # recorded from the traced manifolds (TRACED_TOL explains the 1e-7 rad).
+    sinks = scan_sink_range(arm, xd, joint, samples=24)
+    assert_same_range(sinks, _recorded(recorded[joint]), TRACED_TOL)
+    assert sinks.is_empty == (not recorded[joint])
+
+
+def test_the_paper_range_of_joint_one_is_the_complement_of_its_box():
+    # §V: B_xd of joint 1 is [-24.30°, 114.30°] (paper.BOX_DEG); the sink range is the
+    # rest of the circle, one arc from 114.30° round to -24.30°.
+    ((start, end),) = scan_sink_range(ARM, paper.XD, 1).arcs()
+    assert np.degrees(start) == pytest.approx(114.30, abs=0.005)  # the paper's 2 decimals
+    assert np.degrees(end) == pytest.approx(-24.30, abs=0.005)
+
+
+@pytest.mark.parametrize("tol", [1e-9, 1e-6])
+@pytest.mark.parametrize("joint", [1, 2])
+def test_each_end_is_on_the_sink_side_within_tol(tol, joint):
+    sinks = scan_sink_range(UNEQUAL, UNEQUAL_XD, joint, tol=tol)
+    starts, ends = np.array(sinks.arcs()).T
+    assert sink_exists(UNEQUAL, UNEQUAL_XD, joint, np.concatenate([starts, ends])).all()
+    outside = np.concatenate([starts - tol, ends + tol])
+    assert not sink_exists(UNEQUAL, UNEQUAL_XD, joint, outside).any()
+    if tol > 1e-9:  # a coarser tol leaves the ends farther from the change, within tol
+        fine = np.array(scan_sink_range(UNEQUAL, UNEQUAL_XD, joint).arcs())
+        np.testing.assert_allclose(np.array(sinks.arcs()), fine, rtol=0, atol=tol)
+
+
+def test_sink_exists_by_hand_and_at_degenerate_angles():
+    # Joint 1 at 60° is inside the paper's box (no sink), at 180° outside it.
+    assert sink_exists(ARM, paper.XD, 1, np.radians([60.0, 180.0])).tolist() == [False, True]
+    # Joint 2 of the equal-link arm at 180° is degenerate (a whole curve stationary):
+    # False there, though sinks surround it.
+    got = sink_exists(ARM, paper.XD, 2, [np.pi - 1e-3, np.pi, -np.pi + 1e-3])
+    assert got.tolist() == [True, False, True]
+    assert scan_sink_range(ARM, paper.XD, 2).contains(np.pi)
+
+
+def test_a_singular_gap_narrower_than_the_finest_step_is_found():
+    # As in test_sink_scan: l₁ ≈ l₂, near θ₂ = π the erroneous rest configurations pass
+    # through a singular one; no classified sink for ±1.8e-6 rad.
+    arm, xd, joint = PlanarArm([1.477, 1.454, 1.17]), np.array([0.373, -2.188]), 2
+    assert not sink_exists(arm, xd, joint, [np.pi]).any()
+    sinks = scan_sink_range(arm, xd, joint)
+    assert not sinks.contains(np.pi) and sinks.contains([np.pi - 1e-5, np.pi + 1e-5]).all()
+    # The gap's ends are bisected too: about ±1.8e-6 rad wide, not a finest step (1.2e-5).
+    ((a, b),) = [(a, b) for (a, b) in (~sinks).arcs() if abs(abs(a) - np.pi) < 1e-4]
+    assert 1e-6 < np.mod(b - a, 2 * np.pi) < 1e-5
+
+
+def test_a_range_over_the_whole_circle_is_full():
+    sinks = scan_sink_range(PlanarArm([1.41, 1.39, 0.33]), np.array([0.963, -1.839]), 1)
+    assert sinks.is_full and sinks.intervals == ((-np.pi, np.pi),)
+
+
+def test_gain_and_cap_do_not_matter_a_diagonal_weight_does():
+    base = scan_sink_range(UNEQUAL, UNEQUAL_XD, 1, samples=90)
+    assert scan_sink_range(UNEQUAL, UNEQUAL_XD, 1, samples=90,
+                           law=ControlLaw(gain=7.0, max_speed=0.05)) == base  # fmt: skip
+    law = ControlLaw(weight=[4.0, 1.0, 0.25])
+    weighted = scan_sink_range(UNEQUAL, UNEQUAL_XD, 1, samples=90, law=law)
+    assert weighted != base
+    # Its ends are still changes of S under that law.
+    starts, ends = np.array(weighted.arcs()).T
+    assert sink_exists(UNEQUAL, UNEQUAL_XD, 1, np.concatenate([starts, ends]), law=law).all()
+    outside = np.concatenate([starts - 1e-9, ends + 1e-9])
+    assert not sink_exists(UNEQUAL, UNEQUAL_XD, 1, outside, law=law).any()
+
+
+@pytest.mark.parametrize("zero_band", [0.0, 0.5])
+def test_the_zero_band_only_decides_where_to_look_closer(zero_band):
+    got = scan_sink_range(UNEQUAL, UNEQUAL_XD, 2, zero_band=zero_band)
+    assert got == scan_sink_range(UNEQUAL, UNEQUAL_XD, 2)
+
+
+def test_only_one_target():
+    with pytest.raises(ValueError, match=r"x_d must have shape \(2,\)"):
+        scan_sink_range(ARM, [[1.5, 1.5], [1.0, 1.0]], 1)
