@@ -1,0 +1,194 @@
+"""Fast unit tests of the numpy engine and its pieces against the compiled twin (issue 26).
+
+The numpy engine (:mod:`fttools.theory.numpy_engine`, with the batched recurrence test of
+:mod:`fttools.theory.recurrence` and the shared pieces of :mod:`fttools.theory.engine_base`)
+and the compiled kernel (:mod:`fttools.engine.failed_kernel`, not mutated: each mutant
+would recompile) are written apart, one batched in numpy, one row by row in numba, with
+the same method and stop test: on a few rows they must decide alike, step for step.
+The long statistical comparisons are in ``tests/test_compiled.py`` and
+``tests/test_engines.py``; these are a few dozen rows, for ``make mutation``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fttools import ControlLaw, Outcome, PlanarArm, paper, simulate_motion
+from fttools.theory.engine_base import CYCLE_PERIOD_RTOL, CYCLE_START_STEPS
+from fttools.theory.recurrence import RecurrenceTest, section_crossing
+
+TAPERED = PlanarArm([1.0, 0.7, 0.4])
+TAPERED_XD = np.array([0.735, 0.735])
+
+
+def _locks(size, seed):
+    rng = np.random.default_rng(seed)
+    q0 = rng.uniform(-np.pi, np.pi, (size, 3))
+    locked = np.zeros((size, 3), dtype=bool)
+    locked[np.arange(size), rng.integers(0, 3, size)] = True
+    return q0, locked
+
+
+def _both(arm, q0, xd, locked, **kw):
+    return (
+        simulate_motion(arm, q0, xd, failed=locked, engine="numpy", **kw),
+        simulate_motion(arm, q0, xd, failed=locked, engine="compiled", **kw),
+    )
+
+
+@pytest.mark.parametrize(
+    "links, xd, law, certify",
+    [
+        ([1.0, 0.7, 0.4], [0.735, 0.735], None, False),
+        ([1.2, 0.9, 0.6], [1.2, 1.1], ControlLaw(gain=2.0, max_speed=0.5, weight=[1, 2, 2]), True),
+    ],
+    ids=["tapered", "weighted-capped-certify"],
+)
+def test_the_numpy_engine_decides_as_its_compiled_twin(links, xd, law, certify):
+    arm = PlanarArm(links)
+    q0, locked = _locks(10, seed=5)
+    numpy_run, compiled = _both(arm, q0, xd, locked, law=law, certify=certify, max_steps=800,
+                                stiff_steps=0)  # fmt: skip
+    assert len(set(compiled.outcome.tolist())) >= 2  # more than one kind of ending
+    np.testing.assert_array_equal(numpy_run.outcome, compiled.outcome)
+    np.testing.assert_array_equal(numpy_run.certified, compiled.certified)
+    if certify:
+        assert compiled.certified.any()
+    moving = compiled.outcome == Outcome.NOT_CONVERGED
+    # The same method on the same rows: the paths part by round-off only (a step's
+    # accept decision may flip on it: times compared where the step counts agree;
+    # measured up to 6e-6 relative, 1e-4 allowed).
+    np.testing.assert_allclose(numpy_run.q_final[~moving], compiled.q_final[~moving], atol=1e-6)
+    same = (numpy_run.steps == compiled.steps) & ~moving
+    assert same.mean() > 0.7
+    np.testing.assert_allclose(numpy_run.time[same], compiled.time[same], rtol=1e-4)
+    done = same & (compiled.outcome == Outcome.CORRECT)
+    np.testing.assert_allclose(
+        numpy_run.time_to_converge[done], compiled.time_to_converge[done], rtol=1e-4
+    )
+    np.testing.assert_array_equal(numpy_run.q_final[locked], q0[locked])  # locks stay
+
+
+def test_a_cycle_is_found_with_the_twins_period():
+    # The tapered arm with joint 2 locked at 10°: x_d out of reach, the arm turns about
+    # its base forever (tests/test_compiled.py checks the period with scipy's DOP853).
+    q0 = np.radians([[30.0, 10.0, 40.0], [30.0, 90.0, 40.0]])
+    numpy_run, compiled = _both(TAPERED, q0, TAPERED_XD, [False, True, False], stiff_steps=0)
+    assert numpy_run.outcome.tolist() == [Outcome.CYCLING, Outcome.CORRECT]
+    assert compiled.outcome.tolist() == [Outcome.CYCLING, Outcome.CORRECT]
+    # Two consecutive returns agree to CYCLE_PERIOD_RTOL in either engine.
+    assert numpy_run.period[0] == pytest.approx(compiled.period[0], rel=5 * CYCLE_PERIOD_RTOL)
+    assert np.isnan(numpy_run.period[1])
+    assert numpy_run.steps[0] > CYCLE_START_STEPS  # the test starts only then
+    np.testing.assert_allclose(numpy_run.q_final, compiled.q_final, atol=1e-6)
+
+
+def test_recorded_paths_run_from_the_start_to_the_stop():
+    q0, locked = _locks(4, seed=2)
+    run = simulate_motion(TAPERED, q0, TAPERED_XD, failed=locked, record=True, max_steps=800)
+    for i in range(4):
+        t, q = run.path(i)
+        assert len(t) == run.steps[i] + 1 and np.all(np.diff(t) > 0)
+        np.testing.assert_array_equal(q[0], q0[i])
+        assert t[-1] == run.time[i]
+        if run.outcome[i] in (Outcome.SINGULAR, Outcome.NOT_CONVERGED):  # not polished
+            np.testing.assert_array_equal(q[-1], run.q_final[i])
+
+
+def test_a_stiff_row_is_continued_and_the_budget_is_said():
+    # A lock of joint 2 of the unit arm just off q2 = 0 crawls past a nearly singular
+    # configuration (tests/test_compiled.py: LSODA's reference agrees on the verdict).
+    q0 = np.array([-2.600332833854, -0.006512415334, 0.762459189077])
+    run = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy", max_steps=300)
+    assert run.stiff and run.outcome != Outcome.NOT_CONVERGED and run.steps > 300
+    if run.outcome == Outcome.CORRECT:
+        assert np.linalg.norm(PlanarArm().fkine(run.q_final) - paper.XD) <= 1e-8 * 3.0
+    # Without the continuation the explicit budget's end is said.
+    plain = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, max_steps=300, stiff_steps=0)
+    assert plain.outcome == Outcome.NOT_CONVERGED and not plain.stiff and plain.steps == 300
+
+
+def test_section_crossing_of_a_circle_by_hand():
+    # The unit circle (cos t, sin t) stepped from t = -0.1 to 0.2 crosses the plane x₂ = 0
+    # (through (1, 0), normal (0, 1)) at t = 0: a third of the step. The cubic Hermite
+    # interpolant of sin is off by O(h⁴) = 1e-4 of the step.
+    t0, t1 = -0.1, 0.2
+    y0, y1 = np.array([[np.cos(t0), np.sin(t0)]]), np.array([[np.cos(t1), np.sin(t1)]])
+    f0, f1 = np.array([[-np.sin(t0), np.cos(t0)]]), np.array([[-np.sin(t1), np.cos(t1)]])
+    a, crossing = section_crossing(
+        y0, y1, f0, f1, np.array([t1 - t0]), np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]])
+    )
+    assert a[0] == pytest.approx(1 / 3, abs=1e-4)
+    np.testing.assert_allclose(crossing[0], [1.0, 0.0], atol=1e-4)
+    # Wrapped about the reference: the same step 2π further on crosses at the same point.
+    a2, crossing2 = section_crossing(
+        y0 + 2 * np.pi, y1 + 2 * np.pi, f0, f1, np.array([t1 - t0]),
+        np.array([[1.0, 0.0]]), np.array([[0.0, 1.0]]),
+    )  # fmt: skip
+    assert a2[0] == pytest.approx(a[0], abs=1e-12)
+    np.testing.assert_allclose(crossing2[0], crossing[0], atol=1e-12)
+
+
+def _turn(test, rows, radius, omega, h, steps, start=0):
+    """Step rows of points turning about the origin (radius, angular speed per row)."""
+    found = np.zeros(len(rows), dtype=bool)
+    at = np.full(len(rows), -1)
+    for k in range(start, start + steps):
+        t = np.full(len(rows), k * h)
+        q = radius[:, None] * np.stack([np.cos(omega * t), np.sin(omega * t)], axis=-1)
+        f = (radius * omega)[:, None] * np.stack([-np.sin(omega * t), np.cos(omega * t)], -1)
+        now = test.step(t, q, f, rows, np.ones(len(rows), dtype=bool))
+        at[now & ~found] = k
+        found |= now
+    return found, at
+
+
+def test_the_recurrence_test_finds_the_periods_of_turning_points():
+    # Three points turning at 1, 2 and 0.5 rad/s: periods 2π, π, 4π. The test starts
+    # after CYCLE_START_STEPS steps and needs two returns after that.
+    test = RecurrenceTest(3, 2)
+    rows = np.arange(3)
+    omega = np.array([1.0, 2.0, 0.5])
+    found, at = _turn(test, rows, np.ones(3), omega, 0.02, CYCLE_START_STEPS + 1400)
+    assert found.all()
+    # The Hermite interpolant's crossing time: O(h⁴) per return, 1e-9 relative here.
+    np.testing.assert_allclose(test.period, 2 * np.pi / omega, rtol=1e-9)
+    # Not before two whole periods after the start of the test.
+    start = CYCLE_START_STEPS * 0.02
+    assert np.all(at * 0.02 >= start + 2 * (2 * np.pi / omega) * (1 - 1e-6))
+    # Reset rows start again: nothing found for the next CYCLE_START_STEPS steps.
+    test.reset([0])
+    assert np.isnan(test.period[0]) and test.period[1] == pytest.approx(np.pi, rel=1e-9)
+    found, _ = _turn(test, rows[:1], np.ones(1), omega[:1], 0.02, CYCLE_START_STEPS + 10)
+    assert not found.any()
+
+
+def test_loops_smaller_than_the_least_size_and_rows_stopped_are_no_cycles():
+    test = RecurrenceTest(2, 2)
+    rows = np.arange(2)
+    # Row 0 loops with radius 1e-4 (an excursion below CYCLE_MIN_SIZE = 1e-3); row 1
+    # turns widely but is reported stopped by another rule (going False).
+    h, found = 0.05, np.zeros(2, dtype=bool)
+    for k in range(CYCLE_START_STEPS + 800):
+        t = np.full(2, k * h)
+        r = np.array([1e-4, 1.0])
+        q = r[:, None] * np.stack([np.cos(t), np.sin(t)], axis=-1)
+        f = r[:, None] * np.stack([-np.sin(t), np.cos(t)], axis=-1)
+        found |= test.step(t, q, f, rows, np.array([True, False]))
+    assert not found.any() and np.isnan(test.period).all()
+
+
+def test_a_drifting_loop_is_no_cycle():
+    # A spiral: the radius grows 1 % per turn, each return misses the last by far more
+    # than CYCLE_TOL.
+    test = RecurrenceTest(1, 2)
+    rows, h, found = np.array([0]), 0.05, False
+    for k in range(CYCLE_START_STEPS + 1000):
+        t = k * h
+        r = np.exp(0.01 * t / (2 * np.pi))
+        q = r * np.array([[np.cos(t), np.sin(t)]])
+        f = r * np.array([[-np.sin(t) + 0.01 / (2 * np.pi) * np.cos(t),
+                           np.cos(t) + 0.01 / (2 * np.pi) * np.sin(t)]])  # fmt: skip
+        found |= bool(test.step(np.array([t]), q, f, rows, np.array([True]))[0])
+    assert not found
