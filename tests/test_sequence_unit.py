@@ -1,0 +1,103 @@
+"""Fast unit tests of a task of moves (`fttools.analysis.sequence`): what it refuses and
+counts, on a single start configuration and a few points (for ``make mutation``).
+
+The measures against sums written out by hand are in ``tests/test_sequence_by_hand.py``.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from fttools import PlanarArm, paper
+from fttools.analysis.sequence import analyse_sequence, task_path
+from fttools.analysis.target import analyse_target
+from fttools.errors import UnreachableTargetError
+
+UNIT = PlanarArm()
+Q0 = np.radians([30.0, 40.0, 50.0])
+X0 = UNIT.fkine(Q0)
+POINTS = 5
+
+
+@pytest.mark.parametrize(
+    "path, error, message",
+    [
+        ([1.5, 1.5, 0.5], ValueError, "a path is a sequence of positions (x, y), got shape (3,)"),
+        ([[1.5, 1.5, 0.0], [1.0, 1.0, 0.0]], ValueError,
+         "a path is a sequence of positions (x, y), got shape (2, 3)"),
+        ([[1.5, 1.5]], ValueError, "a task needs at least two positions, got 1"),
+        ([[1.5, 1.5], [3.5, 0.0]], UnreachableTargetError, "x_1"),
+        ([[0.0, 0.0], [1.5, 1.5]], ValueError,
+         "x_0 = [0.0, 0.0] is at the base of the arm, where the stationary manifolds are "
+         "degenerate; choose positions away from the base"),
+        ([[1.5, 1.5], [0.5, 0.5], [0.5, 0.5]], ValueError,
+         "positions x_1 and x_2 of the path are the same, [0.5, 0.5]: a move needs two "
+         "different positions"),
+    ],
+)  # fmt: skip
+def test_bad_paths_say_what_is_wrong(path, error, message):
+    with pytest.raises(error, match=re.escape(message)):
+        task_path(UNIT, path)
+
+
+def test_a_path_is_returned_as_positions():
+    # Consecutive positions 1e-6 apart are different (SAME_POSITION_TOL is 1e-9 of the
+    # reach); a return to an earlier position is a move too.
+    path = task_path(UNIT, [[1.5, 1.5], [1.5, 1.5 + 1e-6], [1.5, 1.5]])
+    assert path.shape == (3, 2) and path.dtype == np.float64
+
+
+def test_what_a_task_refuses():
+    path = [X0, paper.XD]
+    with pytest.raises(ValueError, match=re.escape(
+            "analyse_sequence has no time budget yet: leave time_budget None")):  # fmt: skip
+        analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS, time_budget=10.0)
+    with pytest.raises(ValueError, match=re.escape(
+            "q0 must be one configuration of 3 angles, got (2, 3)")):  # fmt: skip
+        analyse_sequence(UNIT, path, q0=[Q0, Q0], n_points=POINTS)
+    where = f"q0 places the end effector at {np.round(X0, 6).tolist()}, not at x_0 = [1.0, 0.5]"
+    with pytest.raises(ValueError, match=re.escape(where)):
+        analyse_sequence(UNIT, [[1.0, 0.5], paper.XD], q0=Q0, n_points=POINTS)
+    target = analyse_target(UNIT, paper.XD)
+    with pytest.raises(ValueError, match=re.escape("1 target analyses for 2 moves")):
+        analyse_sequence(UNIT, [X0, paper.XD, X0], q0=Q0, n_points=POINTS, targets=[target])
+    with pytest.raises(ValueError, match="3R"):
+        analyse_sequence(PlanarArm([1.0, 1.0, 1.0, 1.0]), path, n_points=POINTS)
+
+
+def test_counts_breaks_and_targets_of_one_configuration():
+    path = np.array([X0, paper.XD, [-1.0, 1.0]])
+    task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
+    assert task.configurations == 1 and task.valid == 1 and task.n_moves == 2
+    # One configuration: every move has POINTS lock points per joint.
+    np.testing.assert_array_equal(task.moves["locks"], np.full((2, 3), POINTS))
+    unreachable, simulated = task.moves["unreachable"], task.moves["simulated"]
+    assert np.all(unreachable + simulated <= POINTS) and np.all(task.moves["failed"] <= simulated)
+    # Breaks per move, point and case: 0 or 1 with one configuration; any joint is the
+    # union of the joints.
+    assert task.breaks.shape == (2, POINTS, 4)
+    assert set(np.unique(task.breaks)) <= {0.0, 1.0}
+    np.testing.assert_array_equal(task.breaks[..., 0], task.breaks[..., 1:].max(axis=-1))
+    # With one configuration a joint's broken points of a move are its unreachable
+    # locks and its simulated chains that failed.
+    for j in range(2):
+        broken = task.breaks[j, :, 1:].sum(axis=0)
+        assert np.all(broken == unreachable[j] + task.moves["failed"][j])
+    # The measures of one configuration: R100 is 0 or 100, Ravg in [0, 100].
+    assert task.measure("R100") in (0.0, 100.0) and 0.0 <= task.measure("Ravg") <= 100.0
+    assert task.measure("Rsens") == 0.0  # one configuration: no spread
+    assert len(task.targets) == 2 and task.q0.tolist() == Q0.tolist()
+    # The targets analysed here are those analyse_target gives.
+    assert task.targets[0].sink_ranges[0] == analyse_target(UNIT, paper.XD).sink_ranges[0]
+    given = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS, targets=list(task.targets))
+    np.testing.assert_equal(given.measures, task.measures)  # NaN where undefined
+
+
+def test_a_repeated_target_is_analysed_once():
+    path = np.array([X0, paper.XD, X0, paper.XD])
+    task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
+    assert task.targets[0] is task.targets[2]
+    assert task.targets[0] is not task.targets[1]
