@@ -110,7 +110,6 @@ def _error_coordinates(C):
     return np.where(good[..., None, None], T, np.eye(C.shape[-1]))
 
 
-@keyword_only("law")
 def attraction_certificate(
     arm: PlanarArm,
     q,
@@ -232,3 +231,8 @@ def attraction_certificate(
         ok = flat_ok.reshape(batch)
         q_limit.reshape(-1, arm.n)[rows[solved]] = qs[solved]
     return ok, q_limit
+
+
+# Wrapped here rather than decorated: mutmut (`make mutation`) leaves decorated
+# functions unmutated.
+attraction_certificate = keyword_only("law")(attraction_certificate)

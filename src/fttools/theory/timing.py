@@ -133,7 +133,6 @@ def post_failure_solutions(arm: PlanarArm, q, xd, failed) -> tuple[np.ndarray, n
     return out, ok
 
 
-@keyword_only("law")
 def predicted_time_to_converge(
     arm: PlanarArm,
     q,
@@ -210,3 +209,8 @@ def predicted_time_to_converge(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # rows without an attracting solution
         return np.nanmin(t, axis=-1), np.nanmax(t, axis=-1)
+
+
+# Wrapped here rather than decorated: mutmut (`make mutation`) leaves decorated
+# functions unmutated.
+predicted_time_to_converge = keyword_only("law")(predicted_time_to_converge)
