@@ -100,16 +100,26 @@ def test_a_welded_link_of_length_zero_has_no_solution(joint, q):
 
 @pytest.mark.parametrize("failed", [[], [1, 2]])
 def test_exactly_one_locked_joint(failed):
-    with pytest.raises(ValueError, match="exactly one locked joint per row"):
+    with pytest.raises(
+        ValueError, match=r"^post_failure_solutions needs exactly one locked joint per row$"
+    ):
         post_failure_solutions(TAPERED, Q_LOCKS[0], XD, failed=failed)
 
 
 def test_other_arms_are_refused():
     arm = PlanarArm([1.0, 1.0, 1.0, 1.0])
-    with pytest.raises(ValueError, match="closed-form post-failure solutions"):
+    refused = "^the closed-form post-failure solutions: implemented for the planar 3R"
+    with pytest.raises(ValueError, match=refused):
         post_failure_solutions(arm, np.zeros(4), [1.0, 1.0], failed=1)
-    with pytest.raises(ValueError, match="closed-form post-failure solutions"):
+    with pytest.raises(ValueError, match=refused):
         predicted_time_to_converge(arm, np.zeros(4), [1.0, 1.0], failed=1)
+
+
+def test_a_configuration_has_three_angles():
+    with pytest.raises(ValueError, match=r"^q must have shape \(3,\)"):
+        post_failure_solutions(TAPERED, [0.0, 0.0], XD, failed=1)
+    with pytest.raises(ValueError, match=r"^q must have shape \(3,\)"):
+        predicted_time_to_converge(TAPERED, [0.0, 0.0], XD, failed=1)
 
 
 @pytest.mark.parametrize("joint", [1, 2, 3])
