@@ -17,6 +17,12 @@ from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
 from fttools.model.certificate import CERTIFY_FROM, attraction_certificate, jacobian_lipschitz
 from fttools.theory.timing import post_failure_solutions
 
+# Load the compiled kernel (numba's disk cache) when the module is imported: mutmut's
+# fork server imports the test modules once and forks a process per mutant, which then
+# shares the loaded kernel instead of loading it again (seconds per mutant).
+simulate_motion(PlanarArm(), [0.1, 1.2, 0.4], [1.0, 1.0], failed=3, engine="compiled",
+                certify=True, max_steps=1, stiff_steps=0)  # fmt: skip
+
 ARMS = {
     "unit": (PlanarArm(), None),
     "tapered": (PlanarArm([1.0, 0.7, 0.4]), None),

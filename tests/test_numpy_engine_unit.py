@@ -18,6 +18,12 @@ from fttools import ControlLaw, Outcome, PlanarArm, paper, simulate_motion
 from fttools.theory.engine_base import CYCLE_PERIOD_RTOL, CYCLE_START_STEPS
 from fttools.theory.recurrence import RecurrenceTest, section_crossing
 
+# Load the compiled kernel (numba's disk cache) when the module is imported: mutmut's
+# fork server imports the test modules once and forks a process per mutant, which then
+# shares the loaded kernel instead of loading it again (seconds per mutant).
+simulate_motion(PlanarArm(), [0.1, 1.2, 0.4], [1.0, 1.0], failed=3, engine="compiled",
+                certify=True, max_steps=1, stiff_steps=0)  # fmt: skip
+
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
 TAPERED_XD = np.array([0.735, 0.735])
 
