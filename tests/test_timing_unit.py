@@ -189,5 +189,5 @@ def test_singular_solutions_do_not_attract():
 
 
 def test_bad_tolerance():
-    with pytest.raises(ValueError, match="tol"):
+    with pytest.raises(ValueError, match=r"^tol must be a positive number, got 0\.0$"):
         predicted_time_to_converge(TAPERED, Q_LOCKS, XD, 1, tol=0.0)
