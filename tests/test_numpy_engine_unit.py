@@ -17,6 +17,7 @@ import pytest
 from fttools import ControlLaw, Outcome, PlanarArm, paper, simulate_motion
 from fttools.theory.engine_base import CYCLE_PERIOD_RTOL, CYCLE_START_STEPS
 from fttools.theory.recurrence import RecurrenceTest, section_crossing
+from fttools.theory.timing import post_failure_solutions
 
 # Load the compiled kernel (numba's disk cache) when the module is imported: mutmut's
 # fork server imports the test modules once and forks a process per mutant, which then
@@ -106,10 +107,22 @@ def test_a_stiff_row_is_continued_and_the_budget_is_said():
     # A lock of joint 2 of the unit arm just off q2 = 0 crawls past a nearly singular
     # configuration (tests/test_compiled.py: LSODA's reference agrees on the verdict).
     q0 = np.array([-2.600332833854, -0.006512415334, 0.762459189077])
-    run = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy", max_steps=300)
-    assert run.stiff and run.outcome != Outcome.NOT_CONVERGED and run.steps > 300
-    if run.outcome == Outcome.CORRECT:
+    sols, _ = post_failure_solutions(PlanarArm(), q0, paper.XD, failed=2)
+    times = []
+    for certify in (False, True):
+        run = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy",
+                              max_steps=300, certify=certify)  # fmt: skip
+        # Integrated again from the start (LSODA): its steps come on top of the 300.
+        assert run.stiff and run.outcome == Outcome.CORRECT and run.steps > 300
+        assert run.certified == certify
+        # At x_d (xtol = 1e-8 × reach), on the nearer closed-form post-failure solution
+        # (the stop is within xtol of it: 1e-6 rad is ample and tells the two apart).
         assert np.linalg.norm(PlanarArm().fkine(run.q_final) - paper.XD) <= 1e-8 * 3.0
+        gap = np.abs(np.angle(np.exp(1j * (sols - run.q_final)))).max(axis=-1).min()
+        assert gap < 1e-6
+        times.append(float(run.time))
+    # The certificate stops the continuation early (measured 11.6 s against 21.1 s).
+    assert times[1] < 0.8 * times[0]
     # Without the continuation the explicit budget's end is said.
     plain = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, max_steps=300, stiff_steps=0)
     assert plain.outcome == Outcome.NOT_CONVERGED and not plain.stiff and plain.steps == 300
