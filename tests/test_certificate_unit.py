@@ -128,3 +128,18 @@ def test_batches_broadcast_and_keep_their_shape():
     assert ok[:, 0].tolist() == [True, False]
     alone, limit = attraction_certificate(arm, q[0], xd, failed=3)
     assert alone.shape == () and np.array_equal(limit, q_limit[0, 0])
+
+
+def test_one_configuration_against_many_targets_and_bad_shapes():
+    arm = PlanarArm()
+    q = np.array([0.1, 1.2, 0.4])
+    xd = arm.fkine(q) + np.array([[1e-4, -2e-4], [0.3, 0.0]])  # near, and too far
+    ok, q_limit = attraction_certificate(arm, q, xd, failed=3)
+    assert ok.tolist() == [True, False] and q_limit.shape == (2, 3)
+    np.testing.assert_array_equal(q_limit[1], q)
+    with pytest.raises(ValueError, match=r"^q must have shape \(3,\)"):
+        attraction_certificate(arm, q[:2], xd, failed=3)
+    with pytest.raises(ValueError, match=r"^x_d must have shape \(2,\)"):
+        attraction_certificate(arm, q, [1.0, 1.0, 1.0], failed=3)
+    with pytest.raises(ValueError, match=r"^rcond must be a positive number"):
+        attraction_certificate(arm, q, xd, failed=3, rcond=-1.0)
