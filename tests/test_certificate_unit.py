@@ -26,7 +26,9 @@ simulate_motion(PlanarArm(), [0.1, 1.2, 0.4], [1.0, 1.0], failed=3, engine="comp
 ARMS = {
     "unit": (PlanarArm(), None),
     "tapered": (PlanarArm([1.0, 0.7, 0.4]), None),
-    "weighted": (PlanarArm([1.0, 0.7, 0.4]), ControlLaw(weight=[1.0, 2.0, 3.0])),
+    # ‖L‖ = ‖chol(W⁻¹)‖ = √2 here (1 for any W whose smallest weight is 1): the bounds'
+    # factors of ‖L‖ count.
+    "weighted": (PlanarArm([1.0, 0.7, 0.4]), ControlLaw(weight=[0.5, 1.0, 2.0])),
 }
 
 
@@ -62,15 +64,20 @@ def _rows(arm, seed, size=200):
     return q[inside], xd[inside], locked[inside]
 
 
-@pytest.mark.parametrize("name", sorted(ARMS))
-def test_the_numpy_certificate_is_its_compiled_twin(name):
+@pytest.mark.parametrize(
+    "name, rcond",
+    # A strict singular rule (0.3) makes the ball's σ_min/σ_max bound decide rows.
+    [("unit", None), ("tapered", None), ("weighted", None), ("tapered", 0.3)],
+)
+def test_the_numpy_certificate_is_its_compiled_twin(name, rcond):
     arm, law = ARMS[name]
     q, xd, locked = _rows(arm, seed=len(name))
-    ok, q_limit = attraction_certificate(arm, q, xd, locked, law=law)
+    rule = {} if rcond is None else {"rcond": rcond}
+    ok, q_limit = attraction_certificate(arm, q, xd, locked, law=law, **rule)
     assert 10 <= ok.sum() < len(ok) - 10  # both kinds of rows
     compiled = simulate_motion(
         arm, q, xd, failed=locked, law=law, engine="compiled", certify=True,
-        max_steps=1, stiff_steps=0,
+        max_steps=1, stiff_steps=0, **rule,
     )  # fmt: skip
     # At the start the kernel's stop test comes first: a row that starts stopped otherwise
     # (the nearly stretched, singular ones; a few at rest at x_d) is not tried. The
@@ -115,7 +122,7 @@ def test_what_cannot_be_certified_and_why():
     assert not attraction_certificate(arm, q, near, failed=3, rcond=0.99)[0]
     with pytest.raises(ValueError, match="rcond"):
         attraction_certificate(arm, q, near, failed=3, rcond=0.0)
-    with pytest.raises(ValueError, match="xtol"):
+    with pytest.raises(ValueError, match=r"^xtol must be a positive number"):
         attraction_certificate(arm, q, near, failed=3, xtol=-1.0)
 
 
