@@ -176,11 +176,15 @@ def test_the_recurrence_test_finds_the_periods_of_turning_points():
     # Not before two whole periods after the start of the test.
     start = CYCLE_START_STEPS * 0.02
     assert np.all(at * 0.02 >= start + 2 * (2 * np.pi / omega) * (1 - 1e-6))
-    # Reset rows start again: nothing found for the next CYCLE_START_STEPS steps.
+    # A reset row starts again: it watches only after CYCLE_START_STEPS more steps and
+    # needs two more periods (2 × 2π / 0.02 ≈ 628 steps) from there: not found within
+    # CYCLE_START_STEPS + 600 steps, found by CYCLE_START_STEPS + 700.
     test.reset([0])
     assert np.isnan(test.period[0]) and test.period[1] == pytest.approx(np.pi, rel=1e-9)
-    found, _ = _turn(test, rows[:1], np.ones(1), omega[:1], 0.02, CYCLE_START_STEPS + 10)
+    found, _ = _turn(test, rows[:1], np.ones(1), omega[:1], 0.02, CYCLE_START_STEPS + 600)
     assert not found.any()
+    found, _ = _turn(test, rows[:1], np.ones(1), omega[:1], 0.02, 100, CYCLE_START_STEPS + 600)
+    assert found.all() and test.period[0] == pytest.approx(2 * np.pi, rel=1e-9)
 
 
 def test_loops_smaller_than_the_least_size_and_rows_stopped_are_no_cycles():
