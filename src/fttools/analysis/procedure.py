@@ -173,8 +173,8 @@ class PointFlags:
         The simulated time to converge where a simulation reached ``x_d``
         (NaN elsewhere).
     time_check : numpy.ndarray of bool, shape (M, k, n), or None
-        With a time budget: the points simulated because the predicted time did
-        not decide (outside the sink ranges, where §V does not simulate).
+        With a time budget: the points simulated for it outside the sink ranges
+        (where §V does not simulate): every guaranteed point.
     """
 
     q: np.ndarray

@@ -83,9 +83,9 @@ class SweepSettings:
         seconds (times scale as ``1/K_e``, so with a budget the gain and the
         speed limit change the F measures): a lock counts as converging only if
         the failed arm comes within ``arrival_tol × reach`` of ``x_d`` within ``T``
-        and stays there — decided by the predicted time where it is clear
-        (:mod:`fttools.theory.timing`; a lock whose move starts under the speed
-        cap is always simulated), else by simulation (the ``time_checks`` count).
+        and stays there — every lock §IV-C guarantees is simulated for it
+        (:func:`~fttools.analysis.procedure.budget_decisions`; the ``time_checks``
+        count), the predicted time of :mod:`fttools.theory.timing` decides nothing.
     arrival_tol : float
         The arrival tolerance of ``time_budget``, relative to the arm's reach, in
         ``(0, 1)`` (default :data:`~fttools.theory.options.RELATIVE_XTOL`, 1e-8:
