@@ -243,7 +243,8 @@ def basin_map(
     q0[..., i] = angle
     q0[..., healthy[0]] = A
     q0[..., healthy[1]] = B
-    result = simulate_motion(arm, q0, xd, failed=joint, law=law)
+    # Where each motion ends is all a basin asks: not followed on to time its arrival.
+    result = simulate_motion(arm, q0, xd, failed=joint, law=law, follow=False)
     labels = np.full((grid, grid), -1, dtype=int)
     if points:
         P = np.array([p.q for p in points])
