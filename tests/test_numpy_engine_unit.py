@@ -11,6 +11,8 @@ The long statistical comparisons are in ``tests/test_compiled.py`` and
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -215,3 +217,72 @@ def test_a_drifting_loop_is_no_cycle():
                            np.cos(t) + 0.01 / (2 * np.pi) * np.sin(t)]])  # fmt: skip
         found |= bool(test.step(np.array([t]), q, f, rows, np.array([True]))[0])
     assert not found
+
+
+def test_a_reset_row_starts_from_nothing():
+    """After ``reset`` a row is as new: what a new test holds, the other rows untouched."""
+    test = RecurrenceTest(2, 2)
+    rows = np.arange(2)
+    _turn(test, rows, np.ones(2), np.array([1.0, 2.0]), 0.02, CYCLE_START_STEPS + 1400)
+    before = {name: getattr(test, name).copy() for name in ("seen", "steps", "watching")}
+    test.reset([0])
+    fresh = RecurrenceTest(1, 2)
+    for name in ("seen", "steps", "watching", "last_period"):
+        np.testing.assert_array_equal(getattr(test, name)[:1], getattr(fresh, name), name)
+    assert np.isnan(test.period[0])
+    for name, value in before.items():
+        np.testing.assert_array_equal(getattr(test, name)[1:], value[1:], name)
+    # A circle of another centre and radius, turned again at ω = 2π (period 1): found
+    # with its own period, not at its first return (a stale last period of 1 would).
+    found, at = np.zeros(1, dtype=bool), 0
+    h, centre = 0.01, np.array([[0.5, -0.3]])
+    for k in range(CYCLE_START_STEPS + 400):
+        t = np.array([k * h])
+        q = centre + 0.6 * np.stack([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)], axis=-1)
+        f = 0.6 * 2 * np.pi * np.stack([-np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)], axis=-1)
+        now = test.step(t, q, f, rows[:1], np.ones(1, dtype=bool))
+        if now.any() and not found.any():
+            at = k
+        found |= now
+    assert found.all() and test.period[0] == pytest.approx(1.0, rel=1e-9)
+    assert at * h >= CYCLE_START_STEPS * h + 2 * 1.0 * (1 - 1e-6)
+
+
+def test_section_crossing_of_straight_and_tangential_steps():
+    """A straight step symmetric about the plane crosses it half way; a step that ends
+    tangentially on the plane crosses at its end, silently, in float64."""
+    normal = np.array([[1.0, 0.0], [1.0, 0.0]])
+    ref = np.zeros((2, 2))
+    # Row 0: straight, from x = -0.1 to x = +0.1. Row 1: x(s) = -(1 - s)², ending on the
+    # plane with zero slope (a double root at α = 1).
+    y0 = np.array([[-0.1, 0.0], [-1.0, 0.0]])
+    y1 = np.array([[0.1, 0.0], [0.0, 0.0]])
+    f0 = np.array([[0.2, 0.0], [2.0, 0.0]])
+    f1 = np.array([[0.2, 0.0], [0.0, 0.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a, crossing = section_crossing(y0, y1, f0, f1, np.ones(2), ref, normal)
+    assert a.dtype == np.float64
+    assert a[0] == pytest.approx(0.5, abs=1e-15)
+    np.testing.assert_allclose(crossing[0], [0.0, 0.0], atol=1e-15)
+    assert a[1] == pytest.approx(1.0, abs=1e-3)
+
+
+def test_a_row_decides_alike_alone_and_in_a_batch():
+    """No row's outcome, time or end depends on the rows it is simulated with."""
+    q0, locked = _locks(6, seed=11)
+    sols, ok = post_failure_solutions(TAPERED, q0[:1], TAPERED_XD, locked[:1])
+    q0[0] = sols[0, np.argmax(ok[0])]  # a row that starts at x_d
+    batch = simulate_motion(TAPERED, q0, TAPERED_XD, failed=locked, engine="numpy",
+                            max_steps=800, stiff_steps=0)  # fmt: skip
+    assert batch.outcome[0] == Outcome.CORRECT
+    assert len(set(batch.outcome.tolist())) >= 2
+    for i in range(len(q0)):
+        alone = simulate_motion(TAPERED, q0[i], TAPERED_XD, failed=locked[i], engine="numpy",
+                                max_steps=800, stiff_steps=0)  # fmt: skip
+        assert alone.outcome == batch.outcome[i], i
+        assert alone.steps == batch.steps[i], i
+        # Batched and single-row linear algebra round differently, and step control
+        # carries that along: measured 1.3e-10 relative in the stop time.
+        np.testing.assert_allclose(alone.time, batch.time[i], rtol=1e-8, err_msg=str(i))
+        np.testing.assert_allclose(alone.q_final, batch.q_final[i], atol=1e-8, err_msg=str(i))

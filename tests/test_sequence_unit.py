@@ -13,8 +13,9 @@ import pytest
 
 from fttools import PlanarArm, paper
 from fttools.analysis.sequence import analyse_sequence, task_path
+from fttools.analysis.settings import SweepSettings
 from fttools.analysis.target import analyse_target
-from fttools.errors import UnreachableTargetError
+from fttools.errors import MemoryLimitError, UnreachableTargetError
 
 UNIT = PlanarArm()
 Q0 = np.radians([30.0, 40.0, 50.0])
@@ -101,3 +102,23 @@ def test_a_repeated_target_is_analysed_once():
     task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
     assert task.targets[0] is task.targets[2]
     assert task.targets[0] is not task.targets[1]
+
+
+def test_the_settings_are_kept_and_a_given_start_counts_once_for_memory():
+    path = [X0, paper.XD]
+    task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
+    assert task.settings == SweepSettings(n_points=POINTS)
+    # With q0 given the task has one start configuration, whatever configs says: the
+    # memory check, before anything is computed, counts one.
+    with pytest.raises(MemoryLimitError, match=r"\(1 move from 1 start configurations\)"):
+        analyse_sequence(UNIT, path, q0=Q0, n_points=10**9)
+    analyse_sequence(UNIT, path, q0=Q0, configs=10**7, n_points=POINTS)  # not refused
+
+
+def test_locks_inside_a_sink_range_are_simulated():
+    """The tapered arm's joint 1 has a sink range that trajectories cross (Chapter 6)."""
+    tapered = PlanarArm([1.0, 0.7, 0.4])
+    task = analyse_sequence(tapered, [[0.9, 0.7], [0.735, 0.735]], configs=4, n_points=11)
+    simulated = task.moves["simulated"]
+    assert simulated[0, 0] > 0  # joint 1
+    assert np.all(simulated <= task.moves["locks"] - task.moves["unreachable"])
