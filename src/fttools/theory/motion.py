@@ -244,11 +244,12 @@ def _follow_to_ball(engine, arm, law, options, y0, xdf, lockf, status, arrival) 
     The rest test stops a motion once it barely moves (``rest_tol``), usually
     before ``‖x_d − x‖`` is within ``arrival_tol``: extrapolating from there along
     the slowest eigenvalue overstates the time where faster modes are still
-    present (up to 9 % seen). These rows are integrated again from their start,
-    by the same engine, at the tighter :data:`FOLLOW_RTOL` and :data:`FOLLOW_ATOL`
-    and without the rest test, until they enter the ball (the ``xtol`` stop at
-    ``min(xtol, arrival_tol)``). ``arrival`` is filled in place where they did
-    within the step budget; elsewhere the extrapolation stays.
+    present (up to +29 % seen, where the slow mode is barely excited). These
+    rows are integrated again from their start, by the same engine, at the
+    tighter :data:`FOLLOW_RTOL` and :data:`FOLLOW_ATOL` and without the rest
+    test, until they enter the ball (the ``xtol`` stop at ``min(xtol,
+    arrival_tol)``). ``arrival`` is filled in place where they did within the
+    step budget; elsewhere the extrapolation stays.
     """
     late = np.flatnonzero((status == Outcome.CORRECT) & np.isnan(arrival))
     if late.size == 0:

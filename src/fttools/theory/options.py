@@ -101,8 +101,9 @@ class MotionOptions:
         :attr:`~fttools.theory.outcomes.MotionResult.time_to_converge` (default
         True; it integrates those motions again at tighter tolerances,
         :func:`fttools.theory.motion.simulate_motion`). False: the time is
-        extrapolated past the rest stop along the slowest eigenvalue (measured
-        error up to 9.4 %; :attr:`~fttools.theory.outcomes.MotionResult.time_extrapolated`).
+        extrapolated past the rest stop along the slowest eigenvalue (its error
+        seen from −3.4 % to +29 %;
+        :attr:`~fttools.theory.outcomes.MotionResult.time_extrapolated`).
     record : bool, optional
         Keep every accepted step, for :meth:`~fttools.theory.outcomes.MotionResult.path`
         (the numpy engine only; no implicit continuation then).

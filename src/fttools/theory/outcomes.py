@@ -122,7 +122,7 @@ class MotionResult:
     time_extrapolated : numpy.ndarray of bool, shape (...)
         Where :attr:`time_to_converge` is the linearised extrapolation beyond the
         stop, not a measured entry into the ball (measured error of the
-        extrapolation up to 9.4 %).
+        extrapolation seen from −3.4 % to +29 %).
     slowest_eigenvalue : numpy.ndarray, shape (...)
         At the rest point reached (:attr:`Outcome.CORRECT` or
         :attr:`Outcome.ERRONEOUS`), the eigenvalue of the linearised motion
