@@ -106,7 +106,7 @@ def trapezoid_weights(P):
     return np.r_[0.5, np.ones(P - 2), 0.5] / (P - 1)
 
 
-def plain_healthy_task(arm, path, starts, P, require_regular=True):
+def plain_healthy_task(arm, path, starts, P, require_regular=True, law=None):
     """The nominal moves, each from where the healthy arm arrived at the previous target.
 
     A move through a singularity fails the test, or with ``require_regular=False``
@@ -114,7 +114,7 @@ def plain_healthy_task(arm, path, starts, P, require_regular=True):
     """
     moves, q = [], np.atleast_2d(starts)
     for x in path[1:]:
-        nominal = healthy_motion(arm, q, np.broadcast_to(x, (len(q), 2)), n_points=P)
+        nominal = healthy_motion(arm, q, np.broadcast_to(x, (len(q), 2)), n_points=P, law=law)
         if not require_regular and nominal.singular.any():
             return None
         assert not nominal.singular.any()
@@ -135,7 +135,7 @@ def plain_reach(arm, path, moves):
     return out
 
 
-def plain_chains(arm, path, moves, reach):
+def plain_chains(arm, path, moves, reach, law=None):
     """Per move, point and joint: the lock reaches every remaining target in turn.
 
     One plain simulation per lock and move, each move started where the failed arm came
@@ -152,7 +152,9 @@ def plain_chains(arm, path, moves, reach):
             good = np.ones(len(q), dtype=bool)
             for m in range(j, len(path)):
                 rows = np.flatnonzero(good)
-                res = simulate_motion(arm, q[rows], path[m], failed=i + 1, unreachable="stop")
+                res = simulate_motion(
+                    arm, q[rows], path[m], failed=i + 1, law=law, unreachable="stop"
+                )
                 hit = res.outcome == Outcome.CORRECT
                 good[rows[~hit]] = False
                 q[rows[hit]] = res.q_final[hit]
@@ -204,16 +206,16 @@ def task_weights(path, moves, length):
     return L / L.sum(axis=-1, keepdims=True), weights
 
 
-def plain_task_measures(arm, path, starts, P, length="task"):
+def plain_task_measures(arm, path, starts, P, length="task", law=None):
     """R and the truth T of a task (convergence relative to the reachable portion), by hand.
 
     Returns ``(measures, reach, ok)``: ``measures[name]`` per case (any joint, 1 … n) for
     ``Ravg``, ``R100``, ``Tavg``, ``T100`` in percent; the per-move reachability and
     chain flags of :func:`plain_reach` and :func:`plain_chains`.
     """
-    moves = plain_healthy_task(arm, path, starts, P)
+    moves = plain_healthy_task(arm, path, starts, P, law=law)
     reach = plain_reach(arm, path, moves)
-    ok, _ = plain_chains(arm, path, moves, reach)
+    ok, _ = plain_chains(arm, path, moves, reach, law=law)
     shares, weights = task_weights(path, moves, length)
     r_frac, r_full = task_fractions(reach, shares, weights)
     truth = [r & c for r, c in zip(reach, ok, strict=True)]

@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from conftest import assert_one_line_error
 
 from fttools import paper
 from fttools.cli import main
@@ -485,13 +486,6 @@ def shell(*argv, timeout=300, **kw):
     """Run ``fttools argv`` as a shell would; ``(status, stdout, stderr)``."""
     proc = subprocess.run([*FTTOOLS, *argv], capture_output=True, text=True, timeout=timeout, **kw)
     return proc.returncode, proc.stdout, proc.stderr
-
-
-def assert_one_line_error(status, out, err, *fragments):
-    assert status == 2 and out == "", (status, out, err)
-    assert err.count("\n") == 1 and "Traceback" not in err and "Warning" not in err, err
-    for fragment in fragments:
-        assert fragment in err, err
 
 
 @pytest.mark.parametrize(

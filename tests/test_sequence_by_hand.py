@@ -22,7 +22,7 @@ from conftest import (
 from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
 
-from fttools import Outcome, PlanarArm, simulate_motion
+from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
 from fttools.analysis.sequence import analyse_sequence
 from fttools.analysis.settings import SweepSettings
 from fttools.theory.sampling import self_motion_samples_many
@@ -55,6 +55,8 @@ POINTS = 11
 #: second move succeeds or fails by where it starts (found by a search over random tasks).
 REST_Q0 = np.radians([67.0, 22.0, 59.0])
 REST_TARGETS = np.array([[0.73, 1.65], [1.18, 0.49]])
+#: A weighted law with a gain and a speed cap: the chains of a task must use the task's law.
+WEIGHTED = ControlLaw(gain=2.0, max_speed=1.0, weight=[1.0, 2.0, 3.0])
 
 
 @pytest.mark.parametrize(
@@ -119,19 +121,24 @@ def test_random_tasks_weigh_their_moves_by_length(path):
         assert task.measure("R100", case) == full[col]
 
 
-@pytest.mark.parametrize("length", ["task", "joint"])
-def test_a_cycle_is_its_plain_chains(length):
+@pytest.mark.parametrize(
+    "length, law",
+    [("task", None), ("joint", None), ("task", WEIGHTED)],
+    ids=["task", "joint", "weighted"],
+)
+def test_a_cycle_is_its_plain_chains(length, law):
     """Every reachable lock of a three-move cycle simulated plainly, move after move.
 
     The truth T of the task (every reachable lock through its remaining moves) and R
-    against the same sums written out here; the per-move counts of misses too.
+    against the same sums written out here; the per-move counts of misses too. With a
+    weighted law both the nominal moves and the failed arm's motions use it.
     """
     path = np.array([[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9], [0.9, 0.7]])
-    settings = SweepSettings(configs=3, n_points=POINTS, length=length)
+    settings = SweepSettings(configs=3, n_points=POINTS, length=length, law=law or ControlLaw())
     task = analyse_sequence(TAPERED, path, settings=settings, truth=True)
     starts = self_motion_samples_many(TAPERED, path[:1], settings.configs)[0]
     assert task.valid == len(starts)
-    hand, reach, ok = plain_task_measures(TAPERED, path, starts, POINTS, length)
+    hand, reach, ok = plain_task_measures(TAPERED, path, starts, POINTS, length, law=law)
     for name, values in hand.items():
         for col, case in enumerate(task.cases):
             assert task.measure(name, case) == pytest.approx(

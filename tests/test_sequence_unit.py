@@ -30,6 +30,8 @@ POINTS = 5
         ([[1.5, 1.5, 0.0], [1.0, 1.0, 0.0]], ValueError,
          "a path is a sequence of positions (x, y), got shape (2, 3)"),
         ([[1.5, 1.5]], ValueError, "a task needs at least two positions, got 1"),
+        ([[1.5, 1.5], [np.nan, 0.5]], ValueError, "path contains NaN or infinite values"),
+        ([[1.5, 1.5], ["a", 0.5]], ValueError, "path must be numeric"),
         ([[1.5, 1.5], [3.5, 0.0]], UnreachableTargetError, "x_1"),
         ([[0.0, 0.0], [1.5, 1.5]], ValueError,
          "x_0 = [0.0, 0.0] is at the base of the arm, where the stationary manifolds are "
@@ -40,7 +42,7 @@ POINTS = 5
     ],
 )  # fmt: skip
 def test_bad_paths_say_what_is_wrong(path, error, message):
-    with pytest.raises(error, match=re.escape(message)):
+    with pytest.raises(error, match="^" + re.escape(message)):
         task_path(UNIT, path)
 
 
@@ -53,7 +55,7 @@ def test_a_path_is_returned_as_positions():
 
 def test_what_a_task_refuses():
     path = [X0, paper.XD]
-    with pytest.raises(ValueError, match=re.escape(
+    with pytest.raises(ValueError, match="^" + re.escape(
             "analyse_sequence has no time budget yet: leave time_budget None")):  # fmt: skip
         analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS, time_budget=10.0)
     with pytest.raises(ValueError, match=re.escape(
@@ -122,3 +124,36 @@ def test_locks_inside_a_sink_range_are_simulated():
     simulated = task.moves["simulated"]
     assert simulated[0, 0] > 0  # joint 1
     assert np.all(simulated <= task.moves["locks"] - task.moves["unreachable"])
+
+
+def test_q0_is_at_x0_within_a_tolerance_that_scales_with_the_reach():
+    """q0 may miss x_0 by 1e-9 of the reach (round-off of a user's x_0), no more."""
+    for scale in (1.0, 100.0):
+        arm = PlanarArm(scale * np.ones(3))
+        x0 = arm.fkine(Q0)
+        shift = np.array([1e-9 * arm.reach, 0.0])
+        near = analyse_sequence(arm, [x0 + shift / 2, scale * paper.XD], q0=Q0, n_points=POINTS)
+        assert near.valid == 1
+        with pytest.raises(ValueError, match=r"^q0 places the end effector at"):
+            analyse_sequence(arm, [x0 + 2 * shift, scale * paper.XD], q0=Q0, n_points=POINTS)
+
+
+def test_a_finding_names_its_lock_as_a_user_counts():
+    """The one false claim of a two-move task of the tapered arm (tests/test_cli_json.py).
+
+    Joint 3 locks at the first point of move 1, where the arm is still at x_0; the
+    guarantee covers it, but on move 2, started where the arm came to rest at x_1 with
+    joint 3 still locked, it ends singular.
+    """
+    tapered = PlanarArm([1.0, 0.7, 0.4])
+    path = np.array([[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9]])
+    task = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
+    (finding,) = task.findings
+    assert set(finding) == {"move", "joint", "point", "q_deg", "failed_move", "start_deg",
+                            "outcome", "q_final_deg"}  # fmt: skip
+    named = [finding[k] for k in ("move", "joint", "point", "failed_move", "outcome")]
+    assert named == [1, 3, 1, 2, "singular"]
+    q_lock, start = np.radians(finding["q_deg"]), np.radians(finding["start_deg"])
+    np.testing.assert_allclose(tapered.fkine(q_lock), path[0], atol=1e-9)
+    np.testing.assert_allclose(tapered.fkine(start), path[1], atol=1e-6)
+    assert start[2] == q_lock[2]  # joint 3 stays locked from move 1 on
