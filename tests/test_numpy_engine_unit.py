@@ -219,6 +219,29 @@ def test_a_drifting_loop_is_no_cycle():
     assert not found
 
 
+def test_a_loop_that_moves_after_a_return_is_found_two_returns_later():
+    """A cycle needs two returns in a row with the same period, each back within CYCLE_TOL.
+
+    The point turns at radius 1 once after the test starts watching, then half a turn
+    later at radius 1 + 1e-3: its second crossing has the period of the first but misses
+    it by 1e-3, far more than CYCLE_TOL. The cycle is found at the fourth crossing (two
+    returns on the new circle), not at the second.
+    """
+    test = RecurrenceTest(1, 2)
+    rows, h, at = np.array([0]), 0.02, None
+    start = CYCLE_START_STEPS * h
+    period = 2 * np.pi
+    for k in range(CYCLE_START_STEPS + int(4.5 * period / h)):
+        t = k * h
+        r = 1.0 if t < start + 1.5 * period else 1.0 + 1e-3
+        q = r * np.array([[np.cos(t), np.sin(t)]])
+        f = r * np.array([[-np.sin(t), np.cos(t)]])
+        if test.step(np.array([t]), q, f, rows, np.array([True]))[0] and at is None:
+            at = t
+    assert at is not None and at >= start + 4 * period - h
+    assert test.period[0] == pytest.approx(period, rel=1e-9)
+
+
 def test_a_reset_row_starts_from_nothing():
     """After ``reset`` a row is as new: what a new test holds, the other rows untouched."""
     test = RecurrenceTest(2, 2)
@@ -266,6 +289,30 @@ def test_section_crossing_of_straight_and_tangential_steps():
     assert a[0] == pytest.approx(0.5, abs=1e-15)
     np.testing.assert_allclose(crossing[0], [0.0, 0.0], atol=1e-15)
     assert a[1] == pytest.approx(1.0, abs=1e-3)
+
+
+def test_each_row_starts_newton_from_its_own_linear_guess():
+    """Long curved steps: four Newton steps from each row's own linear guess converge.
+
+    Row 0: 3 rad of the unit circle (from t = -1 to 2) across x₂ = 0; row 1: a straight
+    step of length 10 that crosses x₁ = 0 at a twentieth of its length. The crossing
+    found lies on the plane to round-off (measured 3.6e-15 for row 0); 1e-13 leaves
+    room. A guess from another row's step, or a wrong linear guess, leaves row 0 off the
+    plane by 2.5e-8 or more after four steps.
+    """
+    t0, t1 = -1.0, 2.0
+    y0 = np.array([[np.cos(t0), np.sin(t0)], [-0.5, 0.0]])
+    y1 = np.array([[np.cos(t1), np.sin(t1)], [9.5, 0.0]])
+    f0 = np.array([[-np.sin(t0), np.cos(t0)], [10.0, 0.0]])
+    f1 = np.array([[-np.sin(t1), np.cos(t1)], [10.0, 0.0]])
+    h = np.array([t1 - t0, 1.0])
+    ref = np.array([[1.0, 0.0], [0.0, 0.0]])
+    normal = np.array([[0.0, 1.0], [1.0, 0.0]])
+    a, crossing = section_crossing(y0, y1, f0, f1, h, ref, normal)
+    np.testing.assert_allclose(np.sum(normal * (crossing - ref), axis=-1), 0.0, atol=1e-13)
+    assert a[1] == pytest.approx(0.05, abs=1e-15)
+    # The Hermite interpolant of the circle over 3 rad: the crossing near t = 0.
+    assert t0 + a[0] * (t1 - t0) == pytest.approx(0.0, abs=0.1)
 
 
 def test_a_row_decides_alike_alone_and_in_a_batch():
