@@ -8,6 +8,8 @@ whose slow comparisons on random arms these leave out), the paper's box of joint
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from conftest import UNEQUAL_LINKS, UNEQUAL_XD
@@ -68,6 +70,46 @@ def test_sink_exists_by_hand_and_at_degenerate_angles():
     got = sink_exists(ARM, paper.XD, 2, [np.pi - 1e-3, np.pi, -np.pi + 1e-3])
     assert got.tolist() == [True, False, True]
     assert scan_sink_range(ARM, paper.XD, 2).contains(np.pi)
+
+
+def test_stretches_the_scan_step_resolves_are_found_and_a_coarse_step_may_miss():
+    """Joint 3 of this arm has two stretches 14° wide, symmetric about π (found by a
+    search over random arms). Four samples put both inside one scan interval, whose ends
+    agree in every sign (the slot is a saddle at both): nothing marks it. The default
+    scan finds them, its ends where a dense S(θ) changes (every 1.6e-4 rad)."""
+    arm, xd = PlanarArm([1.290585, 0.497409, 0.750176]), [0.320901, 0.830828]
+    dense = np.linspace(-np.pi, np.pi, 40_001)
+    inside = dense[sink_exists(arm, xd, 3, dense)]
+    found = scan_sink_range(arm, xd, 3)
+    assert len(found.arcs()) == 2 and found.contains(inside).all()
+    step = dense[1] - dense[0]
+    for lo, hi in found.arcs():
+        assert np.abs(inside - lo).min() < step and np.abs(inside - hi).min() < step
+        assert 0.24 < hi - lo < 0.25
+    assert scan_sink_range(arm, xd, 3, samples=4).arcs() == []  # the documented limit
+
+
+def test_sink_exists_keeps_the_shape_of_the_angles():
+    grid = np.radians([[60.0, 180.0], [175.0, -60.0]])
+    flat = sink_exists(ARM, paper.XD, 1, grid.reshape(-1))
+    got = sink_exists(ARM, paper.XD, 1, grid)
+    assert got.shape == (2, 2) and got.reshape(-1).tolist() == flat.tolist()
+    one = sink_exists(ARM, paper.XD, 1, np.pi)
+    assert one.shape == () and bool(one)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: sink_exists(ARM, paper.XD, 1, [0.1, np.nan]), "angles contains NaN"),
+        (lambda: sink_exists(ARM, paper.XD, 1, ["a"]), "angles must be numeric"),
+        (lambda: scan_sink_range(ARM, paper.XD, 1, samples=2),
+         "samples must be an integer >= 3, got 2"),
+    ],
+)  # fmt: skip
+def test_bad_input_names_the_parameter(call, message):
+    with pytest.raises(ValueError, match="^" + re.escape(message)):
+        call()
 
 
 def test_a_singular_gap_narrower_than_the_finest_step_is_found():

@@ -29,7 +29,12 @@ from a scan of ``θ`` instead:
    are cut again, :data:`REFINE_DEPTH` times in all. So a sink stretch
    narrower than the scan step is found as long as it is wider than the
    finest step (``2π / (samples · REFINE_FACTOR^REFINE_DEPTH)``, 1.2e-5 rad by
-   default).
+   default) and an event marks its scan interval. Events that cancel between
+   two samples (a slot that is a saddle at both ends and a sink in between:
+   two sign changes, no sample in the zero band) leave no mark: the scan step
+   must resolve the stretches, which the default's 0.5° does on every arm
+   tested (a coarse scan of 4 samples misses stretches 14° wide that it finds,
+   ``tests/test_sink_scan_unit.py``).
 3. **Singular gaps.** Where links are nearly equal, a sink curve can pass
    through a singular configuration (all links collinear), where it is not
    classified: a gap in the range far narrower than any step (~1e-6 rad).
@@ -375,14 +380,14 @@ def sink_exists(arm: PlanarArm, xd, joint: int, angles, *, law: ControlLaw | Non
     xd : array_like, shape (2,)
     joint : int
         The locked joint, numbered from 1.
-    angles : array_like, shape (K,)
+    angles : array_like, any shape
         Lock angles (radians).
     law : ControlLaw, optional
         Only a (diagonal) weight ``W`` matters; the gain and the cap scale ``J̄ᵢ``.
 
     Returns
     -------
-    numpy.ndarray of bool, shape (K,)
+    numpy.ndarray of bool, the shape of ``angles``
         False at degenerate angles (a whole curve of the slice stationary).
 
     Examples
@@ -397,8 +402,8 @@ def sink_exists(arm: PlanarArm, xd, joint: int, angles, *, law: ControlLaw | Non
     [False, True]
     """
     xd, law, band, _, _ = _validated(arm, xd, joint, law, DEFAULT_ZERO_BAND, 3, DEFAULT_TOL)
-    theta = np.atleast_1d(as_float_array(angles, "angles")).reshape(-1)
-    return _Slices(arm, xd, joint, law, band).states(theta).sink
+    theta = as_float_array(angles, "angles")
+    return _Slices(arm, xd, joint, law, band).states(theta.reshape(-1)).sink.reshape(theta.shape)
 
 
 def scan_sink_range(
@@ -434,7 +439,9 @@ def scan_sink_range(
         Half-width of the band around zero of ``det J̄ᵢ / ‖J̄ᵢ‖_F²`` in which the
         scan looks closer. Must lie in ``[0, 1)``.
     samples : int, optional
-        Lock angles of the first scan (default :data:`DEFAULT_SAMPLES`).
+        Lock angles of the first scan (default :data:`DEFAULT_SAMPLES`). Fewer
+        are faster but may miss a sink stretch narrower than the scan step whose
+        events cancel between two samples (module notes, step 2).
     tol : float, optional
         Accuracy of the ends (radians); each end returned is on the sink side,
         within ``tol`` of the change.
