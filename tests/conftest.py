@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
@@ -14,12 +16,18 @@ from fttools.theory.reachable import target_reachable
 
 # Numerical property tests: no per-example deadline (timings vary on CI), a
 # fixed derandomised profile so a failure reproduces.
+#: mutmut (``make mutation``) runs the suite in its main process, then each mutant's
+#: tests in a fork of it: a class's property test then runs from a second instance of
+#: the class, which hypothesis reports as differing executors. Harmless there (the
+#: examples are derandomised), and the fork is what makes the mutation run fast.
+UNDER_MUTMUT = "MUTANT_UNDER_TEST" in os.environ
 settings.register_profile(
     "fttools",
     max_examples=60,
     deadline=None,
     derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow],
+    suppress_health_check=[HealthCheck.too_slow]
+    + ([HealthCheck.differing_executors] if UNDER_MUTMUT else []),
 )
 settings.load_profile("fttools")
 
