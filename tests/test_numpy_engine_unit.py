@@ -315,6 +315,22 @@ def test_each_row_starts_newton_from_its_own_linear_guess():
     assert t0 + a[0] * (t1 - t0) == pytest.approx(0.0, abs=0.1)
 
 
+def test_a_crossing_is_always_within_its_step():
+    """Newton on the interpolant is clamped to the step: 0 ≤ α ≤ 1 for any derivatives.
+
+    Random one-joint steps from below the plane x = 0 to on or above it, with end
+    derivatives that need not agree with the step (the interpolant may leave it:
+    unclamped, α reached -6 000 and 3 000 on these).
+    """
+    rng = np.random.default_rng(3)
+    K = 2000
+    y0, y1 = -rng.uniform(0.01, 1.0, (K, 1)), rng.uniform(0.0, 1.0, (K, 1))
+    f0, f1 = rng.uniform(-3.0, 5.0, (K, 1)), rng.uniform(-3.0, 5.0, (K, 1))
+    a, crossing = section_crossing(y0, y1, f0, f1, np.ones(K), np.zeros((K, 1)), np.ones((K, 1)))
+    assert np.all((a >= 0.0) & (a <= 1.0))
+    assert np.isfinite(crossing).all()
+
+
 def test_a_row_decides_alike_alone_and_in_a_batch():
     """No row's outcome, time or end depends on the rows it is simulated with."""
     q0, locked = _locks(6, seed=11)

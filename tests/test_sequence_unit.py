@@ -67,13 +67,20 @@ def test_what_a_task_refuses():
     target = analyse_target(UNIT, paper.XD)
     with pytest.raises(ValueError, match=re.escape("1 target analyses for 2 moves")):
         analyse_sequence(UNIT, [X0, paper.XD, X0], q0=Q0, n_points=POINTS, targets=[target])
-    with pytest.raises(ValueError, match="3R"):
+    planar = "the analysis of a sequence of moves (§V): implemented for the planar 3R"
+    with pytest.raises(ValueError, match="^" + re.escape(planar)):
         analyse_sequence(PlanarArm([1.0, 1.0, 1.0, 1.0]), path, n_points=POINTS)
+    # A misspelt keyword is named with the valid ones, which do not offer time_budget.
+    with pytest.raises(TypeError, match=r"^analyse_sequence\(\) got an unexpected") as info:
+        analyse_sequence(UNIT, path, q0=Q0, time_budgt=10.0)
+    assert "valid keywords: q0, settings, targets, truth, configs" in str(info.value)
+    assert "time_budget" not in str(info.value)
 
 
 def test_counts_breaks_and_targets_of_one_configuration():
     path = np.array([X0, paper.XD, [-1.0, 1.0]])
     task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
+    assert task.truth is None and "truth_failed" not in task.moves  # no truth unless asked
     assert task.configurations == 1 and task.valid == 1 and task.n_moves == 2
     # One configuration: every move has POINTS lock points per joint.
     np.testing.assert_array_equal(task.moves["locks"], np.full((2, 3), POINTS))
@@ -157,3 +164,24 @@ def test_a_finding_names_its_lock_as_a_user_counts():
     np.testing.assert_allclose(tapered.fkine(q_lock), path[0], atol=1e-9)
     np.testing.assert_allclose(tapered.fkine(start), path[1], atol=1e-6)
     assert start[2] == q_lock[2]  # joint 3 stays locked from move 1 on
+    # It ends singular: all links in line (σ_min of J near 0), joint 3 still locked.
+    q_final = np.radians(finding["q_final_deg"])
+    assert q_final[2] == q_lock[2]
+    assert np.linalg.svd(tapered.jacob(q_final), compute_uv=False)[-1] < 1e-3
+
+
+def test_simulated_locks_end_alike_with_or_without_the_others():
+    """The guarantee's simulated locks fail alike whether or not every other lock runs too.
+
+    On this task (found by a search over random tasks) no lock of move 1 needs a
+    simulation and 3 of the 10 of move 2 fail: the chains must still simulate move 2
+    when move 1 has nothing to simulate.
+    """
+    tapered = PlanarArm([1.0, 0.7, 0.4])
+    path = np.array([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]])
+    alone = analyse_sequence(tapered, path, configs=4, n_points=9)
+    assert alone.moves["simulated"].tolist() == [[0, 0, 0], [10, 0, 0]]
+    assert alone.moves["failed"].tolist() == [[0, 0, 0], [3, 0, 0]]
+    every = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
+    np.testing.assert_array_equal(every.moves["failed"], alone.moves["failed"])
+    np.testing.assert_array_equal(every.moves["simulated"], alone.moves["simulated"])
