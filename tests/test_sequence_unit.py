@@ -170,18 +170,28 @@ def test_a_finding_names_its_lock_as_a_user_counts():
     assert np.linalg.svd(tapered.jacob(q_final), compute_uv=False)[-1] < 1e-3
 
 
-def test_simulated_locks_end_alike_with_or_without_the_others():
+@pytest.mark.parametrize(
+    "path, simulated, failed",
+    [
+        ([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]], [[0, 0, 0], [10, 0, 0]],
+         [[0, 0, 0], [3, 0, 0]]),
+        ([[0.656, 0.913], [-0.83, -0.257], [-0.029, -0.833]], [[1, 0, 0], [2, 0, 0]],
+         [[1, 0, 0], [0, 0, 0]]),
+    ],
+    ids=["none-in-move-1", "one-in-move-1"],
+)  # fmt: skip
+def test_simulated_locks_end_alike_with_or_without_the_others(path, simulated, failed):
     """The guarantee's simulated locks fail alike whether or not every other lock runs too.
 
-    On this task (found by a search over random tasks) no lock of move 1 needs a
-    simulation and 3 of the 10 of move 2 fail: the chains must still simulate move 2
-    when move 1 has nothing to simulate.
+    On these tasks (found by a search over random tasks) move 1 has no lock to simulate,
+    or one, that fails: the chains must simulate a move with no lock or a single one of
+    its own as any other.
     """
     tapered = PlanarArm([1.0, 0.7, 0.4])
-    path = np.array([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]])
+    path = np.array(path)
     alone = analyse_sequence(tapered, path, configs=4, n_points=9)
-    assert alone.moves["simulated"].tolist() == [[0, 0, 0], [10, 0, 0]]
-    assert alone.moves["failed"].tolist() == [[0, 0, 0], [3, 0, 0]]
+    assert alone.moves["simulated"].tolist() == simulated
+    assert alone.moves["failed"].tolist() == failed
     every = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
     np.testing.assert_array_equal(every.moves["failed"], alone.moves["failed"])
     np.testing.assert_array_equal(every.moves["simulated"], alone.moves["simulated"])
