@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
 from fttools.analysis.sequence import analyse_sequence
 from fttools.analysis.settings import SweepSettings
+from fttools.analysis.target import analyse_target
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.util.circle import wrap
 
@@ -48,6 +49,15 @@ TWO_MOVES = np.array([[2.0, 0.0], [2.0, 0.5], [0.5, 0.5]])
 THREE_MOVES = np.array([[2.0, 0.0], [2.0, 0.5], [0.5, 0.5], [0.5, 1.5]])
 TWO_LENGTHS = np.array([0.5, 1.5])
 THREE_LENGTHS = np.array([0.5, 1.5, 1.0])
+#: A task shorter than 1 in all, from another configuration (found by a search over
+#: random short tasks on which the weighting shows): lengths 0.12 and 0.37.
+SHORT_Q0 = np.radians([49.306, -82.877, -165.25])
+SHORT_LENGTHS = np.array([0.12, 0.37])
+_SHORT_DIRECTIONS = np.array([[0.1922, -0.9814], [0.2672, 0.9636]])
+SHORT_MOVES = PlanarArm([1.0, 1.0, 1.0]).fkine(SHORT_Q0) + np.vstack(
+    [[0.0, 0.0], np.cumsum(SHORT_LENGTHS[:, None] * _SHORT_DIRECTIONS
+                           / np.linalg.norm(_SHORT_DIRECTIONS, axis=1, keepdims=True), axis=0)]
+)  # fmt: skip
 #: A configuration of the unit arm at x_0 = (2, 0), elbows bent the same way.
 Q0 = np.array([-np.pi / 3, np.pi / 3, np.pi / 3])
 POINTS = 11
@@ -60,14 +70,17 @@ WEIGHTED = ControlLaw(gain=2.0, max_speed=1.0, weight=[1.0, 2.0, 3.0])
 
 
 @pytest.mark.parametrize(
-    "path, lengths", [(TWO_MOVES, TWO_LENGTHS), (THREE_MOVES, THREE_LENGTHS)], ids=["two", "three"]
-)
-def test_moves_weigh_by_their_share_of_the_task_length(path, lengths):
+    "path, lengths, q0",
+    [(TWO_MOVES, TWO_LENGTHS, Q0), (THREE_MOVES, THREE_LENGTHS, Q0),
+     (SHORT_MOVES, SHORT_LENGTHS, SHORT_Q0)],
+    ids=["two", "three", "short"],
+)  # fmt: skip
+def test_moves_weigh_by_their_share_of_the_task_length(path, lengths, q0):
     """f_R = Σ_j (L_j / L) Σ_p w_p r_jp with the lengths known by construction."""
     np.testing.assert_allclose(np.linalg.norm(np.diff(path, axis=0), axis=-1), lengths)
-    np.testing.assert_allclose(UNIT.fkine(Q0), path[0], atol=1e-12)
-    task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS)
-    moves = plain_healthy_task(UNIT, path, Q0, POINTS)
+    np.testing.assert_allclose(UNIT.fkine(q0), path[0], atol=1e-12)
+    task = analyse_sequence(UNIT, path, q0=q0, n_points=POINTS)
+    moves = plain_healthy_task(UNIT, path, q0, POINTS)
     reach = plain_reach(UNIT, path, moves)
     w = trapezoid_weights(POINTS)
     # per_move[j, c, p]: case c (any, 1, 2, 3) at point p of move j, the one configuration.
@@ -191,3 +204,26 @@ def test_the_next_move_starts_where_the_failed_arm_came_to_rest():
     missed = np.array([(r & ~c).sum(axis=(0, 1)) for r, c in zip(reach, ok, strict=True)])
     np.testing.assert_array_equal(missed[0], [8, 0, 0])
     np.testing.assert_array_equal(task.moves["truth_failed"], missed)
+
+
+def test_a_lock_is_simulated_where_a_sink_range_of_a_remaining_target_holds_it():
+    """The guarantee (§V) simulates a lock that can reach every remaining target and whose
+    angle lies in the sink range of one of them; what fails among those is what the
+    plain chains say. On this task (tests/test_sequence_unit.py) move 1 has no such lock.
+    """
+    path = np.array([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]])
+    task = analyse_sequence(TAPERED, path, configs=4, n_points=POINTS)
+    starts = self_motion_samples_many(TAPERED, path[:1], 4)[0]
+    moves = plain_healthy_task(TAPERED, path, starts, POINTS)
+    reach = plain_reach(TAPERED, path, moves)
+    ok, _ = plain_chains(TAPERED, path, moves, reach)
+    targets = [analyse_target(TAPERED, x) for x in path[1:]]
+    for j, (qm, r, c) in enumerate(zip(moves, reach, ok, strict=True)):
+        held = np.zeros(qm.shape, dtype=bool)
+        for target in targets[j:]:
+            for i in range(3):
+                held[..., i] |= target.sink_ranges[i].contains(qm[..., i])
+        need = r & held
+        np.testing.assert_array_equal(task.moves["simulated"][j], need.sum(axis=(0, 1)))
+        np.testing.assert_array_equal(task.moves["failed"][j], (need & ~c).sum(axis=(0, 1)))
+    assert task.moves["simulated"][0].sum() == 0 < task.moves["failed"][1].sum()

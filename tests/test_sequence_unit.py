@@ -16,6 +16,7 @@ from fttools.analysis.sequence import analyse_sequence, task_path
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.target import analyse_target
 from fttools.errors import MemoryLimitError, UnreachableTargetError
+from fttools.theory.sampling import self_motion_samples_many
 
 UNIT = PlanarArm()
 Q0 = np.radians([30.0, 40.0, 50.0])
@@ -31,6 +32,10 @@ POINTS = 5
          "a path is a sequence of positions (x, y), got shape (2, 3)"),
         ([[1.5, 1.5]], ValueError, "a task needs at least two positions, got 1"),
         ([[1.5, 1.5], [np.nan, 0.5]], ValueError, "path contains NaN or infinite values"),
+        # Both limits scale with the reach (3 here): 2e-4 from the base is within
+        # CRITICAL_MARGIN (1e-4) of the reach, 2e-9 apart within SAME_POSITION_TOL (1e-9).
+        ([[2e-4, 0.0], [1.5, 1.5]], ValueError, "x_0 = [0.0002, 0.0] is at the base"),
+        ([[1.5, 1.5], [1.5, 1.5 + 2e-9]], ValueError, "positions x_0 and x_1 of the path are"),
         ([[1.5, 1.5], ["a", 0.5]], ValueError, "path must be numeric"),
         ([[1.5, 1.5], [3.5, 0.0]], UnreachableTargetError, "x_1"),
         ([[0.0, 0.0], [1.5, 1.5]], ValueError,
@@ -58,6 +63,8 @@ def test_what_a_task_refuses():
     with pytest.raises(ValueError, match="^" + re.escape(
             "analyse_sequence has no time budget yet: leave time_budget None")):  # fmt: skip
         analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS, time_budget=10.0)
+    with pytest.raises(ValueError, match=r"^q0 contains NaN"):
+        analyse_sequence(UNIT, path, q0=[np.nan, 0.0, 0.0], n_points=POINTS)
     with pytest.raises(ValueError, match=re.escape(
             "q0 must be one configuration of 3 angles, got (2, 3)")):  # fmt: skip
         analyse_sequence(UNIT, path, q0=[Q0, Q0], n_points=POINTS)
@@ -122,6 +129,44 @@ def test_the_settings_are_kept_and_a_given_start_counts_once_for_memory():
     with pytest.raises(MemoryLimitError, match=r"\(1 move from 1 start configurations\)"):
         analyse_sequence(UNIT, path, q0=Q0, n_points=10**9)
     analyse_sequence(UNIT, path, q0=Q0, configs=10**7, n_points=POINTS)  # not refused
+    # Without q0, every configuration of x_0: configs per self-motion manifold.
+    manifolds = len(self_motion_samples_many(UNIT, [X0], 1)[0])
+    starts = rf"\(1 move from {manifolds * 10**5} start configurations\)"
+    with pytest.raises(MemoryLimitError, match=starts):
+        analyse_sequence(UNIT, path, configs=10**5, n_points=10**5)
+
+
+def test_the_readings_of_the_settings_reach_the_targets_and_the_guarantee():
+    path = [[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9]]
+    tapered = PlanarArm([1.0, 0.7, 0.4])
+    box = analyse_sequence(tapered, path, configs=4, n_points=9, reachability="box",
+                           zero_band=0.2)  # fmt: skip
+    assert {t.zero_band for t in box.targets} == {0.2}
+    joint = analyse_sequence(tapered, path, configs=4, n_points=9)
+    # The box reading (B_xd as a box) guarantees less than the joint reading here.
+    assert box.moves["unreachable"].sum() > joint.moves["unreachable"].sum()
+
+
+def test_what_a_task_records():
+    """Counts as integers, the truth's names, the version, the key and the time taken."""
+    import fttools
+
+    path = np.array([X0, paper.XD])
+    task = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS, truth=True)
+    assert all(v.dtype == np.int64 for v in task.moves.values())
+    assert set(task.truth) == {"T100", "Tavg", "Tsens"}
+    assert task.version == fttools.__version__
+    assert re.fullmatch("[0-9a-f]{64}", task.key)
+    assert 0.0 <= task.elapsed < 600.0
+    # The key changes with what determines the result: the path, q0, the truth.
+    others = [
+        analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS),
+        analyse_sequence(UNIT, [X0, [-1.0, 1.0]], q0=Q0, n_points=POINTS, truth=True),
+        analyse_sequence(UNIT, [X0, paper.XD], n_points=POINTS, configs=2, truth=True),
+    ]
+    assert len({task.key, *(o.key for o in others)}) == 4
+    again = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS, truth=True)
+    assert again.key == task.key
 
 
 def test_locks_inside_a_sink_range_are_simulated():
@@ -156,6 +201,7 @@ def test_a_finding_names_its_lock_as_a_user_counts():
     path = np.array([[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9]])
     task = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
     (finding,) = task.findings
+    assert analyse_sequence(tapered, path, configs=4, n_points=9).findings == []  # truth only
     assert set(finding) == {"move", "joint", "point", "q_deg", "failed_move", "start_deg",
                             "outcome", "q_final_deg"}  # fmt: skip
     named = [finding[k] for k in ("move", "joint", "point", "failed_move", "outcome")]
