@@ -152,3 +152,86 @@ def test_the_zero_band_only_decides_where_to_look_closer(zero_band):
 def test_only_one_target():
     with pytest.raises(ValueError, match=r"x_d must have shape \(2,\)"):
         scan_sink_range(ARM, [[1.5, 1.5], [1.0, 1.0]], 1)
+
+
+# --------------------------------------------------------------------------------------
+# The scan's pieces by hand (white-box: each decides only where the scan looks closer or
+# how a degenerate angle is probed, which the ranges above rarely show).
+
+
+def _states(K, **given):
+    """States of K angles with one slot each that agree everywhere unless ``given``."""
+    from fttools.theory.sink_scan import _States
+
+    base = dict(sink=np.zeros(K, bool), degenerate=np.zeros(K, bool),
+                exists=np.ones((K, 1), bool), valid=np.ones((K, 1), bool),
+                det_sign=np.ones((K, 1)), trace_sign=-np.ones((K, 1)),
+                in_band=np.zeros((K, 1), bool), side=np.ones((K, 1)))  # fmt: skip
+    for name, value in given.items():
+        base[name] = np.asarray(value, dtype=base[name].dtype).reshape(base[name].shape)
+    return _States(**base)
+
+
+def test_each_event_alone_marks_its_interval():
+    from fttools.theory.sink_scan import _events
+
+    # Row r of the pair differs from the reference row in one field only.
+    a = _states(1)
+    cases = {
+        "sink": dict(sink=[True]),
+        "degenerate": dict(degenerate=[True]),
+        "exists": dict(exists=[False], valid=[False], det_sign=[0.0], trace_sign=[0.0]),
+        "valid": dict(valid=[False], det_sign=[0.0], trace_sign=[0.0]),
+        "det flips": dict(det_sign=[-1.0]),
+        "trace flips where det > 0": dict(trace_sign=[1.0]),
+    }
+    for name, change in cases.items():
+        b = _states(1, **change)
+        assert _events(a, b, band=False).tolist() == [True], name
+        assert _events(b, a, band=False).tolist() == [True], name
+    # A trace flip where det < 0 (a saddle either way) is no event; nor is a flip of
+    # the signs of a slot that is not valid at one end.
+    saddle = _states(1, det_sign=[-1.0])
+    assert not _events(saddle, _states(1, det_sign=[-1.0], trace_sign=[1.0]), band=False)[0]
+    half = _states(1, det_sign=[1.0])
+    invalid = _states(1, valid=[False], det_sign=[-1.0], exists=[True])
+    assert _events(half, invalid, band=False)[0]  # validity differs: an event
+    gone = _states(1, valid=[False], exists=[True], det_sign=[-1.0])
+    assert not _events(gone, _states(1, valid=[False], exists=[True], det_sign=[1.0]),
+                       band=False)[0]  # fmt: skip
+    # The zero band flags only with band=True, at either end, row by row.
+    same = _states(2)
+    banded = _states(2, in_band=[True, False])
+    assert _events(same, same, band=True).tolist() == [False, False]
+    assert _events(banded, same, band=True).tolist() == [True, False]
+    assert _events(same, banded, band=True).tolist() == [True, False]
+    assert _events(same, banded, band=False).tolist() == [False, False]
+    # With the band, an interval with another event stays flagged.
+    flipped = _states(2, det_sign=[1.0, -1.0])
+    assert _events(same, flipped, band=True).tolist() == [False, True]
+
+
+def test_the_sub_intervals_chain_their_ends():
+    from fttools.theory.sink_scan import _chain
+
+    # Two intervals cut into three parts: ends (0, 1, 2, 3) and (4, 5, 6, 7).
+    left = _states(2, det_sign=[0.0, 4.0])
+    inner = _states(4, det_sign=[1.0, 2.0, 5.0, 6.0])
+    right = _states(2, det_sign=[3.0, 7.0])
+    lo, hi = _chain(left, inner, right)
+    assert lo.det_sign[:, 0].tolist() == [0, 1, 2, 4, 5, 6]
+    assert hi.det_sign[:, 0].tolist() == [1, 2, 3, 5, 6, 7]
+    assert lo.sink.shape == (6,) and lo.exists.shape == (6, 1)
+
+
+def test_a_degenerate_angle_is_probed_towards_the_other_end():
+    """Joint 2 of the paper's arm at π: degenerate, with sinks on both sides (above)."""
+    from fttools.model.checked import check_target
+    from fttools.theory.sink_scan import _Slices
+
+    slices = _Slices(ARM, check_target(ARM, paper.XD), 2, ControlLaw(), 0.0)
+    theta = np.array([np.pi, 0.5])
+    assert slices.states(theta).degenerate.tolist() == [True, False]
+    assert slices.states(theta).sink.tolist() == [False, False]
+    got = slices.sink_at(theta, np.array([np.pi - 0.3, 0.4]))
+    assert got.tolist() == [True, False]
