@@ -206,12 +206,19 @@ def test_the_next_move_starts_where_the_failed_arm_came_to_rest():
     np.testing.assert_array_equal(task.moves["truth_failed"], missed)
 
 
-def test_a_lock_is_simulated_where_a_sink_range_of_a_remaining_target_holds_it():
+@pytest.mark.parametrize(
+    "path",
+    [[[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]],
+     [[0.656, 0.913], [-0.83, -0.257], [-0.029, -0.833]]],
+    ids=["none-in-move-1", "one-in-move-1"],
+)  # fmt: skip
+def test_a_lock_is_simulated_where_a_sink_range_of_a_remaining_target_holds_it(path):
     """The guarantee (§V) simulates a lock that can reach every remaining target and whose
     angle lies in the sink range of one of them; what fails among those is what the
-    plain chains say. On this task (tests/test_sequence_unit.py) move 1 has no such lock.
+    plain chains say. On these tasks (tests/test_sequence_unit.py) move 1 has no such
+    lock, or one.
     """
-    path = np.array([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]])
+    path = np.array(path)
     task = analyse_sequence(TAPERED, path, configs=4, n_points=POINTS)
     starts = self_motion_samples_many(TAPERED, path[:1], 4)[0]
     moves = plain_healthy_task(TAPERED, path, starts, POINTS)
@@ -226,4 +233,4 @@ def test_a_lock_is_simulated_where_a_sink_range_of_a_remaining_target_holds_it()
         need = r & held
         np.testing.assert_array_equal(task.moves["simulated"][j], need.sum(axis=(0, 1)))
         np.testing.assert_array_equal(task.moves["failed"][j], (need & ~c).sum(axis=(0, 1)))
-    assert task.moves["simulated"][0].sum() == 0 < task.moves["failed"][1].sum()
+    assert task.moves["simulated"].sum() > 0

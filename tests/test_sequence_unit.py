@@ -241,3 +241,27 @@ def test_simulated_locks_end_alike_with_or_without_the_others(path, simulated, f
     every = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
     np.testing.assert_array_equal(every.moves["failed"], alone.moves["failed"])
     np.testing.assert_array_equal(every.moves["simulated"], alone.moves["simulated"])
+
+
+def test_the_second_memory_check_counts_the_locks_to_simulate(monkeypatch):
+    """Before it simulates, the task checks its memory again with the locks to simulate.
+
+    The budget is set between the first estimate (trajectories and flags) and the
+    second (with every reachable lock simulated, as with the truth).
+    """
+    import fttools.analysis.memory as memory
+
+    tapered = PlanarArm([1.0, 0.7, 0.4])
+    path = np.array([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]])
+    task = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
+    simulated = int((task.moves["locks"] - task.moves["unreachable"]).sum())
+    C = task.configurations
+    first = memory.sequence_memory_estimate(tapered, 2, task.settings, configurations=C)
+    second = memory.sequence_memory_estimate(
+        tapered, 2, task.settings, configurations=C, simulated=simulated
+    )
+    assert first.total < second.total
+    budget = (first.total + second.total) // 2
+    monkeypatch.setattr(memory, "memory_budget", lambda: (budget, 10 * budget))
+    with pytest.raises(MemoryLimitError, match=f", {simulated} locks simulated"):
+        analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
