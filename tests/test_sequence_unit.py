@@ -157,14 +157,21 @@ def test_what_a_task_records():
     assert set(task.truth) == {"T100", "Tavg", "Tsens"}
     assert task.version == fttools.__version__
     assert re.fullmatch("[0-9a-f]{64}", task.key)
-    assert 0.0 <= task.elapsed < 600.0
-    # The key changes with what determines the result: the path, q0, the truth.
+    assert 0.0 < task.elapsed < 600.0
+    # The key changes with what determines the result: the truth, the path, q0 (another
+    # configuration at x_0, or none), the target analyses passed in.
+    other_q0 = self_motion_samples_many(UNIT, [X0], 2)[0][-1]
+    assert np.linalg.norm(other_q0 - Q0) > 0.1
     others = [
         analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS),
         analyse_sequence(UNIT, [X0, [-1.0, 1.0]], q0=Q0, n_points=POINTS, truth=True),
-        analyse_sequence(UNIT, [X0, paper.XD], n_points=POINTS, configs=2, truth=True),
+        analyse_sequence(UNIT, path, q0=other_q0, n_points=POINTS, truth=True),
+        analyse_sequence(UNIT, path, n_points=POINTS, configs=2, truth=True),
+        analyse_sequence(
+            UNIT, path, q0=Q0, n_points=POINTS, truth=True, targets=list(task.targets)
+        ),
     ]
-    assert len({task.key, *(o.key for o in others)}) == 4
+    assert len({task.key, *(o.key for o in others)}) == 1 + len(others)
     again = analyse_sequence(UNIT, path, q0=Q0, n_points=POINTS, truth=True)
     assert again.key == task.key
 
