@@ -349,3 +349,10 @@ def test_a_row_decides_alike_alone_and_in_a_batch():
         # carries that along: measured 1.3e-10 relative in the stop time.
         np.testing.assert_allclose(alone.time, batch.time[i], rtol=1e-8, err_msg=str(i))
         np.testing.assert_allclose(alone.q_final, batch.q_final[i], atol=1e-8, err_msg=str(i))
+
+
+def test_an_engine_says_its_class_and_name():
+    from fttools.theory.engines import choose_engine
+    from fttools.theory.options import MotionOptions
+
+    assert repr(choose_engine("numpy", TAPERED, MotionOptions())) == "<NumpyEngine 'numpy'>"
