@@ -87,6 +87,10 @@ def test_stretches_the_scan_step_resolves_are_found_and_a_coarse_step_may_miss()
         assert np.abs(inside - lo).min() < step and np.abs(inside - hi).min() < step
         assert 0.24 < hi - lo < 0.25
     assert scan_sink_range(arm, xd, 3, samples=4).arcs() == []  # the documented limit
+    # Eight samples (45° apart) put no sample inside either stretch: the refinement around
+    # the events between them finds both, across ±π as well, with the same ends.
+    coarse = scan_sink_range(arm, xd, 3, samples=8)
+    np.testing.assert_allclose(np.array(coarse.arcs()), np.array(found.arcs()), atol=4e-9)
 
 
 def test_sink_exists_keeps_the_shape_of_the_angles():
