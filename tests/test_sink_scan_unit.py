@@ -109,6 +109,15 @@ def test_sink_exists_keeps_the_shape_of_the_angles():
         (lambda: sink_exists(ARM, paper.XD, 1, ["a"]), "angles must be numeric"),
         (lambda: scan_sink_range(ARM, paper.XD, 1, samples=2),
          "samples must be an integer >= 3, got 2"),
+        (lambda: scan_sink_range(ARM, paper.XD, 1, zero_band=1.5),
+         "zero_band must be a number in [0, 1), got 1.5"),
+        (lambda: scan_sink_range(ARM, paper.XD, 1, tol=-1.0),
+         "tol must be a positive number, got -1.0"),
+        (lambda: scan_sink_range(PlanarArm([1.0, 1.0, 1.0, 1.0]), paper.XD, 1),
+         "the sink scan: implemented for the planar 3R positioner"),
+        (lambda: scan_sink_range(ARM, paper.XD, 1,
+                                 law=ControlLaw(weight=[[2, 0.5, 0], [0.5, 2, 0], [0, 0, 1]])),
+         "rest configurations are computed from eqs. (14)-(16), valid for W = I or a diagonal W"),
     ],
 )  # fmt: skip
 def test_bad_input_names_the_parameter(call, message):
