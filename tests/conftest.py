@@ -14,13 +14,13 @@ from fttools import Outcome, PlanarArm, paper, simulate_motion
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.reachable import target_reachable
 
-# Numerical property tests: no per-example deadline (timings vary on CI), a
-# fixed derandomised profile so a failure reproduces.
 #: mutmut (``make mutation``) runs the suite in its main process, then each mutant's
 #: tests in a fork of it: a class's property test then runs from a second instance of
 #: the class, which hypothesis reports as differing executors. Harmless there (the
 #: examples are derandomised), and the fork is what makes the mutation run fast.
 UNDER_MUTMUT = "MUTANT_UNDER_TEST" in os.environ
+# Numerical property tests: no per-example deadline (timings vary on CI), a
+# fixed derandomised profile so a failure reproduces.
 settings.register_profile(
     "fttools",
     max_examples=60,

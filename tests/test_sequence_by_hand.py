@@ -21,6 +21,7 @@ from conftest import (
 )
 from hypothesis import Phase, assume, given, settings
 from hypothesis import strategies as st
+from test_sequence_unit import NONE_IN_MOVE_1, ONE_IN_MOVE_1
 
 from fttools import ControlLaw, Outcome, PlanarArm, simulate_motion
 from fttools.analysis.sequence import analyse_sequence
@@ -207,18 +208,14 @@ def test_the_next_move_starts_where_the_failed_arm_came_to_rest():
 
 
 @pytest.mark.parametrize(
-    "path",
-    [[[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]],
-     [[0.656, 0.913], [-0.83, -0.257], [-0.029, -0.833]]],
-    ids=["none-in-move-1", "one-in-move-1"],
-)  # fmt: skip
+    "path", [NONE_IN_MOVE_1, ONE_IN_MOVE_1], ids=["none-in-move-1", "one-in-move-1"]
+)
 def test_a_lock_is_simulated_where_a_sink_range_of_a_remaining_target_holds_it(path):
     """The guarantee (§V) simulates a lock that can reach every remaining target and whose
     angle lies in the sink range of one of them; what fails among those is what the
     plain chains say. On these tasks (tests/test_sequence_unit.py) move 1 has no such
     lock, or one.
     """
-    path = np.array(path)
     task = analyse_sequence(TAPERED, path, configs=4, n_points=POINTS)
     starts = self_motion_samples_many(TAPERED, path[:1], 4)[0]
     moves = plain_healthy_task(TAPERED, path, starts, POINTS)

@@ -22,6 +22,15 @@ UNIT = PlanarArm()
 Q0 = np.radians([30.0, 40.0, 50.0])
 X0 = UNIT.fkine(Q0)
 POINTS = 5
+#: The tapered arm of Chapter 6 and tasks of it, each analysed at 4 configurations per
+#: manifold and 9 points per move.
+TAPERED = PlanarArm([1.0, 0.7, 0.4])
+#: A task of two moves whose guarantee holds one false claim (tests/test_cli_json.py).
+FALSE_CLAIM = np.array([[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9]])
+#: Tasks of two moves (found by a search over random tasks) where move 1 has no lock
+#: that needs a simulation, or one, which fails.
+NONE_IN_MOVE_1 = np.array([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]])
+ONE_IN_MOVE_1 = np.array([[0.656, 0.913], [-0.83, -0.257], [-0.029, -0.833]])
 
 
 @pytest.mark.parametrize(
@@ -137,12 +146,11 @@ def test_the_settings_are_kept_and_a_given_start_counts_once_for_memory():
 
 
 def test_the_readings_of_the_settings_reach_the_targets_and_the_guarantee():
-    path = [[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9]]
-    tapered = PlanarArm([1.0, 0.7, 0.4])
-    box = analyse_sequence(tapered, path, configs=4, n_points=9, reachability="box",
+    path = FALSE_CLAIM
+    box = analyse_sequence(TAPERED, path, configs=4, n_points=9, reachability="box",
                            zero_band=0.2)  # fmt: skip
     assert {t.zero_band for t in box.targets} == {0.2}
-    joint = analyse_sequence(tapered, path, configs=4, n_points=9)
+    joint = analyse_sequence(TAPERED, path, configs=4, n_points=9)
     # The box reading (B_xd as a box) guarantees less than the joint reading here.
     assert box.moves["unreachable"].sum() > joint.moves["unreachable"].sum()
 
@@ -178,8 +186,7 @@ def test_what_a_task_records():
 
 def test_locks_inside_a_sink_range_are_simulated():
     """The tapered arm's joint 1 has a sink range that trajectories cross (Chapter 6)."""
-    tapered = PlanarArm([1.0, 0.7, 0.4])
-    task = analyse_sequence(tapered, [[0.9, 0.7], [0.735, 0.735]], configs=4, n_points=11)
+    task = analyse_sequence(TAPERED, [[0.9, 0.7], [0.735, 0.735]], configs=4, n_points=11)
     simulated = task.moves["simulated"]
     assert simulated[0, 0] > 0  # joint 1
     assert np.all(simulated <= task.moves["locks"] - task.moves["unreachable"])
@@ -204,32 +211,29 @@ def test_a_finding_names_its_lock_as_a_user_counts():
     guarantee covers it, but on move 2, started where the arm came to rest at x_1 with
     joint 3 still locked, it ends singular.
     """
-    tapered = PlanarArm([1.0, 0.7, 0.4])
-    path = np.array([[0.9, 0.7], [-0.5, 1.1], [0.6, -0.9]])
-    task = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
+    path = FALSE_CLAIM
+    task = analyse_sequence(TAPERED, path, configs=4, n_points=9, truth=True)
     (finding,) = task.findings
-    assert analyse_sequence(tapered, path, configs=4, n_points=9).findings == []  # truth only
+    assert analyse_sequence(TAPERED, path, configs=4, n_points=9).findings == []  # truth only
     assert set(finding) == {"move", "joint", "point", "q_deg", "failed_move", "start_deg",
                             "outcome", "q_final_deg"}  # fmt: skip
     named = [finding[k] for k in ("move", "joint", "point", "failed_move", "outcome")]
     assert named == [1, 3, 1, 2, "singular"]
     q_lock, start = np.radians(finding["q_deg"]), np.radians(finding["start_deg"])
-    np.testing.assert_allclose(tapered.fkine(q_lock), path[0], atol=1e-9)
-    np.testing.assert_allclose(tapered.fkine(start), path[1], atol=1e-6)
+    np.testing.assert_allclose(TAPERED.fkine(q_lock), path[0], atol=1e-9)
+    np.testing.assert_allclose(TAPERED.fkine(start), path[1], atol=1e-6)
     assert start[2] == q_lock[2]  # joint 3 stays locked from move 1 on
     # It ends singular: all links in line (σ_min of J near 0), joint 3 still locked.
     q_final = np.radians(finding["q_final_deg"])
     assert q_final[2] == q_lock[2]
-    assert np.linalg.svd(tapered.jacob(q_final), compute_uv=False)[-1] < 1e-3
+    assert np.linalg.svd(TAPERED.jacob(q_final), compute_uv=False)[-1] < 1e-3
 
 
 @pytest.mark.parametrize(
     "path, simulated, failed",
     [
-        ([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]], [[0, 0, 0], [10, 0, 0]],
-         [[0, 0, 0], [3, 0, 0]]),
-        ([[0.656, 0.913], [-0.83, -0.257], [-0.029, -0.833]], [[1, 0, 0], [2, 0, 0]],
-         [[1, 0, 0], [0, 0, 0]]),
+        (NONE_IN_MOVE_1, [[0, 0, 0], [10, 0, 0]], [[0, 0, 0], [3, 0, 0]]),
+        (ONE_IN_MOVE_1, [[1, 0, 0], [2, 0, 0]], [[1, 0, 0], [0, 0, 0]]),
     ],
     ids=["none-in-move-1", "one-in-move-1"],
 )  # fmt: skip
@@ -240,12 +244,10 @@ def test_simulated_locks_end_alike_with_or_without_the_others(path, simulated, f
     or one, that fails: the chains must simulate a move with no lock or a single one of
     its own as any other.
     """
-    tapered = PlanarArm([1.0, 0.7, 0.4])
-    path = np.array(path)
-    alone = analyse_sequence(tapered, path, configs=4, n_points=9)
+    alone = analyse_sequence(TAPERED, path, configs=4, n_points=9)
     assert alone.moves["simulated"].tolist() == simulated
     assert alone.moves["failed"].tolist() == failed
-    every = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
+    every = analyse_sequence(TAPERED, path, configs=4, n_points=9, truth=True)
     np.testing.assert_array_equal(every.moves["failed"], alone.moves["failed"])
     np.testing.assert_array_equal(every.moves["simulated"], alone.moves["simulated"])
 
@@ -258,17 +260,16 @@ def test_the_second_memory_check_counts_the_locks_to_simulate(monkeypatch):
     """
     import fttools.analysis.memory as memory
 
-    tapered = PlanarArm([1.0, 0.7, 0.4])
-    path = np.array([[-0.268, 1.818], [-1.353, -0.261], [0.322, 1.163]])
-    task = analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
+    path = NONE_IN_MOVE_1
+    task = analyse_sequence(TAPERED, path, configs=4, n_points=9, truth=True)
     simulated = int((task.moves["locks"] - task.moves["unreachable"]).sum())
     C = task.configurations
-    first = memory.sequence_memory_estimate(tapered, 2, task.settings, configurations=C)
+    first = memory.sequence_memory_estimate(TAPERED, 2, task.settings, configurations=C)
     second = memory.sequence_memory_estimate(
-        tapered, 2, task.settings, configurations=C, simulated=simulated
+        TAPERED, 2, task.settings, configurations=C, simulated=simulated
     )
     assert first.total < second.total
     budget = (first.total + second.total) // 2
     monkeypatch.setattr(memory, "memory_budget", lambda: (budget, 10 * budget))
     with pytest.raises(MemoryLimitError, match=f", {simulated} locks simulated"):
-        analyse_sequence(tapered, path, configs=4, n_points=9, truth=True)
+        analyse_sequence(TAPERED, path, configs=4, n_points=9, truth=True)

@@ -56,7 +56,7 @@ def classified(path: Path = CLASSIFIED) -> dict[str, str]:
     """``{mutant name: "class: reason"}`` of the survivors no test should kill."""
     if not path.exists():
         return {}
-    return {name: text for name, text in tomllib.loads(path.read_text())["survivors"].items()}
+    return dict(tomllib.loads(path.read_text())["survivors"])
 
 
 def load(root: Path) -> dict[str, dict[str, str]]:
