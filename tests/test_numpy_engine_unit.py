@@ -19,6 +19,7 @@ import pytest
 from fttools import ControlLaw, Outcome, PlanarArm, paper, simulate_motion
 from fttools.theory.engine_base import CYCLE_PERIOD_RTOL, CYCLE_START_STEPS
 from fttools.theory.recurrence import RecurrenceTest, section_crossing
+from fttools.theory.stability import stationary_points
 from fttools.theory.timing import post_failure_solutions
 
 # Load the compiled kernel (numba's disk cache) when the module is imported: mutmut's
@@ -29,6 +30,7 @@ simulate_motion(PlanarArm(), [0.1, 1.2, 0.4], [1.0, 1.0], failed=3, engine="comp
 
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
 TAPERED_XD = np.array([0.735, 0.735])
+PAPER_ARM = PlanarArm(paper.LINKS)
 
 
 def _locks(size, seed):
@@ -356,3 +358,53 @@ def test_an_engine_says_its_class_and_name():
     from fttools.theory.options import MotionOptions
 
     assert repr(choose_engine("numpy", TAPERED, MotionOptions())) == "<NumpyEngine 'numpy'>"
+
+
+def _rest_rows():
+    """A correct sink, an erroneous sink and an erroneous saddle of the paper's arm (Fig. 2)."""
+    at45 = stationary_points(PAPER_ARM, paper.XD, 2, np.radians(45.0))
+    sink = next(p.q for p in at45 if p.at_target)
+    saddle = next(p.q for p in at45 if not p.at_target)
+    at180 = stationary_points(PAPER_ARM, paper.XD, 1, np.radians(180.0))
+    wrong = next(p.q for p in at180 if not p.at_target and p.stability == "sink")
+    locked = np.zeros((3, 3), dtype=bool)
+    locked[[0, 1, 2], [1, 0, 1]] = True
+    return np.array([sink, wrong, saddle]), locked
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_rows_at_rest_together_are_decided_each_by_its_own_error(engine):
+    # All three are at rest at the start, so the rest test sees them in the same call.
+    # Row 0 is 1e-7 rad off the correct sink (outside xtol = 3e-8, slower than rest_tol):
+    # polished onto it, it is CORRECT, whatever the others' errors; the erroneous sink
+    # is ERRONEOUS; a saddle does not attract, so its polish is refused and it goes on.
+    q0, locked = _rest_rows()
+    q0[0, 0] += 1e-7
+    assert np.linalg.norm(PAPER_ARM.fkine(q0[0]) - paper.XD) > 1e-8 * PAPER_ARM.reach
+    run = simulate_motion(PAPER_ARM, q0, paper.XD, failed=locked, engine=engine,
+                          max_steps=30, stiff_steps=0)  # fmt: skip
+    assert run.outcome.tolist() == [Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.NOT_CONVERGED]
+    assert run.steps.tolist() == [0, 0, 30]
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_a_row_within_xtol_is_correct_at_once_beside_far_rows(engine):
+    # Just off the sink (1e-9 rad: within xtol = 3e-8) with the rest test out of reach
+    # (a rest tolerance no speed is below), the arrival test alone decides row 0.
+    q0, locked = _rest_rows()
+    q0[0, 0] += 1e-9
+    run = simulate_motion(PAPER_ARM, q0, paper.XD, failed=locked, engine=engine,
+                          max_steps=30, stiff_steps=0, rest_tol=1e-300)  # fmt: skip
+    assert run.outcome[0] == Outcome.CORRECT and run.steps[0] == 0
+    assert run.outcome[2] == Outcome.NOT_CONVERGED
+
+
+def test_a_row_that_runs_into_a_singularity_stops_there_in_both_engines():
+    # Joint 3 locked at 0 and the arm drawn outstretched: it stops where
+    # σ_min/σ_max of J falls below rcond, at the same step in either engine.
+    q0 = np.array([-0.718433, -3.016971, 0.0])
+    numpy_run, compiled = _both(PAPER_ARM, q0, paper.XD, [False, False, True], max_steps=800,
+                                stiff_steps=0)  # fmt: skip
+    assert numpy_run.outcome == compiled.outcome == Outcome.SINGULAR
+    assert numpy_run.steps == compiled.steps
+    np.testing.assert_allclose(numpy_run.q_final, compiled.q_final, atol=1e-6)
