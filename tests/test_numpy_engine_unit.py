@@ -52,9 +52,11 @@ def _both(arm, q0, xd, locked, **kw):
     "links, xd, law, certify",
     [
         ([1.0, 0.7, 0.4], [0.735, 0.735], None, False),
+        # Here most certificates fail at their first try and succeed at a later one.
+        ([1.0, 0.7, 0.4], [0.735, 0.735], None, True),
         ([1.2, 0.9, 0.6], [1.2, 1.1], ControlLaw(gain=2.0, max_speed=0.5, weight=[1, 2, 2]), True),
     ],
-    ids=["tapered", "weighted-capped-certify"],
+    ids=["tapered", "tapered-certify", "weighted-capped-certify"],
 )
 def test_the_numpy_engine_decides_as_its_compiled_twin(links, xd, law, certify):
     arm = PlanarArm(links)
@@ -71,6 +73,9 @@ def test_the_numpy_engine_decides_as_its_compiled_twin(links, xd, law, certify):
     # accept decision may flip on it: times compared where the step counts agree;
     # measured up to 6e-6 relative, 1e-4 allowed).
     np.testing.assert_allclose(numpy_run.q_final[~moving], compiled.q_final[~moving], atol=1e-6)
+    # The certificate decides at the same step (measured: every row's steps agree).
+    np.testing.assert_array_equal(numpy_run.steps[compiled.certified],
+                                  compiled.steps[compiled.certified])  # fmt: skip
     same = (numpy_run.steps == compiled.steps) & ~moving
     assert same.mean() > 0.7
     np.testing.assert_allclose(numpy_run.time[same], compiled.time[same], rtol=1e-4)
@@ -372,8 +377,9 @@ def _rest_rows():
     return np.array([sink, wrong, saddle]), locked
 
 
+@pytest.mark.parametrize("certify", [False, True])
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
-def test_rows_at_rest_together_are_decided_each_by_its_own_error(engine):
+def test_rows_at_rest_together_are_decided_each_by_its_own_error(engine, certify):
     # All three are at rest at the start, so the rest test sees them in the same call.
     # Row 0 is 1e-7 rad off the correct sink (outside xtol = 3e-8, slower than rest_tol):
     # polished onto it, it is CORRECT, whatever the others' errors; the erroneous sink
@@ -382,9 +388,10 @@ def test_rows_at_rest_together_are_decided_each_by_its_own_error(engine):
     q0[0, 0] += 1e-7
     assert np.linalg.norm(PAPER_ARM.fkine(q0[0]) - paper.XD) > 1e-8 * PAPER_ARM.reach
     run = simulate_motion(PAPER_ARM, q0, paper.XD, failed=locked, engine=engine,
-                          max_steps=30, stiff_steps=0)  # fmt: skip
+                          max_steps=30, stiff_steps=0, certify=certify)  # fmt: skip
     assert run.outcome.tolist() == [Outcome.CORRECT, Outcome.ERRONEOUS, Outcome.NOT_CONVERGED]
     assert run.steps.tolist() == [0, 0, 30]
+    assert not run.certified.any()  # decided by the rest test: no certificate is tried
 
 
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
@@ -408,3 +415,79 @@ def test_a_row_that_runs_into_a_singularity_stops_there_in_both_engines():
     assert numpy_run.outcome == compiled.outcome == Outcome.SINGULAR
     assert numpy_run.steps == compiled.steps
     np.testing.assert_allclose(numpy_run.q_final, compiled.q_final, atol=1e-6)
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_an_engine_run_holds_the_documented_types(engine):
+    from fttools.theory.engine_base import EngineRun, MotionProblem
+    from fttools.theory.engines import choose_engine
+    from fttools.theory.options import MotionOptions
+
+    options = MotionOptions(max_steps=50).resolve(TAPERED.reach)
+    q0, locked = _locks(3, seed=4)
+    problem = MotionProblem(TAPERED, ControlLaw(), q0, np.tile(TAPERED_XD, (3, 1)), locked,
+                            options)  # fmt: skip
+    for run in (EngineRun.start(problem), choose_engine(engine, TAPERED, options).run(problem)):
+        assert run.status.dtype == run.steps.dtype == np.int64
+        assert run.certified.dtype == run.stiff.dtype == bool
+        assert run.time.dtype == run.period.dtype == run.arrival.dtype == np.float64
+        assert run.q_final.shape == (3, 3) and run.status.shape == (3,)
+
+
+def test_the_arrival_in_a_wider_ball_is_kept_while_the_motion_goes_on():
+    # With arrival_tol above xtol a motion enters the ball and goes on inside it:
+    # the entry time is kept, as the compiled kernel keeps it.
+    q0, locked = _locks(8, seed=5)
+    numpy_run, compiled = _both(TAPERED, q0, TAPERED_XD, locked, max_steps=800, stiff_steps=0,
+                                arrival_tol=1e-3)  # fmt: skip
+    done = (compiled.outcome == Outcome.CORRECT) & (numpy_run.steps == compiled.steps)
+    assert done.sum() >= 2
+    ttc = numpy_run.time_to_converge[done]
+    assert np.all(ttc < numpy_run.time[done])  # entered well before the stop
+    np.testing.assert_allclose(ttc, compiled.time_to_converge[done], rtol=1e-4)
+
+
+def test_a_restarted_row_tries_its_certificate_afresh():
+    # The explicit budget ends after a failed certificate try (81 steps of 82); the
+    # implicit continuation starts again from q0 and tries again from the first limit,
+    # as the compiled engine's does (a certificate tried later stops later: 3 % here).
+    q0 = np.array([-2.917407, 0.093549, -0.212334])
+    numpy_run, compiled = _both(TAPERED, q0, TAPERED_XD, [False, False, True], certify=True,
+                                max_steps=81)  # fmt: skip
+    for run in (numpy_run, compiled):
+        assert run.stiff and run.certified and run.outcome == Outcome.CORRECT
+    assert numpy_run.steps == compiled.steps
+    assert numpy_run.time == pytest.approx(compiled.time, rel=1e-6)
+
+
+def test_a_continued_row_is_watched_and_the_others_keep_their_arrival():
+    # Row 0 is the stiff row above; row 1 converges within the explicit budget. The
+    # continuation watches row 0's arrival again from its start and leaves row 1's.
+    q0 = np.array([[-2.600332833854, -0.006512415334, 0.762459189077], [0.3, 1.2, 0.4]])
+    run = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy",
+                          max_steps=300, certify=True)  # fmt: skip
+    assert run.stiff.tolist() == [True, False]
+    assert (run.outcome == Outcome.CORRECT).all() and np.isfinite(run.time_to_converge).all()
+    alone = simulate_motion(PlanarArm(), q0[1], paper.XD, failed=2, engine="numpy",
+                            max_steps=300, certify=True)  # fmt: skip
+    assert run.time_to_converge[1] == pytest.approx(alone.time_to_converge, rel=1e-8)
+
+
+def test_the_continuation_differences_the_field_where_its_jacobian_is_refused(monkeypatch):
+    # field_jacobian refuses a singular J; the continuation then takes central
+    # differences of the field. Forced everywhere on the stiff row above, LSODA
+    # follows the same path (measured: one step more, the stop 0.2 % later).
+    import fttools.theory.engine_base as engine_base
+
+    q0 = np.array([-2.600332833854, -0.006512415334, 0.762459189077])
+    exact = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy", max_steps=300)
+
+    def refuse(*args, **kwargs):
+        raise ValueError("J is singular")
+
+    monkeypatch.setattr(engine_base, "field_jacobian", refuse)
+    run = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy", max_steps=300)
+    assert run.stiff and run.outcome == exact.outcome == Outcome.CORRECT
+    assert abs(int(run.steps) - int(exact.steps)) <= 3
+    assert run.time == pytest.approx(exact.time, rel=1e-2)
+    np.testing.assert_allclose(run.q_final, exact.q_final, atol=1e-6)
