@@ -491,3 +491,19 @@ def test_the_continuation_differences_the_field_where_its_jacobian_is_refused(mo
     assert abs(int(run.steps) - int(exact.steps)) <= 3
     assert run.time == pytest.approx(exact.time, rel=1e-2)
     np.testing.assert_allclose(run.q_final, exact.q_final, atol=1e-6)
+
+
+def test_a_polish_is_accepted_row_by_row():
+    # With a rest tolerance of 10 (the residual accepted is 1e-3 of it) these rows are
+    # all polished at the start.
+    # Row 0 (1e-7 rad off the correct sink) lands on it; the random rows are far from
+    # any rest point, so their polish moves too far and is refused (row 4's Newton also
+    # ends with a residual of 0.2): they go on.
+    q0, locked = (a[:6] for a in _locks(40, seed=8))
+    rest, rest_locked = _rest_rows()
+    q0[0], locked[0] = rest[0], rest_locked[0]
+    q0[0, 0] += 1e-7
+    run = simulate_motion(PAPER_ARM, q0, paper.XD, failed=locked, engine="numpy",
+                          max_steps=30, stiff_steps=0, rest_tol=10.0)  # fmt: skip
+    assert run.outcome[0] == Outcome.CORRECT and run.steps[0] == 0
+    assert np.all(run.steps[1:] > 0)
