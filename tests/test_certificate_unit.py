@@ -71,7 +71,8 @@ def _rows(arm, seed, size=200):
 )
 def test_the_numpy_certificate_is_its_compiled_twin(name, rcond):
     arm, law = ARMS[name]
-    q, xd, locked = _rows(arm, seed=len(name))
+    # 2 000 rows: the bounds' factors of ‖L‖ decide a few rows in a thousand.
+    q, xd, locked = _rows(arm, seed=len(name), size=2000)
     rule = {} if rcond is None else {"rcond": rcond}
     ok, q_limit = attraction_certificate(arm, q, xd, locked, law=law, **rule)
     assert 10 <= ok.sum() < len(ok) - 10  # both kinds of rows
