@@ -87,10 +87,15 @@ def test_stretches_the_scan_step_resolves_are_found_and_a_coarse_step_may_miss()
         assert np.abs(inside - lo).min() < step and np.abs(inside - hi).min() < step
         assert 0.24 < hi - lo < 0.25
     assert scan_sink_range(arm, xd, 3, samples=4).arcs() == []  # the documented limit
-    # Eight samples (45° apart) put no sample inside either stretch: the refinement around
-    # the events between them finds both, across ±π as well, with the same ends.
-    coarse = scan_sink_range(arm, xd, 3, samples=8)
-    np.testing.assert_allclose(np.array(coarse.arcs()), np.array(found.arcs()), atol=4e-9)
+    # Twelve samples (30° apart, at ±135° and ±165°) and six (±150°, ±90°, ±30°) put none
+    # inside either stretch (150.6° to 164.7° and its mirror): the refinement around the
+    # events between them finds both, with the same ends; with six, only the zero band
+    # marks the interval. (Eight would not do: ±157.5° lie inside.)
+    for samples in (6, 12):
+        grid = -np.pi + (np.arange(samples) + 0.5) * (2 * np.pi / samples)
+        assert not found.contains(grid).any()
+        coarse = scan_sink_range(arm, xd, 3, samples=samples)
+        np.testing.assert_allclose(np.array(coarse.arcs()), np.array(found.arcs()), atol=4e-9)
 
 
 def test_sink_exists_keeps_the_shape_of_the_angles():
