@@ -215,6 +215,18 @@ class TestBadInput:
         with pytest.raises(JointNumberError, match="distinct"):
             unit_arm.failed_jacob([0.1, 0.2, 0.3], [2, 2])
 
+    def test_a_joint_number_per_configuration_is_refused_in_one_line(self, unit_arm):
+        # A list names the locked joints of one arm; 1 000 numbers (one per row, say)
+        # are refused with their count and the mask to use, not echoed.
+        q = np.zeros((1000, 3))
+        expected = (
+            r"^joint numbers name the locked joints of one arm, at most 3, got 1000; "
+            r"for a different lock per configuration pass a boolean mask of shape \(\.\.\., 3\)$"
+        )
+        with pytest.raises(JointNumberError, match=expected) as info:
+            unit_arm.failed_jacob(q, np.tile([1, 2, 3, 1], 250))
+        assert len(str(info.value)) < 200
+
 
 def test_singular_value_ratio_zero_when_stretched(unit_arm):
     assert float(singular_value_ratio(unit_arm.jacob([0.4, 0.0, 0.0]))) < 1e-15

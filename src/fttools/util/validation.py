@@ -110,6 +110,12 @@ def joint_indices(joints, n: int) -> tuple[int, ...]:
         numbers = list(joints)
     else:
         raise JointNumberError(f"joint numbers must be integers in 1..{n}, got {joints!r}")
+    if len(numbers) > n:
+        # Most likely one joint number per configuration: the message must not echo them all.
+        raise JointNumberError(
+            f"joint numbers name the locked joints of one arm, at most {n}, got {len(numbers)};"
+            f" for a different lock per configuration pass a boolean mask of shape (..., {n})"
+        )
     out = []
     for j in numbers:
         if isinstance(j, bool) or not isinstance(j, (int, np.integer)):
