@@ -117,7 +117,7 @@ def test_a_stiff_row_is_continued_and_the_budget_is_said():
     # configuration (tests/test_compiled.py: LSODA's reference agrees on the verdict).
     q0 = np.array([-2.600332833854, -0.006512415334, 0.762459189077])
     sols, _ = post_failure_solutions(PlanarArm(), q0, paper.XD, failed=2)
-    times = []
+    times, steps = [], []
     for certify in (False, True):
         run = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy",
                               max_steps=300, certify=certify)  # fmt: skip
@@ -130,8 +130,13 @@ def test_a_stiff_row_is_continued_and_the_budget_is_said():
         gap = np.abs(np.angle(np.exp(1j * (sols - run.q_final)))).max(axis=-1).min()
         assert gap < 1e-6
         times.append(float(run.time))
+        steps.append(int(run.steps))
     # The certificate stops the continuation early (measured 11.6 s against 21.1 s).
     assert times[1] < 0.8 * times[0]
+    # The continuation starts again from q0 whatever the explicit budget: ten explicit
+    # steps more are ten steps more in all.
+    longer = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy", max_steps=310)
+    assert longer.stiff and longer.steps == steps[0] + 10
     # Without the continuation the explicit budget's end is said.
     plain = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, max_steps=300, stiff_steps=0)
     assert plain.outcome == Outcome.NOT_CONVERGED and not plain.stiff and plain.steps == 300
