@@ -412,8 +412,9 @@ def test_a_row_within_xtol_is_correct_at_once_beside_far_rows(engine):
 
 
 def test_a_row_that_runs_into_a_singularity_stops_there_in_both_engines():
-    # Joint 3 locked at 0 and the arm drawn outstretched: it stops where
-    # σ_min/σ_max of J falls below rcond, at the same step in either engine.
+    # Joint 3 locked at 0, the arm drawn to fold (q₂ → -180°, links 1 and 2 on one line
+    # with link 3): it stops where σ_min/σ_max of J falls below rcond, at the same step
+    # in either engine.
     q0 = np.array([-0.718433, -3.016971, 0.0])
     numpy_run, compiled = _both(PAPER_ARM, q0, paper.XD, [False, False, True], max_steps=800,
                                 stiff_steps=0)  # fmt: skip
