@@ -402,7 +402,8 @@ def test_rows_at_rest_together_are_decided_each_by_its_own_error(engine, certify
 @pytest.mark.parametrize("engine", ["numpy", "compiled"])
 def test_a_row_within_xtol_is_correct_at_once_beside_far_rows(engine):
     # Just off the sink (1e-9 rad: within xtol = 3e-8) with the rest test out of reach
-    # (a rest tolerance no speed is below), the arrival test alone decides row 0.
+    # (rest_tol = 1e-300: only an exactly zero speed is below it), the arrival test alone
+    # decides row 0.
     q0, locked = _rest_rows()
     q0[0, 0] += 1e-9
     run = simulate_motion(PAPER_ARM, q0, paper.XD, failed=locked, engine=engine,
