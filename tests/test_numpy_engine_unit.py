@@ -31,6 +31,9 @@ simulate_motion(PlanarArm(), [0.1, 1.2, 0.4], [1.0, 1.0], failed=3, engine="comp
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
 TAPERED_XD = np.array([0.735, 0.735])
 PAPER_ARM = PlanarArm(paper.LINKS)
+#: A lock of joint 2 of the unit arm just off q2 = 0 that crawls past a nearly singular
+#: configuration (tests/test_compiled.py: LSODA's reference agrees on the verdict).
+STIFF_Q0 = np.array([-2.600332833854, -0.006512415334, 0.762459189077])
 
 
 def _locks(size, seed):
@@ -113,9 +116,7 @@ def test_recorded_paths_run_from_the_start_to_the_stop():
 
 
 def test_a_stiff_row_is_continued_and_the_budget_is_said():
-    # A lock of joint 2 of the unit arm just off q2 = 0 crawls past a nearly singular
-    # configuration (tests/test_compiled.py: LSODA's reference agrees on the verdict).
-    q0 = np.array([-2.600332833854, -0.006512415334, 0.762459189077])
+    q0 = STIFF_Q0
     sols, _ = post_failure_solutions(PlanarArm(), q0, paper.XD, failed=2)
     times, steps = [], []
     for certify in (False, True):
@@ -468,9 +469,9 @@ def test_a_restarted_row_tries_its_certificate_afresh():
 
 
 def test_a_continued_row_is_watched_and_the_others_keep_their_arrival():
-    # Row 0 is the stiff row above; row 1 converges within the explicit budget. The
+    # Row 0 is STIFF_Q0; row 1 converges within the explicit budget. The
     # continuation watches row 0's arrival again from its start and leaves row 1's.
-    q0 = np.array([[-2.600332833854, -0.006512415334, 0.762459189077], [0.3, 1.2, 0.4]])
+    q0 = np.array([STIFF_Q0, [0.3, 1.2, 0.4]])
     run = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy",
                           max_steps=300, certify=True)  # fmt: skip
     assert run.stiff.tolist() == [True, False]
@@ -486,7 +487,7 @@ def test_the_continuation_differences_the_field_where_its_jacobian_is_refused(mo
     # follows the same path (measured: one step more, the stop 0.2 % later).
     import fttools.theory.engine_base as engine_base
 
-    q0 = np.array([-2.600332833854, -0.006512415334, 0.762459189077])
+    q0 = STIFF_Q0
     exact = simulate_motion(PlanarArm(), q0, paper.XD, failed=2, engine="numpy", max_steps=300)
 
     def refuse(*args, **kwargs):
