@@ -563,10 +563,10 @@ class TestBatchedSampler:
         "links, task",
         [([1.0, 1.0, 1.0, 1.0], "position"), ([1.0, 1.0], "position"), ([1.0, 1.0, 1.0], "pose")],
     )
-    def test_other_arms_are_refused(self, links, task):
+    def test_arms_outside_the_class_are_refused(self, links, task):
         with pytest.raises(
             ValueError,
-            match=r"self_motion_samples_many: implemented for the planar 3R positioner \(3 links",
+            match=r"self_motion_samples_many: implemented for arms with one degree of redundancy",
         ):
             sampling.self_motion_samples_many(PlanarArm(links, task=task), [[1.0, 1.0]], 4)
 

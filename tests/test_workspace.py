@@ -332,7 +332,7 @@ class TestSweep:
     def test_bad_arm_and_target(self, unit_arm, paper_target, paper_subset):
         with pytest.raises(UnreachableTargetError):
             sweep(unit_arm, [3.5, 0.0], grid=paper_subset)
-        with pytest.raises(ValueError, match="3R"):
+        with pytest.raises(ValueError, match="one degree of redundancy"):
             sweep(PlanarArm([1, 1, 1, 1]), PAPER_XD)
         with pytest.raises(ValueError, match="another arm"):
             sweep(unit_arm, [1.0, 1.5], grid=paper_subset, target=paper_target)

@@ -6,6 +6,11 @@ size`` equally spaced points over the square ``[−reach, reach]²``, kept
 where the arm can reach them. For the unit arm ``size = 52`` (spacing 6/51)
 gives exactly 2032 samples, the paper's count — our reading of an unstated
 grid (:data:`fttools.paper.GRID_SIZE`), and the default.
+
+For the pose task ``(x, y, φ)`` the initial poses are the same square grid of
+``(x, y)`` at one stated orientation ``φ`` (the sweep's default: the target's),
+kept where the wrist ``(x, y) − lₙ[cos φ, sin φ]`` is reachable and away from the
+critical radii of the positioning links.
 """
 
 from __future__ import annotations
@@ -16,9 +21,8 @@ import numpy as np
 
 from fttools import paper
 from fttools.model.arm import PlanarArm
-from fttools.model.ik3r import critical_radii
 from fttools.theory.manifolds import CRITICAL_MARGIN
-from fttools.util.validation import as_int
+from fttools.util.validation import as_int, as_real
 
 __all__ = ["WorkspaceGrid", "workspace_grid"]
 
@@ -35,8 +39,9 @@ class WorkspaceGrid:
 
     Attributes
     ----------
-    x : numpy.ndarray, shape (N, 2)
-        The samples (reachable, away from critical radii).
+    x : numpy.ndarray, shape (N, m)
+        The samples (reachable, away from critical radii): positions, or for the
+        pose task poses ``(x, y, φ)`` with the grid's ``orientation``.
     index : numpy.ndarray of int, shape (N, 2)
         Row (along x₁) and column (along x₂) of each sample in the ``size × size`` grid.
     size : int
@@ -46,6 +51,8 @@ class WorkspaceGrid:
     excluded : int
         Grid points inside the workspace dropped for lying within the critical
         margin of a singular radius (none for the paper's grid).
+    orientation : float or None
+        The pose task's ``φ`` of every sample (radians); ``None`` for the position task.
     """
 
     x: np.ndarray
@@ -54,6 +61,7 @@ class WorkspaceGrid:
     spacing: float
     extent: float
     excluded: int
+    orientation: float | None = None
 
     def __len__(self) -> int:
         return len(self.x)
@@ -77,8 +85,12 @@ class WorkspaceGrid:
         return out
 
     def to_dict(self) -> dict:
-        """Size, spacing and extent (the samples themselves are kept apart)."""
-        return {"size": self.size, "spacing": self.spacing, "extent": self.extent}
+        """Size, spacing, extent and a pose's orientation (the samples are kept apart)."""
+        out = {"size": self.size, "spacing": self.spacing, "extent": self.extent}
+        if self.orientation is not None:
+            # Only a pose grid has one: the keys of position-task results stay as they were.
+            out["orientation"] = self.orientation
+        return out
 
     @classmethod
     def from_dict(cls, data: dict, x, index) -> WorkspaceGrid:
@@ -90,20 +102,26 @@ class WorkspaceGrid:
             spacing=float(data["spacing"]),
             extent=float(data["extent"]),
             excluded=int(data["excluded"]),
+            orientation=None if data.get("orientation") is None else float(data["orientation"]),
         )
 
 
-def workspace_grid(arm: PlanarArm, size: int = paper.GRID_SIZE) -> WorkspaceGrid:
+def workspace_grid(
+    arm: PlanarArm, size: int = paper.GRID_SIZE, *, orientation: float | None = None
+) -> WorkspaceGrid:
     """Equally spaced initial positions covering the workspace (§V).
 
     Parameters
     ----------
     arm : PlanarArm
-        A planar arm with the position task.
+        A planar arm with the position task, or with the pose task.
     size : int, optional
         Points per side of the square ``[−reach, reach]²``, at least
         :data:`MIN_GRID_SIZE` (default 52, which gives the paper's 2032 samples
         for the unit arm).
+    orientation : float, optional
+        The pose task's ``φ`` of every initial pose (radians); required for the
+        pose task, refused for the position task.
 
     Returns
     -------
@@ -116,17 +134,32 @@ def workspace_grid(arm: PlanarArm, size: int = paper.GRID_SIZE) -> WorkspaceGrid
     >>> from fttools.analysis.grid import workspace_grid
     >>> len(workspace_grid(PlanarArm(paper.LINKS))) == paper.GRID_SAMPLES
     True
+    >>> pose = workspace_grid(PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose"), 12, orientation=0.5)
+    >>> pose.x.shape[1], float(pose.x[0, 2])
+    (3, 0.5)
     """
-    if arm.task != "position":
-        raise ValueError("the workspace grid is defined for the position task")
     size = as_int(size, "grid size", minimum=MIN_GRID_SIZE)
+    if arm.m == 2:
+        if orientation is not None:
+            raise ValueError("orientation applies to the pose task only; this arm has the "
+                             f"{arm.task} task")  # fmt: skip
+    else:
+        if orientation is None:
+            raise ValueError("the pose task's grid needs the orientation φ of its initial poses")
+        orientation = as_real(orientation, "orientation") + 0.0
     axis = np.linspace(-arm.reach, arm.reach, size)
     rows, cols = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     x = np.stack([axis[rows.ravel()], axis[cols.ravel()]], axis=-1)
-    r = np.linalg.norm(x, axis=-1)
+    if orientation is not None:
+        x = np.concatenate([x, np.full((len(x), 1), orientation)], axis=-1)
+    # The positioning point decides reachability and singularity: the position, or
+    # for a pose the wrist, which the first n − 1 links place.
+    r = np.linalg.norm(arm.positioning_point(x), axis=-1)
+    links = arm.positioning_links
+    outer, inner = float(links.sum()), float(max(0.0, 2.0 * links.max() - links.sum()))
     margin = CRITICAL_MARGIN * arm.reach
-    inside = (r < arm.reach - margin) & (r > arm.inner_radius + margin)
-    near = np.any(np.abs(r[:, None] - critical_radii(arm)[None, :]) < margin, axis=-1)
+    inside = (r < outer - margin) & (r > inner + margin)
+    near = np.any(np.abs(r[:, None] - arm.critical_radii()[None, :]) < margin, axis=-1)
     keep = inside & ~near
     return WorkspaceGrid(
         x=x[keep],
@@ -135,4 +168,5 @@ def workspace_grid(arm: PlanarArm, size: int = paper.GRID_SIZE) -> WorkspaceGrid
         spacing=float(axis[1] - axis[0]),
         extent=float(arm.reach),
         excluded=int(np.count_nonzero(inside & near)),
+        orientation=orientation,
     )

@@ -258,6 +258,7 @@ class GridResult:
         return {
             "xd": self.xd.tolist(),
             "links": self.arm.links.tolist(),
+            "task": self.arm.task,
             "samples": len(self),
             "x": self.x.tolist(),
             "grid": self.grid.to_dict(),

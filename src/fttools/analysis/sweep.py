@@ -26,15 +26,16 @@ import numpy as np
 from fttools import paper
 from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions
 from fttools.analysis.driver import GridAnalysis, grid_options, grid_parameters, run_grid
-from fttools.analysis.grid import WorkspaceGrid
+from fttools.analysis.grid import WorkspaceGrid, workspace_grid
 from fttools.analysis.measures import sample_measures
 from fttools.analysis.procedure import procedure_flags
 from fttools.analysis.results import GridResult
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.target import TargetAnalysis, analyse_target
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import ONE_REDUNDANCY, PlanarArm
 from fttools.model.checked import check_target
 from fttools.util import store
+from fttools.util.validation import as_real
 
 __all__ = [
     "SweepResult",
@@ -122,6 +123,7 @@ def sweep(
     settings: SweepSettings | None = None,
     target: TargetAnalysis | None = None,
     run: RunOptions | None = None,
+    orientation: float | None = None,
     **options,
 ) -> SweepResult:
     """The workspace analysis of §V: the six measures at every initial position of a grid.
@@ -129,12 +131,14 @@ def sweep(
     Parameters
     ----------
     arm : PlanarArm
-        A planar 3R arm with the position task (any link lengths).
-    xd : array_like, shape (2,)
-        The desired position.
+        An arm with one degree of redundancy: the planar 3R arm with the
+        position task (any link lengths), or the 4R arm with the pose task.
+    xd : array_like, shape (m,)
+        The desired position, or pose ``(x, y, φ)`` (``φ`` in radians).
     grid : int or WorkspaceGrid, optional
         Points per side of the grid (default 52, the paper's 2032 samples for
         the unit arm), or a grid (e.g. ``workspace_grid(arm).subset(...)``).
+        For the pose task a grid of initial poses at ``orientation``.
     settings : SweepSettings, optional
         Discretisation and interpretations (:mod:`fttools.analysis.settings`).
     target : TargetAnalysis, optional
@@ -155,6 +159,9 @@ def sweep(
         :class:`~fttools.util.store.StaleResultWarning`. ``progress`` shows a
         bar on stderr: the analysis of ``x_d`` (unless ``target`` is given) as
         a first step, then the chunks.
+    orientation : float, optional
+        The pose task only: the orientation ``φ`` (radians) of every initial pose
+        of the grid (default ``x_d``'s own); part of the result's key.
     **options
         The fields of ``settings`` (``configs=32``) and of ``run``
         (``workers=2``, ``cache=...``) as keywords, an alternative to passing
@@ -170,10 +177,11 @@ def sweep(
     Raises
     ------
     ValueError
-        Bad parameters, an arm that is not a planar 3R arm with the position
-        task, or an unreachable or singular ``x_d`` (``UnreachableTargetError``,
-        ``SingularConfigurationError``); a sweep that would need more than
-        :data:`~fttools.analysis.memory.MEMORY_FRACTION` of this machine's memory
+        Bad parameters, an arm without one degree of redundancy
+        (``UnsupportedArmError``), or an unreachable or singular ``x_d``
+        (``UnreachableTargetError``, ``SingularConfigurationError``); a sweep
+        that would need more than :data:`~fttools.analysis.memory.MEMORY_FRACTION`
+        of this machine's memory
         (``MemoryLimitError``, checked before anything is computed,
         :func:`~fttools.analysis.memory.check_memory`); workers
         started from a script's unguarded top level (``MissingMainGuardError``,
@@ -224,6 +232,7 @@ def sweep(
         settings=settings,
         target=target,
         run=run,
+        orientation=orientation,
         caller=sweep,
         **options,
     )
@@ -259,6 +268,36 @@ def sweep_parameters(
     return grid_parameters(arm, grid, settings, _position_keys(xd, target, analysis))
 
 
+def pose_grid(arm: PlanarArm, grid, xd, orientation=None):
+    """The grid of a sweep for ``x_d``: for the pose task a grid at its initial orientation.
+
+    ``grid`` as :func:`sweep` takes it. For the pose task an int becomes the
+    :func:`~fttools.analysis.grid.workspace_grid` at ``orientation`` (default
+    ``x_d``'s own ``φ``), and a grid passed in must have that orientation if one is
+    given; ``orientation`` is refused for the position task.
+    """
+    if orientation is not None:
+        if arm.m == 2:
+            raise ValueError(
+                f"orientation applies to the pose task only; this arm has the {arm.task} task"
+            )
+        orientation = as_real(orientation, "orientation") + 0.0
+    if arm.m == 2:
+        return grid
+    if isinstance(grid, WorkspaceGrid):
+        if orientation is not None and grid.orientation != orientation:
+            raise ValueError(
+                f"orientation = {orientation!r} differs from the grid's own, {grid.orientation!r}"
+            )
+        if grid.orientation is None:
+            raise ValueError("the grid is a position grid; the pose task needs a pose grid "
+                             "(workspace_grid(arm, size, orientation=...))")  # fmt: skip
+        return grid
+    return workspace_grid(
+        arm, grid, orientation=float(xd[2]) if orientation is None else orientation
+    )
+
+
 def _evaluate_chunk(x, evaluate, arm, xd, target, settings):
     # Module level, so that worker processes can unpickle it; the driver checked the inputs.
     return evaluate(arm, xd, x, target, settings, validate=False)
@@ -276,6 +315,7 @@ def analyse_positions(
     settings: SweepSettings | None = None,
     target: TargetAnalysis | None = None,
     run: RunOptions | None = None,
+    orientation: float | None = None,
     caller=None,
     work_per_sample=None,
     **options,
@@ -302,11 +342,15 @@ def analyse_positions(
         raise TypeError(
             f"target must be a TargetAnalysis from analyse_target, got {type(target).__name__}"
         )
-    arm.require(CLOSED_FORM_3R, "the workspace analysis of §V")
+    arm.require(ONE_REDUNDANCY, "the workspace analysis of §V")
     checked = check_target(arm, xd)
     xd = checked.xd
-    if xd.shape != (2,):
-        raise ValueError(f"x_d must be one position of shape (2,), got shape {xd.shape}")
+    if xd.shape != (arm.m,):
+        raise ValueError(
+            f"x_d must be one {'position' if arm.m == 2 else 'pose'} of shape ({arm.m},), "
+            f"got shape {xd.shape}"
+        )
+    grid = pose_grid(arm, grid, xd, orientation)
     if target is not None:
         target.check_matches(arm, xd, zero_band=settings.zero_band, law=settings.law)
 

@@ -50,9 +50,16 @@ CLOSED_FORM_3R = "closed_form_3r"
 #: numeric engine (:mod:`fttools.theory.tracing`) ask for this, not for a closed form.
 ONE_REDUNDANCY = "one_redundancy"
 
+#: The capability of the planar 4R arm with the pose task: its self-motion manifold of a
+#: pose ``(x, y, φ)`` is the 3R positioner's (links 1–3) for the wrist point
+#: ``(x, y) − l₄[cos φ, sin φ]``, with ``q₄ = φ − q₁ − q₂ − q₃``: the closed-form samples
+#: of the sweep (:mod:`fttools.theory.sampling`) reduce to the 3R arm's.
+WRIST_3R = "wrist_3r"
+
 #: What an arm must have, for each capability, in words (the one message of a refusal).
 _CAPABILITY_NEEDS = {
     CLOSED_FORM_3R: "the planar 3R positioner (3 links, the position task)",
+    WRIST_3R: "the planar 4R arm with the pose task",
     ONE_REDUNDANCY: (
         "arms with one degree of redundancy, n = m + 1 (3 links for the position task, "
         "4 for the pose task)"
@@ -232,7 +239,7 @@ class PlanarArm(TaskSpace):
         >>> sorted(PlanarArm().capabilities)
         ['closed_form_3r', 'one_redundancy']
         >>> sorted(PlanarArm([1, 1, 1, 1], task="pose").capabilities)
-        ['one_redundancy']
+        ['one_redundancy', 'wrist_3r']
         >>> PlanarArm([1, 1, 1, 1]).capabilities  # the position task: two degrees of redundancy
         frozenset()
         """
@@ -241,6 +248,8 @@ class PlanarArm(TaskSpace):
             found.add(ONE_REDUNDANCY)
         if self._task == "position" and self.n == 3:
             found.add(CLOSED_FORM_3R)
+        if self._task == "pose" and self.n == 4:
+            found.add(WRIST_3R)
         return frozenset(found)
 
     def require(self, capability: str, what: str) -> None:

@@ -1,16 +1,20 @@
-"""Batched samples of the self-motion manifolds of the planar 3R arm (paper §III, §V).
+"""Batched samples of the self-motion manifolds of an arm with one degree of redundancy (§III, §V).
 
 The workspace sweep of §V starts its trajectories from configurations evenly
 spaced by arc length on every self-motion manifold of each initial position,
 thousands of targets at a time. :func:`self_motion_samples` gives them for one
-target and :func:`self_motion_samples_many` for many, in closed form: with
-``q₁`` given, links 2 and 3 reach ``x`` in two ways
+target and :func:`self_motion_samples_many` for many. For the planar 3R arm in
+closed form: with ``q₁`` given, links 2 and 3 reach ``x`` in two ways
 (:mod:`fttools.model.ik3r`), the branches meeting at the joint-1 extremum
 configurations of eqs. (8)–(9). A dense polyline per curve is resampled by arc
 length and put back on ``f(q) = x`` by Gauss–Newton steps
-(:func:`fttools.theory.tracing.project_to_target`). The manifolds themselves,
-with their windings and turning points, are
-:func:`fttools.theory.manifolds.self_motion_manifolds`.
+(:func:`fttools.theory.tracing.project_to_target`). The 4R arm with the pose task
+(:data:`~fttools.model.arm.WRIST_3R`) reduces to it: its first three links place
+the wrist, ``q₄ = φ − q₁ − q₂ − q₃``. Any other arm of the class, and
+``method="numeric"``, takes the tracer's curves
+(:func:`fttools.theory.manifolds.self_motion_manifolds`, one target at a time),
+which also check the closed forms. The manifolds themselves, with their windings
+and turning points, are :func:`fttools.theory.manifolds.self_motion_manifolds`.
 
 Angles are radians and continuous along a curve.
 """
@@ -19,17 +23,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, WRIST_3R, PlanarArm
 from fttools.model.ik3r import (
     RECHECK_MARGIN,
-    critical_radii,
     feasible_arcs,
     ik_3r_branches,
     q1_extremum_angles_many,
 )
-from fttools.theory.manifolds import CRITICAL_MARGIN, check_self_motion_target
+from fttools.theory.manifolds import (
+    CRITICAL_MARGIN,
+    check_self_motion_target,
+    self_motion_manifolds,
+)
 from fttools.theory.tracing import project_to_target
-from fttools.util.validation import as_batch, as_int, as_real
+from fttools.util.validation import as_batch, as_choice, as_int, as_real
 
 __all__ = ["self_motion_samples", "self_motion_samples_many"]
 
@@ -40,6 +47,10 @@ SAMPLING_RESOLUTION = 721
 #: per-call cost, few enough that a block's temporaries (~0.7 MB each) stay in cache.
 _CURVES_PER_BLOCK = 64
 _TWO_PI = 2.0 * np.pi
+#: How :func:`self_motion_samples` finds the curves: ``"closed_form"`` (the 3R arm's
+#: inverse kinematics, or the 4R pose arm's reduced to it), ``"numeric"`` (the tracer,
+#: any arm with one degree of redundancy), ``"auto"`` (the closed form where there is one).
+SAMPLE_METHODS = ("auto", "closed_form", "numeric")
 
 
 def self_motion_samples(
@@ -49,6 +60,7 @@ def self_motion_samples(
     *,
     resolution: int = SAMPLING_RESOLUTION,
     phase: float = 0.0,
+    method: str = "auto",
 ) -> list[np.ndarray]:
     """Configurations evenly spaced by arc length on every self-motion manifold of ``x``.
 
@@ -69,22 +81,27 @@ def self_motion_samples(
     Parameters
     ----------
     arm : PlanarArm
-        A planar 3R arm with the position task.
-    x : array_like, shape (2,)
+        An arm with one degree of redundancy (3 links and the position task, 4
+        and the pose task).
+    x : array_like, shape (m,)
     n_per_manifold : int, optional
         Configurations per manifold (default 16).
     resolution : int, optional
-        Points of the dense polyline per branch.
+        Points of the dense polyline per branch (the closed form).
     phase : float, optional
         Shift of every sample along its curve, in sample spacings, in ``[0, 1)``
         (default 0: the first sample at the curve's start — for a manifold over an
         arc of ``q₁`` that is a joint-1 extremum configuration, links 2 and 3
         aligned, ``q₃ = 0`` or ``π``: a singular surface of a joint-3 lock).
         ``0.5`` puts every sample halfway between those of the default.
+    method : {"auto", "closed_form", "numeric"}, optional
+        The closed form (the 3R arm's, or the pose arm's reduced to it; ``"auto"``
+        where there is one) or the tracer's curves (:data:`SAMPLE_METHODS`). The
+        two sample the same curves; their samples start at different points.
 
     Returns
     -------
-    list of numpy.ndarray, each of shape (n_per_manifold, 3)
+    list of numpy.ndarray, each of shape (n_per_manifold, n)
         One array per manifold (continuous angles).
 
     Raises
@@ -104,14 +121,50 @@ def self_motion_samples(
     >>> bool(np.allclose(arm.fkine(samples[0]), paper.XD, atol=1e-12))
     True
     """
-    arm.require(CLOSED_FORM_3R, "self_motion_samples")
+    method = _sampling_method(arm, method, "self_motion_samples")
     x = check_self_motion_target(arm, x)
     n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
     resolution = as_int(resolution, "resolution", minimum=2)
     phase = check_phase(phase)
+    if method == "numeric":
+        q, _ = _numeric_samples(arm, x[None, :], n_per_manifold, phase)
+        return np.split(q, len(q) // n_per_manifold)
     near, _ = _samples_near_many(arm, x[None, :], n_per_manifold, resolution, phase)
     manifolds = np.split(near, len(near) // n_per_manifold)
     return [project_to_target(arm, pts, x)[0] for pts in manifolds]
+
+
+def _sampling_method(arm: PlanarArm, method, what: str) -> str:
+    """``method`` checked against ``arm``, ``"auto"`` resolved to the closed form if any."""
+    arm.require(ONE_REDUNDANCY, what)
+    method = as_choice(method, "method", SAMPLE_METHODS)
+    closed = CLOSED_FORM_3R in arm.capabilities or WRIST_3R in arm.capabilities
+    if method == "closed_form" and not closed:
+        arm.require(CLOSED_FORM_3R, f"{what} in closed form")
+    if method == "auto":
+        method = "closed_form" if closed else "numeric"
+    return method
+
+
+def _numeric_samples(arm: PlanarArm, x: np.ndarray, n_points: int, phase: float):
+    """The samples of every target's traced manifolds (checked targets ``(N, m)``), projected.
+
+    One target at a time: :func:`~fttools.theory.manifolds.self_motion_manifolds`
+    with ``method="numeric"``, each closed polyline resampled by arc length with the
+    phase. The reference for arms without a closed form, and a check of it.
+    """
+    samples, owner = [], []
+    for k, target in enumerate(x):
+        for manifold in self_motion_manifolds(arm, target, method="numeric"):
+            trace = manifold.trace
+            closing = trace[0] + _TWO_PI * manifold.winding
+            points = [np.append(trace[:, j], closing[j])[None, :] for j in range(arm.n)]
+            samples.append(_resample_closed_rows(points, n_points, phase)[0])
+            owner.append(np.full(n_points, k))
+    q = np.concatenate(samples)
+    owner = np.concatenate(owner)
+    q, _ = project_to_target(arm, q, x[owner])
+    return q, owner
 
 
 def check_phase(phase, name: str = "phase") -> float:
@@ -131,16 +184,19 @@ def check_phase(phase, name: str = "phase") -> float:
 
 
 def _check_targets(arm: PlanarArm, x: np.ndarray) -> np.ndarray:
-    """:func:`~fttools.theory.manifolds.check_self_motion_target` for targets ``(N, 2)``.
+    """:func:`~fttools.theory.manifolds.check_self_motion_target` for targets ``(N, m)``.
 
     It raises for the first bad target, in order: only the targets near a threshold
     take the single-target check, which raises the very error a loop over the
-    targets would have raised first.
+    targets would have raised first. The thresholds are those of the positioning
+    point (the pose task's wrist, :meth:`~fttools.model.arm.PlanarArm.positioning_point`).
     """
-    r = np.linalg.norm(x, axis=-1)
+    r = np.linalg.norm(arm.positioning_point(x), axis=-1)
+    links = arm.positioning_links
+    outer, inner = float(links.sum()), float(max(0.0, 2.0 * links.max() - links.sum()))
     slack = RECHECK_MARGIN * arm.reach
-    suspect = (r > arm.reach - slack) | ((arm.inner_radius > 0) & (r < arm.inner_radius + slack))
-    critical = np.abs(critical_radii(arm) - r[:, None]) < CRITICAL_MARGIN * arm.reach + slack
+    suspect = (r > outer - slack) | ((inner > 0) & (r < inner + slack))
+    critical = np.abs(arm.critical_radii() - r[:, None]) < CRITICAL_MARGIN * arm.reach + slack
     suspect |= np.any(critical, axis=-1)
     for k in np.flatnonzero(suspect):
         check_self_motion_target(arm, x[k])
@@ -177,7 +233,7 @@ def _resample_closed_rows(points, n_points: int, phase: float = 0.0) -> np.ndarr
 
     Parameters
     ----------
-    points : sequence of 3 numpy.ndarray, each of shape (B, K + 1)
+    points : sequence of n numpy.ndarray, each of shape (B, K + 1)
         Joint by joint, the polylines' points followed by their closing points.
     n_points : int
     phase : float
@@ -185,13 +241,16 @@ def _resample_closed_rows(points, n_points: int, phase: float = 0.0) -> np.ndarr
 
     Returns
     -------
-    numpy.ndarray, shape (B, n_points, 3)
+    numpy.ndarray, shape (B, n_points, n)
         The values of ``resample_polyline(poly, n_points, closing=c)[0]``, the same bits
         at ``phase = 0``.
     """
     step = [np.diff(p, axis=1) for p in points]
-    # np.linalg.norm(..., axis=-1) adds the three squares from the left.
-    seg = np.sqrt((step[0] * step[0] + step[1] * step[1]) + step[2] * step[2])
+    # np.linalg.norm(..., axis=-1) adds the squares from the left.
+    squares = step[0] * step[0]
+    for d in step[1:]:
+        squares = squares + d * d
+    seg = np.sqrt(squares)
     n_rows, n_nodes = seg.shape[0], seg.shape[1] + 1
     cum = np.empty((n_rows, n_nodes))
     cum[:, 0] = 0.0
@@ -215,7 +274,7 @@ def _resample_closed_rows(points, n_points: int, phase: float = 0.0) -> np.ndarr
     after = np.minimum(node + 1, last)
     x0, x1 = cum[rows, node], cum[rows, after]
     on_node = (x0 == at) | (node == last)
-    out = np.empty((n_rows, n_points, 3))
+    out = np.empty((n_rows, n_points, len(points)))
     with np.errstate(divide="ignore", invalid="ignore"):
         for j, p in enumerate(points):
             y0, y1 = p[rows, node], p[rows, after]
@@ -224,15 +283,30 @@ def _resample_closed_rows(points, n_points: int, phase: float = 0.0) -> np.ndarr
     return out
 
 
-def _closed_branch_samples(
-    arm: PlanarArm, x: np.ndarray, n_points: int, resolution: int, phase: float = 0.0
-):
-    """Samples of the two branches of targets whose every ``q₁`` is feasible, ``(B, 2, n, 3)``.
+def _with_wrist_joint(points: list, orientation) -> list:
+    """The 3R polylines ``points``, and ``q₄ = φ − q₁ − q₂ − q₃`` after them for a pose.
 
-    Each branch is a closed curve winding once in ``q₁``.
+    ``orientation``: the pose's ``φ`` per row (:data:`~fttools.model.arm.WRIST_3R`), or
+    ``None`` for the position task. Continuous where the first three joints are, so the
+    curve's closing point follows from theirs.
+    """
+    if orientation is None:
+        return points
+    return [*points, orientation[:, None] - ((points[0] + points[1]) + points[2])]
+
+
+def _closed_branch_samples(
+    arm: PlanarArm, x: np.ndarray, n_points: int, resolution: int, phase: float = 0.0,
+    orientation=None,
+):  # fmt: skip
+    """Samples of the two branches of targets whose every ``q₁`` is feasible, ``(B, 2, n, j)``.
+
+    Each branch is a closed curve winding once in ``q₁``; ``j`` is 3, or 4 with
+    ``orientation`` (:func:`_with_wrist_joint`).
     """
     q1 = np.linspace(-np.pi, np.pi, resolution, endpoint=False)
-    out = np.empty((len(x), 2, n_points, 3))
+    width = 3 if orientation is None else 4
+    out = np.empty((len(x), 2, n_points, width))
     for branch, joints in enumerate(ik_3r_branches(arm, x, q1, np.cos(q1), np.sin(q1))):
         points = []
         for q in (q1[None, :], *joints):
@@ -244,17 +318,20 @@ def _closed_branch_samples(
             p[:, :-1] = poly
             p[:, -1] = poly[:, 0] + _TWO_PI * turns
             points.append(p)
+        points = _with_wrist_joint(points, orientation)
         out[:, branch] = _resample_closed_rows(points, n_points, phase)
     return out
 
 
 def _arc_samples(
-    arm: PlanarArm, x, start, span, n_points: int, resolution: int, phase: float = 0.0
-) -> np.ndarray:
-    """Samples of the closed curve over each arc ``[start, start + span]`` of ``q₁``, ``(A, n, 3)``.
+    arm: PlanarArm, x, start, span, n_points: int, resolution: int, phase: float = 0.0,
+    orientation=None,
+) -> np.ndarray:  # fmt: skip
+    """Samples of the closed curve over each arc ``[start, start + span]`` of ``q₁``, ``(A, n, j)``.
 
     Elbow up from the arc's start to its end, elbow down back: the branches meet
-    at the ends, the joint-1 extremum configurations.
+    at the ends, the joint-1 extremum configurations. ``j`` as in
+    :func:`_closed_branch_samples`.
     """
     t = np.linspace(0.0, 1.0, resolution)
     # q1 clustered towards the ends, where the other joints move fastest.
@@ -273,7 +350,7 @@ def _arc_samples(
         # Back at the first end the curve may have turned once in a joint (through q3 = π).
         p[:, -1] = u[:, 0] + _TWO_PI * np.round((d[:, 0] - u[:, 0]) / _TWO_PI)
         points.append(p)
-    return _resample_closed_rows(points, n_points, phase)
+    return _resample_closed_rows(_with_wrist_joint(points, orientation), n_points, phase)
 
 
 def _samples_near_many(
@@ -287,35 +364,47 @@ def _samples_near_many(
     blocks of curves with a common resolution; the samples are then put in the
     order of a loop over the targets.
 
+    For the 4R pose arm (:data:`~fttools.model.arm.WRIST_3R`) the curves are those
+    of its first three links for the wrist points, with ``q₄`` added before the
+    resampling: the samples are evenly spaced by arc length in all four joints.
+
     Returns
     -------
-    near : numpy.ndarray, shape (M, 3)
+    near : numpy.ndarray, shape (M, n)
         Target by target, manifold by manifold, ``n_points`` rows each.
     owner : numpy.ndarray of int, shape (M,)
     """
+    orientation = None
+    if WRIST_3R in arm.capabilities:
+        orientation = x[:, 2]
+        x = arm.positioning_point(x)
+        arm = PlanarArm(arm.positioning_links)
+    width = arm.n if orientation is None else arm.n + 1
     ends, count = q1_extremum_angles_many(arm, x)
     pieces = []  # (target, manifold number within the target, samples)
     closed = np.flatnonzero(count == 0)
     for i in range(0, len(closed), _CURVES_PER_BLOCK // 2):
         rows = closed[i : i + _CURVES_PER_BLOCK // 2]
-        samples = _closed_branch_samples(arm, x[rows], n_points, resolution, phase)
+        phi = None if orientation is None else orientation[rows]
+        samples = _closed_branch_samples(arm, x[rows], n_points, resolution, phase, phi)
         pieces += [(rows, np.full(len(rows), b), samples[:, b]) for b in range(2)]
     target, slot, start, span = feasible_arcs(arm, x, ends, count)
     for i in range(0, len(target), _CURVES_PER_BLOCK):
         block = slice(i, i + _CURVES_PER_BLOCK)
+        phi = None if orientation is None else orientation[target[block]]
         samples = _arc_samples(
-            arm, x[target[block]], start[block], span[block], n_points, resolution, phase
+            arm, x[target[block]], start[block], span[block], n_points, resolution, phase, phi
         )
         pieces.append((target[block], slot[block], samples))
     if not pieces:
-        return np.zeros((0, 3)), np.zeros(0, dtype=np.intp)
+        return np.zeros((0, width)), np.zeros(0, dtype=np.intp)
     target, slot, samples = (np.concatenate(parts) for parts in zip(*pieces, strict=True))
     order = np.lexsort((slot, target))
-    return samples[order].reshape(-1, 3), np.repeat(target[order], n_points)
+    return samples[order].reshape(-1, width), np.repeat(target[order], n_points)
 
 
 def self_motion_samples_many(
-    arm: PlanarArm, x, n_per_manifold: int = 16, *, phase: float = 0.0
+    arm: PlanarArm, x, n_per_manifold: int = 16, *, phase: float = 0.0, method: str = "auto"
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`self_motion_samples` for many targets, projected in one batch.
 
@@ -330,16 +419,18 @@ def self_motion_samples_many(
     Parameters
     ----------
     arm : PlanarArm
-        A planar 3R arm with the position task.
-    x : array_like, shape (N, 2)
+        An arm with one degree of redundancy.
+    x : array_like, shape (N, m)
     n_per_manifold : int, optional
         Configurations per manifold (default 16).
     phase : float, optional
         The samples' shift along each curve, in spacings (see :func:`self_motion_samples`).
+    method : {"auto", "closed_form", "numeric"}, optional
+        As :func:`self_motion_samples`; ``"numeric"`` loops over the targets.
 
     Returns
     -------
-    q : numpy.ndarray, shape (M, 3)
+    q : numpy.ndarray, shape (M, n)
         The configurations of all targets, target by target, manifold by manifold.
     owner : numpy.ndarray of int, shape (M,)
         The target (row of ``x``) of each configuration.
@@ -362,11 +453,13 @@ def self_motion_samples_many(
     >>> bool(np.allclose(q[16:], self_motion_samples(arm, paper.XD, 8)[0], atol=1e-12))
     True
     """
-    arm.require(CLOSED_FORM_3R, "self_motion_samples_many")
-    x = as_batch(x, 2, "x").reshape(-1, 2)
+    method = _sampling_method(arm, method, "self_motion_samples_many")
+    x = as_batch(x, arm.m, "x").reshape(-1, arm.m)
     n_per_manifold = as_int(n_per_manifold, "n_per_manifold", minimum=1)
     phase = check_phase(phase)
     x = _check_targets(arm, x)
+    if method == "numeric":
+        return _numeric_samples(arm, x, n_per_manifold, phase)
     near, owner = _samples_near_many(arm, x, n_per_manifold, SAMPLING_RESOLUTION, phase)
     q, _ = project_to_target(arm, near, x[owner])
     return q, owner
