@@ -1,6 +1,6 @@
 """The engine contract (fttools.theory.engines), run against each engine by parameter.
 
-The same test bodies for ``"numpy"`` and ``"compiled"`` on the planar 3R arm:
+The same test bodies for ``"numpy"``, ``"compiled"`` and ``"chain"`` on the planar 3R arm:
 the outcomes and stop rules (item 5 of the contract), the certificate (item 6),
 the recurrence test (item 7, or its stated lack; both engines find the same
 cycles, and a 4R arm's), the time to converge and the
@@ -159,6 +159,13 @@ def test_certificate(engine):
     fast = simulate_motion(ARM, q0, XD, failed=locked, engine=engine, certify=True)
     np.testing.assert_array_equal(fast.outcome, plain.outcome)
     correct = plain.outcome == Outcome.CORRECT
+    if any("certificate" in lack for lack in ENGINES[engine].lacks):
+        # A stated lack: nothing certified, the same motions to the bit (never a silent
+        # other answer); the rows run on to xtol.
+        assert not fast.certified.any()
+        np.testing.assert_array_equal(fast.q_final, plain.q_final)
+        np.testing.assert_array_equal(fast.steps, plain.steps)
+        return
     assert fast.certified[correct].mean() > 0.7 and not fast.certified[~correct].any()
     assert not plain.certified.any()
     done = fast.certified
@@ -324,7 +331,9 @@ def test_the_implicit_continuation_certifies(engine):
 
 # --------------------------------------------------------------------------- the registry
 def test_an_unknown_engine_names_the_choices():
-    with pytest.raises(ValueError, match="engine must be one of 'auto', 'numpy', 'compiled'"):
+    with pytest.raises(
+        ValueError, match="engine must be one of 'auto', 'numpy', 'compiled', 'chain'"
+    ):
         simulate_motion(ARM, [0.1, 1.2, 0.4], XD, failed=3, engine="scipy")
 
 
@@ -342,14 +351,18 @@ def test_a_refused_feature_names_the_engine_and_the_feature(arm, options, featur
         simulate_motion(arm, q, arm.fkine(q) * 0.9, failed=1, engine="compiled", **options)
 
 
-def test_auto_picks_what_it_picked_before():
-    """Compiled for the planar 3R arm in a position task when not recording, numpy otherwise."""
+def test_auto_picks_the_compiled_kernels_unless_recording():
+    """The 3R kernel for the planar 3R arm in a position task, the chain kernel for the other
+    planar arms (up to 7 joints), numpy when recording or for a longer chain."""
     four = PlanarArm([1.0, 1.0, 1.0, 1.0])
     pose = PlanarArm([1.0, 1.0, 1.0, 1.0], task="pose")
+    eight = PlanarArm(np.ones(8))
     assert choose_engine("auto", ARM, MotionOptions()).name == "compiled"
     assert choose_engine("auto", ARM, MotionOptions(record=True)).name == "numpy"
-    assert choose_engine("auto", four, MotionOptions()).name == "numpy"
-    assert choose_engine("auto", pose, MotionOptions()).name == "numpy"
+    assert choose_engine("auto", four, MotionOptions()).name == "chain"
+    assert choose_engine("auto", pose, MotionOptions()).name == "chain"
+    assert choose_engine("auto", pose, MotionOptions(record=True)).name == "numpy"
+    assert choose_engine("auto", eight, MotionOptions()).name == "numpy"
     # And the results are those of the engine picked, to the bit.
     q0, locked = _batch(8, 2)
     law = ControlLaw(gain=2.0, max_speed=0.5)

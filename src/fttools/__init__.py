@@ -28,6 +28,8 @@ it checks (``tests/test_layering.py``):
   ``validation``  Input checks shared by the modules: shapes, finiteness, joint numbers,
       counts, choices
 ``engine/``  integrators and compiled kernels (no arm, no law)
+  ``chain_kernel``  The compiled failed-motion kernel of any planar chain (numba): paper
+      §II eqs. 3, 5–7, §IV
   ``dop853``  The Dormand–Prince 8(5,3) tableau with its 7th-order dense output (DOP853)
   ``failed_kernel``  The compiled failed-motion kernel of the 3R arm (numba): paper §II
       eqs. 3, 5–7, §IV
@@ -55,8 +57,8 @@ it checks (``tests/test_layering.py``):
       Fig. 2)
   ``boxes``  Bounding boxes of self-motion manifolds by the extremum equations (paper
       §III, eqs. 8–9)
-  ``compiled_engine``  The compiled engine of the failed-arm motions: the planar 3R arm
-      (paper §II eqs. 3, 5–7, §IV)
+  ``compiled_engine``  The compiled engines of the failed-arm motions: the planar 3R arm and
+      any planar chain (paper §II eqs. 3, 5–7, §IV)
   ``convergence``  How fast a failed arm's motion converges at its end (paper §IV-B, eq.
       17)
   ``engine_base``  What a failed-arm engine receives and returns, and the pieces both

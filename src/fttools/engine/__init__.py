@@ -1,5 +1,6 @@
 """Integrators and compiled kernels: DOP853 and Dormand–Prince 5(4) steps, the stiff
-continuation, the healthy-path and failed-motion kernels of the planar 3R arm.
+continuation, the healthy-path and failed-motion kernels of the planar 3R arm, the
+failed-motion kernel of any planar chain.
 
 Every public name of the layer's modules is available here, imported on first
 use (this file is written by ``tools/write_facades.py``).
@@ -10,6 +11,9 @@ from fttools.util.lazy import attach
 _NAMES = {
     "BatchSolution": "fttools.engine.ode",
     "as_columns": "fttools.engine.ode",
+    "chain_check": "fttools.engine.chain_kernel",
+    "chain_failed_motions": "fttools.engine.chain_kernel",
+    "chain_rhs": "fttools.engine.chain_kernel",
     "continue_stiff": "fttools.engine.ode",
     "dp_step": "fttools.engine.ode",
     "error_norm": "fttools.engine.ode",
@@ -23,6 +27,7 @@ _NAMES = {
     "step_factor": "fttools.engine.ode",
 }
 _MODULES = (
+    "chain_kernel",
     "dop853",
     "failed_kernel",
     "healthy_kernel",

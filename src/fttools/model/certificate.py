@@ -188,7 +188,9 @@ def attraction_certificate(
         t_norm = np.linalg.norm(T, 2, axis=(-2, -1))
         condition = t_norm * np.linalg.norm(T_inv, 2, axis=(-2, -1))
         kappa = np.linalg.norm(T_inv @ C @ T, 2, axis=(-2, -1))
-        e = xd - arm.fkine(q)
+        # The pose's orientation error wrapped: q with a joint turned once more is the same
+        # configuration (PlanarArm.task_error), not one 2π away from x_d.
+        e = arm.task_error(xd, q)
         error = np.linalg.norm(e, axis=-1)
         u = np.linalg.norm((T_inv @ e[..., None])[..., 0], axis=-1)
         rho = CERTIFY_RADIUS * L_norm / s_min * t_norm * u / (1.0 - kappa)
@@ -221,9 +223,9 @@ def attraction_certificate(
         target = xd.reshape(-1, arm.m)[rows]
         for _ in range(CERTIFY_NEWTON_STEPS):
             JFs = np.take_along_axis(arm.jacob(qs), cols[:, None, :], axis=-1)
-            step = np.linalg.solve(JFs, (target - arm.fkine(qs))[..., None])[..., 0]
+            step = np.linalg.solve(JFs, arm.task_error(target, qs)[..., None])[..., 0]
             np.put_along_axis(qs, cols, np.take_along_axis(qs, cols, axis=-1) + step, axis=-1)
-        solved = (np.linalg.norm(target - arm.fkine(qs), axis=-1) <= xtol) & (
+        solved = (arm.task_distance(target, qs) <= xtol) & (
             np.linalg.norm(qs - q.reshape(-1, arm.n)[rows], axis=-1) <= rho.reshape(-1)[rows]
         )
         flat_ok = ok.reshape(-1).copy()

@@ -11,6 +11,7 @@ _NAMES = {
     "ArrivalWatch": "fttools.theory.engine_base",
     "BasinMap": "fttools.theory.basins",
     "CertificateTries": "fttools.theory.engine_base",
+    "ChainEngine": "fttools.theory.compiled_engine",
     "CompiledEngine": "fttools.theory.compiled_engine",
     "EngineRun": "fttools.theory.engine_base",
     "ErroneousConfigurations": "fttools.theory.stationary",

@@ -1,14 +1,16 @@
-"""The compiled engine of the failed-arm motions: the planar 3R arm (paper §II eqs. 3, 5–7, §IV).
+"""The compiled engines of the failed-arm motions: the 3R arm, any planar chain (§II, §IV).
 
-An adaptor of :func:`fttools.engine.failed_kernel.planar_failed_motions`: the
-numpy engine's method and stop test, compiled, one motion after another, each
+:class:`CompiledEngine` adapts :func:`fttools.engine.failed_kernel.planar_failed_motions`:
+the numpy engine's method and stop test, compiled, one motion after another, each
 to its own end, with the recurrence test (:attr:`Outcome.CYCLING`). The rows its
 explicit budget leaves moving are integrated again by the implicit method of
 :func:`fttools.theory.engine_base.continue_stiff_rows` with the kernel's own
 field and stop test (:func:`~fttools.engine.failed_kernel.failed_rhs`,
 :func:`~fttools.engine.failed_kernel.failed_check`) and the numpy engine's
 certificate tries (:class:`~fttools.theory.engine_base.CertificateTries`).
-It refuses other arms and ``record=True``.
+It refuses other arms and ``record=True``. :class:`ChainEngine` does the same with
+:func:`fttools.engine.chain_kernel.chain_failed_motions` for any planar chain of up
+to seven joints and either task, without the certificate in its explicit integration.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ from fttools.theory.engine_base import (
 from fttools.theory.options import MotionOptions
 from fttools.theory.outcomes import Outcome
 
-__all__ = ["CompiledEngine"]
+__all__ = ["ChainEngine", "CompiledEngine"]
 
 #: The settings and status codes the compiled kernel takes, in its order.
 _KERNEL_REST = (REST_NEWTON_STEPS, REST_FD_STEP, REST_RCOND, REST_MAX_MOVE, REST_STABILITY_TOL)
@@ -70,7 +72,7 @@ class CompiledEngine(MotionEngine):
         if CLOSED_FORM_3R not in arm.capabilities:
             return (
                 f"an arm of {arm.n} joints in a {arm.m}-dimensional task"
-                " (it runs only the planar 3R arm in a position task)"
+                " (it runs only the planar 3R arm in a position task; 'chain' runs the others)"
             )
         if options.record:
             return "record=True (recording the paths)"
@@ -117,6 +119,75 @@ class CompiledEngine(MotionEngine):
             i = rows[0]
             code, q_star = failed_kernel.failed_check(
                 arm.links, L, q[0], xds[i], locks[i], opts.rcond, opts.xtol,
+                opts.rest_tol, rest, codes,
+            )  # fmt: skip
+            distance = arm.task_distance(xds[rows], q)
+            return tries(q, rows, np.array([code]), distance, q_star[None])
+
+        continue_stiff_rows(
+            problem, run, ArrivalWatch(problem, run), row_rhs, row_check, on_restart=tries.restart
+        )
+        return run
+
+
+class ChainEngine(MotionEngine):
+    """The compiled kernel of any planar chain, row by row, with the recurrence test.
+
+    :func:`fttools.engine.chain_kernel.chain_failed_motions`: the numpy engine's
+    method and stop test for ``n ≤`` :data:`~fttools.engine.chain_kernel.MAX_JOINTS`
+    joints and the position or pose task. It does not try the attraction certificate
+    in its explicit integration (item 6: a row the numpy engine would certify runs on
+    to ``xtol``, the same outcome); its implicit continuation certifies by the numpy
+    engine's certificate tries. Refuses ``record=True``.
+    """
+
+    name = "chain"
+    lacks = ("the certificate in the explicit integration (item 6)",)
+
+    def refusal(self, arm: PlanarArm, options: MotionOptions) -> str | None:
+        from fttools.engine.chain_kernel import MAX_JOINTS
+
+        if arm.n > MAX_JOINTS:
+            return f"an arm of {arm.n} joints (it runs at most {MAX_JOINTS})"
+        if options.record:
+            return "record=True (recording the paths)"
+        return None
+
+    def run(self, problem: MotionProblem) -> EngineRun:
+        # numba: imported (and its kernels loaded) on first use
+        from fttools.engine import chain_kernel
+
+        arm, law, opts = problem.arm, problem.law, problem.options
+        field = problem.field
+        run = EngineRun.start(problem)
+        max_speed = np.inf if law.max_speed is None else law.max_speed
+        scale = arm.task_scale
+        (run.q_final[:], run.status[:], run.steps[:], run.time[:], run.period[:],
+         run.certified[:], run.arrival[:], run.error[:]) = chain_kernel.chain_failed_motions(
+            arm.links, field.cholesky, scale, problem.q0, problem.xd, problem.locked,
+            gain=law.gain, max_speed=max_speed,
+            rtol=opts.rtol, atol=opts.atol, xtol=opts.xtol, rest_tol=opts.rest_tol,
+            max_steps=opts.max_steps, rcond=opts.rcond, field_rcond=opts.field_rcond,
+            rest=_KERNEL_REST, cycle=_KERNEL_CYCLE, codes=_KERNEL_CODES,
+            arrival_tol=opts.arrival_tol,
+        )  # fmt: skip
+
+        L = np.eye(arm.n) if field.cholesky is None else field.cholesky
+        rest, codes = np.array(_KERNEL_REST), np.array(_KERNEL_CODES)
+        xds, locks = problem.xd, problem.locked
+
+        def row_rhs(q, rows):
+            i = rows[0]
+            return chain_kernel.chain_rhs(
+                arm.links, L, scale, q[0], xds[i], locks[i], opts.field_rcond, law.gain, max_speed
+            )[None]
+
+        tries = CertificateTries(problem)
+
+        def row_check(q, f, rows):
+            i = rows[0]
+            code, q_star = chain_kernel.chain_check(
+                arm.links, L, scale, q[0], xds[i], locks[i], opts.rcond, opts.xtol,
                 opts.rest_tol, rest, codes,
             )  # fmt: skip
             distance = arm.task_distance(xds[rows], q)

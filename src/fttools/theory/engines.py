@@ -73,7 +73,9 @@ configuration until one of the stop rules holds. To be registered an engine:
    (:func:`fttools.theory.convergence.slowest_eigenvalues`) and the time to
    converge (:func:`fttools.theory.convergence.converge_times`).
 
-What the engines lack (their ``lacks``): nothing — both meet items 1–9.
+What the engines lack (their ``lacks``): ``"numpy"`` and ``"compiled"`` nothing — both
+meet items 1–9; ``"chain"`` the certificate in its explicit integration (item 6: a row
+runs on to ``xtol``, the same outcome; its implicit continuation certifies).
 
 * ``"numpy"`` (:class:`~fttools.theory.numpy_engine.NumpyEngine`, any arm, the
   only one that records): the recurrence test batched
@@ -83,14 +85,19 @@ What the engines lack (their ``lacks``): nothing — both meet items 1–9.
   numpy engine's certificate tries
   (:class:`~fttools.theory.engine_base.CertificateTries`).
 
-``"auto"`` takes the compiled engine for the planar 3R arm in a position task
-when not recording, the numpy engine otherwise.
+* ``"chain"`` (:class:`~fttools.theory.compiled_engine.ChainEngine`, any planar arm
+  of up to seven joints and either task, not recording): the chain kernel
+  (:mod:`fttools.engine.chain_kernel`), checked against the numpy engine and the 3R kernel.
+
+``"auto"`` takes, when not recording, the compiled engine for the planar 3R arm in a
+position task and the chain engine for the other planar arms it runs; the numpy
+engine otherwise.
 """
 
 from __future__ import annotations
 
 from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
-from fttools.theory.compiled_engine import CompiledEngine
+from fttools.theory.compiled_engine import ChainEngine, CompiledEngine
 from fttools.theory.engine_base import MotionEngine
 from fttools.theory.numpy_engine import NumpyEngine
 from fttools.theory.options import MotionOptions
@@ -98,7 +105,11 @@ from fttools.theory.options import MotionOptions
 __all__ = ["choose_engine"]
 
 #: The failed-arm engines by name.
-ENGINES: dict[str, MotionEngine] = {"numpy": NumpyEngine(), "compiled": CompiledEngine()}
+ENGINES: dict[str, MotionEngine] = {
+    "numpy": NumpyEngine(),
+    "compiled": CompiledEngine(),
+    "chain": ChainEngine(),
+}
 
 
 def choose_engine(engine: str, arm: PlanarArm, options: MotionOptions) -> MotionEngine:
@@ -125,8 +136,12 @@ def choose_engine(engine: str, arm: PlanarArm, options: MotionOptions) -> Motion
     ValueError: engine 'compiled' does not do record=True (recording the paths)
     """
     if engine == "auto":
-        compiled = CLOSED_FORM_3R in arm.capabilities
-        engine = "compiled" if compiled and not options.record else "numpy"
+        if options.record:
+            engine = "numpy"
+        elif CLOSED_FORM_3R in arm.capabilities:
+            engine = "compiled"
+        else:
+            engine = "chain" if ENGINES["chain"].refusal(arm, options) is None else "numpy"
     if not isinstance(engine, str) or engine not in ENGINES:
         choices = ", ".join(repr(name) for name in ("auto", *ENGINES))
         raise ValueError(f"engine must be one of {choices}, got {engine!r}")

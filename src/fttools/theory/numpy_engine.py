@@ -59,8 +59,10 @@ class NumpyEngine(MotionEngine):
 
         def check(q, f, rows, recurrent=True):
             h, error, ratio = problem.unit_gain_field(q, rows)
+            # ‖S e‖: the length every arrival test measures (PlanarArm.task_distance).
+            distance = np.linalg.norm(arm.task_scale * error, axis=-1)
             code = np.full(rows.size, ode.CONTINUE, dtype=np.int64)
-            code = np.where(np.linalg.norm(error, axis=-1) <= xtol, Outcome.CORRECT, code)
+            code = np.where(distance <= xtol, Outcome.CORRECT, code)
             code = np.where(ratio < rcond, Outcome.SINGULAR, code)
             q_out = q
             near_rest = (code == ode.CONTINUE) & (np.linalg.norm(h, axis=-1) <= rest_tol)
@@ -79,7 +81,7 @@ class NumpyEngine(MotionEngine):
                 )
                 q_out = q.copy()
                 q_out[idx] = q_star
-            code, q_out = tries(q, rows, code, np.linalg.norm(error, axis=-1), q_out)
+            code, q_out = tries(q, rows, code, distance, q_out)
             if recurrent:  # the explicit integration's steps (as the compiled kernel's)
                 cycling = recurrence.step(clock[rows], q, f, rows, code == ode.CONTINUE)
                 if np.any(cycling):  # reported where integrated (not a Newton try)
