@@ -18,6 +18,7 @@ from fttools.engine import chain_kernel
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw
 from fttools.theory.compiled_engine import _KERNEL_CODES, _KERNEL_REST
+from fttools.theory.healthy import healthy_motion
 from fttools.theory.motion import simulate_motion
 from fttools.theory.outcomes import Outcome
 from fttools.util.circle import wrap
@@ -155,3 +156,46 @@ def test_a_chain_beyond_the_kernels_size_is_refused():
     with pytest.raises(ValueError, match="engine 'chain' does not do an arm of 8 joints"):
         simulate_motion(PlanarArm(np.ones(8)), np.full(8, 0.3), [2.0, 1.0], failed=1,
                         engine="chain")  # fmt: skip
+
+
+# --------------------------------------------------------------------------- healthy paths
+@pytest.mark.parametrize(
+    "arm, xd",
+    [
+        (POSE, POSE_XD),
+        (PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose", orientation_scale=2.0), [0.4, -1.5, 2.5]),
+        (PlanarArm([0.9, 0.7, 0.5, 0.4, 0.3]), [1.1, 0.6]),
+    ],
+)
+def test_the_chain_paths_are_the_numpy_paths(arm, xd):
+    """The same method, steps and correction: the paths agree to round-off amplified by
+    the steps (the two evaluate one field in a different order), and end singular alike."""
+    q0, _ = _locks(40, arm.n, 6)
+    q0[:3] = [0.0] * arm.n  # straight out: singular at the start
+    law = ControlLaw(weight=np.linspace(1.0, 2.0, arm.n))
+    a = healthy_motion(arm, q0, xd, n_points=21, law=law, engine="compiled")
+    b = healthy_motion(arm, q0, xd, n_points=21, law=law, engine="numpy")
+    np.testing.assert_array_equal(a.singular_index, b.singular_index)
+    assert a.singular[:3].all()
+    np.testing.assert_allclose(wrap(a.q - b.q), 0.0, atol=1e-10)
+    np.testing.assert_allclose(a.x, b.x, atol=1e-10)
+
+
+def test_the_3r_kernels_paths_are_the_numpy_paths_within_the_tolerance(unit_arm):
+    """Two methods (DOP853 against DP5(4)) at rtol 1e-10, each corrected onto the line."""
+    q0, _ = _locks(40, 3, 7)
+    a = healthy_motion(unit_arm, q0, paper.XD, n_points=21, engine="compiled")
+    b = healthy_motion(unit_arm, q0, paper.XD, n_points=21, engine="numpy")
+    np.testing.assert_array_equal(a.singular_index, b.singular_index)
+    ok = ~a.singular
+    np.testing.assert_allclose(wrap(a.q[ok] - b.q[ok]), 0.0, atol=1e-7)
+
+
+def test_a_compiled_path_beyond_the_kernels_size_is_refused():
+    arm = PlanarArm(np.ones(8))
+    with pytest.raises(ValueError, match="at most 7 joints; this arm has 8"):
+        healthy_motion(arm, np.full(8, 0.3), [2.0, 1.0], engine="compiled")
+    with pytest.raises(ValueError, match="engine must be one of"):
+        healthy_motion(POSE, np.full(4, 0.3), POSE_XD, engine="numba")
+    # "auto" takes the numpy path for a chain the kernel does not run.
+    assert healthy_motion(arm, np.full(8, 0.3), [2.0, 1.0], n_points=3).q.shape == (3, 8)

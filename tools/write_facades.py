@@ -22,7 +22,7 @@ LAYERS = {
     "files, tables, lazy facades, deprecations.",
     "engine": "Integrators and compiled kernels: DOP853 and Dormand–Prince 5(4) steps, the "
     "stiff continuation, the healthy-path and failed-motion kernels of the planar 3R arm, the "
-    "failed-motion kernel of any planar chain.",
+    "healthy-path and failed-motion kernels of any planar chain.",
     "model": "The arm and the control law (§II, eqs. 1–7): kinematics, generalized inverses, "
     "the one velocity field, checked targets, the attraction certificate.",
     "theory": "The failed arm's behaviour (§III–§IV): motion, self-motion manifolds and boxes, "

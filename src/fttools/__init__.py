@@ -28,8 +28,12 @@ it checks (``tests/test_layering.py``):
   ``validation``  Input checks shared by the modules: shapes, finiteness, joint numbers,
       counts, choices
 ``engine/``  integrators and compiled kernels (no arm, no law)
+  ``chain``  A planar chain's kinematics and generalized inverse, compiled: shared by its
+      two kernels (eq. 5)
   ``chain_kernel``  The compiled failed-motion kernel of any planar chain (numba): paper
       §II eqs. 3, 5–7, §IV
+  ``chain_paths``  The compiled healthy-path kernel of any planar chain (numba): paper §V,
+      eqs. 5–6
   ``dop853``  The Dormand–Prince 8(5,3) tableau with its 7th-order dense output (DOP853)
   ``failed_kernel``  The compiled failed-motion kernel of the 3R arm (numba): paper §II
       eqs. 3, 5–7, §IV

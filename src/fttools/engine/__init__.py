@@ -1,6 +1,6 @@
 """Integrators and compiled kernels: DOP853 and Dormand–Prince 5(4) steps, the stiff
 continuation, the healthy-path and failed-motion kernels of the planar 3R arm, the
-failed-motion kernel of any planar chain.
+healthy-path and failed-motion kernels of any planar chain.
 
 Every public name of the layer's modules is available here, imported on first
 use (this file is written by ``tools/write_facades.py``).
@@ -13,7 +13,10 @@ _NAMES = {
     "as_columns": "fttools.engine.ode",
     "chain_check": "fttools.engine.chain_kernel",
     "chain_failed_motions": "fttools.engine.chain_kernel",
+    "chain_kinematics": "fttools.engine.chain",
+    "chain_paths": "fttools.engine.chain_paths",
     "chain_rhs": "fttools.engine.chain_kernel",
+    "chain_solve": "fttools.engine.chain",
     "continue_stiff": "fttools.engine.ode",
     "dp_step": "fttools.engine.ode",
     "error_norm": "fttools.engine.ode",
@@ -27,7 +30,9 @@ _NAMES = {
     "step_factor": "fttools.engine.ode",
 }
 _MODULES = (
+    "chain",
     "chain_kernel",
+    "chain_paths",
     "dop853",
     "failed_kernel",
     "healthy_kernel",

@@ -134,7 +134,7 @@ class ChainEngine(MotionEngine):
     """The compiled kernel of any planar chain, row by row, with the recurrence test.
 
     :func:`fttools.engine.chain_kernel.chain_failed_motions`: the numpy engine's
-    method and stop test for ``n ≤`` :data:`~fttools.engine.chain_kernel.MAX_JOINTS`
+    method and stop test for ``n ≤`` :data:`~fttools.engine.chain.MAX_JOINTS`
     joints and the position or pose task. It does not try the attraction certificate
     in its explicit integration (item 6: a row the numpy engine would certify runs on
     to ``xtol``, the same outcome); its implicit continuation certifies by the numpy
@@ -145,7 +145,7 @@ class ChainEngine(MotionEngine):
     lacks = ("the certificate in the explicit integration (item 6)",)
 
     def refusal(self, arm: PlanarArm, options: MotionOptions) -> str | None:
-        from fttools.engine.chain_kernel import MAX_JOINTS
+        from fttools.engine.chain import MAX_JOINTS
 
         if arm.n > MAX_JOINTS:
             return f"an arm of {arm.n} joints (it runs at most {MAX_JOINTS})"

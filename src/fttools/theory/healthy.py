@@ -23,7 +23,7 @@ from fttools.model.law import ControlLaw, as_control_law
 from fttools.theory.velocities import broadcast_inputs
 from fttools.util.deprecation import renamed_keywords
 from fttools.util.store import array_from_json
-from fttools.util.validation import as_int, as_positive_scalar
+from fttools.util.validation import as_choice, as_int, as_positive_scalar
 
 __all__ = ["HealthyMotion", "healthy_motion"]
 
@@ -36,6 +36,9 @@ __all__ = ["HealthyMotion", "healthy_motion"]
 #: ~1e-9 rad of an end. The numpy engine (other arms) uses the same tolerances.
 HEALTHY_RTOL = 1e-10
 HEALTHY_ATOL = 1e-12
+#: The integrations of :func:`healthy_motion`: ``"compiled"`` (the 3R arm's DOP853
+#: kernel, or the chain kernel), ``"numpy"`` (the reference, any arm), ``"auto"``.
+HEALTHY_ENGINES = ("auto", "compiled", "numpy")
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,6 +196,7 @@ def healthy_motion(
     rtol: float = HEALTHY_RTOL,
     atol: float = HEALTHY_ATOL,
     rcond: float = SINGULAR_RCOND,
+    engine: str = "auto",
 ) -> HealthyMotion:
     """Healthy point-to-point trajectories from many start configurations at once.
 
@@ -221,6 +225,12 @@ def healthy_motion(
         Integration tolerances (defaults :data:`HEALTHY_RTOL`, :data:`HEALTHY_ATOL`).
     rcond : float, optional
         Threshold on ``σ_min/σ_max`` of ``J`` that marks a trajectory singular.
+    engine : {"auto", "compiled", "numpy"}, optional
+        ``"compiled"``: the 3R arm's DOP853 kernel, or for another planar arm of at
+        most seven joints the chain kernel (:mod:`fttools.engine.chain_paths`, the
+        numpy path's method compiled); ``"numpy"``: the batched Dormand–Prince 5(4)
+        integration in numpy (:func:`fttools.engine.ode.integrate_at`), the reference
+        for any arm; ``"auto"`` (default) the compiled kernel where there is one.
 
     Returns
     -------
@@ -243,6 +253,7 @@ def healthy_motion(
     True
     """
     law = as_control_law(law)
+    engine = as_choice(engine, "engine", HEALTHY_ENGINES)
     n_points = as_int(n_points, "n_points", minimum=2)
     rtol = as_positive_scalar(rtol, "rtol")
     atol = as_positive_scalar(atol, "atol")
@@ -256,13 +267,31 @@ def healthy_motion(
     s = np.linspace(0.0, 1.0, int(n_points))
 
     field = VelocityField(arm, law, rcond=rcond)
-    if CLOSED_FORM_3R in arm.capabilities:
+    compiled = engine != "numpy"
+    if compiled:
+        # numba: imported (and the kernels loaded) on first use
+        from fttools.engine.chain import MAX_JOINTS
+
+        if engine == "compiled" and arm.n > MAX_JOINTS:
+            raise ValueError(
+                f"engine 'compiled' runs planar arms of at most {MAX_JOINTS} joints; this arm "
+                f"has {arm.n} (engine='numpy' runs any)"
+            )
+        compiled = arm.n <= MAX_JOINTS
+    if compiled and CLOSED_FORM_3R in arm.capabilities:
         # numba: imported (and its kernel loaded) on first use
         from fttools.engine import healthy_kernel
 
         # The 3R arm of the paper and of every sweep: the compiled kernel, the same
         # integration and correction (fttools.engine.healthy_kernel).
         Q, X, singular_index = healthy_kernel.planar_paths(
+            arm.links, field.cholesky, q, x0, d, s, rtol=rtol, atol=atol, rcond=rcond
+        )
+    elif compiled:
+        from fttools.engine import chain_paths
+
+        # Any other planar chain: the numpy path's method and correction, compiled.
+        Q, X, singular_index = chain_paths.chain_paths(
             arm.links, field.cholesky, q, x0, d, s, rtol=rtol, atol=atol, rcond=rcond
         )
     else:
