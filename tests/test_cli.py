@@ -401,7 +401,7 @@ def test_sweep_cache_reuses_the_result(capsys, tmp_path):
         (["--configs", "0"], "configs"),
         (["--points", "1"], "points"),
         (["--workers", "0"], "workers"),
-        (["--links", "1", "1"], "3R"),
+        (["--links", "1", "1"], "one degree of redundancy"),
         (["--json", "."], "directory"),
         (["--json", "/nonexistent/dir/x.json"], "does not exist"),
         (["--plot", "fig4.xyz"], "unknown image format"),
@@ -759,12 +759,10 @@ def test_help_texts_give_units(capsys, command):
     assert "length unit" in text  # --links, --xd
     if command == "simulate":
         assert "any number of links" in text and "degrees" in text
-    elif command in ("box", "stationary"):
+    else:
         # The class (issue 28): both tasks, the pose's orientation in degrees.
         assert "3 links for the position task, 4 for the pose task" in text
         assert "PHI_DEG" in text and "orientation in degrees" in text
-    else:
-        assert "exactly 3 links" in text
     if command in ("simulate", "stationary", "sweep"):
         assert "gain K_e in 1/s" in text and "per second" in text
     if command == "stationary":

@@ -208,8 +208,8 @@ def evaluate_truth(
         out[name] = flags.per_sample(mask)
     out["outcomes"] = np.stack([flags.per_sample(outcome == code) for code in Outcome], axis=-1)
     traj, point, joint = np.nonzero(false_claim | false_unreachable)
-    x = np.asarray(x, dtype=np.float64).reshape(-1, 2)
-    out["records_x"] = x[flags.owner[traj]].reshape(-1, 2)
+    x = np.asarray(x, dtype=np.float64).reshape(-1, arm.m)
+    out["records_x"] = x[flags.owner[traj]].reshape(-1, arm.m)
     out["records_q"] = flags.q[traj, point].reshape(-1, arm.n)
     out["records_joint"] = joint + 1
     out["records_point"] = point

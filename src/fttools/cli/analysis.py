@@ -10,6 +10,7 @@ point-to-point moves.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 import numpy as np
@@ -19,6 +20,7 @@ from fttools.analysis.chunked import AUTO, PARALLEL_WORK
 from fttools.analysis.grid import MIN_GRID_SIZE
 from fttools.analysis.measures import MEASURES, measure_label
 from fttools.cli.options import (
+    CLASS_LINKS,
     DEFAULT_SETTINGS,
     SETTING_OPTIONS,
     THREE_LINKS,
@@ -27,7 +29,10 @@ from fttools.cli.options import (
     links_option,
     output_options,
     setting_kind,
+    shown_task_point,
+    shown_xd,
     sweep_settings_of,
+    task_options,
     time_budget_option,
     xd_option,
     zero_band_option,
@@ -163,7 +168,16 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
         )
     else:
         xd_option(p)
-    links_option(p, THREE_LINKS)
+    links_option(p, CLASS_LINKS)
+    task_options(p)
+    p.add_argument(
+        "--orientation",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="pose task: the orientation phi of every initial pose of the grid, in degrees "
+        "(default: the target's, the PHI_DEG of --xd); part of the result's key",
+    )
     p.add_argument(
         "--grid",
         type=int,
@@ -244,6 +258,12 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
         # Said here: the library's message names its executor, which has no option.
         raise ValueError("give --workers N > 1 or --scheduler ADDR, not both")
     arm = arm_of(args)
+    if args.orientation is not None:
+        if arm.m != 3:
+            raise ValueError("--orientation applies to --task pose only")
+        if position is not None:
+            raise ValueError("--orientation applies to a sweep over initial poses (--xd)")
+        extra["orientation"] = math.radians(args.orientation)
     settings = sweep_settings_of(args, time_budget=args.time_budget, arrival_tol=args.arrival_tol)
     result = analyse(
         arm,
@@ -294,6 +314,31 @@ def _print_means(result, names, samples: str) -> None:
         print(f"  {_case_label(case):<8}" + "".join(f"{c:8d}" for c in counts))
 
 
+def _document(arm, args, result) -> dict:
+    """A grid result's JSON for the user: for the pose task every orientation in degrees.
+
+    The library's document holds radians (``xd``, the initial poses ``x``, the grid's
+    ``orientation``, the findings' ``x``); the command line shows degrees, as it takes them.
+    """
+    out = result.to_dict()
+    if arm.m == 3:
+        out["xd"] = shown_xd(args)
+        out["x"] = [shown_task_point(arm, x) for x in result.x]
+        grid = dict(out["grid"])
+        grid["orientation_deg"] = math.degrees(grid.pop("orientation"))
+        out["grid"] = grid
+        for finding in out.get("findings", ()):
+            finding["x"] = shown_task_point(arm, finding["x"])
+    return out
+
+
+def _pose_words(arm, result) -> str:
+    """For the pose task, the initial poses' orientation (degrees), else nothing."""
+    if arm.m == 2:
+        return ""
+    return f" (phi_d in degrees; initial poses at phi = {math.degrees(result.grid.orientation):g})"
+
+
 def _case_label(case: str) -> str:
     return "any" if case == "any" else f"joint {case}"
 
@@ -311,17 +356,19 @@ def _cmd_sweep(args) -> int:
 
     def headline():
         return (
-            f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
+            f"x_d = {shown_xd(args)}{_pose_words(arm, result)}, links {arm.links.tolist()}: "
+            f"{len(result)} initial {'positions' if arm.m == 2 else 'poses'} "
             f"(grid {result.grid.size} x {result.grid.size}), "
             f"{int(result.configurations.sum())} configurations, "
             f"{int(result.brute_force.sum())} brute-force checks, {_timing(result)}"
         )
 
-    return _report_sweep(args, result, headline, ("the workspace", "initial positions"),
+    samples = "initial positions" if arm.m == 2 else "initial poses"
+    return _report_sweep(args, arm, result, headline, ("the workspace", samples),
                          "Fig. 4 panels")  # fmt: skip
 
 
-def _report_sweep(args, result, headline, nouns, what) -> int:
+def _report_sweep(args, arm, result, headline, nouns, what) -> int:
     """A sweep's text (``headline()``, the means, the share with R100 = 100 %), JSON and maps.
 
     ``nouns``: what the means run over, and what the samples are.
@@ -333,14 +380,16 @@ def _report_sweep(args, result, headline, nouns, what) -> int:
         return plot_workspace_measures(result)
 
     if json_to_stdout(args):
-        print_json(result.to_dict(), indent=None)
-        return finish_outputs(args, result.to_dict, figure=figure)
+        print_json(_document(arm, args, result), indent=None)
+        return finish_outputs(args, lambda: _document(arm, args, result), figure=figure)
     print(headline())
     print(f"mean over {nouns[0]}, % (over the samples where a measure is defined):")
     _print_means(result, MEASURES, nouns[1])
     full = np.mean(result.measure("R100") == 100.0) * 100
     print(f"{nouns[1]} with R100 = 100 % for an arbitrary joint: {full:.1f} %")
-    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what=what)
+    return finish_outputs(
+        args, lambda: _document(arm, args, result), indent=None, figure=figure, what=what
+    )
 
 
 def _cmd_initial_sweep(args) -> int:
@@ -367,8 +416,8 @@ def _cmd_initial_sweep(args) -> int:
             f"{int(result.brute_force.sum())} brute-force checks, {_timing(result)}"
         )
 
-    return _report_sweep(args, result, headline, ("the candidate targets", "candidate targets"),
-                         "maps")  # fmt: skip
+    nouns = ("the candidate targets", "candidate targets")
+    return _report_sweep(args, arm, result, headline, nouns, "maps")
 
 
 def _cmd_sequence(args) -> int:
@@ -392,8 +441,8 @@ def _cmd_sequence(args) -> int:
         return plot_sequence(result)
 
     if json_to_stdout(args):
-        print_json(result.to_dict(), indent=None)
-        return finish_outputs(args, result.to_dict, figure=figure)
+        print_json(_document(arm, args, result), indent=None)
+        return finish_outputs(args, lambda: _document(arm, args, result), figure=figure)
     points = " -> ".join(format_vector(x).strip() for x in path)
     start = (
         "every configuration" if q0 is None else f"q0 = {format_vector(np.asarray(args.q0))} deg"
@@ -460,11 +509,12 @@ def _cmd_truth(args) -> int:
         return plot_workspace_measures(result, ("Ravg", "Favg", "Tavg"))
 
     if json_to_stdout(args):
-        print_json(result.to_dict(), indent=None)
-        return finish_outputs(args, result.to_dict, figure=figure)
+        print_json(_document(arm, args, result), indent=None)
+        return finish_outputs(args, lambda: _document(arm, args, result), figure=figure)
     timing = _timing(result)
     print(
-        f"x_d = {args.xd}, links {arm.links.tolist()}: {len(result)} initial positions "
+        f"x_d = {shown_xd(args)}{_pose_words(arm, result)}, links {arm.links.tolist()}: "
+        f"{len(result)} initial {'positions' if arm.m == 2 else 'poses'} "
         f"(grid {result.grid.size} x {result.grid.size}), {result.simulations} simulated "
         f"locks, {timing}"
     )
@@ -491,4 +541,6 @@ def _cmd_truth(args) -> int:
         f"false claims ({claim}): {claims}; "
         f"false unreachables (R says no, the arm reaches x_d): {unreachable}{missed}"
     )
-    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="maps")
+    return finish_outputs(
+        args, lambda: _document(arm, args, result), indent=None, figure=figure, what="maps"
+    )

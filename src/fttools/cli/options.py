@@ -20,6 +20,7 @@ from fttools.analysis.settings import CONVERGENCE_BASES, LENGTHS, REACHABILITY_T
 from fttools.model.arm import PlanarArm
 from fttools.model.law import RATE_LIMITS, ControlLaw
 from fttools.theory.sinks import DEFAULT_ZERO_BAND
+from fttools.util.circle import to_degrees
 
 __all__ = [
     "OPTION_OF_KEYWORD",
@@ -35,6 +36,7 @@ __all__ = [
     "option_message",
     "output_options",
     "setting_kind",
+    "shown_task_point",
     "shown_xd",
     "sweep_settings_of",
     "task_options",
@@ -239,6 +241,14 @@ def arm_of(args) -> PlanarArm:
         if arm.m == 3:
             args.xd = [xd[0], xd[1], math.radians(xd[2])]
     return arm
+
+
+def shown_task_point(arm: PlanarArm, x) -> list[float]:
+    """A task point for the user: a pose's orientation in degrees, within (−180, 180]."""
+    x = [float(v) for v in x]
+    if arm.m == 3:
+        x[2] = float(to_degrees(x[2]))
+    return x
 
 
 def shown_xd(args) -> list[float]:

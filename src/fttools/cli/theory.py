@@ -16,7 +16,6 @@ from fttools.cli.options import (
     ANY_LINKS,
     CLASS_LINKS,
     METHODS,
-    THREE_LINKS,
     arm_of,
     arrival_tol_of,
     common_options,
@@ -24,6 +23,7 @@ from fttools.cli.options import (
     failed_joint_option,
     law_options,
     method_option,
+    shown_task_point,
     shown_xd,
     time_budget_option,
     zero_band_option,
@@ -35,6 +35,7 @@ from fttools.cli.output import (
     json_to_stdout,
     print_json,
 )
+from fttools.model.arm import CLOSED_FORM_3R
 from fttools.theory.boxes import bounding_boxes
 from fttools.theory.motion import simulate_motion
 from fttools.theory.options import MotionOptions
@@ -125,7 +126,7 @@ def add_commands(sub) -> None:
 
     p = sub.add_parser(
         "sinks",
-        parents=[common_options("Fig. 3: the sink and non-sink segments", THREE_LINKS)],
+        parents=[common_options("Fig. 3: the sink and non-sink segments", CLASS_LINKS)],
         help="stationary manifolds of a failed joint, split into sink and non-sink segments",
         description=(
             "Trace every stationary manifold of the arm with joint I failed at any angle "
@@ -305,14 +306,6 @@ def _plot_needs_3r(args, arm, what: str) -> None:
         )
 
 
-def _shown_x(arm, x) -> list[float]:
-    """A task point for the user: a pose's orientation in degrees, within (−180, 180]."""
-    x = [float(v) for v in x]
-    if arm.m == 3:
-        x[2] = float(to_degrees(x[2]))
-    return x
-
-
 def _task_words(arm) -> str:
     """`` (pose x, y, phi in degrees)`` for the pose task, nothing for the position task."""
     return " (pose x, y, phi in degrees)" if arm.task == "pose" else ""
@@ -383,7 +376,7 @@ def _cmd_stationary(args) -> int:
         ev = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in p.linearization.eigenvalues)
         print(
             f"  {kind} q = {format_vector(to_degrees(p.q))} deg"
-            f"  x = {format_vector(np.array(_shown_x(arm, p.rest.x)))}"
+            f"  x = {format_vector(np.array(shown_task_point(arm, p.rest.x)))}"
             f"  {p.stability:<10} eigenvalues {ev}"
         )
     if n_singular:
@@ -398,13 +391,15 @@ def _cmd_stationary(args) -> int:
 def _point_dict(arm, point) -> dict:
     """A stationary point's JSON, its ``x`` as the user reads it (orientation in degrees)."""
     out = point.to_dict()
-    out["x"] = _shown_x(arm, point.rest.x)
+    out["x"] = shown_task_point(arm, point.rest.x)
     return out
 
 
 def _cmd_sinks(args) -> int:
     check_outputs(args)
     arm = arm_of(args)
+    if CLOSED_FORM_3R not in arm.capabilities:
+        return _numeric_sinks(args, arm)
     result = analyse_sinks(
         arm, args.xd, args.joint, zero_band=args.zero_band, law=control_law(args)
     )
@@ -434,3 +429,50 @@ def _cmd_sinks(args) -> int:
         arcs = ", ".join(f"[{lo:.2f}, {hi:.2f}]" for lo, hi in result.sink_range.to_degrees())
         print(f"sink range of joint {args.joint} (deg): {arcs}")
     return finish_outputs(args, result.summary_dict, indent=None, figure=figure, what="Fig. 3")
+
+
+def _numeric_sinks(args, arm) -> int:
+    """``sinks`` for an arm without the closed form: the sink range by the numeric scan.
+
+    The stationary manifolds are not traced for such an arm (the tracer is the 3R
+    arm's), so there are no segments to list: ``"segments"`` is empty and
+    ``"segments_traced"`` false, never a silent "no segments"; ``--plot`` is refused.
+    """
+    from fttools.theory.sink_scan_numeric import scan_sink_range_numeric
+
+    if args.plot is not None:
+        raise ValueError(
+            f"--plot: Fig. 3 needs the stationary manifolds, traced for the planar 3R arm "
+            f"only; this arm has {arm.n} links and the {arm.task} task (its sink range is "
+            "computed without them)"
+        )
+    # The scan classifies every rest point by its eigenvalues: no zero band to widen.
+    sink_range = scan_sink_range_numeric(arm, args.xd, args.joint, law=control_law(args))
+    arcs = [list(arc) for arc in sink_range.to_degrees()] if not sink_range.is_empty else []
+
+    def document():
+        return {
+            "xd": shown_xd(args),
+            "links": arm.links.tolist(),
+            "task": arm.task,
+            "joint": args.joint,
+            "method": "numeric",
+            "segments": [],
+            "segments_traced": False,
+            "sink_range_deg": arcs,
+        }
+
+    if json_to_stdout(args):
+        print_json(document(), indent=None)
+        return finish_outputs(args, document)
+    print(
+        f"joint {args.joint} failures, x_d = {shown_xd(args)}{_task_words(arm)}: the sink "
+        "range by continuation in the lock angle (the stationary manifolds are traced for "
+        "the planar 3R arm only)"
+    )
+    if sink_range.is_empty:
+        print("sink range: empty (no failure angle of this joint has an erroneous sink)")
+    else:
+        text = ", ".join(f"[{lo:.2f}, {hi:.2f}]" for lo, hi in arcs)
+        print(f"sink range of joint {args.joint} (deg): {text}")
+    return finish_outputs(args, document, indent=None)

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm, cross3
+from fttools.model.arm import CLOSED_FORM_3R, PlanarArm, cross3
 from fttools.model.checked import target_position
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
@@ -458,6 +458,10 @@ def stationary_manifolds(
     >>> len(curves) > 0
     True
     """
+    # The tracer's plane geometry (a 2-D free joint space, cross products in 3-D) is the
+    # 3R arm's; other arms have the numeric sink scan (scan_sink_range_numeric).
+    arm.require(CLOSED_FORM_3R, "the stationary manifolds (Fig. 3; for the sink range of any "
+                "arm of the class: scan_sink_range_numeric)")  # fmt: skip
     (i,) = joint_indices(joint, arm.n)
     xd = require_off_base(arm, xd)
     seeds = []

@@ -1,0 +1,93 @@
+"""The command line for the pose task beyond §III (issue 28): sweep, truth and sinks.
+
+The same JSON keys as for the 3R arm plus the task; every orientation a user reads is in
+degrees, as ``--xd X Y PHI_DEG`` takes it (the target, the initial poses, the grid's
+orientation, a finding's start); what a subcommand cannot do for this arm is refused
+in one line before anything is computed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from fttools import PlanarArm
+from fttools.cli import main
+from fttools.errors import UnsupportedArmError
+from fttools.theory.sink_scan_numeric import scan_sink_range_numeric
+from fttools.theory.stationary_manifolds import stationary_manifolds
+
+POSE_ARGS = ["--task", "pose", "--links", "1", "0.8", "0.6", "0.4", "--xd", "1.2", "0.9", "28.6"]
+COARSE = ["--grid", "6", "--configs", "2", "--points", "4", "--quiet"]
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_the_pose_sweeps_json_shows_degrees(capsys):
+    status, out, _ = run(capsys, "sweep", *POSE_ARGS, *COARSE, "--orientation", "10", "--json")
+    assert status == 0
+    doc = json.loads(out)
+    assert doc["task"] == "pose" and doc["xd"] == [1.2, 0.9, 28.6]
+    assert doc["grid"]["orientation_deg"] == pytest.approx(10.0)
+    assert "orientation" not in doc["grid"]
+    assert doc["samples"] == len(doc["x"]) > 0
+    assert all(len(x) == 3 and x[2] == pytest.approx(10.0) for x in doc["x"])
+    for name in ("R100", "Ravg", "Rsens", "F100", "Favg", "Fsens"):
+        assert set(doc["measures"][name]) == {"any", "1", "2", "3", "4"}
+
+
+def test_the_pose_sweeps_default_orientation_is_the_targets(capsys):
+    status, out, _ = run(capsys, "sweep", *POSE_ARGS, *COARSE)
+    assert status == 0
+    assert "initial poses at phi = 28.6" in out and "initial poses (grid 6 x 6)" in out
+
+
+def test_the_pose_truth_runs_with_its_findings_in_degrees(capsys):
+    status, out, _ = run(capsys, "truth", *POSE_ARGS, *COARSE, "--json")
+    assert status == 0
+    doc = json.loads(out)
+    assert doc["task"] == "pose" and "findings" in doc and "false_claims" in json.dumps(doc)
+    for finding in doc["findings"]:
+        assert finding["x"][2] == pytest.approx(28.6)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["sweep", "--xd", "1.5", "1.5", "--orientation", "10"], "--orientation applies to "
+         "--task pose only"),
+        (["sweep", *POSE_ARGS[:7], "--xi", "1", "1"], "the analysis for a given initial "
+         "position (§V): implemented for the planar 3R positioner"),
+        (["sweep", *POSE_ARGS[:10], "--grid", "8"], "--xd needs 3 values (X Y PHI_DEG)"),
+        (["sinks", *POSE_ARGS, "--joint", "1", "--plot", "/tmp/fttools-never.png"],
+         "--plot: Fig. 3 needs the stationary manifolds"),
+    ],
+)  # fmt: skip
+def test_what_the_pose_arm_cannot_do_is_refused_in_one_line(capsys, argv, message):
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == "" and message in err and err.count("\n") == 1
+
+
+def test_the_pose_sinks_give_the_numeric_scans_range_and_no_silent_segments(capsys):
+    status, out, _ = run(capsys, "sinks", *POSE_ARGS, "--joint", "2", "--json")
+    assert status == 0
+    doc = json.loads(out)
+    assert doc["task"] == "pose" and doc["joint"] == 2 and doc["method"] == "numeric"
+    assert doc["segments"] == [] and doc["segments_traced"] is False
+    arm = PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose")
+    expected = scan_sink_range_numeric(arm, [1.2, 0.9, math.radians(28.6)], 2)
+    np.testing.assert_allclose(doc["sink_range_deg"], expected.to_degrees(), atol=1e-9)
+    assert doc["sink_range_deg"]  # this joint has sinks
+
+
+def test_the_stationary_manifolds_of_a_pose_arm_are_refused_by_name():
+    arm = PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose")
+    with pytest.raises(UnsupportedArmError, match="scan_sink_range_numeric"):
+        stationary_manifolds(arm, [1.2, 0.9, 0.5], 1)
