@@ -9,18 +9,30 @@ reference) and for the four-link pose arm of Chapter 12:
     form beside it, with the largest difference of box bounds and sink-range ends;
 (b) its parts: the boxes, and the sink scan of each joint.
 
+Then §V on the class:
+
+(c) the sweep of the 3R arm on the sweep benchmark's subsets (the paper's case, 128 samples,
+    and the brute-force case, 4 samples; default discretisation) with the numeric target
+    analysis against the closed form's: the counts must be equal, the measures within 1e-9 pp;
+(d) the 4R pose sweep at the default grid (x_d's orientation): on ``--pose-samples`` samples
+    spread over the grid (default 64), with the compiled chain kernels and with the numpy
+    engine and paths (the reference; on a quarter of those samples), extrapolated to the
+    whole grid; ``--full`` runs the whole grid on the kernels.
+
 The issue's targets: numeric target analysis ≤ 1 s for the planar 3R arm, ≤ 2 s for the
-4R pose arm. Speed is measured here, never by a timed test.
+4R pose arm; the 4R pose sweep at the default grid ≤ 30 s on one worker. Speed is measured
+here, never by a timed test.
 
 Usage::
 
-    .venv/bin/python benchmarks/numeric_benchmark.py
+    .venv/bin/python benchmarks/numeric_benchmark.py [--pose-samples 64] [--full]
 
 Results are also written to ``benchmarks/results/numeric_benchmark.json``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import platform
 import time
@@ -30,6 +42,13 @@ import numpy as np
 
 import fttools
 from fttools import PlanarArm, analyse_target, bounding_boxes, paper
+from fttools.analysis.grid import workspace_grid
+from fttools.analysis.procedure import procedure_flags
+from fttools.analysis.settings import SweepSettings
+from fttools.analysis.sweep import sweep
+from fttools.theory.healthy import healthy_motion
+from fttools.theory.motion import simulate_motion
+from fttools.theory.sampling import self_motion_samples_many
 from fttools.theory.sink_scan_numeric import scan_sink_range_numeric
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -60,7 +79,85 @@ def _largest_gap(a, b) -> float:
     return max(gaps)
 
 
+def _sweep_check(report) -> None:
+    """(c): the 3R sweep with the numeric target analysis against the closed form's."""
+    out = {}
+    for name, arm, xd, count in (
+        ("paper", PlanarArm(paper.LINKS), np.asarray(paper.XD, dtype=np.float64), 128),
+        ("brute-force", PlanarArm([1.0, 0.7, 0.4]), np.array([0.735, 0.735]), 4),
+    ):
+        grid = workspace_grid(arm)
+        grid = grid.subset(np.linspace(0, len(grid) - 1, count).astype(int))
+        results = {}
+        for method in ("closed_form", "numeric"):
+            target = analyse_target(arm, xd, method=method)
+            results[method] = sweep(arm, xd, grid=grid, target=target)
+        a, b = results["closed_form"], results["numeric"]
+        counts_equal = all(np.array_equal(a.counts[k], b.counts[k]) for k in a.counts)
+        gap = max(
+            float(np.nanmax(np.abs(a.measure(m, c) - b.measure(m, c)), initial=0.0))
+            for m in a.MEASURE_NAMES
+            for c in a.cases
+        )
+        out[name] = {"samples": count, "counts_equal": counts_equal, "largest_gap_pp": gap,
+                     "brute_force": int(a.brute_force.sum())}  # fmt: skip
+        print(f"3R sweep, {name} case ({count} samples, {int(a.brute_force.sum())} brute-force "
+              f"checks): numeric target analysis gives equal counts: {counts_equal}; measures "
+              f"agree to {gap:.1e} pp")  # fmt: skip
+    report["sweep_3r_numeric_target"] = out
+
+
+def _pose_sweep(report, samples: int, full: bool) -> None:
+    """(d): the 4R pose sweep at the default grid, kernels and numpy reference."""
+    arm, xd = CASES["4R pose (Chapter 12)"]
+    target = analyse_target(arm, xd)
+    grid = workspace_grid(arm, orientation=float(xd[2]))
+    pick = grid.subset(np.linspace(0, len(grid) - 1, samples).astype(int))
+    sweep(arm, xd, grid=pick.subset([0]), target=target)  # warm: the kernels' first load
+    kernel, t_kernel = _timed(sweep, arm, xd, grid=pick, target=target)
+    # The reference on a quarter of the samples, stage by stage as procedure_flags runs
+    # them, on the numpy engine and paths; its outcomes against the kernels' at every point.
+    few = pick.subset(np.arange(0, samples, 4))
+    settings = SweepSettings()
+    flags = procedure_flags(arm, xd, few.x, target, settings)
+    start = time.perf_counter()
+    q0, _ = self_motion_samples_many(arm, few.x, settings.configs)
+    nominal = healthy_motion(arm, q0, xd, n_points=settings.n_points, engine="numpy")
+    q = nominal.q[~nominal.singular]
+    where = np.nonzero(flags.check[..., 0])  # this arm's sink ranges: joint 1's only
+    locked = np.zeros((where[0].size, arm.n), dtype=bool)
+    locked[:, 0] = True
+    motions = simulate_motion(arm, q[where], xd, failed=locked, unreachable="stop", certify=True,
+                              engine="numpy")  # fmt: skip
+    t_reference = time.perf_counter() - start
+    assert not flags.check[..., 1:].any(), "the benchmark compares joint 1's checks only"
+    equal = bool(np.array_equal(motions.outcome, flags.outcome[where[0], where[1], 0]))
+    per_kernel, per_reference = t_kernel / len(pick), t_reference / len(few)
+    out = {
+        "grid_samples": len(grid), "samples": len(pick), "kernel_s": t_kernel,
+        "kernel_whole_grid_estimate_s": per_kernel * len(grid),
+        "numpy_samples": len(few), "numpy_s": t_reference,
+        "numpy_whole_grid_estimate_s": per_reference * len(grid),
+        "brute_force_per_sample": float(kernel.brute_force.sum() / len(pick)),
+        "numpy_outcomes_equal_kernels": equal,
+    }  # fmt: skip
+    print(f"4R pose sweep, default grid ({len(grid)} samples): kernels {t_kernel:.1f} s on "
+          f"{len(pick)} samples -> {per_kernel * len(grid):.0f} s for the grid; numpy "
+          f"{t_reference:.1f} s on {len(few)} -> {per_reference * len(grid):.0f} s; the same "
+          f"outcomes: {equal}; {out['brute_force_per_sample']:.0f} brute-force checks a "
+          "sample")  # fmt: skip
+    if full:
+        _, t_whole = _timed(sweep, arm, xd, grid=grid, target=target)
+        out["kernel_whole_grid_s"] = t_whole
+        print(f"4R pose sweep, whole default grid on the kernels: {t_whole:.1f} s")
+    report["pose_sweep"] = out
+
+
 def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--pose-samples", type=int, default=64)
+    parser.add_argument("--full", action="store_true", help="the whole pose grid on the kernels")
+    args = parser.parse_args()
     print(f"fttools {fttools.__version__}, Python {platform.python_version()}, {platform.node()}")
     report = {"fttools": fttools.__version__, "cases": {}}
     for name, (arm, xd) in CASES.items():
@@ -80,6 +177,8 @@ def main() -> int:
             line += f"; closed form {t_closed:.3f} s; ranges agree to {gap:.1e} rad"
         print(line)
         report["cases"][name] = case
+    _sweep_check(report)
+    _pose_sweep(report, args.pose_samples, args.full)
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "numeric_benchmark.json").write_text(json.dumps(report, indent=2) + "\n")
     return 0

@@ -10,7 +10,7 @@ import pytest
 import fttools as ft
 from fttools import PlanarArm, paper
 from fttools.errors import UnreachableTargetError, UnsupportedArmError
-from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY
+from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, WRIST_3R
 from fttools.model.checked import CheckedTarget, check_target, target_position
 
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
@@ -76,8 +76,9 @@ def test_the_capability_is_reported_by_the_arm():
     assert CLOSED_FORM_3R in PlanarArm().capabilities
     assert CLOSED_FORM_3R in TAPERED.capabilities
     assert not PlanarArm([1, 1, 1, 1]).capabilities
-    # The 4R pose arm is in the class of one degree of redundancy, without the 3R closed forms.
-    assert PlanarArm([1, 1, 1, 1], task="pose").capabilities == {ONE_REDUNDANCY}
+    # The 4R pose arm is in the class of one degree of redundancy, without the 3R closed forms
+    # but with its wrist's (the samples of the sweep).
+    assert PlanarArm([1, 1, 1, 1], task="pose").capabilities == {ONE_REDUNDANCY, WRIST_3R}
     assert ONE_REDUNDANCY in PlanarArm().capabilities
     with pytest.raises(ValueError, match="unknown capability"):
         PlanarArm().require("flying", "the analysis")
@@ -91,7 +92,7 @@ ANALYSES_3R = {
     "post-failure solutions": lambda: ft.theory.timing.post_failure_solutions(
         FOUR_LINKS, np.zeros(4), XD4, 1
     ),
-    "sweep": lambda: ft.sweep(FOUR_LINKS, XD4, grid=4),
+    "initial sweep": lambda: ft.initial_sweep(FOUR_LINKS, XD4, grid=4),
 }
 
 
@@ -106,6 +107,9 @@ def test_an_arm_outside_the_class_is_refused_with_the_class_it_needs():
         ft.analyse_target(FOUR_LINKS, XD4)
     with pytest.raises(UnsupportedArmError, match=r"rest configurations: .*one degree of redund"):
         ft.rest_configurations(FOUR_LINKS, XD4, 1, 0.3)
+    # §V for the class (the pose arm's sweep): the same message, before any computing.
+    with pytest.raises(UnsupportedArmError, match=r"workspace analysis of §V: .*one degree of"):
+        ft.sweep(FOUR_LINKS, XD4, grid=4)
 
 
 @pytest.mark.parametrize("name", sorted(ANALYSES_3R))
