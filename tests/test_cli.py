@@ -871,7 +871,7 @@ def test_sequence_text_json_and_plot(capsys, tmp_path):
         (["--path", "1.5", "1.5", "1.5", "1.5"], "the same"),
         (["--path", "1.5", "1.5", "5", "0"], "out of reach"),
         (["--path", "1.5", "1.5", "1", "1", "--q0", "10", "10", "10"], "not at x_0"),
-        (["--path", "1.5", "1.5", "1", "1", "--links", "1", "1"], "3R"),
+        (["--path", "1.5", "1.5", "1", "1", "--links", "1", "1"], "one degree of redundancy"),
     ],
 )
 def test_sequence_bad_input(capsys, argv, message):

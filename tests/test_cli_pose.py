@@ -22,6 +22,7 @@ from fttools.theory.stationary_manifolds import stationary_manifolds
 
 POSE_ARGS = ["--task", "pose", "--links", "1", "0.8", "0.6", "0.4", "--xd", "1.2", "0.9", "28.6"]
 COARSE = ["--grid", "6", "--configs", "2", "--points", "4", "--quiet"]
+PATH = ["1.2", "0.9", "28.6", "0.3", "-1.1", "114.6"]
 
 
 def run(capsys, *argv):
@@ -68,6 +69,10 @@ def test_the_pose_truth_runs_with_its_findings_in_degrees(capsys):
         (["sweep", *POSE_ARGS[:10], "--grid", "8"], "--xd needs 3 values (X Y PHI_DEG)"),
         (["sinks", *POSE_ARGS, "--joint", "1", "--plot", "/tmp/fttools-never.png"],
          "--plot: Fig. 3 needs the stationary manifolds"),
+        (["sequence", *POSE_ARGS[:7], "--path", "1.2", "0.9", "28.6", "0.3", "-1.1"],
+         "--path needs triples X Y PHI_DEG (--task pose), got 5 numbers"),
+        (["sequence", *POSE_ARGS[:7], "--path", *PATH, "--q0", "1", "2", "3"],
+         "--q0 needs 4 angles, one per joint, got 3"),
     ],
 )  # fmt: skip
 def test_what_the_pose_arm_cannot_do_is_refused_in_one_line(capsys, argv, message):
@@ -91,3 +96,14 @@ def test_the_stationary_manifolds_of_a_pose_arm_are_refused_by_name():
     arm = PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose")
     with pytest.raises(UnsupportedArmError, match="scan_sink_range_numeric"):
         stationary_manifolds(arm, [1.2, 0.9, 0.5], 1)
+
+
+def test_a_pose_sequences_json_shows_its_poses_in_degrees(capsys, tmp_path):
+    figure = tmp_path / "task.png"
+    argv = ["sequence", *POSE_ARGS[:7], "--path", *PATH, "--configs", "2", "--points", "6"]
+    status, out, _ = run(capsys, *argv, "--json", "--plot", str(figure))
+    assert status == 0 and figure.stat().st_size > 0
+    doc = json.loads(out)
+    assert doc["path"] == [[1.2, 0.9, 28.6], [0.3, -1.1, 114.6]]
+    assert doc["moves"][0]["from"] == [1.2, 0.9, 28.6] and doc["moves"][0]["to"][2] == 114.6
+    assert set(doc["measures"]["Favg"]) == {"any", "1", "2", "3", "4"}

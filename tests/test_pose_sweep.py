@@ -183,3 +183,34 @@ class TestPoseSweep:
     def test_a_pose_of_the_wrong_shape_is_refused(self, pose_target):
         with pytest.raises(ValueError, match="shape"):
             sweep(POSE, [1.2, 0.9], grid=10)
+
+
+POSE_PATH = [[1.2, 0.9, 0.5], [0.3, -1.1, 2.0]]
+
+
+def test_a_sequence_of_poses_runs_with_its_truth(pose_target):
+    from fttools.analysis.sequence import analyse_sequence
+
+    result = analyse_sequence(POSE, POSE_PATH, configs=2, n_points=6, truth=True,
+                              convergence_base="trajectory",
+                              targets=[analyse_target(POSE, POSE_PATH[1])])  # fmt: skip
+    assert result.to_dict()["path"] == POSE_PATH
+    assert set(result.to_dict()["measures"]["Ravg"]) == {"any", "1", "2", "3", "4"}
+    # Over the whole trajectory, a lock the truth finds converging was reachable: T ≤ R.
+    for case in ("any", "1", "2", "3", "4"):
+        assert result.measure("Tavg", case) <= result.measure("Ravg", case) + 1e-9
+
+
+@pytest.mark.parametrize(
+    "path, q0, match",
+    [
+        ([[1.2, 0.9], [0.3, -1.1]], None, r"a path is a sequence of poses \(x, y, phi\)"),
+        ([[1.2, 0.9, 0.5], [1.2, 0.9, 0.5 + 2 * np.pi]], None, "are the same"),
+        (POSE_PATH, [0.1, 0.2, 0.3, 0.4], "not at x_0"),
+    ],
+)
+def test_a_bad_pose_path_is_refused(path, q0, match):
+    from fttools.analysis.sequence import analyse_sequence
+
+    with pytest.raises(ValueError, match=match):
+        analyse_sequence(POSE, path, q0=q0, configs=2, n_points=6)

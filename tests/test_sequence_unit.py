@@ -83,7 +83,7 @@ def test_what_a_task_refuses():
     target = analyse_target(UNIT, paper.XD)
     with pytest.raises(ValueError, match=re.escape("1 target analyses for 2 moves")):
         analyse_sequence(UNIT, [X0, paper.XD, X0], q0=Q0, n_points=POINTS, targets=[target])
-    planar = "the analysis of a sequence of moves (§V): implemented for the planar 3R"
+    planar = "the analysis of a sequence of moves (§V): implemented for arms with one degree"
     with pytest.raises(ValueError, match="^" + re.escape(planar)):
         analyse_sequence(PlanarArm([1.0, 1.0, 1.0, 1.0]), path, n_points=POINTS)
     # A misspelt keyword is named with the valid ones, which do not offer time_budget.

@@ -61,7 +61,7 @@ from fttools.analysis.procedure import PointFlags, point_guarantees
 from fttools.analysis.sequence_result import MOVE_COUNTS, SequenceResult, sequence_parameters
 from fttools.analysis.settings import SweepSettings, sweep_settings
 from fttools.analysis.target import TargetAnalysis, analyse_target
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import ONE_REDUNDANCY, PlanarArm
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.motion import simulate_motion
@@ -80,10 +80,12 @@ SAME_POSITION_TOL = 1e-9
 
 
 def task_path(arm: PlanarArm, path) -> np.ndarray:
-    """The positions of a task as an array ``(k + 1, 2)``, or ``ValueError`` naming the problem.
+    """The positions of a task as an array ``(k + 1, m)``, or ``ValueError`` naming the problem.
 
-    At least two positions, each reachable and away from the base (where the
-    sink analysis is not defined), no two consecutive ones equal.
+    At least two positions (for the pose task poses ``(x, y, φ)``, ``φ`` in radians),
+    each reachable and — a position — away from the base (where the sink analysis of
+    the 3R arm is not defined), no two consecutive ones equal (a pose's orientation
+    compared the short way round).
 
     Examples
     --------
@@ -97,19 +99,23 @@ def task_path(arm: PlanarArm, path) -> np.ndarray:
     ValueError: positions x_0 and x_1 of the path are the same, [1.5, 1.5]: a move needs two ...
     """
     path = as_float_array(path, "path")
-    if path.ndim != 2 or path.shape[-1] != 2:
-        raise ValueError(f"a path is a sequence of positions (x, y), got shape {path.shape}")
+    if path.ndim != 2 or path.shape[-1] != arm.m:
+        what = "positions (x, y)" if arm.m == 2 else "poses (x, y, phi)"
+        raise ValueError(f"a path is a sequence of {what}, got shape {path.shape}")
     if len(path) < 2:
         raise ValueError(f"a task needs at least two positions, got {len(path)}")
     for m, x in enumerate(path):
         arm.check_reachable(x, f"x_{m}")
-        if np.linalg.norm(x) < CRITICAL_MARGIN * arm.reach:
+        if arm.m == 2 and np.linalg.norm(x) < CRITICAL_MARGIN * arm.reach:
             raise ValueError(
                 f"x_{m} = {x.tolist()} is at the base of the arm, where the stationary manifolds "
                 "are degenerate; choose positions away from the base"
             )
     for m in range(1, len(path)):
-        if np.linalg.norm(path[m] - path[m - 1]) <= SAME_POSITION_TOL * arm.reach:
+        if (
+            np.linalg.norm(arm.task_difference(path[m], path[m - 1]))
+            <= SAME_POSITION_TOL * arm.reach
+        ):
             raise ValueError(
                 f"positions x_{m - 1} and x_{m} of the path are the same, {path[m].tolist()}: "
                 "a move needs two different positions"
@@ -168,10 +174,12 @@ def analyse_sequence(
     Parameters
     ----------
     arm : PlanarArm
-        A planar 3R arm with the position task.
-    path : array_like, shape (k + 1, 2)
-        The positions, ``k ≥ 1`` moves (:func:`task_path` checks them).
-    q0 : array_like, shape (3,), optional
+        An arm with one degree of redundancy (the planar 3R arm with the position
+        task, the 4R arm with the pose task).
+    path : array_like, shape (k + 1, m)
+        The positions (or poses, ``φ`` in radians), ``k ≥ 1`` moves (:func:`task_path`
+        checks them).
+    q0 : array_like, shape (n,), optional
         One start configuration at ``x_0`` (radians); default: every
         configuration of ``x_0`` (``settings.configs`` per self-motion manifold).
     settings : SweepSettings, optional
@@ -210,14 +218,14 @@ def analyse_sequence(
     settings = sweep_settings(settings, options, caller=analyse_sequence, refused=("time_budget",))
     if settings.time_budget is not None:
         raise ValueError("analyse_sequence has no time budget yet: leave time_budget None")
-    arm.require(CLOSED_FORM_3R, "the analysis of a sequence of moves (§V)")
+    arm.require(ONE_REDUNDANCY, "the analysis of a sequence of moves (§V)")
     path = task_path(arm, path)
     k, n, P = len(path) - 1, arm.n, settings.n_points
     if q0 is not None:
         q0 = as_angles(q0, "q0")
         if q0.shape != (n,):
             raise ValueError(f"q0 must be one configuration of {n} angles, got {q0.shape}")
-        if np.linalg.norm(arm.fkine(q0) - path[0]) > 1e-9 * arm.reach:
+        if arm.task_distance(path[0], q0) > 1e-9 * arm.reach:
             raise ValueError(
                 f"q0 places the end effector at {np.round(arm.fkine(q0), 6).tolist()}, "
                 f"not at x_0 = {path[0].tolist()}"

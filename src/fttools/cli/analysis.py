@@ -23,7 +23,6 @@ from fttools.cli.options import (
     CLASS_LINKS,
     DEFAULT_SETTINGS,
     SETTING_OPTIONS,
-    THREE_LINKS,
     arm_of,
     law_options,
     links_option,
@@ -112,17 +111,19 @@ def add_commands(sub) -> None:
         type=float,
         required=True,
         metavar="X Y",
-        help="the positions x_0 x_1 ... as pairs X Y, at least two, in the length unit of --links",
+        help="the positions x_0 x_1 ... as pairs X Y, at least two, in the length unit of "
+        "--links; with --task pose the poses as triples X Y PHI_DEG (the orientation in degrees)",
     )
-    links_option(p, THREE_LINKS)
+    links_option(p, CLASS_LINKS)
+    task_options(p)
     p.add_argument(
         "--q0",
-        nargs=3,
+        nargs="+",
         type=float,
         default=None,
         metavar="DEG",
-        help="the one start configuration at x_0, in degrees (default: every configuration "
-        "of x_0's self-motion manifolds)",
+        help="the one start configuration at x_0, one angle per joint in degrees (default: "
+        "every configuration of x_0's self-motion manifolds)",
     )
     for flag, name, choices, text in SETTING_OPTIONS:
         default = getattr(DEFAULT_SETTINGS, name)
@@ -424,14 +425,20 @@ def _cmd_sequence(args) -> int:
     from fttools.analysis.sequence import analyse_sequence
 
     check_outputs(args)
-    if len(args.path) % 2:
-        raise ValueError(f"--path needs pairs X Y, got {len(args.path)} numbers")
-    path = np.asarray(args.path).reshape(-1, 2)
+    arm = arm_of(args)
+    group = "pairs X Y" if arm.m == 2 else "triples X Y PHI_DEG (--task pose)"
+    if len(args.path) % arm.m:
+        raise ValueError(f"--path needs {group}, got {len(args.path)} numbers")
+    shown = np.asarray(args.path, dtype=np.float64).reshape(-1, arm.m)
+    path = shown.copy()
+    if arm.m == 3:
+        path[:, 2] = np.radians(shown[:, 2])
     q0 = None
     if args.q0 is not None:
+        if len(args.q0) != arm.n:
+            raise ValueError(f"--q0 needs {arm.n} angles, one per joint, got {len(args.q0)}")
         as_angles(args.q0, "--q0", degrees=True)
         q0 = to_radians(args.q0)
-    arm = arm_of(args)
     settings = sweep_settings_of(args)
     result = analyse_sequence(arm, path, q0=q0, settings=settings, truth=args.truth)
 
@@ -440,10 +447,19 @@ def _cmd_sequence(args) -> int:
 
         return plot_sequence(result)
 
+    def document():
+        out = result.to_dict()
+        if arm.m == 3:  # the poses as the user typed them: orientations in degrees
+            out["path"] = shown.tolist()
+            for k, move in enumerate(out.get("moves", ())):
+                if isinstance(move, dict) and "from" in move:
+                    move["from"], move["to"] = shown[k].tolist(), shown[k + 1].tolist()
+        return out
+
     if json_to_stdout(args):
-        print_json(_document(arm, args, result), indent=None)
-        return finish_outputs(args, lambda: _document(arm, args, result), figure=figure)
-    points = " -> ".join(format_vector(x).strip() for x in path)
+        print_json(document(), indent=None)
+        return finish_outputs(args, document, figure=figure)
+    points = " -> ".join(format_vector(x).strip() for x in shown)
     start = (
         "every configuration" if q0 is None else f"q0 = {format_vector(np.asarray(args.q0))} deg"
     )
@@ -479,7 +495,7 @@ def _cmd_sequence(args) -> int:
             if "truth_failed" in result.moves:
                 line += f"; every lock simulated: {int(result.moves['truth_failed'][j, i])} missed"
             print(line)
-    return finish_outputs(args, result.to_dict, indent=None, figure=figure, what="figure")
+    return finish_outputs(args, document, indent=None, figure=figure, what="figure")
 
 
 def _undefined_note(result, names) -> str:

@@ -49,7 +49,7 @@ def plot_sequence(result, *, figsize=(7.2, 3.6)):
     theta = np.linspace(0, 2 * np.pi, 361)
     for radius in {float(result.arm.reach), float(result.arm.inner_radius)} - {0.0}:
         left.plot(radius * np.cos(theta), radius * np.sin(theta), color="0.6", lw=0.8)
-    path = result.path
+    path = result.path[:, :2]  # a pose task's path drawn by its positions
     for j in range(result.n_moves):
         left.annotate(
             "", xy=path[j + 1], xytext=path[j],
