@@ -151,3 +151,31 @@ def test_one_configuration_against_many_targets_and_bad_shapes():
         attraction_certificate(arm, q, [1.0, 1.0, 1.0], failed=3)
     with pytest.raises(ValueError, match=r"^rcond must be a positive number"):
         attraction_certificate(arm, q, xd, failed=3, rcond=-1.0)
+
+
+def test_the_pose_arm_is_certified_through_its_repeated_zero_eigenvalue():
+    """m = 3: one lock's C = j gᵀ has the eigenvalue 0 twice. Its eigenvectors span g⊥ and
+    need no gap: certified rows end where the whole motion does, with the same outcomes, and
+    a pose a whole turn away is the same configuration to the certificate."""
+    pose = PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose")
+    xd = np.array([1.2, 0.9, 0.5])
+    rng = np.random.default_rng(1)
+    q0 = rng.uniform(-np.pi, np.pi, (120, 4))
+    locked = np.zeros((120, 4), dtype=bool)
+    locked[np.arange(120), rng.integers(0, 4, 120)] = True
+    runs = [simulate_motion(pose, q0, xd, failed=locked, engine="numpy", certify=certify,
+                            unreachable="stop", max_steps=5000, stiff_steps=0)
+            for certify in (False, True)]  # fmt: skip
+    plain, fast = runs
+    np.testing.assert_array_equal(fast.outcome, plain.outcome)
+    correct = plain.outcome == Outcome.CORRECT
+    # Measured: 64 of 90 (19 before the zero eigenvalue's pairs were exempt from the gap).
+    assert fast.certified[correct].mean() > 0.6 and not fast.certified[~correct].any()
+    np.testing.assert_allclose(fast.q_final[correct], plain.q_final[correct], rtol=0, atol=1e-5)
+    row = np.flatnonzero(correct & fast.certified)[0]
+    near = fast.q_final[row] + 1e-6 * rng.standard_normal(4) * ~locked[row]
+    turn = np.array([0.0, 0.0, 0.0, 2 * np.pi])
+    turned = near + turn
+    decisions = [attraction_certificate(pose, q, xd, failed=locked[row]) for q in (near, turned)]
+    assert bool(decisions[0][0]) and bool(decisions[1][0])
+    np.testing.assert_allclose(decisions[1][1] - turn, decisions[0][1], atol=1e-12)

@@ -102,6 +102,13 @@ def _error_coordinates(C):
     values, vectors = values.real, vectors.real
     gap = np.abs(values[..., :, None] - values[..., None, :])
     gap = gap + np.diag(np.full(C.shape[-1], np.inf))
+    if C.shape[-1] >= 3:
+        # One lock makes C = j gᵀ of rank one: its eigenvalue 0 repeats m − 1 times, with
+        # eigenvectors spanning g⊥ (well conditioned unless C is near defective, which the
+        # condition test refuses). Those pairs need no gap; the rule for m = 2 (where two
+        # zero eigenvalues mean a nilpotent C) stays the compiled 3R kernel's.
+        zero = np.abs(values) <= CERTIFY_EIGEN_GAP
+        gap = np.where(zero[..., :, None] & zero[..., None, :], np.inf, gap)
     T = vectors / np.linalg.norm(vectors, axis=-2, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         condition = np.linalg.cond(T)
