@@ -243,7 +243,9 @@ def _draw_map(result, values, title, ax, *, colorbar, legend, colors, undefined_
     image = ax.imshow(values, interpolation="nearest", zorder=1, **kw)
     position, symbol = result.fixed_position
     meaning = _FIXED_MEANINGS.get(result.FIXED_NAME, "fixed position")
-    ax.plot(*position, marker="*", color="tab:red", mec="white", mew=0.8, ms=11, ls="none",
+    # A pose is drawn at its position (the maps are over the plane of x, y).
+    x, y = np.asarray(position)[:2]
+    ax.plot(x, y, marker="*", color="tab:red", mec="white", mew=0.8, ms=11, ls="none",
             zorder=5, label=f"{symbol} ({meaning})")  # fmt: skip
     # The square behind the map: what shows through where the grid has no sample.
     (x0, x1, y0, y1) = kw["extent"]
