@@ -107,3 +107,13 @@ def test_a_pose_sequences_json_shows_its_poses_in_degrees(capsys, tmp_path):
     assert doc["path"] == [[1.2, 0.9, 28.6], [0.3, -1.1, 114.6]]
     assert doc["moves"][0]["from"] == [1.2, 0.9, 28.6] and doc["moves"][0]["to"][2] == 114.6
     assert set(doc["measures"]["Favg"]) == {"any", "1", "2", "3", "4"}
+
+
+def test_a_pose_arm_is_simulated_with_a_lock_in_degrees(capsys):
+    argv = ["simulate", *POSE_ARGS, "--q0", "10", "70", "40", "-30", "--joint", "2", "--json"]
+    status, out, _ = run(capsys, *argv)
+    assert status == 0
+    doc = json.loads(out)
+    assert doc["outcome"] == "correct" and doc["xd"] == [1.2, 0.9, 28.6]
+    assert doc["x0"][2] == pytest.approx(90.0) and doc["x_final"][2] == pytest.approx(28.6)
+    assert "failed_workspace" not in doc  # an annulus of the position task only

@@ -165,12 +165,16 @@ def _cmd_simulate(args) -> int:
     )
     within = bool(result.time_to_converge <= budget) if budget is not None else None
 
-    reach = arm.failed_workspace(q0, args.joint) if args.joint else None
+    # The failed arm's workspace is an annulus for the position task; a pose has none to show.
+    reach = arm.failed_workspace(q0, args.joint) if args.joint and arm.m == 2 else None
 
     def document():
         out = result.to_dict()
         out["outcome"] = Outcome(int(result.outcome)).name.lower()
-        out["x0"] = arm.fkine(q0).tolist()
+        out["x0"] = shown_task_point(arm, arm.fkine(q0))
+        if arm.m == 3:  # a pose as the user typed it: the orientation in degrees
+            out["xd"] = shown_xd(args)
+            out["x_final"] = shown_task_point(arm, result.x_final)
         out["time_budget"] = budget
         # One meaning per key: "arrival_tol" relative to the reach, as in the settings of
         # sweep and truth; the ball's radius beside it.
@@ -188,12 +192,12 @@ def _cmd_simulate(args) -> int:
         return print_json(document())
     locked = ", ".join(f"{j} at {args.q0[j - 1]:.2f}°" for j in args.joint) or "none"
     print(f"arm: {arm.n} links {arm.links.tolist()}; locked joints: {locked}")
-    print(
-        f"start  q = {format_vector(np.asarray(args.q0))} deg  x = {format_vector(arm.fkine(q0))}"
-    )
+    start_x = np.array(shown_task_point(arm, arm.fkine(q0)))
+    print(f"start  q = {format_vector(np.asarray(args.q0))} deg  x = {format_vector(start_x)}")
+    final_x = np.array(shown_task_point(arm, result.x_final))
     print(
         f"final  q = {format_vector(to_degrees(result.q_final))} deg"
-        f"  x = {format_vector(result.x_final)}"
+        f"  x = {format_vector(final_x)}{_task_words(arm)}"
     )
     if reach is not None and not bool(result.target_reachable):
         center, inner, outer = reach
