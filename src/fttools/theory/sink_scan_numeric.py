@@ -120,28 +120,33 @@ def _scan(slices: _Slices, theta: np.ndarray, coverings: int):
     """Every sample's rest points (the coverings' points continued both ways, see the notes).
 
     Returns ``(sample, q)``: the sample index of each point and the points. All tracks
-    (a covering and a direction each) advance in lockstep, one batch per step.
+    (a covering and a direction each) advance in lockstep, both directions in one batch
+    per step: each row's Newton is its own, so the batch changes no result, only how
+    many numpy calls the scan makes.
     """
     samples = len(theta)
     anchors = np.unique(np.round(np.linspace(0, samples, coverings, endpoint=False)).astype(int))
     keys, found = slices.covering(theta[anchors])
     gaps = np.diff(np.append(anchors, anchors[0] + samples))  # to the next anchor
     out_keys, out_q = [anchors[keys]], [found]
-    for direction in (1, -1):
-        # A track: its anchor (index into anchors) and its points; steps up to the next
-        # anchor forward, to the previous one backward.
-        length = gaps if direction == 1 else np.roll(gaps, 1)
-        track, q = keys.copy(), found.copy()
-        for step in range(1, int(length.max())):
-            alive = step < length[track]
-            track, q = track[alive], q[alive]
-            if not len(q):
-                break
-            sample = (anchors[track] + direction * step) % samples
-            q, ok = slices.continue_to(theta[sample], q)
-            track, q = _distinct(track[ok], q[ok])
-            out_keys.append((anchors[track] + direction * step) % samples)
-            out_q.append(q)
+    # A track: its anchor (index into anchors), its direction and its points; it steps up
+    # to the next anchor forward, to the previous one backward. Key 2·track + (forward).
+    direction = np.concatenate([np.ones(len(keys), int), -np.ones(len(keys), int)])
+    track = np.concatenate([keys, keys])
+    q = np.concatenate([found, found])
+    length = np.where(direction == 1, gaps[track], np.roll(gaps, 1)[track])
+    for step in range(1, int(max(gaps.max(), np.roll(gaps, 1).max()))):
+        alive = step < length
+        track, direction, length, q = track[alive], direction[alive], length[alive], q[alive]
+        if not len(q):
+            break
+        sample = (anchors[track] + direction * step) % samples
+        q, ok = slices.continue_to(theta[sample], q)
+        key, q = _distinct((2 * track + (direction == 1))[ok], q[ok])
+        track, direction = key // 2, np.where(key % 2 == 1, 1, -1)
+        length = np.where(direction == 1, gaps[track], np.roll(gaps, 1)[track])
+        out_keys.append((anchors[track] + direction * step) % samples)
+        out_q.append(q)
     return _distinct(np.concatenate(out_keys), np.concatenate(out_q))
 
 
