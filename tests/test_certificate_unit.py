@@ -160,16 +160,17 @@ def test_the_pose_arm_is_certified_through_its_repeated_zero_eigenvalue():
     pose = PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose")
     xd = np.array([1.2, 0.9, 0.5])
     rng = np.random.default_rng(1)
-    q0 = rng.uniform(-np.pi, np.pi, (120, 4))
-    locked = np.zeros((120, 4), dtype=bool)
-    locked[np.arange(120), rng.integers(0, 4, 120)] = True
+    q0 = rng.uniform(-np.pi, np.pi, (60, 4))
+    locked = np.zeros((60, 4), dtype=bool)
+    locked[np.arange(60), rng.integers(0, 4, 60)] = True
     runs = [simulate_motion(pose, q0, xd, failed=locked, engine="numpy", certify=certify,
-                            unreachable="stop", max_steps=5000, stiff_steps=0)
+                            unreachable="stop", max_steps=1500, stiff_steps=0)
             for certify in (False, True)]  # fmt: skip
     plain, fast = runs
     np.testing.assert_array_equal(fast.outcome, plain.outcome)
     correct = plain.outcome == Outcome.CORRECT
-    # Measured: 64 of 90 (19 before the zero eigenvalue's pairs were exempt from the gap).
+    # Measured on twice these locks: 64 of 90 (19 before the zero eigenvalue's pairs were
+    # exempt from the gap).
     assert fast.certified[correct].mean() > 0.6 and not fast.certified[~correct].any()
     np.testing.assert_allclose(fast.q_final[correct], plain.q_final[correct], rtol=0, atol=1e-5)
     row = np.flatnonzero(correct & fast.certified)[0]

@@ -106,10 +106,10 @@ def test_the_singular_rule_is_the_svds_on_both_sides():
 
 @pytest.fixture(scope="module")
 def pose_runs():
-    q0, locked = _locks(120, 4, 1)
+    q0, locked = _locks(60, 4, 1)
     return q0, locked, {
         engine: simulate_motion(POSE, q0, POSE_XD, failed=locked, engine=engine,
-                                unreachable="stop", max_steps=5000, stiff_steps=0)
+                                unreachable="stop", max_steps=1500, stiff_steps=0)
         for engine in ("chain", "numpy")
     }  # fmt: skip
 

@@ -31,10 +31,13 @@ def run(capsys, *argv):
     return status, captured.out, captured.err
 
 
-def test_the_pose_sweeps_json_shows_degrees(capsys):
-    status, out, _ = run(capsys, "sweep", *POSE_ARGS, *COARSE, "--orientation", "10", "--json")
+def test_the_pose_sweeps_json_shows_degrees_and_its_text_the_orientation(capsys, tmp_path):
+    path = tmp_path / "sweep.json"
+    status, out, _ = run(capsys, "sweep", *POSE_ARGS, *COARSE, "--orientation", "10",
+                         "--json", str(path))  # fmt: skip
     assert status == 0
-    doc = json.loads(out)
+    assert "initial poses at phi = 10" in out and "initial poses (grid 6 x 6)" in out
+    doc = json.loads(path.read_text())
     assert doc["task"] == "pose" and doc["xd"] == [1.2, 0.9, 28.6]
     assert doc["grid"]["orientation_deg"] == pytest.approx(10.0)
     assert "orientation" not in doc["grid"]
@@ -44,16 +47,12 @@ def test_the_pose_sweeps_json_shows_degrees(capsys):
         assert set(doc["measures"][name]) == {"any", "1", "2", "3", "4"}
 
 
-def test_the_pose_sweeps_default_orientation_is_the_targets(capsys):
-    status, out, _ = run(capsys, "sweep", *POSE_ARGS, *COARSE)
-    assert status == 0
-    assert "initial poses at phi = 28.6" in out and "initial poses (grid 6 x 6)" in out
-
-
-def test_the_pose_truth_runs_with_its_findings_in_degrees(capsys):
-    status, out, _ = run(capsys, "truth", *POSE_ARGS, *COARSE, "--json")
-    assert status == 0
-    doc = json.loads(out)
+def test_the_pose_truth_runs_with_its_findings_in_degrees(capsys, tmp_path):
+    path = tmp_path / "truth.json"
+    status, out, _ = run(capsys, "truth", *POSE_ARGS, *COARSE, "--json", str(path))
+    # The default grid orientation is x_d's φ, shown by the text.
+    assert status == 0 and "initial poses at phi = 28.6" in out
+    doc = json.loads(path.read_text())
     assert doc["task"] == "pose" and "findings" in doc and "false_claims" in json.dumps(doc)
     for finding in doc["findings"]:
         assert finding["x"][2] == pytest.approx(28.6)
