@@ -35,6 +35,8 @@ it checks (``tests/test_layering.py``):
   ``chain_paths``  The compiled healthy-path kernel of any planar chain (numba): paper §V,
       eqs. 5–6
   ``dop853``  The Dormand–Prince 8(5,3) tableau with its 7th-order dense output (DOP853)
+  ``dp_steps``  The Dormand–Prince 5(4) step of :mod:`fttools.engine.ode` for one
+      trajectory, compiled
   ``failed_kernel``  The compiled failed-motion kernel of the 3R arm (numba): paper §II
       eqs. 3, 5–7, §IV
   ``healthy_kernel``  The compiled healthy-path kernel of the 3R arm (numba): paper §V,
@@ -42,6 +44,8 @@ it checks (``tests/test_layering.py``):
   ``ode``  A batched Dormand–Prince 5(4) integrator with one step size per trajectory
   ``planar3r``  The 3R arm's weighted Gram solve, compiled: shared by the two kernels
       (paper eq. 5)
+  ``torus``  Angles on the torus, compiled: the recurrence test's geometry, shared by the
+      failed kernels
 ``model/``  the arm and the control law (§II)
   ``arm``  Planar serial arms with revolute joints: kinematics (paper §II, eqs. 1–4)
   ``certificate``  A certificate that a failed arm reaches ``x_d``: accepted inside the

@@ -19,6 +19,7 @@ _NAMES = {
     "chain_solve": "fttools.engine.chain",
     "continue_stiff": "fttools.engine.ode",
     "dp_step": "fttools.engine.ode",
+    "embedded_error_norm": "fttools.engine.dp_steps",
     "error_norm": "fttools.engine.ode",
     "failed_check": "fttools.engine.failed_kernel",
     "failed_rhs": "fttools.engine.failed_kernel",
@@ -27,17 +28,27 @@ _NAMES = {
     "integrate_at": "fttools.engine.ode",
     "planar_failed_motions": "fttools.engine.failed_kernel",
     "planar_paths": "fttools.engine.healthy_kernel",
+    "row_step_factor": "fttools.engine.dp_steps",
+    "section_crossing": "fttools.engine.torus",
+    "solution": "fttools.engine.dp_steps",
+    "stage_state": "fttools.engine.dp_steps",
+    "start_guess": "fttools.engine.dp_steps",
+    "start_step": "fttools.engine.dp_steps",
     "step_factor": "fttools.engine.ode",
+    "wrap": "fttools.engine.torus",
+    "wrapped_difference": "fttools.engine.torus",
 }
 _MODULES = (
     "chain",
     "chain_kernel",
     "chain_paths",
     "dop853",
+    "dp_steps",
     "failed_kernel",
     "healthy_kernel",
     "ode",
     "planar3r",
+    "torus",
 )
 
 __getattr__, __dir__, __all__ = attach(__name__, _MODULES, _NAMES)

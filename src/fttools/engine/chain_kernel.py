@@ -24,30 +24,19 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fttools.engine import ode
 from fttools.engine.chain import MAX_JOINTS, chain_kinematics, chain_solve
+from fttools.engine.dp_steps import (
+    STAGES,
+    embedded_error_norm,
+    row_step_factor,
+    solution,
+    stage_state,
+    start_guess,
+    start_step,
+)
+from fttools.engine.torus import section_crossing, wrap, wrapped_difference
 
 __all__ = ["chain_check", "chain_failed_motions", "chain_rhs"]
-
-
-_SAFETY = float(ode.SAFETY)
-_MIN_FACTOR = float(ode.MIN_FACTOR)
-_MAX_FACTOR = float(ode.MAX_FACTOR)
-_DP_STAGES = len(ode.A)
-_DP_A = np.zeros((_DP_STAGES, _DP_STAGES))
-for _s, _row in enumerate(ode.A):
-    _DP_A[_s, : len(_row)] = _row
-_DP_B = np.asarray(ode.B, dtype=np.float64)
-_DP_E = np.asarray(ode.E, dtype=np.float64)
-_DP_EXPONENT = float(ode.ERROR_EXPONENT)
-_TWO_PI = 2.0 * np.pi
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _wrap(angle):
-    """:func:`fttools.util.circle.wrap` of one angle: ``(−π, π]``."""
-    out = np.pi - np.mod(np.pi - angle, _TWO_PI)
-    return np.pi if out <= -np.pi else out
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -61,7 +50,7 @@ def _field(links, L, scale, q, xd, locked, rcond, h, e, x, J, B, V):
     for k in range(m):
         e[k] = xd[k] - x[k]
     if m == 3:
-        e[2] = _wrap(e[2])
+        e[2] = wrap(e[2])
     _, bad = chain_solve(J, L, e, rcond, B, V, h, x)  # f(q) is spent: x is the solve's work
     for i in range(q.size):
         if locked[i]:
@@ -186,54 +175,13 @@ def _check(links, L, scale, q, xd, locked, rcond, xtol, rest_tol, rest, codes, h
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _section_crossing(y0, y1, f0, f1, h, ref, normal, crossing):
-    """The 3R kernel's section crossing (cubic Hermite, Newton) for ``n`` joints."""
-    n = y0.size
-    s0 = 0.0
-    s1 = 0.0
-    for j in range(n):
-        s0 += normal[j] * _wrapped(y0[j] - ref[j])
-        s1 += normal[j] * (_wrapped(y0[j] - ref[j]) + (y1[j] - y0[j]))
-    a = -s0 / (s1 - s0)
-    for _ in range(4):
-        a2 = a * a
-        a3 = a2 * a
-        h10 = a3 - 2 * a2 + a
-        h01 = -2 * a3 + 3 * a2
-        h11 = a3 - a2
-        d10 = 3 * a2 - 4 * a + 1
-        d01 = -6 * a2 + 6 * a
-        d11 = 3 * a2 - 2 * a
-        side = 0.0
-        slope = 0.0
-        for j in range(n):
-            base = _wrapped(y0[j] - ref[j])
-            p = base + h10 * h * f0[j] + h01 * (y1[j] - y0[j]) + h11 * h * f1[j]
-            dp = d10 * h * f0[j] + d01 * (y1[j] - y0[j]) + d11 * h * f1[j]
-            side += normal[j] * p
-            slope += normal[j] * dp
-            crossing[j] = ref[j] + p
-        if slope == 0.0:
-            break
-        a -= side / slope
-        a = min(max(a, 0.0), 1.0)
-    return a
-
-
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _wrapped(d):
-    """``d`` wrapped to ``[−π, π]`` (a difference of angles on the torus, as the 3R kernel)."""
-    return d - _TWO_PI * np.round(d / _TWO_PI)
-
-
-@numba.njit(cache=True, error_model="numpy")
 def _motions(links, L, scale, q0, xd, locked, gain, max_speed, rtol, atol, xtol, rest_tol,
              max_steps, rcond, field_rcond, rest, cycle, arrival_tol, codes, q_out, t_out,
              steps_out, status, period_out, arrival_out, error_out):  # fmt: skip
     """Every row of :func:`chain_failed_motions`, one after the other (each to its own end)."""
     n = q0.shape[1]
     m = xd.shape[1]
-    K = np.empty((_DP_STAGES + 1, n))
+    K = np.empty((STAGES + 1, n))
     y = np.empty(n)
     stage = np.empty(n)
     y_new = np.empty(n)
@@ -273,58 +221,21 @@ def _motions(links, L, scale, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
             _rhs(links, L, scale, y, target, lk, field_rcond, gain, max_speed, K[0], e, x, J, B,
                  V)  # fmt: skip
             # Hairer's starting step, as ode._initial_step.
-            d0 = 0.0
-            d1 = 0.0
-            for j in range(n):
-                sc = atol + rtol * abs(y[j])
-                d0 += (y[j] / sc) ** 2
-                d1 += (K[0, j] / sc) ** 2
-            d0 = np.sqrt(d0 / n)
-            d1 = np.sqrt(d1 / n)
-            h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / max(d1, 1e-300)
-            for j in range(n):
-                stage[j] = y[j] + h0 * K[0, j]
+            h0, d1 = start_guess(y, K[0], rtol, atol, stage)
             _rhs(links, L, scale, stage, target, lk, field_rcond, gain, max_speed, K[1], e, x, J,
                  B, V)  # fmt: skip
-            d2 = 0.0
-            for j in range(n):
-                sc = atol + rtol * abs(y[j])
-                d2 += ((K[1, j] - K[0, j]) / sc) ** 2
-            d2 = np.sqrt(d2 / n) / h0
-            dmax = max(d1, d2)
-            h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** 0.2
-            h = min(100 * h0, h1)
+            h = start_step(y, K[0], K[1], h0, d1, rtol, atol)
         while code == codes[0]:
-            for s in range(1, _DP_STAGES):
-                for j in range(n):
-                    acc = _DP_A[s, 0] * K[0, j]
-                    for i in range(1, s):
-                        acc += _DP_A[s, i] * K[i, j]
-                    stage[j] = y[j] + h * acc
+            for s in range(1, STAGES):
+                stage_state(K, y, h, s, stage)
                 _rhs(links, L, scale, stage, target, lk, field_rcond, gain, max_speed, K[s], e, x,
                      J, B, V)  # fmt: skip
-            for j in range(n):
-                acc = 0.0
-                for i in range(_DP_STAGES):
-                    acc += _DP_B[i] * K[i, j]
-                y_new[j] = y[j] + h * acc
-            _rhs(links, L, scale, y_new, target, lk, field_rcond, gain, max_speed, K[_DP_STAGES],
+            solution(K, y, h, y_new)
+            _rhs(links, L, scale, y_new, target, lk, field_rcond, gain, max_speed, K[STAGES],
                  e, x, J, B, V)  # fmt: skip
-            total = 0.0
-            for j in range(n):
-                err = 0.0
-                for i in range(_DP_STAGES + 1):
-                    err += _DP_E[i] * K[i, j]
-                sc = atol + rtol * max(abs(y[j]), abs(y_new[j]))
-                total += (h * err / sc) ** 2
-            err_norm = np.sqrt(total / n)
+            err_norm = embedded_error_norm(K, y, y_new, h, rtol, atol)
             accept = err_norm <= 1.0
-            if err_norm == 0.0:
-                factor = _MAX_FACTOR
-            else:
-                factor = min(max(_SAFETY * err_norm**_DP_EXPONENT, _MIN_FACTOR), _MAX_FACTOR)
-            if not accept:
-                factor = min(factor, 1.0)
+            factor = row_step_factor(err_norm, accept)
             if accept:
                 for j in range(n):
                     y_old[j] = y[j]
@@ -334,7 +245,7 @@ def _motions(links, L, scale, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                 t += h
                 for j in range(n):
                     y[j] = y_new[j]
-                    K[0, j] = K[_DP_STAGES, j]
+                    K[0, j] = K[STAGES, j]
                 nsteps += 1
             h = h * factor
             if accept:
@@ -363,17 +274,17 @@ def _motions(links, L, scale, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                         side_new = 0.0
                         distance = 0.0
                         for j in range(n):
-                            side_old += normal[j] * _wrapped(y_old[j] - ref[j])
-                            side_new += normal[j] * _wrapped(y[j] - ref[j])
-                            distance += _wrapped(y[j] - ref[j]) ** 2
+                            side_old += normal[j] * wrapped_difference(y_old[j] - ref[j])
+                            side_new += normal[j] * wrapped_difference(y[j] - ref[j])
+                            distance += wrapped_difference(y[j] - ref[j]) ** 2
                         excursion = max(excursion, np.sqrt(distance))
                         if side_old < 0.0 <= side_new and np.sqrt(distance) < cycle_near:
-                            a = _section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
+                            a = section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
                                                   crossing)  # fmt: skip
                             t_cross = t_old + a * h_old
                             gap = 0.0
                             for j in range(n):
-                                gap += _wrapped(crossing[j] - ref[j]) ** 2
+                                gap += wrapped_difference(crossing[j] - ref[j]) ** 2
                             this_period = t_cross - t_ref
                             returned = np.sqrt(gap) <= cycle_tol and excursion >= cycle_size
                             if (

@@ -19,22 +19,22 @@ import numpy as np
 
 from fttools.engine import ode
 from fttools.engine.chain import chain_kinematics, chain_solve
+from fttools.engine.dp_steps import (
+    STAGES,
+    embedded_error_norm,
+    row_step_factor,
+    solution,
+    stage_state,
+    start_guess,
+    start_step,
+)
+from fttools.engine.torus import wrap
 
 __all__ = ["chain_paths"]
 
-_SAFETY = float(ode.SAFETY)
-_MIN_FACTOR = float(ode.MIN_FACTOR)
-_MAX_FACTOR = float(ode.MAX_FACTOR)
 _BAD_STAGE_FACTOR = float(ode.BAD_STAGE_FACTOR)
 _MIN_BAD_STEP = float(ode.MIN_BAD_STEP)
 _MIN_STEP = float(ode.MIN_STEP)
-_EXPONENT = float(ode.ERROR_EXPONENT)
-_STAGES = len(ode.A)
-_A = np.zeros((_STAGES, _STAGES))
-for _s, _row in enumerate(ode.A):
-    _A[_s, : len(_row)] = _row
-_B = np.asarray(ode.B, dtype=np.float64)
-_E = np.asarray(ode.E, dtype=np.float64)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -60,26 +60,9 @@ def _one_path(links, L, q0, d, s_out, rtol, atol, rcond, max_steps, Y, K, y, sta
                 Y[i, j] = y[j]
         return 0
     # Hairer's starting step, as ode._initial_step.
-    d0 = 0.0
-    d1 = 0.0
-    for j in range(n):
-        sc = atol + rtol * abs(y[j])
-        d0 += (y[j] / sc) ** 2
-        d1 += (K[0, j] / sc) ** 2
-    d0 = np.sqrt(d0 / n)
-    d1 = np.sqrt(d1 / n)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / max(d1, 1e-300)
-    for j in range(n):
-        stage[j] = y[j] + h0 * K[0, j]
+    h0, d1 = start_guess(y, K[0], rtol, atol, stage)
     _rate(links, L, stage, d, rcond, K[1], x, J, B, V, w)
-    d2 = 0.0
-    for j in range(n):
-        sc = atol + rtol * abs(y[j])
-        d2 += ((K[1, j] - K[0, j]) / sc) ** 2
-    d2 = np.sqrt(d2 / n) / h0
-    dmax = max(d1, d2)
-    h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** 0.2
-    h = min(100 * h0, h1)
+    h = start_step(y, K[0], K[1], h0, d1, rtol, atol)
     h = min(h, s_out[1] - s_out[0])
     t = s_out[0]
     nxt = 1
@@ -87,34 +70,14 @@ def _one_path(links, L, q0, d, s_out, rtol, atol, rcond, max_steps, Y, K, y, sta
     while True:
         h_try = min(h, s_out[nxt] - t)
         failed = False
-        for st in range(1, _STAGES):
-            for j in range(n):
-                acc = _A[st, 0] * K[0, j]
-                for i in range(1, st):
-                    acc += _A[st, i] * K[i, j]
-                stage[j] = y[j] + h_try * acc
+        for st in range(1, STAGES):
+            stage_state(K, y, h_try, st, stage)
             failed |= _rate(links, L, stage, d, rcond, K[st], x, J, B, V, w)
-        for j in range(n):
-            acc = 0.0
-            for i in range(_STAGES):
-                acc += _B[i] * K[i, j]
-            y_new[j] = y[j] + h_try * acc
-        failed |= _rate(links, L, y_new, d, rcond, K[_STAGES], x, J, B, V, w)
-        total = 0.0
-        for j in range(n):
-            err = 0.0
-            for i in range(_STAGES + 1):
-                err += _E[i] * K[i, j]
-            sc = atol + rtol * max(abs(y[j]), abs(y_new[j]))
-            total += (h_try * err / sc) ** 2
-        err_norm = np.sqrt(total / n)
+        solution(K, y, h_try, y_new)
+        failed |= _rate(links, L, y_new, d, rcond, K[STAGES], x, J, B, V, w)
+        err_norm = embedded_error_norm(K, y, y_new, h_try, rtol, atol)
         accept = err_norm <= 1.0 and not failed
-        if err_norm == 0.0:
-            factor = _MAX_FACTOR
-        else:
-            factor = min(max(_SAFETY * err_norm**_EXPONENT, _MIN_FACTOR), _MAX_FACTOR)
-        if not accept:
-            factor = min(factor, 1.0)
+        factor = row_step_factor(err_norm, accept)
         if failed:
             factor = _BAD_STAGE_FACTOR
         landed = accept and h_try >= s_out[nxt] - t
@@ -125,7 +88,7 @@ def _one_path(links, L, q0, d, s_out, rtol, atol, rcond, max_steps, Y, K, y, sta
         if accept:
             for j in range(n):
                 y[j] = y_new[j]
-                K[0, j] = K[_STAGES, j]
+                K[0, j] = K[STAGES, j]
             nsteps += 1
         # A shortened step says nothing about the step the error allows: keep h then.
         if not (accept and h_try < h):
@@ -149,7 +112,7 @@ def _paths(links, L, q0, x0, d, s_out, rtol, atol, rcond, max_steps, Q, X, stop)
     N, n = q0.shape
     m = d.shape[1]
     k = s_out.size
-    K = np.empty((_STAGES + 1, n))
+    K = np.empty((STAGES + 1, n))
     y = np.empty(n)
     stage = np.empty(n)
     y_new = np.empty(n)
@@ -172,8 +135,7 @@ def _paths(links, L, q0, x0, d, s_out, rtol, atol, rcond, max_steps, Q, X, stop)
                 for a in range(m):
                     e[a] = x0[r, a] + s_out[i] * d[r, a] - x[a]
                 if m == 3:
-                    out = np.pi - np.mod(np.pi - e[2], 2.0 * np.pi)
-                    e[2] = np.pi if out <= -np.pi else out
+                    e[2] = wrap(e[2])
                 _, bad = chain_solve(J, L, e, rcond, B, V, c, w)
                 if not bad:
                     for j in range(n):

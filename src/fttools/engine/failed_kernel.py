@@ -21,6 +21,7 @@ import numpy as np
 
 from fttools.engine import ode
 from fttools.engine.planar3r import JOINTS, gram_solve
+from fttools.engine.torus import section_crossing, wrapped_difference
 
 __all__ = ["failed_check", "failed_rhs", "planar_failed_motions"]
 
@@ -318,52 +319,6 @@ def _certify(links, L, q, xd0, xd1, locked, rcond, xtol, certify, limit, q_star)
     return False, retry
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
-def _wrapped(d):
-    """``d`` wrapped to ``[−π, π]`` (a difference of angles on the torus)."""
-    return d - 2.0 * np.pi * np.round(d / (2.0 * np.pi))
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _section_crossing(y0, y1, f0, f1, h, ref, normal, crossing):
-    """Where the step from ``y0`` to ``y1`` crosses the plane through ``ref`` normal to ``normal``.
-
-    On the step's cubic Hermite interpolant (``f0``, ``f1`` the derivatives at its
-    ends: error ``O(h⁴)``), written as an offset from ``y0`` (the weights of ``y0``
-    and ``y1`` sum to one), by Newton's method from the linear guess. Returns the
-    fraction ``α`` of the step; the point is put into ``crossing``.
-    """
-    s0 = 0.0
-    s1 = 0.0
-    for j in range(_JOINTS):
-        s0 += normal[j] * _wrapped(y0[j] - ref[j])
-        s1 += normal[j] * (_wrapped(y0[j] - ref[j]) + (y1[j] - y0[j]))
-    a = -s0 / (s1 - s0)
-    for _ in range(4):
-        a2 = a * a
-        a3 = a2 * a
-        h10 = a3 - 2 * a2 + a
-        h01 = -2 * a3 + 3 * a2
-        h11 = a3 - a2
-        d10 = 3 * a2 - 4 * a + 1
-        d01 = -6 * a2 + 6 * a
-        d11 = 3 * a2 - 2 * a
-        side = 0.0
-        slope = 0.0
-        for j in range(_JOINTS):
-            base = _wrapped(y0[j] - ref[j])
-            p = base + h10 * h * f0[j] + h01 * (y1[j] - y0[j]) + h11 * h * f1[j]
-            dp = d10 * h * f0[j] + d01 * (y1[j] - y0[j]) + d11 * h * f1[j]
-            side += normal[j] * p
-            slope += normal[j] * dp
-            crossing[j] = ref[j] + p
-        if slope == 0.0:
-            break
-        a -= side / slope
-        a = min(max(a, 0.0), 1.0)
-    return a
-
-
 @numba.njit(cache=True, error_model="numpy")
 def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol, rest_tol,
                     max_steps, rcond, field_rcond, rest, cycle, certify, arrival_tol, codes,
@@ -509,17 +464,17 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                         side_new = 0.0
                         distance = 0.0
                         for j in range(_JOINTS):
-                            side_old += normal[j] * _wrapped(y_old[j] - ref[j])
-                            side_new += normal[j] * _wrapped(y[j] - ref[j])
-                            distance += _wrapped(y[j] - ref[j]) ** 2
+                            side_old += normal[j] * wrapped_difference(y_old[j] - ref[j])
+                            side_new += normal[j] * wrapped_difference(y[j] - ref[j])
+                            distance += wrapped_difference(y[j] - ref[j]) ** 2
                         excursion = max(excursion, np.sqrt(distance))
                         if side_old < 0.0 <= side_new and np.sqrt(distance) < cycle_near:
-                            a = _section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
+                            a = section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
                                                   crossing)  # fmt: skip
                             t_cross = t_old + a * h_old
                             gap = 0.0
                             for j in range(_JOINTS):
-                                gap += _wrapped(crossing[j] - ref[j]) ** 2
+                                gap += wrapped_difference(crossing[j] - ref[j]) ** 2
                             this_period = t_cross - t_ref
                             returned = np.sqrt(gap) <= cycle_tol and excursion >= cycle_size
                             if (

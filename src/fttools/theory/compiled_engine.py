@@ -106,28 +106,50 @@ class CompiledEngine(MotionEngine):
         L = np.eye(3) if field.cholesky is None else field.cholesky
         rest, codes = np.array(_KERNEL_REST), np.array(_KERNEL_CODES)
         xds, locks = problem.xd, problem.locked
-
-        def row_rhs(q, rows):
-            i = rows[0]
-            return failed_kernel.failed_rhs(
-                arm.links, L, q[0], xds[i], locks[i], opts.field_rcond, law.gain, max_speed
-            )[None]
-
-        tries = CertificateTries(problem)  # the numpy engine's certificate, as its continuation
-
-        def row_check(q, f, rows):
-            i = rows[0]
-            code, q_star = failed_kernel.failed_check(
-                arm.links, L, q[0], xds[i], locks[i], opts.rcond, opts.xtol,
-                opts.rest_tol, rest, codes,
-            )  # fmt: skip
-            distance = arm.task_distance(xds[rows], q)
-            return tries(q, rows, np.array([code]), distance, q_star[None])
-
-        continue_stiff_rows(
-            problem, run, ArrivalWatch(problem, run), row_rhs, row_check, on_restart=tries.restart
+        _continue_in_kernel(
+            problem,
+            run,
+            lambda q, i: failed_kernel.failed_rhs(
+                arm.links, L, q, xds[i], locks[i], opts.field_rcond, law.gain, max_speed
+            ),
+            lambda q, i: failed_kernel.failed_check(
+                arm.links,
+                L,
+                q,
+                xds[i],
+                locks[i],
+                opts.rcond,
+                opts.xtol,
+                opts.rest_tol,
+                rest,
+                codes,
+            ),
         )
         return run
+
+
+def _continue_in_kernel(problem: MotionProblem, run: EngineRun, rhs, check) -> None:
+    """Item 8 for a compiled engine: the rows its explicit budget left moving, implicitly.
+
+    :func:`~fttools.theory.engine_base.continue_stiff_rows` with the kernel's own field
+    ``rhs(q, i)`` and stop test ``check(q, i) -> (code, q_reported)`` (one configuration
+    of row ``i``), and the numpy engine's certificate tries
+    (:class:`~fttools.theory.engine_base.CertificateTries`) as its continuation's.
+    """
+    tries = CertificateTries(problem)
+    xds = problem.xd
+
+    def row_rhs(q, rows):
+        return rhs(q[0], rows[0])[None]
+
+    def row_check(q, f, rows):
+        code, q_star = check(q[0], rows[0])
+        distance = problem.arm.task_distance(xds[rows], q)
+        return tries(q, rows, np.array([code]), distance, q_star[None])
+
+    continue_stiff_rows(
+        problem, run, ArrivalWatch(problem, run), row_rhs, row_check, on_restart=tries.restart
+    )
 
 
 class ChainEngine(MotionEngine):
@@ -175,25 +197,24 @@ class ChainEngine(MotionEngine):
         L = np.eye(arm.n) if field.cholesky is None else field.cholesky
         rest, codes = np.array(_KERNEL_REST), np.array(_KERNEL_CODES)
         xds, locks = problem.xd, problem.locked
-
-        def row_rhs(q, rows):
-            i = rows[0]
-            return chain_kernel.chain_rhs(
-                arm.links, L, scale, q[0], xds[i], locks[i], opts.field_rcond, law.gain, max_speed
-            )[None]
-
-        tries = CertificateTries(problem)
-
-        def row_check(q, f, rows):
-            i = rows[0]
-            code, q_star = chain_kernel.chain_check(
-                arm.links, L, scale, q[0], xds[i], locks[i], opts.rcond, opts.xtol,
-                opts.rest_tol, rest, codes,
-            )  # fmt: skip
-            distance = arm.task_distance(xds[rows], q)
-            return tries(q, rows, np.array([code]), distance, q_star[None])
-
-        continue_stiff_rows(
-            problem, run, ArrivalWatch(problem, run), row_rhs, row_check, on_restart=tries.restart
+        _continue_in_kernel(
+            problem,
+            run,
+            lambda q, i: chain_kernel.chain_rhs(
+                arm.links, L, scale, q, xds[i], locks[i], opts.field_rcond, law.gain, max_speed
+            ),
+            lambda q, i: chain_kernel.chain_check(
+                arm.links,
+                L,
+                scale,
+                q,
+                xds[i],
+                locks[i],
+                opts.rcond,
+                opts.xtol,
+                opts.rest_tol,
+                rest,
+                codes,
+            ),
         )
         return run
