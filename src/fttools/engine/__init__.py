@@ -28,6 +28,8 @@ _NAMES = {
     "integrate_at": "fttools.engine.ode",
     "planar_failed_motions": "fttools.engine.failed_kernel",
     "planar_paths": "fttools.engine.healthy_kernel",
+    "recurrence_start": "fttools.engine.torus",
+    "recurrence_step": "fttools.engine.torus",
     "row_step_factor": "fttools.engine.dp_steps",
     "section_crossing": "fttools.engine.torus",
     "solution": "fttools.engine.dp_steps",

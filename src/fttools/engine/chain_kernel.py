@@ -34,7 +34,7 @@ from fttools.engine.dp_steps import (
     start_guess,
     start_step,
 )
-from fttools.engine.torus import section_crossing, wrap, wrapped_difference
+from fttools.engine.torus import recurrence_start, recurrence_step, wrap
 
 __all__ = ["chain_check", "chain_failed_motions", "chain_rhs"]
 
@@ -197,12 +197,10 @@ def _motions(links, L, scale, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
     J = np.empty((m, n))
     B = np.empty((n, m))
     V = np.empty((m, m))
-    cycle_start, cycle_near, cycle_tol, cycle_rtol = int(cycle[0]), cycle[1], cycle[2], cycle[3]
-    cycle_size = cycle[4]
+    cycle_start = int(cycle[0])
     for r in range(q0.shape[0]):
-        watching = False
+        recurrence = recurrence_start()
         period = np.nan
-        last_period = -1.0
         target = xd[r]
         lk = locked[r]
         for j in range(n):
@@ -214,8 +212,6 @@ def _motions(links, L, scale, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
         arrival = 0.0 if error <= arrival_tol else np.nan
         t_old = 0.0
         h_old = 0.0
-        excursion = 0.0
-        t_ref = 0.0
         h = 0.0
         if code == codes[0]:
             _rhs(links, L, scale, y, target, lk, field_rcond, gain, max_speed, K[0], e, x, J, B,
@@ -261,44 +257,12 @@ def _motions(links, L, scale, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                         share = 1.0
                     arrival = t_old + share * (t - t_old)
                 if code == codes[0] and nsteps >= cycle_start:
-                    # The recurrence test of the 3R kernel (and of theory.recurrence).
-                    if not watching:
-                        watching = True
-                        excursion = 0.0
-                        for j in range(n):
-                            ref[j] = y[j]
-                            normal[j] = K[0, j]
-                        t_ref = t
-                    else:
-                        side_old = 0.0
-                        side_new = 0.0
-                        distance = 0.0
-                        for j in range(n):
-                            side_old += normal[j] * wrapped_difference(y_old[j] - ref[j])
-                            side_new += normal[j] * wrapped_difference(y[j] - ref[j])
-                            distance += wrapped_difference(y[j] - ref[j]) ** 2
-                        excursion = max(excursion, np.sqrt(distance))
-                        if side_old < 0.0 <= side_new and np.sqrt(distance) < cycle_near:
-                            a = section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
-                                                  crossing)  # fmt: skip
-                            t_cross = t_old + a * h_old
-                            gap = 0.0
-                            for j in range(n):
-                                gap += wrapped_difference(crossing[j] - ref[j]) ** 2
-                            this_period = t_cross - t_ref
-                            returned = np.sqrt(gap) <= cycle_tol and excursion >= cycle_size
-                            if (
-                                returned
-                                and last_period > 0.0
-                                and abs(this_period - last_period) <= cycle_rtol * this_period
-                            ):
-                                code = codes[5]
-                                period = this_period
-                            last_period = this_period if returned else -1.0
-                            for j in range(n):
-                                ref[j] = crossing[j]
-                            t_ref = t_cross
-                            excursion = 0.0
+                    # The recurrence test (fttools.engine.torus.recurrence_step).
+                    found = recurrence_step(y_old, y, f_old, K[0], t_old, h_old, t, ref, normal,
+                                            crossing, recurrence, cycle)  # fmt: skip
+                    if found == found:  # not NaN: the motion is periodic
+                        code = codes[5]
+                        period = found
                 if code == codes[0] and nsteps >= max_steps:
                     code = codes[4]
         for j in range(n):

@@ -21,7 +21,7 @@ import numpy as np
 
 from fttools.engine import ode
 from fttools.engine.planar3r import JOINTS, gram_solve
-from fttools.engine.torus import section_crossing, wrapped_difference
+from fttools.engine.torus import recurrence_start, recurrence_step
 
 __all__ = ["failed_check", "failed_rhs", "planar_failed_motions"]
 
@@ -336,12 +336,10 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
     ref = np.empty(_JOINTS)
     normal = np.empty(_JOINTS)
     crossing = np.empty(_JOINTS)
-    cycle_start, cycle_near, cycle_tol, cycle_rtol = int(cycle[0]), cycle[1], cycle[2], cycle[3]
-    cycle_size = cycle[4]
+    cycle_start = int(cycle[0])
     for r in range(q0.shape[0]):
-        watching = False
+        recurrence = recurrence_start()
         period = np.nan
-        last_period = -1.0
         xd0 = xd[r, 0]
         xd1 = xd[r, 1]
         lk = locked[r]
@@ -446,49 +444,12 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                     if certified:
                         code = codes[1]
                 if code == codes[0] and nsteps >= cycle_start:
-                    # Recurrence on the torus: a plane through a point of the path,
-                    # normal to its velocity there; each forward crossing close to
-                    # the point becomes the next reference, and two consecutive
-                    # returns within cycle_tol with periods equal to cycle_rtol make
-                    # the motion periodic — if the path went at least cycle_size away
-                    # in between (smaller loops are integration noise about a rest point).
-                    if not watching:
-                        watching = True
-                        excursion = 0.0
-                        for j in range(_JOINTS):
-                            ref[j] = y[j]
-                            normal[j] = K[0, j]
-                        t_ref = t
-                    else:
-                        side_old = 0.0
-                        side_new = 0.0
-                        distance = 0.0
-                        for j in range(_JOINTS):
-                            side_old += normal[j] * wrapped_difference(y_old[j] - ref[j])
-                            side_new += normal[j] * wrapped_difference(y[j] - ref[j])
-                            distance += wrapped_difference(y[j] - ref[j]) ** 2
-                        excursion = max(excursion, np.sqrt(distance))
-                        if side_old < 0.0 <= side_new and np.sqrt(distance) < cycle_near:
-                            a = section_crossing(y_old, y, f_old, K[0], h_old, ref, normal,
-                                                  crossing)  # fmt: skip
-                            t_cross = t_old + a * h_old
-                            gap = 0.0
-                            for j in range(_JOINTS):
-                                gap += wrapped_difference(crossing[j] - ref[j]) ** 2
-                            this_period = t_cross - t_ref
-                            returned = np.sqrt(gap) <= cycle_tol and excursion >= cycle_size
-                            if (
-                                returned
-                                and last_period > 0.0
-                                and abs(this_period - last_period) <= cycle_rtol * this_period
-                            ):
-                                code = codes[5]
-                                period = this_period
-                            last_period = this_period if returned else -1.0
-                            for j in range(_JOINTS):
-                                ref[j] = crossing[j]
-                            t_ref = t_cross
-                            excursion = 0.0
+                    # The recurrence test (fttools.engine.torus.recurrence_step).
+                    found = recurrence_step(y_old, y, f_old, K[0], t_old, h_old, t, ref, normal,
+                                            crossing, recurrence, cycle)  # fmt: skip
+                    if found == found:  # not NaN: the motion is periodic
+                        code = codes[5]
+                        period = found
                 if code == codes[0] and nsteps >= max_steps:
                     code = codes[4]
         for j in range(_JOINTS):
