@@ -164,12 +164,14 @@ class TestPoseSweep:
         assert np.all(result.brute_force_failed <= result.brute_force)
 
     def test_the_default_grid_is_at_the_targets_orientation(self, pose_target):
-        # An int grid becomes the pose grid at x_d's φ: the same key as that grid passed in.
-        from fttools.analysis.sweep import pose_grid
+        # An int grid becomes the pose grid at x_d's φ, built after the memory check.
+        from fttools.analysis.sweep import grid_orientation
+        from fttools.errors import MemoryLimitError
 
-        grid = pose_grid(POSE, 10, POSE_XD)
-        assert grid.orientation == float(POSE_XD[2])
-        assert pose_grid(POSE, 10, POSE_XD, orientation=1.0).orientation == 1.0
+        assert grid_orientation(POSE, 10, POSE_XD) == float(POSE_XD[2])
+        assert grid_orientation(POSE, 10, POSE_XD, orientation=1.0) == 1.0
+        with pytest.raises(MemoryLimitError, match="grid"):
+            sweep(POSE, POSE_XD, grid=100_000, target=pose_target)
 
     def test_an_orientation_that_is_not_the_grids_is_refused(self, pose_target, unit_arm):
         grid = workspace_grid(POSE, 10, orientation=0.2)

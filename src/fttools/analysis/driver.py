@@ -170,6 +170,8 @@ def run_grid(
     grid: int | WorkspaceGrid,
     settings: SweepSettings,
     run: RunOptions,
+    *,
+    orientation: float | None = None,
 ) -> GridResult:
     """Run ``analysis`` over ``grid``: memory check, grid, key, chunks (cached, resumed), result.
 
@@ -184,6 +186,9 @@ def run_grid(
     settings : SweepSettings
     run : RunOptions
         From :func:`grid_options`; a chunk size of ``None`` is the analysis's own.
+    orientation : float, optional
+        The pose task's orientation of the initial poses of an int ``grid`` (the grid
+        is built after the memory check).
 
     Returns
     -------
@@ -204,7 +209,7 @@ def run_grid(
     # Before the grid is built: a grid too large for memory fails here, not in numpy.
     check_memory(arm, grid, settings, chunk_size=run.chunk_size, workers=run.local_workers)
     if not isinstance(grid, WorkspaceGrid):
-        grid = workspace_grid(arm, grid)
+        grid = workspace_grid(arm, grid, orientation=orientation)
     if len(grid) == 0:
         # A thin annulus can fall between the points of a coarse grid.
         raise ValueError(

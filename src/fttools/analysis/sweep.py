@@ -26,7 +26,7 @@ import numpy as np
 from fttools import paper
 from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions
 from fttools.analysis.driver import GridAnalysis, grid_options, grid_parameters, run_grid
-from fttools.analysis.grid import WorkspaceGrid, workspace_grid
+from fttools.analysis.grid import WorkspaceGrid
 from fttools.analysis.measures import sample_measures
 from fttools.analysis.procedure import procedure_flags
 from fttools.analysis.results import GridResult
@@ -268,13 +268,13 @@ def sweep_parameters(
     return grid_parameters(arm, grid, settings, _position_keys(xd, target, analysis))
 
 
-def pose_grid(arm: PlanarArm, grid, xd, orientation=None):
-    """The grid of a sweep for ``x_d``: for the pose task a grid at its initial orientation.
+def grid_orientation(arm: PlanarArm, grid, xd, orientation=None) -> float | None:
+    """The orientation of a sweep's initial poses for ``x_d``: ``None`` for the position task.
 
-    ``grid`` as :func:`sweep` takes it. For the pose task an int becomes the
-    :func:`~fttools.analysis.grid.workspace_grid` at ``orientation`` (default
-    ``x_d``'s own ``φ``), and a grid passed in must have that orientation if one is
-    given; ``orientation`` is refused for the position task.
+    ``grid`` as :func:`sweep` takes it. For the pose task an int grid is built at
+    ``orientation`` (default ``x_d``'s own ``φ``) by the grid driver, after its memory
+    check; a grid passed in must be a pose grid, and of that orientation if one is
+    given. ``orientation`` is refused for the position task.
     """
     if orientation is not None:
         if arm.m == 2:
@@ -283,7 +283,7 @@ def pose_grid(arm: PlanarArm, grid, xd, orientation=None):
             )
         orientation = as_real(orientation, "orientation") + 0.0
     if arm.m == 2:
-        return grid
+        return None
     if isinstance(grid, WorkspaceGrid):
         if orientation is not None and grid.orientation != orientation:
             raise ValueError(
@@ -292,10 +292,8 @@ def pose_grid(arm: PlanarArm, grid, xd, orientation=None):
         if grid.orientation is None:
             raise ValueError("the grid is a position grid; the pose task needs a pose grid "
                              "(workspace_grid(arm, size, orientation=...))")  # fmt: skip
-        return grid
-    return workspace_grid(
-        arm, grid, orientation=float(xd[2]) if orientation is None else orientation
-    )
+        return grid.orientation
+    return float(xd[2]) if orientation is None else orientation
 
 
 def _evaluate_chunk(x, evaluate, arm, xd, target, settings):
@@ -350,7 +348,7 @@ def analyse_positions(
             f"x_d must be one {'position' if arm.m == 2 else 'pose'} of shape ({arm.m},), "
             f"got shape {xd.shape}"
         )
-    grid = pose_grid(arm, grid, xd, orientation)
+    orientation = grid_orientation(arm, grid, xd, orientation)
     if target is not None:
         target.check_matches(arm, xd, zero_band=settings.zero_band, law=settings.law)
 
@@ -380,4 +378,5 @@ def analyse_positions(
         grid,
         settings,
         run,
+        orientation=orientation,
     )
