@@ -92,7 +92,6 @@ ANALYSES_3R = {
     "post-failure solutions": lambda: ft.theory.timing.post_failure_solutions(
         FOUR_LINKS, np.zeros(4), XD4, 1
     ),
-    "initial sweep": lambda: ft.initial_sweep(FOUR_LINKS, XD4, grid=4),
 }
 
 
@@ -110,6 +109,8 @@ def test_an_arm_outside_the_class_is_refused_with_the_class_it_needs():
     # §V for the class (the pose arm's sweep): the same message, before any computing.
     with pytest.raises(UnsupportedArmError, match=r"workspace analysis of §V: .*one degree of"):
         ft.sweep(FOUR_LINKS, XD4, grid=4)
+    with pytest.raises(UnsupportedArmError, match=r"initial position \(§V\): .*one degree of"):
+        ft.initial_sweep(FOUR_LINKS, XD4, grid=4)
 
 
 @pytest.mark.parametrize("name", sorted(ANALYSES_3R))

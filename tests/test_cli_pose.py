@@ -47,6 +47,22 @@ def test_the_pose_sweeps_json_shows_degrees_and_its_text_the_orientation(capsys,
         assert set(doc["measures"][name]) == {"any", "1", "2", "3", "4"}
 
 
+def test_the_pose_sweep_from_an_initial_pose_shows_degrees(capsys, tmp_path):
+    path = tmp_path / "initial.json"
+    # Grid 4 at the orientation 10°: four candidates, each with its numeric analysis.
+    xi = ["--xi", "1.2", "0.9", "28.6"]
+    status, out, _ = run(capsys, "sweep", *POSE_ARGS[:7], *xi, *COARSE, "--grid", "4",
+                         "--orientation", "10", "--json", str(path))  # fmt: skip
+    assert status == 0
+    head = "x_i = [   1.200,    0.900,   28.600] (phi_i in degrees; candidates at phi = 10)"
+    assert out.startswith(head)
+    doc = json.loads(path.read_text())
+    assert doc["task"] == "pose" and doc["xi"] == [1.2, 0.9, 28.6] and "xd" not in doc
+    assert doc["candidates_analysis"]["rotational_symmetry"] is False
+    assert doc["samples"] == len(doc["x"]) > 0
+    assert all(x[2] == pytest.approx(10.0) for x in doc["x"])
+
+
 def test_the_pose_truth_runs_with_its_findings_in_degrees(capsys, tmp_path):
     path = tmp_path / "truth.json"
     status, out, _ = run(capsys, "truth", *POSE_ARGS, *COARSE, "--json", str(path))
@@ -63,8 +79,10 @@ def test_the_pose_truth_runs_with_its_findings_in_degrees(capsys, tmp_path):
     [
         (["sweep", "--xd", "1.5", "1.5", "--orientation", "10"], "--orientation applies to "
          "--task pose only"),
-        (["sweep", *POSE_ARGS[:7], "--xi", "1", "1"], "the analysis for a given initial "
-         "position (§V): implemented for the planar 3R positioner"),
+        (["sweep", *POSE_ARGS[:7], "--xi", "1", "1"], "--xi needs 3 values (X Y PHI_DEG) "
+         "for the pose task, got 2"),
+        (["sweep", *POSE_ARGS[:7], "--q0", "10", "20", "30"], "--q0 needs 4 angles, one per "
+         "joint, got 3"),
         (["sweep", *POSE_ARGS[:10], "--grid", "8"], "--xd needs 3 values (X Y PHI_DEG)"),
         (["sinks", *POSE_ARGS, "--joint", "1", "--plot", "/tmp/fttools-never.png"],
          "--plot: Fig. 3 needs the stationary manifolds"),

@@ -95,7 +95,7 @@ def test_bad_initial_positions(small_grid):
         initial_sweep(ARM, [3.5, 0.0], grid=small_grid, settings=SETTINGS)
     with pytest.raises(ValueError, match="give the initial position"):
         initial_sweep(ARM, grid=small_grid, settings=SETTINGS)
-    with pytest.raises(ValueError, match="planar 3R"):
+    with pytest.raises(ValueError, match="one degree of redundancy"):
         initial_sweep(PlanarArm([1.0, 1.0]), [1.0, 0.5], grid=5)
 
 
@@ -122,3 +122,64 @@ def test_two_workers_give_the_same(small_grid):
     two = initial_sweep(ARM, xi, grid=small_grid, settings=SETTINGS, chunk_size=8, workers=2)
     for name in one.MEASURE_NAMES:
         np.testing.assert_array_equal(one.measure(name), two.measure(name))
+
+
+# The pose task (issue 28): candidates (x, y, φ) at one orientation, each analysed numerically.
+POSE_ARM = PlanarArm([1.0, 0.8, 0.6, 0.4], task="pose")
+POSE_XI = np.array([1.2, 0.9, 0.5])
+
+
+@pytest.fixture(scope="module")
+def pose_case():
+    """x_i and two candidates of a coarse pose grid at x_i's orientation, with their analyses."""
+    grid = workspace_grid(POSE_ARM, 12, orientation=POSE_XI[2])
+    near = np.argsort(np.linalg.norm(grid.x[:, :2] - POSE_XI[:2], axis=-1))
+    rows = np.sort(near[[0, 5, 9]])  # the grid point nearest x_i is x_i's stand-in
+    grid = grid.subset(rows)
+    a = int(np.flatnonzero(rows == near[0])[0])
+    others = [b for b in range(3) if b != a]
+    analyses = analyse_targets(POSE_ARM, grid.x[others])
+    return grid, a, others, dict(zip(others, analyses, strict=True))
+
+
+def test_pose_dual_sweeps_agree_exactly(pose_case):
+    """As for the 3R arm: from x_i = g_a toward g_b equals the x_d = g_b sweep at g_a."""
+    grid, a, others, targets = pose_case
+    xs = grid.x
+    listed = [targets.get(b, targets[others[0]]) for b in range(len(xs))]  # x_i's own: unused
+    dual = evaluate_targets(POSE_ARM, xs[a], xs, SETTINGS, targets=listed)
+    assert dual["configurations"][a] == 0  # x_i itself: a move of no length
+    for b in others:
+        assert targets[b].arm == POSE_ARM and targets[b].xd.tolist() == xs[b].tolist()
+        direct = evaluate_samples(POSE_ARM, xs[b], xs[a][None], targets[b], SETTINGS)
+        for name in ("R100", "Ravg", "Rsens", "F100", "Favg", "Fsens", "brute_force"):
+            np.testing.assert_array_equal(dual[name][b], direct[name][0], err_msg=name)
+        assert direct["configurations"][0] > 0
+
+
+def test_pose_initial_sweep_analyses_every_candidate(pose_case):
+    grid, a, others, targets = pose_case
+    result = initial_sweep(POSE_ARM, grid.x[a], grid=grid, settings=SETTINGS)
+    assert result.target == {"sink_scans": 3, "rotational_symmetry": False}
+    assert result.xi.shape == (3,) and result.grid.orientation == POSE_XI[2]
+    listed = [targets.get(b, targets[others[0]]) for b in range(len(grid))]
+    expected = evaluate_targets(POSE_ARM, grid.x[a], grid.x, SETTINGS, targets=listed)
+    for name in result.MEASURE_NAMES:
+        for j, case in enumerate(result.cases):
+            np.testing.assert_array_equal(result.measure(name, case), expected[name][:, j])
+    doc = json.loads(json.dumps(result.to_dict()))
+    assert doc["task"] == "pose" and len(doc["xi"]) == 3
+
+
+def test_pose_initial_sweep_refuses_bad_input():
+    q0 = np.array([0.3, 0.6, -0.4, 0.2])
+    with pytest.raises(ValueError, match="not at x_i"):
+        initial_sweep(POSE_ARM, POSE_XI, q0=q0, grid=4)
+    with pytest.raises(ValueError, match=r"x_i must be one pose of shape \(3,\)"):
+        initial_sweep(POSE_ARM, [[1.2, 0.9, 0.5]] * 2, grid=4)
+    with pytest.raises(ValueError, match="q0 must be one configuration of 4 angles"):
+        initial_sweep(POSE_ARM, POSE_XI, q0=q0[:3], grid=4)
+    with pytest.raises(ValueError, match="orientation applies to the pose task only"):
+        initial_sweep(ARM, [1.0, 0.5], grid=4, orientation=0.2)
+    with pytest.raises(ValueError, match="sink_ranges by distance"):
+        analyse_targets(POSE_ARM, [POSE_XI], sink_ranges={})

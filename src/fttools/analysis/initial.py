@@ -10,11 +10,14 @@ the nominal trajectory from each configuration of ``x_i`` to the candidate, the
 reachability guarantee at its points, the brute-force check where a sink range
 requires it) gives the six measures per candidate and failure case.
 
-Every candidate needs its own analysis (boxes and sink ranges). The boxes are
-computed per candidate in closed form; the sink ranges once per distance from
-the base and turned to each candidate's direction
+Every candidate needs its own analysis (boxes and sink ranges). For the planar
+3R positioner the boxes are computed per candidate in closed form; the sink
+ranges once per distance from the base and turned to each candidate's direction
 (:func:`fttools.analysis.target.analyse_targets`): a turn of the base turns the whole
-failed motion.
+failed motion. Any other arm of the class (the pose task: candidates ``(x, y, φ)``
+at one orientation, by default ``x_i``'s) gets the numeric analysis of every
+candidate, in the chunks, so that they run in the workers and resume from the
+cache; that is most of its time (some 5 s a candidate for Chapter 12's arm).
 
 So a measure of the sweep over initial positions for ``x_d = g_b`` at the
 sample ``g_a`` equals the measure of this sweep from ``x_i = g_a`` at the
@@ -33,15 +36,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools import paper
-from fttools.analysis.chunked import RunOptions
+from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions
 from fttools.analysis.driver import GridAnalysis, grid_options, run_grid
 from fttools.analysis.grid import WorkspaceGrid
 from fttools.analysis.measures import sample_measures
 from fttools.analysis.procedure import trajectory_flags
 from fttools.analysis.settings import SweepSettings
-from fttools.analysis.sweep import SweepResult
+from fttools.analysis.sweep import SweepResult, grid_orientation
 from fttools.analysis.target import analyse_targets, radial_sink_ranges
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, PlanarArm
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.util.circle import to_degrees
 from fttools.util.validation import as_angles
@@ -55,6 +58,12 @@ SAME_POSITION_TOL = 1e-12
 #: the sweep: about 20 ms a candidate (the paper's 2032 candidates, some 40 s on one worker)
 #: against some 0.05 ms a trajectory (the default sweep, 4.8 s for 2032 x 48).
 SINK_SCAN_WORK = 400
+#: The same for a candidate's numeric analysis (an arm without the closed form): some
+#: 5 s a candidate for the four-link pose arm (``benchmarks/numeric_benchmark.py``).
+NUMERIC_TARGET_WORK = 100_000
+#: Candidates per chunk where each has its numeric analysis: about a minute and a half
+#: a chunk, so that a cut run loses little (the default chunk would take ten minutes).
+NUMERIC_CHUNK_SIZE = 16
 
 
 @dataclass(frozen=True, eq=False, repr=False)  # repr=False: keep GridResult's summary
@@ -129,19 +138,20 @@ def evaluate_targets(
     Parameters
     ----------
     arm : PlanarArm
-    xi : array_like, shape (2,)
-        The initial position.
-    xds : array_like, shape (N, 2)
-        Candidate desired positions.
+    xi : array_like, shape (m,)
+        The initial position (or pose).
+    xds : array_like, shape (N, m)
+        Candidate desired positions (or poses).
     settings : SweepSettings
-    q0 : array_like, shape (3,), optional
+    q0 : array_like, shape (n,), optional
         The one configuration at ``x_i`` to start from (radians); default: the
         ``settings.configs`` configurations per self-motion manifold of ``x_i``.
     targets : sequence of TargetAnalysis, optional
         The analyses of the candidates (:func:`~fttools.analysis.target.analyse_targets`).
     sink_ranges : dict, optional
         :func:`~fttools.analysis.target.radial_sink_ranges` for the candidates, from
-        which ``targets`` are made when not given.
+        which ``targets`` are made when not given (the planar 3R positioner; any
+        other arm analyses every candidate here).
     validate : bool, optional
         Check the candidates (default); ``False`` for inputs checked already
         (the grid driver's chunks).
@@ -151,9 +161,10 @@ def evaluate_targets(
     dict of numpy.ndarray
         As :func:`fttools.analysis.measures.sample_measures`, one row per candidate.
     """
-    xds = np.asarray(xds, dtype=np.float64).reshape(-1, 2)
+    xds = np.asarray(xds, dtype=np.float64).reshape(-1, arm.m)
     xi = np.asarray(xi, dtype=np.float64)
-    same = np.linalg.norm(xds - xi, axis=-1) <= SAME_POSITION_TOL * arm.reach
+    distance = np.linalg.norm(arm.task_scale * arm.task_difference(xds, xi), axis=-1)
+    same = distance <= SAME_POSITION_TOL * arm.reach
     aim = np.flatnonzero(~same)
     if targets is None:
         targets = analyse_targets(
@@ -189,6 +200,7 @@ def initial_sweep(
     grid: int | WorkspaceGrid = paper.GRID_SIZE,
     settings: SweepSettings | None = None,
     run: RunOptions | None = None,
+    orientation: float | None = None,
     **options,
 ) -> InitialSweepResult:
     """Which desired positions are safe to aim at from ``x_i``: the six measures per candidate.
@@ -202,16 +214,19 @@ def initial_sweep(
     Parameters
     ----------
     arm : PlanarArm
-        A planar 3R arm with the position task.
-    xi : array_like, shape (2,), optional
-        The initial position; may be omitted when ``q0`` is given.
-    q0 : array_like, shape (3,), optional
+        An arm with one degree of redundancy.
+    xi : array_like, shape (m,), optional
+        The initial position (pose); may be omitted when ``q0`` is given.
+    q0 : array_like, shape (n,), optional
         One configuration to start from (radians); it must place the end
         effector at ``x_i``. Default: every configuration of ``x_i``
         (``settings.configs`` per self-motion manifold).
     grid, settings, run, **options
         As for :func:`fttools.analysis.sweep.sweep`; the grid's positions are the
         candidates.
+    orientation : float, optional
+        The pose task only: the orientation ``φ`` (radians) of every candidate
+        pose of an int ``grid`` (default: ``x_i``'s own); part of the result's key.
 
     Returns
     -------
@@ -238,7 +253,8 @@ def initial_sweep(
     [1.0, 0.5]
     """
     settings, run = grid_options(settings, run, options, caller=initial_sweep)
-    arm.require(CLOSED_FORM_3R, "the analysis for a given initial position (§V)")
+    arm.require(ONE_REDUNDANCY, "the analysis for a given initial position (§V)")
+    what = "position" if arm.m == 2 else "pose"
     if q0 is not None:
         q0 = as_angles(q0, "q0")
         if q0.shape != (arm.n,):
@@ -246,7 +262,10 @@ def initial_sweep(
         at = arm.fkine(q0)
         if xi is None:
             xi = at
-        elif np.linalg.norm(at - np.asarray(xi, dtype=np.float64)) > 1e-9 * arm.reach:
+        elif (
+            np.shape(xi) != (arm.m,)
+            or arm.task_distance(np.asarray(xi, dtype=np.float64), q0) > 1e-9 * arm.reach
+        ):
             raise ValueError(
                 f"q0 places the end effector at {np.round(at, 6).tolist()}, not at x_i = "
                 f"{np.asarray(xi).tolist()}"
@@ -254,11 +273,15 @@ def initial_sweep(
     if xi is None:
         raise ValueError("give the initial position x_i, or a configuration q0")
     xi = arm.check_reachable(xi, "x_i")
-    if xi.shape != (2,):
-        raise ValueError(f"x_i must be one position of shape (2,), got shape {xi.shape}")
+    if xi.shape != (arm.m,):
+        raise ValueError(f"x_i must be one {what} of shape ({arm.m},), got shape {xi.shape}")
+    orientation = grid_orientation(arm, grid, xi, orientation)
     _start_configurations(arm, xi, q0, settings.configs)  # a singular x_i fails here, early
+    closed_form = CLOSED_FORM_3R in arm.capabilities
 
     def prepare(executor, grid):
+        if not closed_form:
+            return (arm, xi, q0, None, settings)  # the chunks analyse their candidates
         radii = np.hypot(grid.x[:, 0], grid.x[:, 1])
         ranges = radial_sink_ranges(
             arm, radii, law=settings.law, zero_band=settings.zero_band, executor=executor
@@ -266,9 +289,10 @@ def initial_sweep(
         return (arm, xi, q0, ranges, settings)
 
     def fields(context, grid):
+        scans = len(context[3]) if closed_form else len(grid)
         return {
             "xd": grid.x.copy(),
-            "target": {"sink_scans": len(context[3]), "rotational_symmetry": True},
+            "target": {"sink_scans": scans, "rotational_symmetry": closed_form},
             "xi": np.array(xi),
             "q0": None if q0 is None else np.array(q0),
         }
@@ -281,11 +305,14 @@ def initial_sweep(
             keys=keys,
             prepare=prepare,
             fields=fields,
-            prepare_step="sink ranges of the candidates",
-            work_per_sample=settings.configs + SINK_SCAN_WORK,
+            prepare_step="sink ranges of the candidates" if closed_form else None,
+            chunk_size=DEFAULT_CHUNK_SIZE if closed_form else NUMERIC_CHUNK_SIZE,
+            work_per_sample=settings.configs
+            + (SINK_SCAN_WORK if closed_form else NUMERIC_TARGET_WORK),
         ),
         arm,
         grid,
         settings,
         run,
+        orientation=orientation,
     )

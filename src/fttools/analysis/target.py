@@ -234,6 +234,11 @@ def _sink_ranges_at(arm: PlanarArm, radius: float, law: ControlLaw, zero_band: f
     )
 
 
+def _numeric_analysis(target, law: ControlLaw, zero_band: float) -> TargetAnalysis:
+    # Module level, so that worker processes can unpickle it.
+    return analyse_target(target.arm, target, law=law, zero_band=zero_band, method="numeric")
+
+
 def radial_sink_ranges(
     arm: PlanarArm,
     radii,
@@ -285,21 +290,29 @@ def analyse_targets(
 ) -> list[TargetAnalysis]:
     """:func:`analyse_target` for many desired positions, one sink scan per distance from the base.
 
-    The boxes are computed for every target (in closed form); the sink ranges
-    once per distance (:func:`radial_sink_ranges`) and turned to each target's
-    direction. They agree with :func:`analyse_target`'s to the scan's accuracy
-    (its ends are bisected to 1e-9 rad), not bit for bit.
+    For the planar 3R positioner the boxes are computed for every target (in
+    closed form); the sink ranges once per distance (:func:`radial_sink_ranges`)
+    and turned to each target's direction. They agree with :func:`analyse_target`'s
+    to the scan's accuracy (its ends are bisected to 1e-9 rad), not bit for bit.
+
+    Any other arm of the class (the pose task) gets :func:`analyse_target` with the
+    numeric method for every target. The turn of the base still holds (it turns
+    a pose's orientation with it), but it maps ``(x, y, φ)`` to ``(r, 0, φ − β)``
+    with ``β`` the target's direction: the targets of a grid at one orientation
+    differ in ``φ − β``, so no two of them would share an analysis.
 
     Parameters
     ----------
     arm : PlanarArm
-    xds : array_like, shape (N, 2)
+        An arm with one degree of redundancy.
+    xds : array_like, shape (N, m)
     law, zero_band : optional
         As for :func:`analyse_target`.
     executor : concurrent.futures.Executor, optional
-        Where to run the sink scans.
+        Where to run the sink scans (the numeric analyses, one per target).
     sink_ranges : dict, optional
-        The result of :func:`radial_sink_ranges` for these targets, if computed already.
+        The result of :func:`radial_sink_ranges` for these targets, if computed
+        already (the planar 3R positioner only).
 
     Returns
     -------
@@ -317,7 +330,18 @@ def analyse_targets(
     True
     """
     law = as_control_law(law)
-    checked = check_target(arm, np.asarray(xds, dtype=np.float64).reshape(-1, 2))
+    checked = check_target(arm, np.asarray(xds, dtype=np.float64).reshape(-1, arm.m))
+    if CLOSED_FORM_3R not in arm.capabilities:
+        if sink_ranges is not None:
+            raise ValueError(
+                "sink_ranges by distance from the base apply to the planar 3R positioner "
+                f"only; this arm has {arm.n} links and the {arm.task} task"
+            )
+        rows = list(checked.rows())
+        args = (rows, [law] * len(rows), [float(zero_band)] * len(rows))
+        if executor is None:
+            return list(map(_numeric_analysis, *args))
+        return list(executor.map(_numeric_analysis, *args))
     xds = checked.xd
     radii = np.hypot(xds[:, 0], xds[:, 1])
     if sink_ranges is None:

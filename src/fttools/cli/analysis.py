@@ -151,21 +151,23 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
         xd_option(p, required=False, extra="; or give --xi")
         p.add_argument(
             "--xi",
-            nargs=2,
+            nargs="+",
             type=float,
             default=None,
-            metavar=("X", "Y"),
-            help="instead of --xd: the initial position, and every grid position is a "
-            "candidate x_d (the paper's analogous procedure for a given initial position)",
+            metavar="X",
+            help="instead of --xd: the initial position X Y (pose X Y PHI_DEG with --task "
+            "pose), and every grid position is a candidate x_d (the paper's analogous "
+            "procedure for a given initial position)",
         )
         p.add_argument(
             "--q0",
-            nargs=3,
+            nargs="+",
             type=float,
             default=None,
             metavar="DEG",
-            help="with or instead of --xi: the one start configuration at x_i, in degrees "
-            "(default: every configuration of x_i's self-motion manifolds)",
+            help="with or instead of --xi: the one start configuration at x_i, one angle "
+            "per joint in degrees (default: every configuration of x_i's self-motion "
+            "manifolds)",
         )
     else:
         xd_option(p)
@@ -176,8 +178,9 @@ def _grid_run_options(p: argparse.ArgumentParser, *, initial: bool = False, **de
         type=float,
         default=None,
         metavar="DEG",
-        help="pose task: the orientation phi of every initial pose of the grid, in degrees "
-        "(default: the target's, the PHI_DEG of --xd); part of the result's key",
+        help="pose task: the orientation phi of every pose of the grid (initial poses, or "
+        "with --xi candidate targets), in degrees (default: the PHI_DEG of --xd or --xi); "
+        "part of the result's key",
     )
     p.add_argument(
         "--grid",
@@ -240,10 +243,11 @@ def _cache_dir(value: str) -> str | None:
     return value or None
 
 
-def _run_grid_analysis(args, analyse, position=None, **extra):
+def _run_grid_analysis(args, analyse, fixed="xd", **extra):
     """``(arm, result)`` of ``analyse`` (sweep, truth_sweep, initial_sweep) with the grid options.
 
-    ``position`` is the fixed position (default ``--xd``); ``extra`` more keywords.
+    ``fixed`` names the option of the fixed position (``xd``, or ``xi``), read after
+    :func:`arm_of` has turned its orientation into radians; ``extra`` more keywords.
     """
     if args.grid < MIN_GRID_SIZE:
         # First, as a usage error: the library would only find "no samples" after the
@@ -262,13 +266,11 @@ def _run_grid_analysis(args, analyse, position=None, **extra):
     if args.orientation is not None:
         if arm.m != 3:
             raise ValueError("--orientation applies to --task pose only")
-        if position is not None:
-            raise ValueError("--orientation applies to a sweep over initial poses (--xd)")
         extra["orientation"] = math.radians(args.orientation)
     settings = sweep_settings_of(args, time_budget=args.time_budget, arrival_tol=args.arrival_tol)
     result = analyse(
         arm,
-        args.xd if position is None else position,
+        getattr(args, fixed),
         **extra,
         grid=args.grid,
         settings=settings,
@@ -323,7 +325,11 @@ def _document(arm, args, result) -> dict:
     """
     out = result.to_dict()
     if arm.m == 3:
-        out["xd"] = shown_xd(args)
+        for name in ("xd", "xi"):
+            if name in out and getattr(args, name, None) is not None:
+                out[name] = list(getattr(args, f"{name}_shown"))
+        if "xi" in out and getattr(args, "xi", None) is None:  # from --q0 alone
+            out["xi"] = shown_task_point(arm, out["xi"])
         out["x"] = [shown_task_point(arm, x) for x in result.x]
         grid = dict(out["grid"])
         grid["orientation_deg"] = math.degrees(grid.pop("orientation"))
@@ -334,10 +340,12 @@ def _document(arm, args, result) -> dict:
 
 
 def _pose_words(arm, result) -> str:
-    """For the pose task, the initial poses' orientation (degrees), else nothing."""
+    """For the pose task, the grid's orientation (degrees), else nothing."""
     if arm.m == 2:
         return ""
-    return f" (phi_d in degrees; initial poses at phi = {math.degrees(result.grid.orientation):g})"
+    fixed, poses = ("d", "initial poses") if result.FIXED_NAME == "x_d" else ("i", "candidates")
+    phi = math.degrees(result.grid.orientation)
+    return f" (phi_{fixed} in degrees; {poses} at phi = {phi:g})"
 
 
 def _case_label(case: str) -> str:
@@ -400,9 +408,13 @@ def _cmd_initial_sweep(args) -> int:
         raise ValueError("give either --xd (every initial position) or --xi / --q0, not both")
     q0 = None
     if args.q0 is not None:
+        if len(args.q0) != len(args.links):
+            raise ValueError(
+                f"--q0 needs {len(args.links)} angles, one per joint, got {len(args.q0)}"
+            )
         as_angles(args.q0, "--q0", degrees=True)
         q0 = to_radians(args.q0)
-    arm, result = _run_grid_analysis(args, initial_sweep, position=args.xi, q0=q0)
+    arm, result = _run_grid_analysis(args, initial_sweep, fixed="xi", q0=q0)
 
     def headline():
         start = (
@@ -410,8 +422,10 @@ def _cmd_initial_sweep(args) -> int:
             if q0 is None
             else f"q0 = {format_vector(np.asarray(args.q0))} deg"
         )
+        xi = shown_task_point(arm, result.xi)
         return (
-            f"x_i = {format_vector(result.xi)} ({start}), links {arm.links.tolist()}: "
+            f"x_i = {format_vector(np.asarray(xi))}{_pose_words(arm, result)} ({start}), "
+            f"links {arm.links.tolist()}: "
             f"{len(result)} candidate targets x_d (grid {result.grid.size} x "
             f"{result.grid.size}), {int(result.configurations.sum())} trajectories, "
             f"{int(result.brute_force.sum())} brute-force checks, {_timing(result)}"

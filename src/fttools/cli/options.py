@@ -213,9 +213,10 @@ def task_options(parser: argparse.ArgumentParser) -> None:
 def arm_of(args) -> PlanarArm:
     """The arm of ``--links``, ``--task`` and ``--orientation-scale``; a bad value named so.
 
-    Also checks ``--xd`` against the task (``X Y``, or ``X Y PHI_DEG`` for the pose
-    task) and turns its orientation into radians for the library; the values as typed
-    stay in ``args.xd_shown`` for the outputs (degrees at the edges).
+    Also checks ``--xd`` (and ``--xi``) against the task (``X Y``, or ``X Y PHI_DEG`` for
+    the pose task) and turns its orientation into radians for the library; the values as
+    typed stay in ``args.xd_shown`` (``args.xi_shown``) for the outputs (degrees at the
+    edges).
     """
     task = getattr(args, "task", "position")
     scale = getattr(args, "orientation_scale", None)
@@ -230,16 +231,18 @@ def arm_of(args) -> PlanarArm:
             rest = message.removeprefix("orientation_scale")
             raise ValueError(f"--orientation-scale{rest}") from None
         raise ValueError(f"--links: {message}") from None
-    xd = getattr(args, "xd", None)
-    if xd is not None:
-        if len(xd) != arm.m:
+    for name in ("xd", "xi"):
+        point = getattr(args, name, None)
+        if point is None:
+            continue
+        if len(point) != arm.m:
             need = "X Y" if arm.m == 2 else "X Y PHI_DEG"
             raise ValueError(
-                f"--xd needs {arm.m} values ({need}) for the {arm.task} task, got {len(xd)}"
+                f"--{name} needs {arm.m} values ({need}) for the {arm.task} task, got {len(point)}"
             )
-        args.xd_shown = list(xd)
+        setattr(args, f"{name}_shown", list(point))
         if arm.m == 3:
-            args.xd = [xd[0], xd[1], math.radians(xd[2])]
+            setattr(args, name, [point[0], point[1], math.radians(point[2])])
     return arm
 
 
