@@ -188,3 +188,45 @@ def test_a_healthy_pose_path_turns_the_short_way():
     )
     # A whole turn of joint 4 is no error: the motion's distance is wrapped as its field is.
     assert float(result.distance) < 1e-6
+
+
+#: The compiled Newton against the numpy one from starts near solutions (the continuation's
+#: use): the same iteration row by row, so the same rows converge and land within round-off
+#: of each other (determinants and solves in another order; 1e-12 rad is some 5 000 ulps
+#: of π). From a covering's far starts, which wander for dozens of clipped steps, round-off
+#: grows along the way: there the two find the same set of rest points, not row for row.
+TWIN_TOL = 1e-12
+
+
+@pytest.mark.parametrize("case", ["3R", "pose"])
+def test_the_compiled_newton_is_the_numpy_newton(case):
+    from fttools.theory.rest_numeric import erroneous_from, slice_starts
+    from fttools.util.circle import unique_on_torus
+
+    rng = np.random.default_rng(11)
+    if case == "pose":
+        cases = [(POSE, POSE_XD)]
+    else:
+        cases = [(arm, xd) for arm, xd, _, _ in _cases(3, 77)]
+    for arm, xd in cases:
+        for i in range(arm.n):
+            found_a = []
+            while not len(found_a):  # a slice with erroneous rest points (most have some)
+                theta = rng.uniform(-np.pi, np.pi)
+                starts = slice_starts(arm, i, theta, 8)
+                a, ok_a = erroneous_from(arm, xd, i, theta, starts, engine="numpy")
+                b, ok_b = erroneous_from(arm, xd, i, theta, starts, engine="compiled")
+                found_a = unique_on_torus(wrap(a[ok_a]), tol=1e-7)
+                found_b = unique_on_torus(wrap(b[ok_b]), tol=1e-7)
+                assert len(found_a) == len(found_b)
+            for point in found_a:
+                assert np.min(np.max(np.abs(wrap(found_b - point)), axis=-1)) < TWIN_TOL
+            # Continuation: the points moved a little and the lock angle with them.
+            near = found_a + rng.normal(scale=1e-3, size=found_a.shape)
+            step = theta + 1e-3
+            a, ok_a = erroneous_from(arm, xd, i, step, near, engine="numpy")
+            b, ok_b = erroneous_from(arm, xd, i, step, near, engine="compiled")
+            np.testing.assert_array_equal(ok_a, ok_b)
+            assert np.max(np.abs(wrap(a - b))) < TWIN_TOL
+    with pytest.raises(ValueError, match="engine"):
+        erroneous_from(POSE, POSE_XD, 0, 0.0, POSE_XD[None].repeat(4, 1)[:, :4], engine="fast")

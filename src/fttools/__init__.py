@@ -44,6 +44,8 @@ it checks (``tests/test_layering.py``):
   ``ode``  A batched Dormand–Prince 5(4) integrator with one step size per trajectory
   ``planar3r``  The 3R arm's weighted Gram solve, compiled: shared by the two kernels
       (paper eq. 5)
+  ``rest_newton``  Newton on Theorem 1's square system for a planar chain, compiled: the
+      rest points of a lock
   ``torus``  Angles on the torus, compiled: the recurrence test's geometry, shared by the
       failed kernels
 ``model/``  the arm and the control law (§II)

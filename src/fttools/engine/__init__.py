@@ -20,6 +20,7 @@ _NAMES = {
     "continue_stiff": "fttools.engine.ode",
     "dp_step": "fttools.engine.ode",
     "embedded_error_norm": "fttools.engine.dp_steps",
+    "erroneous_newton": "fttools.engine.rest_newton",
     "error_norm": "fttools.engine.ode",
     "failed_check": "fttools.engine.failed_kernel",
     "failed_rhs": "fttools.engine.failed_kernel",
@@ -50,6 +51,7 @@ _MODULES = (
     "healthy_kernel",
     "ode",
     "planar3r",
+    "rest_newton",
     "torus",
 )
 

@@ -34,6 +34,7 @@ from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
 from fttools.model.minors import signed_minor, signed_minor_derivative
 from fttools.util.circle import unique_on_torus, wrap
+from fttools.util.validation import as_choice
 
 __all__ = [
     "correct_in_slice",
@@ -52,9 +53,16 @@ _NEWTON_STEPS = 50
 _MAX_MOVE = 0.5
 #: A Newton step this small (radians) is round-off: the row has converged.
 _STEP_DONE = 1e-15
+#: Below this size a step that is not at most half the one before has hit round-off (the
+#: steps of a converging row fall quadratically, 1e-6 → 1e-12 → the floor, where they
+#: hover at a few 1e-15 and no longer fall): the row has converged too. Without this
+#: rule such rows ran to the step limit, most of a continuation's work.
+_ROUND_OFF_BAND = 1e-10
 #: A solution: ``‖e − α jᵢ‖ ≤ tol · reach`` and ``|nᵢ| ≤ tol · reach^m`` (the scale of the
 #: minors), round-off of the products involved.
 _TOL = 1e-11
+#: The ways of :func:`erroneous_from`'s Newton.
+NEWTON_ENGINES = ("auto", "compiled", "numpy")
 #: ``‖e‖`` below this (relative to the reach) is the target reached: a correct solution,
 #: not an erroneous one.
 AT_TARGET = 1e-9
@@ -72,10 +80,12 @@ def _newton(system, z, steps):
 
     ``rows`` are the indices of ``z``'s rows in the batch (the system may hold per-row
     data, e.g. lock angles). A row stops once its step falls to round-off
-    (:data:`_STEP_DONE`) or it is no longer finite: later steps would only add noise.
+    (:data:`_STEP_DONE`, or within :data:`_ROUND_OFF_BAND` a step no smaller than half
+    the one before) or it is no longer finite: later steps would only add noise.
     """
     z = np.array(z, dtype=np.float64)
     live = np.arange(len(z))
+    previous = np.full(len(z), np.inf)
     for _ in range(steps):
         if not len(live):
             break
@@ -89,7 +99,9 @@ def _newton(system, z, steps):
         z[live] += step
         size = np.max(np.abs(step), axis=-1)
         with np.errstate(invalid="ignore"):
-            moving = (size > _STEP_DONE) & np.all(np.isfinite(z[live]), axis=-1) & ok
+            floor = (size < _ROUND_OFF_BAND) & (size > 0.5 * previous[live])
+            moving = (size > _STEP_DONE) & ~floor & np.all(np.isfinite(z[live]), axis=-1) & ok
+        previous[live] = size
         live = live[moving]
     return z
 
@@ -141,7 +153,14 @@ def _configurations(arm, i, theta, free_angles):
 
 
 def erroneous_from(
-    arm: PlanarArm, xd: np.ndarray, i: int, theta, q, *, steps: int = _NEWTON_STEPS
+    arm: PlanarArm,
+    xd: np.ndarray,
+    i: int,
+    theta,
+    q,
+    *,
+    steps: int = _NEWTON_STEPS,
+    engine: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Newton on the module's system in the slice ``qᵢ = theta`` from configurations ``q``.
 
@@ -150,7 +169,13 @@ def erroneous_from(
     value; ``theta`` is one angle or one per row. Returns the configurations ``(k, n)``
     (joint ``i`` at its angle) and a mask of the rows that converged to an erroneous rest
     configuration (not at ``x_d``).
+
+    ``engine``: ``"numpy"`` the batched iteration here (the reference), ``"compiled"``
+    the same iteration row by row in :func:`fttools.engine.rest_newton.erroneous_newton`
+    (a planar chain of up to :data:`~fttools.engine.chain.MAX_JOINTS` joints), ``"auto"``
+    (default) the compiled one where it applies. The two differ by round-off.
     """
+    engine = as_choice(engine, "engine", NEWTON_ENGINES)
     q = np.asarray(q, dtype=np.float64).reshape(-1, arm.n)
     free = [k for k in range(arm.n) if k != i]
     m = arm.m
@@ -159,7 +184,23 @@ def erroneous_from(
     ji = arm.jacob(q0)[..., :, i]
     alpha0 = np.sum(arm.task_error(xd, q0) * ji, -1) / np.maximum(np.sum(ji * ji, -1), 1e-300)
     system = _erroneous_system(arm, xd, i, theta)
-    z = _newton(system, np.concatenate([q0[:, free], alpha0[:, None]], -1), steps)
+    z = np.concatenate([q0[:, free], alpha0[:, None]], -1)
+    if engine != "numpy":
+        # Imported here: numba compiles the kernels on first use, not on import of fttools.
+        from fttools.engine.chain import MAX_JOINTS
+        from fttools.engine.rest_newton import erroneous_newton
+
+        if arm.n > MAX_JOINTS:
+            if engine == "compiled":
+                raise ValueError(f"the compiled Newton runs at most {MAX_JOINTS} joints")
+            engine = "numpy"
+    if engine != "numpy":
+        angles = np.ascontiguousarray(np.broadcast_to(np.asarray(theta, np.float64), len(z)))
+        z = erroneous_newton(arm.links.astype(np.float64), m, i, angles,
+                             np.asarray(xd, dtype=np.float64), z, steps, _MAX_MOVE,
+                             _STEP_DONE, _ROUND_OFF_BAND)  # fmt: skip
+    else:
+        z = _newton(system, z, steps)
     F, _ = system(z, np.arange(len(z)))
     finite = np.all(np.isfinite(z), axis=-1)
     with np.errstate(invalid="ignore"):
