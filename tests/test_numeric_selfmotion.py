@@ -251,3 +251,37 @@ def test_a_singular_pose_is_refused_with_the_wrist():
     x[:2] = 2.4 * np.array([1.0, 0.0]) * (1 - 1e-6) + 0.4 * np.array([np.cos(phi), np.sin(phi)])
     with pytest.raises(SingularConfigurationError, match="the wrist's distance from the base"):
         self_motion_manifolds(POSE, x)
+
+
+#: The compiled tracer against the numpy loop: the same continuation, so the same curves
+#: point for point; a projection's last step is below round-off of the angles in most
+#: points (bit-identical there), and elsewhere the two differ by a few ulps that the
+#: next projections keep from growing (1e-10 leaves three orders of margin).
+TRACE_TWIN_TOL = 1e-10
+
+
+@pytest.mark.parametrize("case", ["3R", "3R near a critical radius", "pose"])
+def test_the_compiled_tracer_is_the_numpy_tracer(case, rng):
+    from fttools.theory.tracing import trace_self_motion
+
+    if case == "pose":
+        arm, x = POSE, np.array([1.2, 0.9, 0.5])
+    else:
+        arm, x = _arms_and_targets(1, rng)[0] if case == "3R" else _near_singular_targets()[0]
+    traced = {
+        engine: trace_self_motion(arm, x, step=0.01, n_random_seeds=8, rng=None,
+                                  max_length=200.0, covering=True, engine=engine)
+        for engine in ("numpy", "compiled")
+    }  # fmt: skip
+    assert len(traced["numpy"]) == len(traced["compiled"]) > 0
+    for a, b in zip(traced["numpy"], traced["compiled"], strict=True):
+        assert a.poly.shape == b.poly.shape
+        assert np.max(np.abs(a.poly - b.poly)) < TRACE_TWIN_TOL
+        np.testing.assert_array_equal(a.winding, b.winding)
+        for ta, tb in zip(a.turning_points, b.turning_points, strict=True):
+            assert ta.shape == tb.shape
+            if ta.size:
+                assert np.max(np.abs(ta - tb)) < TRACE_TWIN_TOL
+    with pytest.raises(ValueError, match="engine"):
+        trace_self_motion(arm, x, step=0.01, n_random_seeds=8, rng=None, max_length=200.0,
+                          engine="fast")  # fmt: skip

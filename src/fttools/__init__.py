@@ -48,6 +48,8 @@ it checks (``tests/test_layering.py``):
       rest points of a lock
   ``torus``  Angles on the torus, compiled: the recurrence test's geometry, shared by the
       failed kernels
+  ``trace_kernel``  The self-motion tracer of a planar chain, compiled: one closed curve
+      from its seed (§III)
 ``model/``  the arm and the control law (§II)
   ``arm``  Planar serial arms with revolute joints: kinematics (paper §II, eqs. 1–4)
   ``certificate``  A certificate that a failed arm reaches ``x_d``: accepted inside the

@@ -33,11 +33,13 @@ _NAMES = {
     "recurrence_step": "fttools.engine.torus",
     "row_step_factor": "fttools.engine.dp_steps",
     "section_crossing": "fttools.engine.torus",
+    "small_det": "fttools.engine.chain",
     "solution": "fttools.engine.dp_steps",
     "stage_state": "fttools.engine.dp_steps",
     "start_guess": "fttools.engine.dp_steps",
     "start_step": "fttools.engine.dp_steps",
     "step_factor": "fttools.engine.ode",
+    "trace_closed_curve": "fttools.engine.trace_kernel",
     "wrap": "fttools.engine.torus",
     "wrapped_difference": "fttools.engine.torus",
 }
@@ -53,6 +55,7 @@ _MODULES = (
     "planar3r",
     "rest_newton",
     "torus",
+    "trace_kernel",
 )
 
 __getattr__, __dir__, __all__ = attach(__name__, _MODULES, _NAMES)

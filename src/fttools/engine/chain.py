@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["chain_kinematics", "chain_solve"]
+__all__ = ["chain_kinematics", "chain_solve", "small_det"]
 
 #: The most joints a chain may have: the issue's ``n ≤ 7`` (a spatial arm with one
 #: degree of redundancy has at most 7). The kernels size their work arrays per call.
@@ -208,3 +208,43 @@ def _jacobi_solve(L, e, rcond, B, V, h):
             h[i] += B[i, k] * y
     _apply_cholesky(L, h)
     return ratio, False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def small_det(M, k, work):
+    """``det`` of the leading ``k × k`` block of ``M``: closed form to ``k = 3``, else LU.
+
+    The closed forms are :func:`fttools.model.minors.signed_minor`'s (exact zeros stay 0);
+    ``work`` (at least ``k × k``) holds the LU factors.
+    """
+    if k == 1:
+        return M[0, 0]
+    if k == 2:
+        return M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    if k == 3:
+        return (
+            M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+            - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+            + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0])
+        )
+    for a in range(k):
+        for b in range(k):
+            work[a, b] = M[a, b]
+    det = 1.0
+    for c in range(k):
+        p = c
+        for r in range(c + 1, k):
+            if abs(work[r, c]) > abs(work[p, c]):
+                p = r
+        if work[p, c] == 0.0:
+            return 0.0
+        if p != c:
+            det = -det
+            for b in range(k):
+                work[c, b], work[p, b] = work[p, b], work[c, b]
+        det *= work[c, c]
+        for r in range(c + 1, k):
+            f = work[r, c] / work[c, c]
+            for b in range(c, k):
+                work[r, b] -= f * work[c, b]
+    return det

@@ -26,46 +26,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fttools.engine.chain import chain_kinematics
+from fttools.engine.chain import chain_kinematics, small_det
 from fttools.engine.torus import wrap
 
 __all__ = ["erroneous_newton"]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _det(M, k, work):
-    """``det`` of the leading ``k × k`` block of ``M``: closed form to ``k = 3``, else LU."""
-    if k == 1:
-        return M[0, 0]
-    if k == 2:
-        return M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-    if k == 3:
-        return (
-            M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-            - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-            + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0])
-        )
-    for a in range(k):
-        for b in range(k):
-            work[a, b] = M[a, b]
-    det = 1.0
-    for c in range(k):
-        p = c
-        for r in range(c + 1, k):
-            if abs(work[r, c]) > abs(work[p, c]):
-                p = r
-        if work[p, c] == 0.0:
-            return 0.0
-        if p != c:
-            det = -det
-            for b in range(k):
-                work[c, b], work[p, b] = work[p, b], work[c, b]
-        det *= work[c, c]
-        for r in range(c + 1, k):
-            f = work[r, c] / work[c, c]
-            for b in range(c, k):
-                work[r, b] -= f * work[c, b]
-    return det
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -140,7 +104,7 @@ def erroneous_newton(
             for a in range(m):
                 for r in range(m):
                     M[r, a] = J[r, free[a]]
-            F[m] = -sign * _det(M, m, work)
+            F[m] = -sign * small_det(M, m, work)
             for a in range(m):
                 l = free[a]  # noqa: E741 — the joint of the derivative
                 for r in range(m):
@@ -166,7 +130,7 @@ def erroneous_newton(
                     if m == 3:
                         saved2 = M[2, b]
                         M[2, b] = 0.0
-                    grad += _det(M, m, work)
+                    grad += small_det(M, m, work)
                     M[0, b] = saved0
                     M[1, b] = saved1
                     if m == 3:

@@ -27,7 +27,7 @@ from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.ik3r import extrema_3r, inverse_kinematics_3r
 from fttools.model.inverse import gram_inverse
 from fttools.util.circle import wrap
-from fttools.util.validation import as_batch
+from fttools.util.validation import as_batch, as_choice
 
 __all__ = [
     "TracedCurve",
@@ -42,6 +42,14 @@ __all__ = [
 #: ``σ_min/σ_max`` of ``J`` below which :func:`project_to_target` takes no step: the row
 #: stays where it is and is reported unconverged (the ``rcond`` it always used).
 _PROJECTION_RCOND = 1e-12
+#: :func:`project_to_target`'s defaults, which the compiled tracer is given too: the
+#: residual to reach (relative to the reach) and the most Gauss–Newton steps.
+_PROJECTION_TOL = 1e-13
+_PROJECTION_ITERATIONS = 30
+#: The largest turn of the tracer's direction in one accepted step (radians).
+_MAX_TURN = 0.1
+#: The ways of :func:`trace_self_motion`.
+TRACE_ENGINES = ("auto", "compiled", "numpy")
 #: A unit null vector's component below this is a turning point's round-off, not a sign.
 _ZERO_COMPONENT = 1e-12
 #: A joint whose angle varies less than this (radians) along a whole curve is constant.
@@ -128,7 +136,9 @@ def _generic_residual_and_step(arm: PlanarArm, q: list[np.ndarray], x: np.ndarra
     return np.linalg.norm(error, axis=-1), list(step.T), ratio < _PROJECTION_RCOND
 
 
-def project_to_target(arm: PlanarArm, q, x, *, tol: float = 1e-13, max_iter: int = 30):
+def project_to_target(
+    arm: PlanarArm, q, x, *, tol: float = _PROJECTION_TOL, max_iter: int = _PROJECTION_ITERATIONS
+):
     """Move configurations onto ``f(q) = x`` by Gauss–Newton steps ``q ← q + J⁺(x − f(q))``.
 
     The minimum-norm correction is orthogonal to the null space, so a point
@@ -254,6 +264,7 @@ def trace_self_motion(
     rng: np.random.Generator | None,
     max_length: float,
     covering: bool = False,
+    engine: str = "auto",
 ) -> list[TracedCurve]:
     """Every closed self-motion curve of ``x``, traced one component at a time (§III).
 
@@ -267,7 +278,13 @@ def trace_self_motion(
     near a critical radius. With ``covering`` (and for every arm without the 3R
     closed form) the seeds are :func:`covering_seeds` instead of the closed
     form's: the tracer then uses the arm's kinematics only.
+
+    ``engine``: ``"numpy"`` the loop here (the reference), ``"compiled"`` the same
+    continuation in :func:`fttools.engine.trace_kernel.trace_closed_curve` (a planar
+    chain of up to :data:`~fttools.engine.chain.MAX_JOINTS` joints), ``"auto"`` (default)
+    the compiled one where it applies. The curves differ by round-off.
     """
+    engine = as_choice(engine, "engine", TRACE_ENGINES)
     rng = np.random.default_rng(0) if rng is None else rng
     # Near a critical radius the manifolds pinch to a neck ~sqrt(distance) wide.
     r = np.linalg.norm(arm.positioning_point(x))
@@ -278,7 +295,7 @@ def trace_self_motion(
     curves = []
     while np.any(remaining):
         start = seeds[np.flatnonzero(remaining)[0]]
-        (poly,) = _trace_curves(arm, x, start[None, :], step=step, max_length=max_length)
+        poly = _trace_one(arm, x, start, step=step, max_length=max_length, engine=engine)
         delta = (poly[-1] - poly[0]) + wrap(poly[0] - poly[-1])
         winding = np.round(delta / (2 * np.pi)).astype(int)
         on_it = np.array([np.min(torus_distance(poly, s)) < 2 * step for s in seeds], dtype=bool)
@@ -289,7 +306,45 @@ def trace_self_motion(
     return curves
 
 
-def _trace_curves(arm, x, starts, *, step, max_length, max_turn=0.1):
+def _trace_one(arm, x, start, *, step, max_length, engine, max_turn=_MAX_TURN):
+    """The closed curve through ``start``, by the compiled tracer or the numpy loop."""
+    if engine != "numpy":
+        # Imported here: numba compiles the kernels on first use, not on import of fttools.
+        from fttools.engine import trace_kernel
+        from fttools.engine.chain import MAX_JOINTS
+
+        if arm.n > MAX_JOINTS:
+            if engine == "compiled":
+                raise ValueError(f"the compiled tracer runs at most {MAX_JOINTS} joints")
+            engine = "numpy"
+    if engine == "numpy":
+        (poly,) = _trace_curves(arm, x, start[None, :], step=step, max_length=max_length,
+                                max_turn=max_turn)  # fmt: skip
+        return poly
+    poly, code = trace_kernel.trace_closed_curve(
+        arm.links.astype(np.float64), arm.m, np.asarray(x, dtype=np.float64),
+        np.array(start, dtype=np.float64), float(step), float(max_length), float(max_turn),
+        _PROJECTION_TOL * arm.reach, _PROJECTION_ITERATIONS, _PROJECTION_RCOND,
+    )  # fmt: skip
+    if code == trace_kernel.TRACE_SINGULAR:
+        raise SingularConfigurationError(_SINGULAR_MESSAGE.format(x=x.tolist()))
+    if code == trace_kernel.TRACE_STALLED:
+        raise SingularConfigurationError(_STALLED_MESSAGE.format(x=x.tolist()))
+    if code == trace_kernel.TRACE_TOO_LONG:
+        raise RuntimeError(_TOO_LONG_MESSAGE.format(x=x.tolist(), length=max_length, step=step))
+    return poly
+
+
+_SINGULAR_MESSAGE = (
+    "the self-motion manifold of x = {x} passes near a singular configuration; cannot trace it"
+)
+_STALLED_MESSAGE = "tracing the self-motion manifold of x = {x} stalled (step below 1e-9)"
+_TOO_LONG_MESSAGE = (
+    "a self-motion curve of x = {x} did not close within length {length} (tracer step {step})"
+)
+
+
+def _trace_curves(arm, x, starts, *, step, max_length, max_turn=_MAX_TURN):
     """Trace the closed curves through each start point (rows traced together)."""
     R = starts.shape[0]
     q = starts.copy()
@@ -318,18 +373,13 @@ def _trace_curves(arm, x, starts, *, step, max_length, max_turn=0.1):
         d_try = field_along(q_try, da)
         ratio = gram_inverse(arm.jacob(q_try), None)[1]
         if np.any(ratio < 1e-8):
-            raise SingularConfigurationError(
-                f"the self-motion manifold of x = {x.tolist()} passes near a singular "
-                "configuration; cannot trace it"
-            )
+            raise SingularConfigurationError(_SINGULAR_MESSAGE.format(x=x.tolist()))
         turn = np.arccos(np.clip(np.sum(d_try * da, axis=-1), -1.0, 1.0))
         accept = ok & (turn <= max_turn)
         reject_rows = rows[~accept]
         h[reject_rows] *= 0.5
         if np.any(h[reject_rows] < 1e-9):
-            raise SingularConfigurationError(
-                f"tracing the self-motion manifold of x = {x.tolist()} stalled (step below 1e-9)"
-            )
+            raise SingularConfigurationError(_STALLED_MESSAGE.format(x=x.tolist()))
         acc_rows = rows[accept]
         length[acc_rows] += np.linalg.norm(q_try[accept] - qa[accept], axis=-1)
         q[acc_rows] = q_try[accept]
@@ -342,10 +392,7 @@ def _trace_curves(arm, x, starts, *, step, max_length, max_turn=0.1):
         )
         active[acc_rows[closed]] = False
         if np.any(length[active] > max_length):
-            raise RuntimeError(
-                f"a self-motion curve of x = {x.tolist()} did not close within length "
-                f"{max_length} (tracer step {step})"
-            )
+            raise RuntimeError(_TOO_LONG_MESSAGE.format(x=x.tolist(), length=max_length, step=step))
     return [np.array(p) for p in polylines]
 
 
