@@ -17,7 +17,7 @@ ranges once per distance from the base and turned to each candidate's direction
 failed motion. Any other arm of the class (the pose task: candidates ``(x, y, φ)``
 at one orientation, by default ``x_i``'s) gets the numeric analysis of every
 candidate, in the chunks, so that they run in the workers and resume from the
-cache; that is most of its time (some 5 s a candidate for Chapter 12's arm).
+cache; that is most of its time (some 1.5 s a candidate for Chapter 12's arm).
 
 So a measure of the sweep over initial positions for ``x_d = g_b`` at the
 sample ``g_a`` equals the measure of this sweep from ``x_i = g_a`` at the
@@ -59,10 +59,10 @@ SAME_POSITION_TOL = 1e-12
 #: against some 0.05 ms a trajectory (the default sweep, 4.8 s for 2032 x 48).
 SINK_SCAN_WORK = 400
 #: The same for a candidate's numeric analysis (an arm without the closed form): some
-#: 5 s a candidate for the four-link pose arm (``benchmarks/numeric_benchmark.py``).
-NUMERIC_TARGET_WORK = 100_000
-#: Candidates per chunk where each has its numeric analysis: about a minute and a half
-#: a chunk, so that a cut run loses little (the default chunk would take ten minutes).
+#: 1.5 s a candidate for the four-link pose arm (``benchmarks/numeric_benchmark.py``).
+NUMERIC_TARGET_WORK = 30_000
+#: Candidates per chunk where each has its numeric analysis: some 25 s a chunk, so that a
+#: cut run loses little (the default chunk would take three minutes).
 NUMERIC_CHUNK_SIZE = 16
 
 
