@@ -170,7 +170,6 @@ STDOUT = "-"
 RATES = "[{:g}, {:g}]".format(*RATE_LIMITS)
 #: What ``--links`` accepts, per subcommand: only ``simulate`` takes any number of links.
 ANY_LINKS = "any number of links n >= 2"
-THREE_LINKS = "exactly 3 links: this analysis is implemented for the planar 3R arm"
 #: The class of one degree of redundancy (fttools.model.arm.ONE_REDUNDANCY).
 CLASS_LINKS = "3 links for the position task, 4 for the pose task: one degree of redundancy"
 #: ``--method``'s words and the library's.
