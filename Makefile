@@ -55,8 +55,10 @@ browser:
 	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
 	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq chromium; }
 
+# On every core (pytest-xdist); a file's tests stay in one worker (--dist loadfile), so that
+# a notebook's cells run in order in one kernel and module fixtures are built once.
 test: $(STAMP) lint notebooks-clean
-	MPLBACKEND=Agg $(BIN)/python -m pytest
+	MPLBACKEND=Agg $(BIN)/python -m pytest -n auto --dist loadfile
 
 # The heavy part of Chapter 8, committed in notebooks/data; the chapter checks samples live.
 truth: $(STAMP)

@@ -22,6 +22,7 @@ dependencies:
   - jupyterlab=4.6.7
   # tests
   - pytest=9.2.0
+  - pytest-xdist=3.9.0
   - nbval=0.11.0
   - hypothesis=6.173.2
   - ruff=0.17.7

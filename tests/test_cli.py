@@ -432,8 +432,10 @@ def test_sweep_on_a_dask_scheduler(capsys, tmp_path):
     distributed = pytest.importorskip("distributed")
     out = tmp_path / "s.json"
     argv = ["sweep", "--xd", *XD_ARGS, "--grid", "6", "--configs", "2", "--points", "5"]
+    # dashboard_address=":0": any free port, as another test may run a cluster at once
+    # (make test runs on every core).
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         status, _, err = run(
             capsys, *argv, "--scheduler", cluster.scheduler_address, "--json", str(out)

@@ -268,8 +268,10 @@ class TestSweep:
         distributed = pytest.importorskip("distributed")
         kw = dict(grid=paper_subset, settings=COARSE, target=paper_target, chunk_size=3)
         serial = sweep(unit_arm, PAPER_XD, **kw)
+        # dashboard_address=":0": any free port, as another test may run a cluster at once
+        # (make test runs on every core).
         with distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster:
             dask = sweep(unit_arm, PAPER_XD, scheduler=cluster.scheduler_address, **kw)
         for name in MEASURES:
