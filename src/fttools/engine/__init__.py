@@ -24,6 +24,7 @@ _NAMES = {
     "error_norm": "fttools.engine.ode",
     "failed_check": "fttools.engine.failed_kernel",
     "failed_rhs": "fttools.engine.failed_kernel",
+    "gauss_eliminate": "fttools.engine.chain",
     "gram_solve": "fttools.engine.planar3r",
     "integrate": "fttools.engine.ode",
     "integrate_at": "fttools.engine.ode",

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["chain_kinematics", "chain_solve", "small_det"]
+__all__ = ["chain_kinematics", "chain_solve", "gauss_eliminate", "small_det"]
 
 #: The most joints a chain may have: the issue's ``n ≤ 7`` (a spatial arm with one
 #: degree of redundancy has at most 7). The kernels size their work arrays per call.
@@ -230,21 +230,37 @@ def small_det(M, k, work):
     for a in range(k):
         for b in range(k):
             work[a, b] = M[a, b]
+    return gauss_eliminate(work, np.empty(0), k)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def gauss_eliminate(A, F, k):
+    """Gaussian elimination with partial pivoting of the ``k × k`` block of ``A`` in place.
+
+    ``A`` becomes upper triangular, and ``F`` (``(k,)``, or empty) is carried along (the
+    right-hand side of a solve; LAPACK's ``gesv`` eliminates the same way). Returns
+    ``det A``, ``0`` at an exact zero pivot (the elimination then stops).
+    """
     det = 1.0
+    carry = F.size > 0
     for c in range(k):
         p = c
         for r in range(c + 1, k):
-            if abs(work[r, c]) > abs(work[p, c]):
+            if abs(A[r, c]) > abs(A[p, c]):
                 p = r
-        if work[p, c] == 0.0:
+        if A[p, c] == 0.0:
             return 0.0
         if p != c:
             det = -det
             for b in range(k):
-                work[c, b], work[p, b] = work[p, b], work[c, b]
-        det *= work[c, c]
+                A[c, b], A[p, b] = A[p, b], A[c, b]
+            if carry:
+                F[c], F[p] = F[p], F[c]
+        det *= A[c, c]
         for r in range(c + 1, k):
-            f = work[r, c] / work[c, c]
+            f = A[r, c] / A[c, c]
             for b in range(c, k):
-                work[r, b] -= f * work[c, b]
+                A[r, b] -= f * A[c, b]
+            if carry:
+                F[r] -= f * F[c]
     return det

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fttools.engine.chain import chain_kinematics, small_det
+from fttools.engine.chain import chain_kinematics, gauss_eliminate, small_det
 from fttools.engine.torus import wrap
 
 __all__ = ["erroneous_newton"]
@@ -35,24 +35,9 @@ __all__ = ["erroneous_newton"]
 @numba.njit(cache=True, error_model="numpy")
 def _solve(A, F, k, step):
     """``step = A⁻¹ F`` of a ``k × k`` system in place (``A``, ``F`` overwritten); ``|det A|``."""
-    det = 1.0
-    for c in range(k):
-        p = c
-        for r in range(c + 1, k):
-            if abs(A[r, c]) > abs(A[p, c]):
-                p = r
-        if A[p, c] == 0.0:
-            return 0.0
-        if p != c:
-            for b in range(k):
-                A[c, b], A[p, b] = A[p, b], A[c, b]
-            F[c], F[p] = F[p], F[c]
-        det *= A[c, c]
-        for r in range(c + 1, k):
-            f = A[r, c] / A[c, c]
-            for b in range(c, k):
-                A[r, b] -= f * A[c, b]
-            F[r] -= f * F[c]
+    det = gauss_eliminate(A, F, k)
+    if det == 0.0:
+        return 0.0
     for c in range(k - 1, -1, -1):
         s = F[c]
         for b in range(c + 1, k):
