@@ -285,3 +285,12 @@ def test_the_compiled_tracer_is_the_numpy_tracer(case, rng):
     with pytest.raises(ValueError, match="engine"):
         trace_self_motion(arm, x, step=0.01, n_random_seeds=8, rng=None, max_length=200.0,
                           engine="fast")  # fmt: skip
+
+
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
+def test_a_curve_that_does_not_close_is_an_error_in_both_tracers(engine):
+    from fttools.theory.tracing import trace_self_motion
+
+    with pytest.raises(RuntimeError, match=r"did not close within length 0\.05 \(tracer step"):
+        trace_self_motion(POSE, np.array([1.2, 0.9, 0.5]), step=0.01, n_random_seeds=0,
+                          rng=None, max_length=0.05, covering=True, engine=engine)  # fmt: skip
