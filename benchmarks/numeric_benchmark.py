@@ -17,7 +17,8 @@ Then §V on the class:
 (d) the 4R pose sweep at the default grid (x_d's orientation): on ``--pose-samples`` samples
     spread over the grid (default 64), with the compiled chain kernels and with the numpy
     engine and paths (the reference; on a quarter of those samples), extrapolated to the
-    whole grid; ``--full`` runs the whole grid on the kernels.
+    whole grid, and what dominates it (the brute-force simulations alone: their time, the
+    locks, steps a lock and time a step); ``--full`` runs the whole grid on the kernels.
 
 The issue's targets: numeric target analysis ≤ 1 s for the planar 3R arm, ≤ 2 s for the
 4R pose arm; the 4R pose sweep at the default grid ≤ 30 s on one worker. Speed is measured
@@ -132,6 +133,19 @@ def _pose_sweep(report, samples: int, full: bool) -> None:
     t_reference = time.perf_counter() - start
     assert not flags.check[..., 1:].any(), "the benchmark compares joint 1's checks only"
     equal = bool(np.array_equal(motions.outcome, flags.outcome[where[0], where[1], 0]))
+    # What dominates: the brute-force simulations of the same samples on the kernels, alone
+    # (as the sweep runs them: certified where provable), with their steps.
+    everything = procedure_flags(arm, xd, pick.x, target, settings)
+    t_brute, locks, steps = 0.0, 0, 0
+    for i in range(arm.n):
+        at = np.nonzero(everything.check[..., i])
+        if not at[0].size:
+            continue
+        lock = np.zeros((at[0].size, arm.n), dtype=bool)
+        lock[:, i] = True
+        done, t = _timed(simulate_motion, arm, everything.q[at], xd, failed=lock,
+                         unreachable="stop", certify=True)  # fmt: skip
+        t_brute, locks, steps = t_brute + t, locks + at[0].size, steps + int(done.steps.sum())
     per_kernel, per_reference = t_kernel / len(pick), t_reference / len(few)
     out = {
         "grid_samples": len(grid), "samples": len(pick), "kernel_s": t_kernel,
@@ -140,12 +154,18 @@ def _pose_sweep(report, samples: int, full: bool) -> None:
         "numpy_whole_grid_estimate_s": per_reference * len(grid),
         "brute_force_per_sample": float(kernel.brute_force.sum() / len(pick)),
         "numpy_outcomes_equal_kernels": equal,
+        "brute_force_s": t_brute, "brute_force_locks": locks,
+        "brute_force_steps_per_lock": steps / max(locks, 1),
+        "brute_force_us_per_step": 1e6 * t_brute / max(steps, 1),
     }  # fmt: skip
     print(f"4R pose sweep, default grid ({len(grid)} samples): kernels {t_kernel:.1f} s on "
           f"{len(pick)} samples -> {per_kernel * len(grid):.0f} s for the grid; numpy "
           f"{t_reference:.1f} s on {len(few)} -> {per_reference * len(grid):.0f} s; the same "
           f"outcomes: {equal}; {out['brute_force_per_sample']:.0f} brute-force checks a "
           "sample")  # fmt: skip
+    print(f"  of which the brute force: {t_brute:.1f} s ({100 * t_brute / t_kernel:.0f} %), "
+          f"{locks} simulated locks, {out['brute_force_steps_per_lock']:.0f} steps a lock, "
+          f"{out['brute_force_us_per_step']:.1f} us a step")  # fmt: skip
     if full:
         _, t_whole = _timed(sweep, arm, xd, grid=grid, target=target)
         out["kernel_whole_grid_s"] = t_whole
