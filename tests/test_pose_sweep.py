@@ -109,6 +109,18 @@ class TestPoseGrid:
         # The kept points are the square grid's points with a reachable, regular wrist.
         assert 0 < len(grid) < 20 * 20
 
+    def test_an_orientation_turned_once_more_is_the_same_grid(self):
+        turned = workspace_grid(POSE, 12, orientation=0.5 + 4 * np.pi)
+        plain = workspace_grid(POSE, 12, orientation=0.5)
+        assert turned.orientation == pytest.approx(0.5, abs=1e-14)
+        np.testing.assert_allclose(turned.x, plain.x, rtol=0, atol=1e-14)
+        # The default orientation of an initial-position sweep from q0 is f(q0)'s, wrapped.
+        from fttools.analysis.sweep import grid_orientation
+
+        q0 = np.radians([100.0, 100.0, 100.0, 100.0])  # phi = 400 degrees: 40 degrees
+        phi = grid_orientation(POSE, 8, POSE.fkine(q0))
+        assert phi == pytest.approx(np.radians(40.0), abs=1e-12)
+
     def test_a_position_grid_has_no_orientation_key(self, unit_arm):
         assert "orientation" not in workspace_grid(unit_arm, 12).to_dict()
 

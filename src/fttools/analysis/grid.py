@@ -22,6 +22,7 @@ import numpy as np
 from fttools import paper
 from fttools.model.arm import PlanarArm
 from fttools.theory.manifolds import CRITICAL_MARGIN
+from fttools.util.circle import wrap
 from fttools.util.validation import as_int, as_real
 
 __all__ = ["WorkspaceGrid", "workspace_grid"]
@@ -120,8 +121,9 @@ def workspace_grid(
         :data:`MIN_GRID_SIZE` (default 52, which gives the paper's 2032 samples
         for the unit arm).
     orientation : float, optional
-        The pose task's ``φ`` of every initial pose (radians); required for the
-        pose task, refused for the position task.
+        The pose task's ``φ`` of every initial pose (radians), wrapped to ``(−π, π]``
+        (an orientation turned once more is the same grid, with the same key);
+        required for the pose task, refused for the position task.
 
     Returns
     -------
@@ -146,7 +148,7 @@ def workspace_grid(
     else:
         if orientation is None:
             raise ValueError("the pose task's grid needs the orientation φ of its initial poses")
-        orientation = as_real(orientation, "orientation") + 0.0
+        orientation = float(wrap(as_real(orientation, "orientation"))) + 0.0
     axis = np.linspace(-arm.reach, arm.reach, size)
     rows, cols = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     x = np.stack([axis[rows.ravel()], axis[cols.ravel()]], axis=-1)

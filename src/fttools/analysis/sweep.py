@@ -35,6 +35,7 @@ from fttools.analysis.target import TargetAnalysis, analyse_target
 from fttools.model.arm import ONE_REDUNDANCY, PlanarArm
 from fttools.model.checked import check_target
 from fttools.util import store
+from fttools.util.circle import wrap
 from fttools.util.validation import as_real
 
 __all__ = [
@@ -274,14 +275,16 @@ def grid_orientation(arm: PlanarArm, grid, xd, orientation=None) -> float | None
     ``grid`` as :func:`sweep` takes it. For the pose task an int grid is built at
     ``orientation`` (default ``x_d``'s own ``φ``) by the grid driver, after its memory
     check; a grid passed in must be a pose grid, and of that orientation if one is
-    given. ``orientation`` is refused for the position task.
+    given. ``orientation`` is refused for the position task. Orientations are wrapped to
+    ``(−π, π]``, as :func:`~fttools.analysis.grid.workspace_grid` keeps them (a ``q0``'s
+    ``f(q0)`` can be turned any number of times).
     """
     if orientation is not None:
         if arm.m == 2:
             raise ValueError(
                 f"orientation applies to the pose task only; this arm has the {arm.task} task"
             )
-        orientation = as_real(orientation, "orientation") + 0.0
+        orientation = float(wrap(as_real(orientation, "orientation"))) + 0.0
     if arm.m == 2:
         return None
     if isinstance(grid, WorkspaceGrid):
@@ -293,7 +296,7 @@ def grid_orientation(arm: PlanarArm, grid, xd, orientation=None) -> float | None
             raise ValueError("the grid is a position grid; the pose task needs a pose grid "
                              "(workspace_grid(arm, size, orientation=...))")  # fmt: skip
         return grid.orientation
-    return float(xd[2]) if orientation is None else orientation
+    return float(wrap(xd[2])) + 0.0 if orientation is None else orientation
 
 
 def _evaluate_chunk(x, evaluate, arm, xd, target, settings):
