@@ -836,7 +836,7 @@ def test_sweep_from_an_initial_position(capsys, tmp_path):
     [
         (["--xi", "1", "0.5", "--xd", "1", "1"], "not both"),
         ([], "needs --xd"),
-        (["--xi", "1", "0.5", "--q0", "20", "60", "-40"], "not at x_i"),
+        (["--xi", "1", "0.5", "--q0", "20", "60", "-40"], "not at --xi [1.0, 0.5]"),
         (["--xi", "3.5", "0"], "out of reach"),
         (["--q0", "1e20", "0", "0"], "--q0"),
     ],

@@ -83,6 +83,12 @@ def test_the_pose_truth_runs_with_its_findings_in_degrees(capsys, tmp_path):
          "for the pose task, got 2"),
         (["sweep", *POSE_ARGS[:7], "--q0", "10", "20", "30"], "--q0 needs 4 angles, one per "
          "joint, got 3"),
+        # The orientations in degrees, as typed: f(q0)'s phi is 10 degrees.
+        (["sweep", *POSE_ARGS[:7], "--xi", "1.2", "0.9", "28.6", "--q0", "1", "2", "3", "4"],
+         "--q0 places the end effector at [2.789388, 0.191498, 10.0], not at --xi [1.2, 0.9, "
+         "28.6]"),
+        (["sweep", *POSE_ARGS, "--orientation", "inf"], "--orientation must be a finite angle, "
+         "got inf"),
         (["sweep", *POSE_ARGS[:10], "--grid", "8"], "--xd needs 3 values (X Y PHI_DEG)"),
         (["sinks", *POSE_ARGS, "--joint", "1", "--plot", "/tmp/fttools-never.png"],
          "--plot: Fig. 3 needs the stationary manifolds"),

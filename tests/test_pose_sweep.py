@@ -121,6 +121,11 @@ class TestPoseGrid:
         phi = grid_orientation(POSE, 8, POSE.fkine(q0))
         assert phi == pytest.approx(np.radians(40.0), abs=1e-12)
 
+    def test_an_orientation_that_is_no_angle_is_refused(self):
+        for bad in (np.inf, np.nan):
+            with pytest.raises(ValueError, match="orientation must be a finite angle"):
+                workspace_grid(POSE, 12, orientation=bad)
+
     def test_a_position_grid_has_no_orientation_key(self, unit_arm):
         assert "orientation" not in workspace_grid(unit_arm, 12).to_dict()
 

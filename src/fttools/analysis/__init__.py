@@ -30,6 +30,7 @@ _NAMES = {
     "cache_keys": "fttools.analysis.chunked",
     "case_measures": "fttools.analysis.measures",
     "check_memory": "fttools.analysis.memory",
+    "check_orientation": "fttools.analysis.grid",
     "check_sequence_memory": "fttools.analysis.memory",
     "choose_workers": "fttools.analysis.chunked",
     "configuration_fractions": "fttools.analysis.measures",

@@ -25,7 +25,7 @@ from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.util.circle import wrap
 from fttools.util.validation import as_int, as_real
 
-__all__ = ["WorkspaceGrid", "workspace_grid"]
+__all__ = ["WorkspaceGrid", "check_orientation", "workspace_grid"]
 
 #: The fewest points per side of a grid with a sample: with 2 or 3 every point lies at a
 #: corner, on the boundary of [-reach, reach]^2 or at the base, none strictly inside the
@@ -107,6 +107,22 @@ class WorkspaceGrid:
         )
 
 
+def check_orientation(orientation) -> float:
+    """A pose grid's orientation ``φ`` (radians), finite, wrapped to ``(−π, π]`` (−0 is 0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fttools.analysis.grid import check_orientation
+    >>> round(check_orientation(0.5 + 2 * np.pi), 12)
+    0.5
+    """
+    value = as_real(orientation, "orientation")
+    if not np.isfinite(value):
+        raise ValueError(f"orientation must be a finite angle, got {value!r}")
+    return float(wrap(value)) + 0.0
+
+
 def workspace_grid(
     arm: PlanarArm, size: int = paper.GRID_SIZE, *, orientation: float | None = None
 ) -> WorkspaceGrid:
@@ -148,7 +164,7 @@ def workspace_grid(
     else:
         if orientation is None:
             raise ValueError("the pose task's grid needs the orientation φ of its initial poses")
-        orientation = float(wrap(as_real(orientation, "orientation"))) + 0.0
+        orientation = check_orientation(orientation)
     axis = np.linspace(-arm.reach, arm.reach, size)
     rows, cols = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
     x = np.stack([axis[rows.ravel()], axis[cols.ravel()]], axis=-1)

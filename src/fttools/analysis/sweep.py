@@ -26,7 +26,7 @@ import numpy as np
 from fttools import paper
 from fttools.analysis.chunked import DEFAULT_CHUNK_SIZE, RunOptions
 from fttools.analysis.driver import GridAnalysis, grid_options, grid_parameters, run_grid
-from fttools.analysis.grid import WorkspaceGrid
+from fttools.analysis.grid import WorkspaceGrid, check_orientation
 from fttools.analysis.measures import sample_measures
 from fttools.analysis.procedure import procedure_flags
 from fttools.analysis.results import GridResult
@@ -35,8 +35,6 @@ from fttools.analysis.target import TargetAnalysis, analyse_target
 from fttools.model.arm import ONE_REDUNDANCY, PlanarArm
 from fttools.model.checked import check_target
 from fttools.util import store
-from fttools.util.circle import wrap
-from fttools.util.validation import as_real
 
 __all__ = [
     "SweepResult",
@@ -284,7 +282,7 @@ def grid_orientation(arm: PlanarArm, grid, xd, orientation=None) -> float | None
             raise ValueError(
                 f"orientation applies to the pose task only; this arm has the {arm.task} task"
             )
-        orientation = float(wrap(as_real(orientation, "orientation"))) + 0.0
+        orientation = check_orientation(orientation)
     if arm.m == 2:
         return None
     if isinstance(grid, WorkspaceGrid):
@@ -296,7 +294,7 @@ def grid_orientation(arm: PlanarArm, grid, xd, orientation=None) -> float | None
             raise ValueError("the grid is a position grid; the pose task needs a pose grid "
                              "(workspace_grid(arm, size, orientation=...))")  # fmt: skip
         return grid.orientation
-    return float(wrap(xd[2])) + 0.0 if orientation is None else orientation
+    return check_orientation(xd[2]) if orientation is None else orientation
 
 
 def _evaluate_chunk(x, evaluate, arm, xd, target, settings):

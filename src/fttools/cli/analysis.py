@@ -243,11 +243,12 @@ def _cache_dir(value: str) -> str | None:
     return value or None
 
 
-def _run_grid_analysis(args, analyse, fixed="xd", **extra):
+def _run_grid_analysis(args, analyse, fixed="xd", check=None, **extra):
     """``(arm, result)`` of ``analyse`` (sweep, truth_sweep, initial_sweep) with the grid options.
 
     ``fixed`` names the option of the fixed position (``xd``, or ``xi``), read after
-    :func:`arm_of` has turned its orientation into radians; ``extra`` more keywords.
+    :func:`arm_of` has turned its orientation into radians; ``check(arm)``, if given, runs
+    then too (a check in the user's units); ``extra`` more keywords.
     """
     if args.grid < MIN_GRID_SIZE:
         # First, as a usage error: the library would only find "no samples" after the
@@ -263,6 +264,8 @@ def _run_grid_analysis(args, analyse, fixed="xd", **extra):
         # Said here: the library's message names its executor, which has no option.
         raise ValueError("give --workers N > 1 or --scheduler ADDR, not both")
     arm = arm_of(args)
+    if check is not None:
+        check(arm)
     if args.orientation is not None:
         if arm.m != 3:
             raise ValueError("--orientation applies to --task pose only")
@@ -414,7 +417,16 @@ def _cmd_initial_sweep(args) -> int:
             )
         as_angles(args.q0, "--q0", degrees=True)
         q0 = to_radians(args.q0)
-    arm, result = _run_grid_analysis(args, initial_sweep, fixed="xi", q0=q0)
+
+    def q0_at_xi(arm):
+        # Said here, in degrees: the library's message shows the radians it works in.
+        if q0 is None or args.xi is None:
+            return
+        if arm.task_distance(np.asarray(args.xi), q0) > 1e-9 * arm.reach:
+            at = np.round(shown_task_point(arm, arm.fkine(q0)), 6).tolist()
+            raise ValueError(f"--q0 places the end effector at {at}, not at --xi {args.xi_shown}")
+
+    arm, result = _run_grid_analysis(args, initial_sweep, fixed="xi", check=q0_at_xi, q0=q0)
 
     def headline():
         start = (

@@ -101,6 +101,7 @@ OPTION_OF_KEYWORD = {
     "x": "xd",
     "x_d": "xd",
     "x_i": "xi",
+    "orientation": "orientation",
     "path": "path",
     "grid": "grid",
 }
