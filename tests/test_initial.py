@@ -160,7 +160,8 @@ def test_pose_dual_sweeps_agree_exactly(pose_case):
 def test_pose_initial_sweep_analyses_every_candidate(pose_case):
     grid, a, others, targets = pose_case
     result = initial_sweep(POSE_ARM, grid.x[a], grid=grid, settings=SETTINGS)
-    assert result.target == {"sink_scans": 3, "rotational_symmetry": False}
+    # Three candidates, one of them x_i itself: two analyses.
+    assert result.target == {"sink_scans": 2, "rotational_symmetry": False}
     assert result.xi.shape == (3,) and result.grid.orientation == POSE_XI[2]
     listed = [targets.get(b, targets[others[0]]) for b in range(len(grid))]
     expected = evaluate_targets(POSE_ARM, grid.x[a], grid.x, SETTINGS, targets=listed)
@@ -169,6 +170,13 @@ def test_pose_initial_sweep_analyses_every_candidate(pose_case):
             np.testing.assert_array_equal(result.measure(name, case), expected[name][:, j])
     doc = json.loads(json.dumps(result.to_dict()))
     assert doc["task"] == "pose" and len(doc["xi"]) == 3
+
+
+def test_pose_initial_sweep_counts_the_candidates_it_analysed(pose_case):
+    # x_i itself a candidate of its grid: a move of no length, and no analysis.
+    grid, a, _, _ = pose_case
+    result = initial_sweep(POSE_ARM, grid.x[a], grid=grid.subset([a]), settings=SETTINGS)
+    assert result.target["sink_scans"] == 0 and result.configurations.tolist() == [0]
 
 
 def test_pose_initial_sweep_refuses_bad_input():

@@ -163,9 +163,7 @@ def evaluate_targets(
     """
     xds = np.asarray(xds, dtype=np.float64).reshape(-1, arm.m)
     xi = np.asarray(xi, dtype=np.float64)
-    distance = np.linalg.norm(arm.task_scale * arm.task_difference(xds, xi), axis=-1)
-    same = distance <= SAME_POSITION_TOL * arm.reach
-    aim = np.flatnonzero(~same)
+    aim = np.flatnonzero(_aimed_at(arm, xi, xds))
     if targets is None:
         targets = analyse_targets(
             arm, xds[aim], law=settings.law, zero_band=settings.zero_band, sink_ranges=sink_ranges
@@ -185,6 +183,12 @@ def evaluate_targets(
         full[aim] = values
         out[name] = full
     return out
+
+
+def _aimed_at(arm, xi, xds) -> np.ndarray:
+    """The candidates other than ``x_i`` itself (:data:`SAME_POSITION_TOL`), a mask."""
+    distance = np.linalg.norm(arm.task_scale * arm.task_difference(xds, xi), axis=-1)
+    return distance > SAME_POSITION_TOL * arm.reach
 
 
 def _evaluate_chunk(xds, arm, xi, q0, sink_ranges, settings):
@@ -289,7 +293,8 @@ def initial_sweep(
         return (arm, xi, q0, ranges, settings)
 
     def fields(context, grid):
-        scans = len(context[3]) if closed_form else len(grid)
+        # The 3R arm's scans, one per distance; else the candidates' own analyses.
+        scans = len(context[3]) if closed_form else int(_aimed_at(arm, xi, grid.x).sum())
         return {
             "xd": grid.x.copy(),
             "target": {"sink_scans": scans, "rotational_symmetry": closed_form},
