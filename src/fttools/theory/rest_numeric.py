@@ -55,9 +55,11 @@ _MAX_MOVE = 0.5
 _STEP_DONE = 1e-15
 #: Below this size a step that is not at most half the one before has hit round-off (the
 #: steps of a converging row fall quadratically, 1e-6 → 1e-12 → the floor, where they
-#: hover at a few 1e-15 and no longer fall): the row has converged too. Without this
-#: rule such rows ran to the step limit, most of a continuation's work.
-_ROUND_OFF_BAND = 1e-10
+#: hover at 1e-15 to 1e-13 and no longer fall): the row has converged too. Without this
+#: rule such rows ran to the step limit, most of a continuation's work. Low enough that
+#: a row converging only linearly (near a double root, a fold of a stationary manifold)
+#: is not stopped before its error is far below the 1e-10 rad the tests hold it to.
+_ROUND_OFF_BAND = 1e-12
 #: A solution: ``‖e − α jᵢ‖ ≤ tol · reach`` and ``|nᵢ| ≤ tol · reach^m`` (the scale of the
 #: minors), round-off of the products involved.
 _TOL = 1e-11
