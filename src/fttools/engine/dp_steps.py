@@ -27,15 +27,17 @@ __all__ = [
 
 #: The number of stages of a step (the seventh row of ``K`` is the field at its end).
 STAGES = len(ode.A)
-_A = np.zeros((STAGES, STAGES))
+#: The tableau as square arrays and the step-size control's constants, the compiled kernels'
+#: one copy of :mod:`fttools.engine.ode`'s (the 3R kernel's inline step reads them too).
+TABLEAU_A = np.zeros((STAGES, STAGES))
 for _s, _row in enumerate(ode.A):
-    _A[_s, : len(_row)] = _row
-_B = np.asarray(ode.B, dtype=np.float64)
-_E = np.asarray(ode.E, dtype=np.float64)
-_SAFETY = float(ode.SAFETY)
-_MIN_FACTOR = float(ode.MIN_FACTOR)
-_MAX_FACTOR = float(ode.MAX_FACTOR)
-_EXPONENT = float(ode.ERROR_EXPONENT)
+    TABLEAU_A[_s, : len(_row)] = _row
+TABLEAU_B = np.asarray(ode.B, dtype=np.float64)
+TABLEAU_E = np.asarray(ode.E, dtype=np.float64)
+SAFETY = float(ode.SAFETY)
+MIN_FACTOR = float(ode.MIN_FACTOR)
+MAX_FACTOR = float(ode.MAX_FACTOR)
+ERROR_EXPONENT = float(ode.ERROR_EXPONENT)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -74,9 +76,9 @@ def start_step(y, f0, f1, h0, d1, rtol, atol):
 def stage_state(K, y, h, s, out):
     """The state where stage ``s`` (1..5) is evaluated, into ``out``."""
     for j in range(y.size):
-        acc = _A[s, 0] * K[0, j]
+        acc = TABLEAU_A[s, 0] * K[0, j]
         for i in range(1, s):
-            acc += _A[s, i] * K[i, j]
+            acc += TABLEAU_A[s, i] * K[i, j]
         out[j] = y[j] + h * acc
 
 
@@ -86,7 +88,7 @@ def solution(K, y, h, out):
     for j in range(y.size):
         acc = 0.0
         for i in range(STAGES):
-            acc += _B[i] * K[i, j]
+            acc += TABLEAU_B[i] * K[i, j]
         out[j] = y[j] + h * acc
 
 
@@ -98,7 +100,7 @@ def embedded_error_norm(K, y, y_new, h, rtol, atol):
     for j in range(n):
         err = 0.0
         for i in range(STAGES + 1):
-            err += _E[i] * K[i, j]
+            err += TABLEAU_E[i] * K[i, j]
         sc = atol + rtol * max(abs(y[j]), abs(y_new[j]))
         total += (h * err / sc) ** 2
     return np.sqrt(total / n)
@@ -108,7 +110,7 @@ def embedded_error_norm(K, y, y_new, h, rtol, atol):
 def row_step_factor(err_norm, accept):
     """:func:`fttools.engine.ode.step_factor` of one row."""
     if err_norm == 0.0:
-        factor = _MAX_FACTOR
+        factor = MAX_FACTOR
     else:
-        factor = min(max(_SAFETY * err_norm**_EXPONENT, _MIN_FACTOR), _MAX_FACTOR)
+        factor = min(max(SAFETY * err_norm**ERROR_EXPONENT, MIN_FACTOR), MAX_FACTOR)
     return factor if accept else min(factor, 1.0)

@@ -19,26 +19,22 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from fttools.engine import ode
+from fttools.engine.dp_steps import (
+    ERROR_EXPONENT,
+    MAX_FACTOR,
+    MIN_FACTOR,
+    SAFETY,
+    STAGES,
+    TABLEAU_A,
+    TABLEAU_B,
+    TABLEAU_E,
+)
 from fttools.engine.planar3r import JOINTS, gram_solve
 from fttools.engine.torus import recurrence_start, recurrence_step
 
 __all__ = ["failed_check", "failed_rhs", "planar_failed_motions"]
 
 _JOINTS = JOINTS
-_SAFETY = float(ode.SAFETY)
-_MIN_FACTOR = float(ode.MIN_FACTOR)
-_MAX_FACTOR = float(ode.MAX_FACTOR)
-
-#: The Dormand–Prince 5(4) tableau of :mod:`fttools.engine.ode` as square arrays, for the
-#: failed-arm motions (the numpy engine's method: the two agree step for step).
-_DP_STAGES = len(ode.A)
-_DP_A = np.zeros((_DP_STAGES, _DP_STAGES))
-for _s, _row in enumerate(ode.A):
-    _DP_A[_s, : len(_row)] = _row
-_DP_B = np.asarray(ode.B, dtype=np.float64)
-_DP_E = np.asarray(ode.E, dtype=np.float64)
-_DP_EXPONENT = float(ode.ERROR_EXPONENT)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -325,7 +321,7 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                     q_out, t_out, steps_out, status, period_out, certified_out, arrival_out,
                     error_out):  # fmt: skip
     """Every row of :func:`planar_failed_motions`, one after the other (each to its own end)."""
-    K = np.empty((_DP_STAGES + 1, _JOINTS))
+    K = np.empty((STAGES + 1, _JOINTS))
     y = np.empty(_JOINTS)
     stage = np.empty(_JOINTS)
     y_new = np.empty(_JOINTS)
@@ -385,33 +381,33 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
             h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** 0.2
             h = min(100 * h0, h1)
         while code == codes[0]:
-            for s in range(1, _DP_STAGES):
+            for s in range(1, STAGES):
                 for j in range(_JOINTS):
-                    acc = _DP_A[s, 0] * K[0, j]
+                    acc = TABLEAU_A[s, 0] * K[0, j]
                     for i in range(1, s):
-                        acc += _DP_A[s, i] * K[i, j]
+                        acc += TABLEAU_A[s, i] * K[i, j]
                     stage[j] = y[j] + h * acc
                 _failed_rhs(links, L, stage, xd0, xd1, lk, field_rcond, gain, max_speed, K[s])
             for j in range(_JOINTS):
                 acc = 0.0
-                for i in range(_DP_STAGES):
-                    acc += _DP_B[i] * K[i, j]
+                for i in range(STAGES):
+                    acc += TABLEAU_B[i] * K[i, j]
                 y_new[j] = y[j] + h * acc
             _failed_rhs(links, L, y_new, xd0, xd1, lk, field_rcond, gain, max_speed,
-                        K[_DP_STAGES])  # fmt: skip
+                        K[STAGES])  # fmt: skip
             total = 0.0
             for j in range(_JOINTS):
                 err = 0.0
-                for i in range(_DP_STAGES + 1):
-                    err += _DP_E[i] * K[i, j]
+                for i in range(STAGES + 1):
+                    err += TABLEAU_E[i] * K[i, j]
                 scale = atol + rtol * max(abs(y[j]), abs(y_new[j]))
                 total += (h * err / scale) ** 2
             err_norm = np.sqrt(total / _JOINTS)
             accept = err_norm <= 1.0
             if err_norm == 0.0:
-                factor = _MAX_FACTOR
+                factor = MAX_FACTOR
             else:
-                factor = min(max(_SAFETY * err_norm**_DP_EXPONENT, _MIN_FACTOR), _MAX_FACTOR)
+                factor = min(max(SAFETY * err_norm**ERROR_EXPONENT, MIN_FACTOR), MAX_FACTOR)
             if not accept:
                 factor = min(factor, 1.0)
             if accept:
@@ -423,7 +419,7 @@ def _failed_motions(links, L, q0, xd, locked, gain, max_speed, rtol, atol, xtol,
                 t += h
                 for j in range(_JOINTS):
                     y[j] = y_new[j]
-                    K[0, j] = K[_DP_STAGES, j]
+                    K[0, j] = K[STAGES, j]
                 nsteps += 1
             h = h * factor
             if accept:
