@@ -97,7 +97,7 @@ lock:
 	rm -rf /tmp/fttools-lock-venv
 	$(PYTHON) -m venv /tmp/fttools-lock-venv
 	/tmp/fttools-lock-venv/bin/python -m pip install --quiet --upgrade pip setuptools wheel
-	/tmp/fttools-lock-venv/bin/python -m pip install --quiet ".[book,test]"
+	/tmp/fttools-lock-venv/bin/python -m pip install --quiet ".[book,test,robots]"
 	{ echo "# Pinned environment that builds the book and runs the tests (Python 3.11)."; \
 	  echo "# Regenerate with 'make lock' after changing dependencies in pyproject.toml."; \
 	  /tmp/fttools-lock-venv/bin/python -m pip freeze --all --exclude pip --exclude fttools; } > requirements.lock

@@ -32,4 +32,7 @@ dependencies:
       - sphinx-mathjax-offline==0.0.2
       # drives Debian's chromium (apt-get install chromium) in the browser test
       - playwright==1.66.0
+      # spatial arms from a URDF (optional extra "robots"): pinocchio and the Panda's URDF
+      - pin==4.1.0
+      - example-robot-data==6.0.0
       - -e .

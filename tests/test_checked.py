@@ -10,7 +10,7 @@ import pytest
 import fttools as ft
 from fttools import PlanarArm, paper
 from fttools.errors import UnreachableTargetError, UnsupportedArmError
-from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, WRIST_3R
+from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, PLANAR_CHAIN, WRIST_3R
 from fttools.model.checked import CheckedTarget, check_target, target_position
 
 TAPERED = PlanarArm([1.0, 0.7, 0.4])
@@ -75,10 +75,15 @@ def test_a_sweep_checks_its_target_a_bounded_number_of_times(counted, grid):
 def test_the_capability_is_reported_by_the_arm():
     assert CLOSED_FORM_3R in PlanarArm().capabilities
     assert CLOSED_FORM_3R in TAPERED.capabilities
-    assert not PlanarArm([1, 1, 1, 1]).capabilities
+    # Every planar arm is a planar chain (the compiled kernels); the 4R positioner no more.
+    assert PlanarArm([1, 1, 1, 1]).capabilities == {PLANAR_CHAIN}
     # The 4R pose arm is in the class of one degree of redundancy, without the 3R closed forms
     # but with its wrist's (the samples of the sweep).
-    assert PlanarArm([1, 1, 1, 1], task="pose").capabilities == {ONE_REDUNDANCY, WRIST_3R}
+    assert PlanarArm([1, 1, 1, 1], task="pose").capabilities == {
+        ONE_REDUNDANCY,
+        WRIST_3R,
+        PLANAR_CHAIN,
+    }
     assert ONE_REDUNDANCY in PlanarArm().capabilities
     with pytest.raises(ValueError, match="unknown capability"):
         PlanarArm().require("flying", "the analysis")
@@ -99,8 +104,9 @@ def test_an_arm_outside_the_class_is_refused_with_the_class_it_needs():
     # The target analysis starts from the self-motion manifolds, which need n = m + 1.
     with pytest.raises(
         UnsupportedArmError,
-        match=r": implemented for arms with one degree of redundancy, n = m \+ 1 \(3 links for "
-        r"the position task, 4 for the pose task\) only; "
+        match=r": implemented for arms with one degree of redundancy, n = m \+ 1 \(planar: 3 "
+        r"links for the position task, 4 for the pose task; spatial: 4 joints for the position "
+        r"task, 7 for the pose task\) only; "
         r"this arm has 4 links and the position task",
     ):
         ft.analyse_target(FOUR_LINKS, XD4)

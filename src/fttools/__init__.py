@@ -46,6 +46,8 @@ it checks (``tests/test_layering.py``):
       (paper eq. 5)
   ``rest_newton``  Newton on Theorem 1's square system for a planar chain, compiled: the
       rest points of a lock
+  ``spatial_chain``  A spatial chain of revolute joints, compiled: its frames, ``f(q)`` and
+      ``J`` (eqs. 1–2)
   ``torus``  Angles on the torus, compiled: the recurrence test's geometry, shared by the
       failed kernels
   ``trace_kernel``  The self-motion tracer of a planar chain, compiled: one closed curve
@@ -62,6 +64,12 @@ it checks (``tests/test_layering.py``):
   ``law``  The point-to-point control law of the paper (eqs. 5–6 and 10)
   ``minors``  The null vector of a Jacobian with one degree of redundancy, and its
       derivative (§III, eqs. 8–9)
+  ``robots``  Spatial arms from where users have them: a URDF (through pinocchio), a DH
+      table, a named robot
+  ``so3``  Rotations: SO(3)'s exponential and logarithm, batched (the spatial pose task's
+      orientation)
+  ``spatial``  Spatial serial arms with revolute joints: kinematics and tasks (paper §II,
+      eqs. 1–4, in 3-D)
   ``task``  The task space of a planar arm: the task error, its length, reachability,
       singular targets
 ``theory/``  the failed arm (§III–§IV)

@@ -13,6 +13,8 @@ _NAMES = {
     "as_columns": "fttools.engine.ode",
     "chain_check": "fttools.engine.chain_kernel",
     "chain_failed_motions": "fttools.engine.chain_kernel",
+    "chain_frames": "fttools.engine.spatial_chain",
+    "chain_jacobian": "fttools.engine.spatial_chain",
     "chain_kinematics": "fttools.engine.chain",
     "chain_paths": "fttools.engine.chain_paths",
     "chain_rhs": "fttools.engine.chain_kernel",
@@ -55,6 +57,7 @@ _MODULES = (
     "ode",
     "planar3r",
     "rest_newton",
+    "spatial_chain",
     "torus",
     "trace_kernel",
 )

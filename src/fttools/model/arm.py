@@ -23,7 +23,7 @@ from fttools.model.task import TaskSpace
 from fttools.util.report import counted
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
-__all__ = ["PlanarArm"]
+__all__ = ["PlanarArm", "require_capability"]
 
 #: The largest reach (sum of the link lengths) an arm may have. The kinematics
 #: multiplies up to four lengths (|x|^2 against products of link lengths, J J^T and
@@ -56,15 +56,35 @@ ONE_REDUNDANCY = "one_redundancy"
 #: of the sweep (:mod:`fttools.theory.sampling`) reduce to the 3R arm's.
 WRIST_3R = "wrist_3r"
 
+#: A planar chain of revolute joints (every :class:`PlanarArm`): its kinematics in the
+#: compiled kernels of :mod:`fttools.engine.chain` (the tracer, the rest points' Newton,
+#: the failed motions, the healthy paths). Other arms take the numpy code beside them.
+PLANAR_CHAIN = "planar_chain"
+
 #: What an arm must have, for each capability, in words (the one message of a refusal).
 _CAPABILITY_NEEDS = {
     CLOSED_FORM_3R: "the planar 3R positioner (3 links, the position task)",
     WRIST_3R: "the planar 4R arm with the pose task",
     ONE_REDUNDANCY: (
-        "arms with one degree of redundancy, n = m + 1 (3 links for the position task, "
-        "4 for the pose task)"
+        "arms with one degree of redundancy, n = m + 1 (planar: 3 links for the position "
+        "task, 4 for the pose task; spatial: 4 joints for the position task, 7 for the pose task)"
     ),
+    PLANAR_CHAIN: "planar chains (the compiled kernels of fttools.engine.chain)",
 }
+
+
+def require_capability(capabilities, capability: str, what: str, this_arm: str) -> None:
+    """Raise the one :class:`UnsupportedArmError` of an analysis whose capability is missing.
+
+    ``this_arm`` describes the arm in the message (``"this arm has 4 links and the
+    position task"``); every arm class's ``require`` calls this, so the refusals read alike.
+    """
+    if capability not in _CAPABILITY_NEEDS:
+        raise ValueError(f"unknown capability {capability!r}; known: {sorted(_CAPABILITY_NEEDS)}")
+    if capability not in capabilities:
+        raise UnsupportedArmError(
+            f"{what}: implemented for {_CAPABILITY_NEEDS[capability]} only; {this_arm}"
+        )
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -237,13 +257,13 @@ class PlanarArm(TaskSpace):
         --------
         >>> from fttools import PlanarArm
         >>> sorted(PlanarArm().capabilities)
-        ['closed_form_3r', 'one_redundancy']
+        ['closed_form_3r', 'one_redundancy', 'planar_chain']
         >>> sorted(PlanarArm([1, 1, 1, 1], task="pose").capabilities)
-        ['one_redundancy', 'wrist_3r']
-        >>> PlanarArm([1, 1, 1, 1]).capabilities  # the position task: two degrees of redundancy
-        frozenset()
+        ['one_redundancy', 'planar_chain', 'wrist_3r']
+        >>> sorted(PlanarArm([1, 1, 1, 1]).capabilities)  # position: two degrees of redundancy
+        ['planar_chain']
         """
-        found = set()
+        found = {PLANAR_CHAIN}
         if self.redundancy == 1:
             found.add(ONE_REDUNDANCY)
         if self._task == "position" and self.n == 3:
@@ -277,15 +297,10 @@ class PlanarArm(TaskSpace):
         ...
         fttools.errors.UnsupportedArmError: the sink scan: implemented for the planar 3R ...
         """
-        if capability not in _CAPABILITY_NEEDS:
-            raise ValueError(
-                f"unknown capability {capability!r}; known: {sorted(_CAPABILITY_NEEDS)}"
-            )
-        if capability not in self.capabilities:
-            raise UnsupportedArmError(
-                f"{what}: implemented for {_CAPABILITY_NEEDS[capability]} only; this arm "
-                f"has {self.n} links and the {self._task} task"
-            )
+        require_capability(
+            self.capabilities, capability, what,
+            f"this arm has {self.n} links and the {self._task} task",
+        )  # fmt: skip
 
     def __repr__(self) -> str:
         scale = f", orientation_scale={self._scale!r}" if self._scale != 1.0 else ""
