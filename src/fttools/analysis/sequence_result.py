@@ -16,6 +16,7 @@ from fttools.analysis.measures import MEASURES, joint_labels
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.target import TargetAnalysis
 from fttools.model.arm import PlanarArm
+from fttools.model.spatial import arm_from_dict
 from fttools.util import store
 from fttools.util.circle import to_degrees, to_radians
 from fttools.util.report import MarkdownTable, markdown_table
@@ -187,7 +188,7 @@ class SequenceResult:
     @classmethod
     def from_dict(cls, data: dict) -> SequenceResult:
         """The result of :meth:`to_dict`."""
-        arm = PlanarArm.from_dict(data["arm"])
+        arm = arm_from_dict(data["arm"])
         rows = data["moves"]
         names = [k for k in rows[0] if k not in ("from", "to")]
         moves = {
@@ -219,7 +220,7 @@ class SequenceResult:
         if "fttools_version" not in data:
             findings = [_as_read(f) for f in findings]
         return {
-            "arm": PlanarArm.from_dict(data["arm"]),
+            "arm": arm_from_dict(data["arm"]),
             "settings": SweepSettings.from_dict(data["settings"]),
             "measures": table(data["measures"]),
             "truth": None if data["truth"] is None else table(data["truth"]),

@@ -22,6 +22,7 @@ import numpy as np
 from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.checked import check_target
 from fttools.model.law import ControlLaw, as_control_law
+from fttools.model.spatial import arm_from_dict
 from fttools.theory.boxes import ReachabilityBoxes, bounding_boxes
 from fttools.theory.sink_scan import scan_sink_range
 from fttools.theory.sink_scan_numeric import scan_sink_range_numeric
@@ -147,7 +148,7 @@ class TargetAnalysis:
             return tuple(AngleSet.from_dict(d[str(j)]) for j in range(1, len(d) + 1))
 
         return cls(
-            arm=PlanarArm.from_dict(data["arm"]),
+            arm=arm_from_dict(data["arm"]),
             xd=array_from_json(data["xd"]),
             boxes=ReachabilityBoxes.from_dict(data["reachability"]),
             reachable=sets(data["reachable"]),

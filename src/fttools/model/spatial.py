@@ -31,14 +31,14 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.errors import SingularConfigurationError, UnreachableTargetError
-from fttools.model.arm import ONE_REDUNDANCY, cross3, require_capability
+from fttools.model.arm import ONE_REDUNDANCY, PlanarArm, cross3, require_capability
 from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
 from fttools.model.minors import signed_minors, signed_minors_derivative
 from fttools.model.so3 import so3_exp, so3_log
 from fttools.util.report import counted
 from fttools.util.validation import as_batch, joint_indices
 
-__all__ = ["SpatialArm"]
+__all__ = ["SpatialArm", "arm_from_dict"]
 
 #: The tasks of a spatial arm and their dimensions.
 SPATIAL_TASKS = {"position": 3, "pose": 6}
@@ -484,3 +484,21 @@ class SpatialArm:
         The tracer watches ``σ_min/σ_max`` along every curve instead.
         """
         return float("inf")
+
+
+def arm_from_dict(data: dict):
+    """The arm of a result's ``"arm"`` entry: a :class:`SpatialArm` or a planar arm.
+
+    A spatial arm's entry says ``"kind": "spatial"``; a planar arm's has no kind (as
+    before spatial arms), read by :meth:`~fttools.model.arm.PlanarArm.from_dict`.
+
+    Examples
+    --------
+    >>> from fttools import PlanarArm
+    >>> from fttools.model.spatial import arm_from_dict
+    >>> arm_from_dict(PlanarArm().to_dict())
+    PlanarArm(links=[1.0, 1.0, 1.0], task='position')
+    """
+    if data.get("kind") == "spatial":
+        return SpatialArm.from_dict(data)
+    return PlanarArm.from_dict(data)

@@ -24,9 +24,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PLANAR_CHAIN, PlanarArm
 from fttools.model.checked import CheckedTarget
 from fttools.model.ik3r import extrema_3r
+from fttools.model.spatial import arm_from_dict
 from fttools.theory.manifolds import (
     SelfMotion,
     SelfMotionManifold,
@@ -243,7 +244,7 @@ class ReachabilityBoxes(SequenceOf):
             k = box.get("manifold_index")
             boxes.append(ManifoldBox.from_dict(box, manifold=None if k is None else motion[k]))
         return cls(
-            arm=PlanarArm.from_dict(data["arm"]),
+            arm=arm_from_dict(data["arm"]),
             x=array_from_json(data["xd"]),
             motion=motion,
             boxes=tuple(boxes),
@@ -275,6 +276,13 @@ class ReachabilityBoxes(SequenceOf):
         from fttools.plotting import plot_reachability
 
         return plot_reachability(self, **kwargs)
+
+
+def _described(arm) -> str:
+    """An arm in a message: a planar arm by its links (and task), another by its repr."""
+    if PLANAR_CHAIN in arm.capabilities:
+        return f"links {arm.links.tolist()} ({arm.task})"
+    return repr(arm)
 
 
 def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **trace_options):
@@ -327,14 +335,12 @@ def bounding_boxes(arm: PlanarArm, x, *, motion: SelfMotion | None = None, **tra
         raise TypeError(
             f"motion must be the SelfMotion of self_motion_manifolds, got {type(motion).__name__}"
         )
-    elif not (
-        np.array_equal(motion.arm.links, arm.links) and np.allclose(motion.x, x, rtol=0, atol=1e-12)
-    ):
+    elif not (motion.arm == arm and np.allclose(motion.x, x, rtol=0, atol=1e-12)):
         # Boxes built from another target's manifolds would silently be that target's.
         raise ValueError(
-            f"motion holds the manifolds of x = {motion.x.tolist()} for links "
-            f"{motion.arm.links.tolist()}, not of x = {x.tolist()} for links "
-            f"{arm.links.tolist()}; pass self_motion_manifolds(arm, x) or omit it"
+            f"motion holds the manifolds of x = {motion.x.tolist()} for {_described(motion.arm)}, "
+            f"not of x = {x.tolist()} for {_described(arm)}; pass self_motion_manifolds(arm, x) "
+            "or omit it"
         )
     method = trace_options.get("method", "auto")
     per_joint = [

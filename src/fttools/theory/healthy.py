@@ -20,6 +20,7 @@ from fttools.engine import ode
 from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw, as_control_law
+from fttools.model.spatial import arm_from_dict
 from fttools.theory.velocities import broadcast_inputs
 from fttools.util.deprecation import renamed_keywords
 from fttools.util.store import array_from_json
@@ -96,7 +97,7 @@ class HealthyMotion:
         >>> np.array_equal(HealthyMotion.from_dict(paths.to_dict()).q, paths.q)
         True
         """
-        arm = PlanarArm.from_dict(data["arm"])
+        arm = arm_from_dict(data["arm"])
         index = array_from_json(data["singular_index"], np.int64)
         s = array_from_json(data["s"])
         samples = (*index.shape, len(s))

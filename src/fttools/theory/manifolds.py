@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.errors import SingularConfigurationError
-from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, PLANAR_CHAIN, PlanarArm
 from fttools.model.checked import target_position
 from fttools.model.ik3r import (
     EXTREMUM_DECIMALS,
@@ -41,6 +41,7 @@ from fttools.model.ik3r import (
     inverse_kinematics_3r,
     q1_extremum_angles_many,
 )
+from fttools.model.spatial import arm_from_dict
 from fttools.theory.tracing import (
     project_to_target,
     resample_polyline,
@@ -86,12 +87,15 @@ def check_self_motion_target(arm: PlanarArm, x) -> np.ndarray:
     ``x`` is one target, ``UnreachableTargetError`` if ``x`` is out of reach and
     ``SingularConfigurationError`` within :data:`CRITICAL_MARGIN` of a critical
     radius (:meth:`~fttools.model.arm.PlanarArm.critical_radii`; for the pose task
-    the wrist's distance from the base).
+    the wrist's distance from the base). A spatial arm has no closed form of its
+    singular targets: the tracer refuses a curve that meets a singularity instead.
     """
     arm.require(ONE_REDUNDANCY, "the self-motion manifolds")
     x = target_position(arm, x, "x")
     if x.ndim != 1:
         raise ValueError(f"x must be one target of shape ({arm.m},), got shape {x.shape}")
+    if PLANAR_CHAIN not in arm.capabilities:
+        return x
     r = float(np.linalg.norm(arm.positioning_point(x)))
     radii = arm.critical_radii()
     near = np.abs(radii - r) < CRITICAL_MARGIN * arm.reach
@@ -189,7 +193,7 @@ class SelfMotionManifold:
     @classmethod
     def from_dict(cls, data: dict) -> SelfMotionManifold:
         """The manifold of :meth:`to_dict`."""
-        arm = PlanarArm.from_dict(data["arm"])
+        arm = arm_from_dict(data["arm"])
         joints = (-1, arm.n)
         return cls(
             arm=arm,
@@ -244,7 +248,7 @@ class SelfMotion(SequenceOf):
         True
         """
         return cls(
-            arm=PlanarArm.from_dict(data["arm"]),
+            arm=arm_from_dict(data["arm"]),
             x=array_from_json(data["x"]),
             manifolds=tuple(SelfMotionManifold.from_dict(m) for m in data["manifolds"]),
         )

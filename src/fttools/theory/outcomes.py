@@ -17,6 +17,7 @@ import numpy as np
 
 from fttools.model.arm import PlanarArm
 from fttools.model.law import ControlLaw
+from fttools.model.spatial import arm_from_dict
 from fttools.util import store
 from fttools.util.store import array_from_json, json_array
 
@@ -248,7 +249,7 @@ class MotionResult:
         >>> np.array_equal(MotionResult.from_dict(motion.to_dict()).q_final, motion.q_final)
         True
         """
-        arm = PlanarArm.from_dict(data["arm"])
+        arm = arm_from_dict(data["arm"])
         shape = np.shape(data["outcome_code"])
         tails = {"xd": (arm.m,), "x_final": (arm.m,), "locked": (arm.n,)}
         tails.update(q0=(arm.n,), q_final=(arm.n,))
@@ -309,7 +310,7 @@ class MotionResult:
                 )
             )
         return cls(
-            arm=PlanarArm.from_dict(meta["arm"]),
+            arm=arm_from_dict(meta["arm"]),
             law=ControlLaw.from_dict(meta["law"]),
             _paths=paths,
             **{name: arrays[name] for name in _FIELDS if name in arrays or name not in _ADDED},

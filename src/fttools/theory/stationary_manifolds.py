@@ -39,6 +39,7 @@ from fttools.model.arm import CLOSED_FORM_3R, PlanarArm, cross3
 from fttools.model.checked import target_position
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
+from fttools.model.spatial import arm_from_dict
 from fttools.theory.boxes import extremum_configurations
 from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.stationary import rest_configurations
@@ -256,7 +257,7 @@ class StationaryManifolds(SequenceOf):
     @classmethod
     def from_dict(cls, data: dict) -> StationaryManifolds:
         """The manifolds of :meth:`to_dict`."""
-        arm = PlanarArm.from_dict(data["arm"])
+        arm = arm_from_dict(data["arm"])
         return cls(
             arm=arm,
             xd=array_from_json(data["xd"]),

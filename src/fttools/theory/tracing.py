@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fttools.errors import SingularConfigurationError
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PLANAR_CHAIN, PlanarArm
 from fttools.model.ik3r import extrema_3r, inverse_kinematics_3r
 from fttools.model.inverse import gram_inverse
 from fttools.util.circle import wrap
@@ -35,6 +35,7 @@ __all__ = [
     "polish_extrema",
     "project_to_target",
     "resample_polyline",
+    "sampled_seeds",
     "torus_distance",
     "trace_self_motion",
 ]
@@ -63,6 +64,12 @@ SEED_GRID = 6
 #: convergence from a basin's edge takes a handful; the rest is the margin for a start
 #: that wanders before it is caught.
 SEED_NEWTON_STEPS = 40
+#: Random starts of :func:`sampled_seeds` (a spatial arm's seeds) and their generator's seed.
+SAMPLED_STARTS = 400
+SAMPLED_SEED = 0
+#: Gauss–Newton steps of :func:`sampled_seeds` and the most a joint moves in one (radians).
+SAMPLED_STEPS = 60
+SAMPLED_MAX_MOVE = 0.5
 #: Newton steps of :func:`polish_extrema` from a bisected turning point (already within
 #: ~1e-13 of the solution: two steps reach round-off, the others confirm it).
 EXTREMUM_NEWTON_STEPS = 4
@@ -286,10 +293,13 @@ def trace_self_motion(
     """
     engine = as_choice(engine, "engine", TRACE_ENGINES)
     rng = np.random.default_rng(0) if rng is None else rng
-    # Near a critical radius the manifolds pinch to a neck ~sqrt(distance) wide.
-    r = np.linalg.norm(arm.positioning_point(x))
-    gap = float(np.min(np.abs(arm.critical_radii() - r))) / arm.reach
-    step = min(step, 0.5 * np.sqrt(gap))
+    if PLANAR_CHAIN in arm.capabilities:
+        # Near a critical radius the manifolds pinch to a neck ~sqrt(distance) wide. (A
+        # spatial arm's singular targets have no closed form: the step control below, on
+        # the turn of the direction and the length of the correction, meets a neck there.)
+        r = np.linalg.norm(arm.positioning_point(x))
+        gap = float(np.min(np.abs(arm.critical_radii() - r))) / arm.reach
+        step = min(step, 0.5 * np.sqrt(gap))
     seeds = _seeds(arm, x, rng, n_random_seeds, covering)
     remaining = np.ones(len(seeds), dtype=bool)
     curves = []
@@ -313,9 +323,11 @@ def _trace_one(arm, x, start, *, step, max_length, engine, max_turn=_MAX_TURN):
         from fttools.engine import trace_kernel
         from fttools.engine.chain import MAX_JOINTS
 
-        if arm.n > MAX_JOINTS:
+        if arm.n > MAX_JOINTS or PLANAR_CHAIN not in arm.capabilities:
             if engine == "compiled":
-                raise ValueError(f"the compiled tracer runs at most {MAX_JOINTS} joints")
+                raise ValueError(
+                    f"the compiled tracer runs planar chains of at most {MAX_JOINTS} joints"
+                )
             engine = "numpy"
     if engine == "numpy":
         (poly,) = _trace_curves(arm, x, start[None, :], step=step, max_length=max_length,
@@ -548,6 +560,37 @@ def covering_seeds(arm: PlanarArm, x, *, slices: int = SEED_SLICES, grid: int = 
     return seeds[np.sort(first)]
 
 
+def sampled_seeds(arm, x, *, count: int = SAMPLED_STARTS, rng: np.random.Generator):
+    """Configurations on ``f(q) = x`` from ``count`` random starts: the seeds of a spatial arm.
+
+    A grid covering (:func:`covering_seeds`) would take ``grid**(n − 1)`` starts a slice,
+    46 656 for seven joints; instead the starts are uniform on the torus and each moves
+    by Gauss–Newton steps ``J⁺ e``, clipped to :data:`SAMPLED_MAX_MOVE` a joint (a far
+    start takes the long way in small moves, not one leap to anywhere). A component is
+    found when one start lands on it; the tests check completeness with other starts.
+
+    Returns
+    -------
+    numpy.ndarray, shape (k, n)
+        The converged seeds (``‖x − f(q)‖ ≤ 1e-12 × reach``), angles wrapped, one copy each.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    q = rng.uniform(-np.pi, np.pi, size=(count, arm.n))
+    for _ in range(SAMPLED_STEPS):
+        error = arm.task_error(x, q)
+        done = np.linalg.norm(error, axis=-1) <= 1e-12 * arm.reach
+        if np.all(done):
+            break
+        G, ratio, _ = gram_inverse(arm.jacob(q), None, rcond=_PROJECTION_RCOND)
+        step = (G @ error[..., None])[..., 0]
+        step[(ratio < _PROJECTION_RCOND) | done] = 0.0
+        q += np.clip(step, -SAMPLED_MAX_MOVE, SAMPLED_MAX_MOVE)
+    ok = np.linalg.norm(arm.task_error(x, q), axis=-1) <= 1e-12 * arm.reach
+    seeds = wrap(q[ok])
+    _, first = np.unique(np.round(seeds, 6), axis=0, return_index=True)
+    return seeds[np.sort(first)]
+
+
 def _seeds(arm, x, rng, n_random, covering):
     seeds = []
     if CLOSED_FORM_3R in arm.capabilities and not covering:
@@ -555,8 +598,10 @@ def _seeds(arm, x, rng, n_random, covering):
         seeds.append(extrema_3r(arm, x, 0))
         q, ok = inverse_kinematics_3r(arm, x, np.array([0.0]))
         seeds.append(q[ok])
-    else:
+    elif PLANAR_CHAIN in arm.capabilities:
         seeds.append(covering_seeds(arm, x))
+    else:
+        seeds.append(sampled_seeds(arm, x, rng=np.random.default_rng(SAMPLED_SEED)))
     if n_random:
         q0 = rng.uniform(-np.pi, np.pi, size=(n_random, arm.n))
         q, ok = project_to_target(arm, q0, x)
