@@ -99,10 +99,10 @@ def test_a_spatial_positioner_has_the_planar_arms_manifolds_and_boxes():
         assert match, q1[0]
         ours = [box.interval(j + 2) for j in range(3)]
         theirs = [[b.interval(j + 1) for j in range(3)] for b in match]
-        assert any(
-            all(_same_arcs(a, c) for a, c in zip(ours, t, strict=True))
-            for t in theirs
-        ), (ours, theirs)
+        assert any(all(_same_arcs(a, c) for a, c in zip(ours, t, strict=True)) for t in theirs), (
+            ours,
+            theirs,
+        )
 
 
 def _same_arcs(a, b, tol=1e-7):
