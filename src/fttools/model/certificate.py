@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import PLANAR_CHAIN, PlanarArm
 from fttools.model.field import SINGULAR_RCOND, locked_mask
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.util.deprecation import keyword_only
@@ -139,7 +139,11 @@ def attraction_certificate(
     failed : int, sequence of int, or bool array
         Locked joints, numbered from 1, or a mask (see
         :func:`fttools.model.field.locked_mask`). Only arms with as many free joints as
-        task coordinates can be certified.
+        task coordinates can be certified, and only planar chains: the bound on the
+        Jacobian's change (:func:`jacobian_lipschitz`) and the error's dynamics
+        ``ė = −J q̇`` are theirs (a spatial pose's error, a rotation vector, moves by
+        ``ė = −A(e) ω``). A spatial arm is never certified: its motions run on to the
+        arrival test, the same outcome.
     law : ControlLaw, optional
         The control law (its weighting matters; gain and cap do not).
     rcond : float, optional
@@ -176,6 +180,8 @@ def attraction_certificate(
     locked = locked_mask(failed, arm.n, batch)
     rcond = as_positive_scalar(rcond, "rcond")
     xtol = 1e-8 * arm.reach if xtol is None else as_positive_scalar(xtol, "xtol")
+    if PLANAR_CHAIN not in arm.capabilities:
+        return np.zeros(batch, dtype=bool), q.copy()
 
     W_inv = law.weight_inverse(arm.n)
     L = np.eye(arm.n) if W_inv is None else np.linalg.cholesky(W_inv)

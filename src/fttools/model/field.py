@@ -275,9 +275,10 @@ def field_jacobian(arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = No
     """Analytic ``J̄ = ∂g/∂q`` of the failed arm's velocity field (eq. 17), shape ``(..., n, n)``.
 
     With ``B = W⁻¹Jᵀ``, ``A = J W⁻¹ Jᵀ`` and ``λ = A⁻¹ e``, ``G e = B λ`` and
-    ``∂(G e)/∂q_k = W⁻¹ H_kᵀ λ + B A⁻¹ (−j_k − (H_k W⁻¹ Jᵀ + J W⁻¹ H_kᵀ) λ)``,
-    ``H_k = ∂J/∂q_k``. Valid at any nonsingular configuration, not only at
-    rest points; the speed cap's gradient is included.
+    ``∂(G e)/∂q_k = W⁻¹ H_kᵀ λ + B A⁻¹ (∂e/∂q_k − (H_k W⁻¹ Jᵀ + J W⁻¹ H_kᵀ) λ)``,
+    ``H_k = ∂J/∂q_k``, ``∂e/∂q_k = −j_k`` (a spatial pose's orientation rows: the
+    arm's :meth:`~fttools.model.spatial.SpatialArm.error_derivative`). Valid at any
+    nonsingular configuration, not only at rest points; the speed cap's gradient is included.
 
     Examples
     --------
@@ -308,7 +309,8 @@ def field_jacobian(arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = No
     dA_lam = np.einsum("...kaj,...jb,...b->...ka", Hk, B, lam) + np.einsum(
         "...aj,ji,...kbi,...b->...ka", J, W_inv, Hk, lam
     )
-    rhs = -np.swapaxes(J, -1, -2) - dA_lam  # (..., k, m): −j_k − ∂A_k λ
+    D = arm.error_derivative(e, J)  # ∂e/∂q: −J, but for a spatial pose's orientation rows
+    rhs = np.swapaxes(D, -1, -2) - dA_lam  # (..., k, m): ∂e/∂q_k − ∂A_k λ
     term2 = np.einsum("...ia,...ab,...kb->...ik", B, A_inv, rhs)
     Dh = term1 + term2
     h = (B @ lam[..., None])[..., 0]
@@ -322,7 +324,7 @@ def field_jacobian(arm: PlanarArm, q, xd, failed, *, law: ControlLaw | None = No
     if law.max_speed is not None:
         capped = law.gain * r > law.max_speed
         with np.errstate(divide="ignore", invalid="ignore"):
-            grad = law.max_speed * np.einsum("...a,...ak->...k", S * S * e, J) / r[..., None] ** 3
+            grad = -law.max_speed * np.einsum("...a,...ak->...k", S * S * e, D) / r[..., None] ** 3
         grad = np.where(capped[..., None], grad, 0.0)
         Jbar = Jbar + h[..., :, None] * grad[..., None, :]
     return Jbar

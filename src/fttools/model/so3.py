@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["hat", "so3_exp", "so3_log"]
+__all__ = ["hat", "so3_exp", "so3_log", "so3_right_jacobian_inverse"]
 
 #: Below this angle (radians) the series of ``sin θ/θ`` and ``(1 − cos θ)/θ²`` replace the
 #: quotients, whose cancellation would cost digits: at ``θ = 1e-4`` the series' next
@@ -105,3 +105,26 @@ def so3_log(R) -> np.ndarray:
         sign = np.where(np.sum(axis * vn, axis=-1) < 0, -1.0, 1.0)
         w[near] = (sign * tn)[:, None] * axis
     return w
+
+
+def so3_right_jacobian_inverse(w) -> np.ndarray:
+    """``J_r(w)⁻¹ = I + ½[w] + (1/θ² − (1 + cos θ)/(2θ sin θ)) [w]²``, shape ``(..., 3, 3)``.
+
+    The derivative of the logarithm: where ``E = exp([w])`` moves by ``Ė = −E [ω]``
+    (``E = R_d Rᵀ`` while the tool turns at ``ω``, ``Ṙ = [ω] R``), its rotation vector
+    moves by ``ẇ = −J_r(w)⁻¹ ω``. So the pose error's derivative is
+    ``∂e_ω/∂q = −J_r(e_ω)⁻¹ J_ω`` (:meth:`fttools.model.spatial.SpatialArm.error_derivative`),
+    ``−J_ω`` only at ``e_ω = 0``. Below :data:`SMALL_ANGLE` the coefficient is its series
+    ``1/12 + θ²/720``.
+    """
+    w = np.asarray(w, dtype=np.float64)
+    theta2 = np.sum(w * w, axis=-1)
+    theta = np.sqrt(theta2)
+    small = theta < SMALL_ANGLE
+    safe = np.where(small, 1.0, theta)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exact = 1.0 / (safe * safe) - (1.0 + np.cos(safe)) / (2.0 * safe * np.sin(safe))
+    c = np.where(small, 1.0 / 12.0 + theta2 / 720.0, exact)
+    K = hat(w)
+    eye = np.broadcast_to(np.eye(3), K.shape)
+    return eye + 0.5 * K + c[..., None, None] * (K @ K)

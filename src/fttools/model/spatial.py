@@ -34,7 +34,7 @@ from fttools.errors import SingularConfigurationError, UnreachableTargetError
 from fttools.model.arm import ONE_REDUNDANCY, PlanarArm, cross3, require_capability
 from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
 from fttools.model.minors import signed_minors, signed_minors_derivative
-from fttools.model.so3 import so3_exp, so3_log
+from fttools.model.so3 import so3_exp, so3_log, so3_right_jacobian_inverse
 from fttools.util.report import counted
 from fttools.util.validation import as_batch, joint_indices
 
@@ -453,6 +453,20 @@ class SpatialArm:
             return xd - p
         rot = so3_log(so3_exp(xd[..., 3:]) @ np.swapaxes(R, -1, -2))
         return np.concatenate(np.broadcast_arrays(xd[..., :3] - p, rot), -1)
+
+    def error_derivative(self, error, J) -> np.ndarray:
+        """``∂e/∂q`` given ``e = x_d − f(q)`` and ``J`` at ``q``, shape ``(..., m, n)``.
+
+        ``−J`` in the position rows; ``−J_r(e_ω)⁻¹ J_ω`` in the orientation rows
+        (:func:`~fttools.model.so3.so3_right_jacobian_inverse`): the rotation vector of
+        ``R_d Rᵀ`` does not move as ``−ω`` away from ``e_ω = 0``. Newton on Theorem 1's
+        system, whose rest points have large errors, needs this exact derivative.
+        """
+        D = -np.array(J, dtype=np.float64)
+        if self.m == 6:
+            A = so3_right_jacobian_inverse(np.asarray(error)[..., 3:])
+            D[..., 3:, :] = A @ D[..., 3:, :]
+        return D
 
     def task_distance(self, xd, q) -> np.ndarray:
         """``‖S e‖``, shape ``(...)``: the task error's length in the controller's units."""

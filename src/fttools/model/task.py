@@ -61,6 +61,15 @@ class TaskSpace:
             error[..., 2] = wrap(error[..., 2])
         return error
 
+    def error_derivative(self, error, J) -> np.ndarray:
+        """``∂e/∂q`` given ``e`` and ``J`` at ``q``: ``−J`` (the wrapped angle moves as ``−φ``).
+
+        The spatial arm's differs in its orientation rows
+        (:meth:`fttools.model.spatial.SpatialArm.error_derivative`); code that
+        differentiates the error asks the arm.
+        """
+        return -np.asarray(J, dtype=np.float64)
+
     def task_distance(self, xd, q) -> np.ndarray:
         """``‖S e‖``, shape ``(...)``: the task error's length in the controller's units.
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.engine import ode
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PLANAR_CHAIN, PlanarArm
 from fttools.model.certificate import (
     CERTIFY_EIGEN_GAP,
     CERTIFY_MAX_CONDITION,
@@ -169,6 +169,8 @@ class ChainEngine(MotionEngine):
     def refusal(self, arm: PlanarArm, options: MotionOptions) -> str | None:
         from fttools.engine.chain import MAX_JOINTS
 
+        if PLANAR_CHAIN not in arm.capabilities:
+            return f"a spatial arm, {arm!r} (it runs planar chains; 'numpy' runs any arm)"
         if arm.n > MAX_JOINTS:
             return f"an arm of {arm.n} joints (it runs at most {MAX_JOINTS})"
         if options.record:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fttools.engine import ode
-from fttools.model.arm import CLOSED_FORM_3R, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, PLANAR_CHAIN, PlanarArm
 from fttools.model.field import SINGULAR_RCOND, VelocityField
 from fttools.model.law import ControlLaw, as_control_law
 from fttools.model.spatial import arm_from_dict
@@ -273,12 +273,13 @@ def healthy_motion(
         # numba: imported (and the kernels loaded) on first use
         from fttools.engine.chain import MAX_JOINTS
 
-        if engine == "compiled" and arm.n > MAX_JOINTS:
+        planar = PLANAR_CHAIN in arm.capabilities
+        if engine == "compiled" and not (planar and arm.n <= MAX_JOINTS):
             raise ValueError(
                 f"engine 'compiled' runs planar arms of at most {MAX_JOINTS} joints; this arm "
-                f"has {arm.n} (engine='numpy' runs any)"
+                f"is {arm!r} (engine='numpy' runs any)"
             )
-        compiled = arm.n <= MAX_JOINTS
+        compiled = planar and arm.n <= MAX_JOINTS
     if compiled and CLOSED_FORM_3R in arm.capabilities:
         # numba: imported (and its kernel loaded) on first use
         from fttools.engine import healthy_kernel

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import PLANAR_CHAIN, PlanarArm
 from fttools.model.field import locked_mask
 from fttools.theory.velocities import broadcast_inputs
 
@@ -25,7 +25,7 @@ def target_reachable(arm: PlanarArm, q, xd, failed) -> np.ndarray:
     """Whether each failed arm can still reach ``x_d`` with its locked angles (§III).
 
     The closed-form annulus of :meth:`PlanarArm.failed_workspace` per row, with
-    :data:`UNREACHABLE_MARGIN`; a healthy row, or the pose task, is True.
+    :data:`UNREACHABLE_MARGIN`; a healthy row, the pose task or a spatial arm is True.
 
     Parameters
     ----------
@@ -61,7 +61,9 @@ def reachable_rows(arm: PlanarArm, q, xd, locked) -> np.ndarray:
     """:func:`target_reachable` for flat rows already checked: ``q`` (N, n), ``xd`` (N, m),
     ``locked`` (N, n) of bool; one annulus per pattern of locked joints."""
     out = np.ones(len(q), dtype=bool)
-    if arm.task != "position" or not locked.any():
+    # The annulus is a planar positioner's; a pose, or a spatial arm, has no closed form
+    # (its motions are simulated, and end where they end).
+    if arm.task != "position" or PLANAR_CHAIN not in arm.capabilities or not locked.any():
         return out
     patterns, inverse = np.unique(locked, axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)

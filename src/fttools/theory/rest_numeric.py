@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fttools.model.arm import ONE_REDUNDANCY, PlanarArm
+from fttools.model.arm import ONE_REDUNDANCY, PLANAR_CHAIN, PlanarArm
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
 from fttools.model.minors import signed_minor, signed_minor_derivative
@@ -47,6 +47,9 @@ __all__ = [
 #: for the 4R pose arm). Newton's basins of the isolated solutions are the scale of the
 #: slice's features; the tests check that a finer grid finds no new point.
 REST_GRID = 12
+#: Starts of a spatial arm's slice (:func:`slice_starts`) and their generator's seed.
+SLICE_SAMPLES = 2000
+SLICE_SEED = 0
 #: Newton steps, each clipped to :data:`_MAX_MOVE` a joint: a start half a grid cell from
 #: a basin takes a handful, the rest is margin for starts that wander first.
 _NEWTON_STEPS = 50
@@ -70,10 +73,25 @@ NEWTON_ENGINES = ("auto", "compiled", "numpy")
 AT_TARGET = 1e-9
 
 
-def slice_starts(arm: PlanarArm, i: int, theta: float, grid: int = REST_GRID) -> np.ndarray:
-    """The covering of the slice ``qᵢ = theta``: ``grid`` angles a free joint, ``(grid**m, n)``."""
-    axis = np.linspace(-np.pi, np.pi, grid, endpoint=False) + np.pi / grid
-    free = np.stack(np.meshgrid(*[axis] * (arm.n - 1), indexing="ij"), -1).reshape(-1, arm.n - 1)
+def slice_starts(
+    arm: PlanarArm, i: int, theta: float, grid: int = REST_GRID, *, samples: int = SLICE_SAMPLES
+) -> np.ndarray:
+    """The covering of the slice ``qᵢ = theta``: Newton's starts, ``(k, n)``.
+
+    A planar chain's is the regular grid of ``grid`` angles a free joint
+    (``grid**m`` starts). A spatial arm's six free joints would make that grid
+    ``grid**6`` starts (three million at 12), so its covering is ``samples`` starts
+    uniform on the slice's torus from a fixed generator (:data:`SLICE_SEED`): a rest
+    point is found when one start falls in its Newton basin, and the tests check that
+    more starts find no new point.
+    """
+    if PLANAR_CHAIN in arm.capabilities:
+        axis = np.linspace(-np.pi, np.pi, grid, endpoint=False) + np.pi / grid
+        mesh = np.meshgrid(*[axis] * (arm.n - 1), indexing="ij")
+        free = np.stack(mesh, -1).reshape(-1, arm.n - 1)
+    else:
+        rng = np.random.default_rng(SLICE_SEED)
+        free = rng.uniform(-np.pi, np.pi, size=(samples, arm.n - 1))
     return _configurations(arm, i, theta, free)
 
 
@@ -139,7 +157,8 @@ def _erroneous_system(arm: PlanarArm, xd: np.ndarray, i: int, theta):
         # arm's null_vector_derivative would build every component and H again.
         F = np.concatenate([e - alpha[:, None] * ji, signed_minor(J, i)[:, None]], -1)
         A = np.zeros((len(z), m + 1, m + 1))
-        A[:, :m, :m] = (-J - alpha[:, None, None] * H[:, :, i, :])[:, :, free]
+        D = arm.error_derivative(e, J)  # −J, but for a spatial pose's orientation rows
+        A[:, :m, :m] = (D - alpha[:, None, None] * H[:, :, i, :])[:, :, free]
         A[:, :m, m] = -ji
         A[:, m, :m] = signed_minor_derivative(J, H, i)[:, free]
         return -F, A
@@ -192,9 +211,11 @@ def erroneous_from(
         from fttools.engine.chain import MAX_JOINTS
         from fttools.engine.rest_newton import erroneous_newton
 
-        if arm.n > MAX_JOINTS:
+        if arm.n > MAX_JOINTS or PLANAR_CHAIN not in arm.capabilities:
             if engine == "compiled":
-                raise ValueError(f"the compiled Newton runs at most {MAX_JOINTS} joints")
+                raise ValueError(
+                    f"the compiled Newton runs planar chains of at most {MAX_JOINTS} joints"
+                )
             engine = "numpy"
     if engine != "numpy":
         angles = np.ascontiguousarray(np.broadcast_to(np.asarray(theta, np.float64), len(z)))
