@@ -15,6 +15,7 @@ _NAMES = {
     "SpatialArm": "fttools.model.spatial",
     "TaskSpace": "fttools.model.task",
     "VelocityField": "fttools.model.field",
+    "arm_from_dict": "fttools.model.spatial",
     "as_control_law": "fttools.model.law",
     "attraction_certificate": "fttools.model.certificate",
     "check_target": "fttools.model.checked",
@@ -49,6 +50,7 @@ _NAMES = {
     "singular_value_ratio": "fttools.model.inverse",
     "so3_exp": "fttools.model.so3",
     "so3_log": "fttools.model.so3",
+    "so3_right_jacobian_inverse": "fttools.model.so3",
     "target_position": "fttools.model.checked",
     "two_link_ik": "fttools.model.ik3r",
 }

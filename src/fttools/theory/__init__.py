@@ -78,6 +78,7 @@ _NAMES = {
     "rest_configurations_numerical": "fttools.theory.stationary",
     "rest_point": "fttools.theory.engine_base",
     "restricted_jacobian": "fttools.theory.sinks",
+    "sampled_seeds": "fttools.theory.tracing",
     "scan_sink_range": "fttools.theory.sink_scan",
     "scan_sink_range_numeric": "fttools.theory.sink_scan_numeric",
     "section_crossing": "fttools.theory.recurrence",

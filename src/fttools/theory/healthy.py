@@ -277,7 +277,7 @@ def healthy_motion(
         if engine == "compiled" and not (planar and arm.n <= MAX_JOINTS):
             raise ValueError(
                 f"engine 'compiled' runs planar arms of at most {MAX_JOINTS} joints; this arm "
-                f"is {arm!r} (engine='numpy' runs any)"
+                f"has {arm.n}{'' if planar else ' and is spatial'} (engine='numpy' runs any)"
             )
         compiled = planar and arm.n <= MAX_JOINTS
     if compiled and CLOSED_FORM_3R in arm.capabilities:

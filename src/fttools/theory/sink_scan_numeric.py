@@ -54,6 +54,11 @@ COVERINGS = 24
 #: angle misses is continued into it from the neighbouring coverings' (the tests check
 #: that a finer covering finds the same range).
 COVERING_GRID = 8
+#: A spatial arm's covering: random starts over its six free joints (a grid of
+#: :data:`COVERING_GRID` angles a joint would be 8⁶ = 262 144). Fewer than one slice's
+#: :data:`~fttools.theory.rest_numeric.SLICE_SAMPLES` for the same reason as the grid:
+#: the neighbouring coverings' points are continued into each angle.
+COVERING_SAMPLES = 250
 #: Newton steps of a continuation step (from the neighbouring angle's points: a few).
 _CONTINUE_STEPS = 12
 #: A sample's smallest ``σ_min/σ_max`` below this, and a local minimum, is searched for a
@@ -81,8 +86,9 @@ def _distinct(keys: np.ndarray, q: np.ndarray):
 class _Slices:
     """Rest points of lock angles, batched over rows with an angle each, and the sink test."""
 
-    def __init__(self, arm, xd, i, law, grid=COVERING_GRID):
-        self.arm, self.xd, self.i, self.law, self.grid = arm, xd, i, law, grid
+    def __init__(self, arm, xd, i, law, grid=COVERING_GRID, samples=COVERING_SAMPLES):
+        self.arm, self.xd, self.i, self.law = arm, xd, i, law
+        self.grid, self.samples = grid, samples
 
     def continue_to(self, theta: np.ndarray, q: np.ndarray):
         """Newton from each row of ``q`` at its angle ``theta``: ``(q, converged)``."""
@@ -92,7 +98,7 @@ class _Slices:
 
     def covering(self, theta: np.ndarray):
         """Every rest point of each slice ``theta[k]`` from its covering: ``(k of each, q)``."""
-        starts = slice_starts(self.arm, self.i, 0.0, self.grid)
+        starts = slice_starts(self.arm, self.i, 0.0, self.grid, samples=self.samples)
         keys = np.repeat(np.arange(len(theta)), len(starts))
         q0 = np.tile(starts, (len(theta), 1))
         q, ok = erroneous_from(self.arm, self.xd, self.i, theta[keys], q0)
@@ -248,6 +254,7 @@ def scan_sink_range_numeric(
     samples: int = DEFAULT_SAMPLES,
     coverings: int = COVERINGS,
     grid: int = COVERING_GRID,
+    covering_samples: int = COVERING_SAMPLES,
     tol: float = DEFAULT_TOL,
 ) -> AngleSet:
     """The sink range of ``joint`` (numbered from 1) by continuation in the lock angle (§IV-C).
@@ -263,6 +270,9 @@ def scan_sink_range_numeric(
     samples, coverings, grid : int, optional
         The scan grid, the number of full coverings over the circle and the starts a
         free joint of each covering (see the notes).
+    covering_samples : int, optional
+        A spatial arm's starts a covering (random on the slice; ``grid`` is a planar
+        chain's, whose covering is a grid).
     tol : float, optional
         Bisection tolerance on the ends of the range, radians.
 
@@ -286,7 +296,8 @@ def scan_sink_range_numeric(
     coverings = as_int(coverings, "coverings", minimum=1)
     tol = as_positive_scalar(tol, "tol")
     grid = as_int(grid, "grid", minimum=2)
-    slices = _Slices(arm, xd, i, law, grid)
+    covering_samples = as_int(covering_samples, "covering_samples", minimum=1)
+    slices = _Slices(arm, xd, i, law, grid, covering_samples)
     step = 2 * np.pi / samples
     theta = -np.pi + step * (np.arange(samples) + 0.5)
     keys, points = _scan(slices, theta, coverings)
