@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from fttools import paper
-from fttools.model.arm import PlanarArm
+from fttools.model.arm import PLANAR_CHAIN, PlanarArm
 from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.util.circle import wrap
 from fttools.util.validation import as_int, as_real
@@ -156,6 +156,9 @@ def workspace_grid(
     >>> pose.x.shape[1], float(pose.x[0, 2])
     (3, 0.5)
     """
+    # The grid is the planar workspace's square; a spatial arm's slice is a plane through
+    # its target, not built yet (issue 29, item 4).
+    arm.require(PLANAR_CHAIN, "the workspace grid of §V")
     size = as_int(size, "grid size", minimum=MIN_GRID_SIZE)
     if arm.m == 2:
         if orientation is not None:

@@ -44,7 +44,7 @@ from fttools.analysis.procedure import trajectory_flags
 from fttools.analysis.settings import SweepSettings
 from fttools.analysis.sweep import SweepResult, grid_orientation
 from fttools.analysis.target import analyse_targets, radial_sink_ranges
-from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, PlanarArm
+from fttools.model.arm import CLOSED_FORM_3R, ONE_REDUNDANCY, PLANAR_CHAIN, PlanarArm
 from fttools.theory.sampling import self_motion_samples_many
 from fttools.util.circle import to_degrees
 from fttools.util.validation import as_angles
@@ -258,6 +258,7 @@ def initial_sweep(
     """
     settings, run = grid_options(settings, run, options, caller=initial_sweep)
     arm.require(ONE_REDUNDANCY, "the analysis for a given initial position (§V)")
+    arm.require(PLANAR_CHAIN, "the analysis for a given initial position (§V)")
     what = "position" if arm.m == 2 else "pose"
     if q0 is not None:
         q0 = as_angles(q0, "q0")

@@ -61,7 +61,7 @@ from fttools.analysis.procedure import PointFlags, point_guarantees
 from fttools.analysis.sequence_result import MOVE_COUNTS, SequenceResult, sequence_parameters
 from fttools.analysis.settings import SweepSettings, sweep_settings
 from fttools.analysis.target import TargetAnalysis, analyse_target
-from fttools.model.arm import ONE_REDUNDANCY, PlanarArm
+from fttools.model.arm import ONE_REDUNDANCY, PLANAR_CHAIN, PlanarArm
 from fttools.theory.healthy import healthy_motion
 from fttools.theory.manifolds import CRITICAL_MARGIN
 from fttools.theory.motion import simulate_motion
@@ -219,6 +219,7 @@ def analyse_sequence(
     if settings.time_budget is not None:
         raise ValueError("analyse_sequence has no time budget yet: leave time_budget None")
     arm.require(ONE_REDUNDANCY, "the analysis of a sequence of moves (§V)")
+    arm.require(PLANAR_CHAIN, "the analysis of a sequence of moves (§V)")
     path = task_path(arm, path)
     k, n, P = len(path) - 1, arm.n, settings.n_points
     if q0 is not None:

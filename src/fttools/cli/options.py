@@ -26,6 +26,7 @@ __all__ = [
     "OPTION_OF_KEYWORD",
     "Parser",
     "arm_of",
+    "arm_words",
     "arrival_tol_of",
     "common_options",
     "control_law",
@@ -38,6 +39,7 @@ __all__ = [
     "setting_kind",
     "shown_task_point",
     "shown_xd",
+    "spatial_options",
     "sweep_settings_of",
     "task_options",
     "time_budget_option",
@@ -183,11 +185,45 @@ def links_option(parser: argparse.ArgumentParser, which: str) -> None:
         "--links",
         nargs="+",
         type=float,
-        default=PAPER_LINKS,
+        default=None,
         metavar="L",
         help=f"link lengths of the planar arm, in any length unit ({which}; "
         "default: 1 1 1, the paper's arm)",
     )
+    spatial_options(parser)
+
+
+def spatial_options(parser: argparse.ArgumentParser) -> None:
+    """A spatial arm instead of ``--links``: ``--robot``, ``--urdf`` and its frames, ``--dh``."""
+    from fttools.model.robots import ROBOTS
+
+    group = parser.add_argument_group(
+        "a spatial arm (instead of --links; lengths in metres, --xd X Y Z RX RY RZ: the tool's "
+        "position and its rotation vector in degrees, in the base frame)"
+    )
+    group.add_argument(
+        "--robot",
+        choices=sorted(ROBOTS),
+        default=None,
+        help="a robot whose URDF ships with example-robot-data (panda: the Franka Panda, "
+        "fingers fixed, its tip the hand's tool centre point)",
+    )
+    group.add_argument(
+        "--urdf", default=None, metavar="PATH", help="a URDF file (read by pinocchio)"
+    )
+    group.add_argument(
+        "--base", default=None, metavar="FRAME",
+        help="with --urdf: the frame the task is expressed in (default: the world)",
+    )  # fmt: skip
+    group.add_argument(
+        "--tip", default=None, metavar="FRAME",
+        help="with --urdf (required) or --robot: the frame whose pose is the task",
+    )  # fmt: skip
+    group.add_argument(
+        "--dh", default=None, metavar="FILE",
+        help="a Denavit-Hartenberg table in TOML (fttools.model.robots.from_dh_file: "
+        "convention, one [[joint]] with a, d, alpha, offset per joint, angles in degrees)",
+    )  # fmt: skip
 
 
 def task_options(parser: argparse.ArgumentParser) -> None:
@@ -195,9 +231,10 @@ def task_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--task",
         choices=("position", "pose"),
-        default="position",
-        help="the task: the end-effector position x, y (default, the paper's), or its pose "
-        "x, y, phi (then --xd X Y PHI_DEG)",
+        default=None,
+        help="the task: the end-effector position x, y (default for --links, the paper's), or "
+        "its pose x, y, phi (then --xd X Y PHI_DEG); for a spatial arm the pose (default, "
+        "--xd X Y Z RX RY RZ) or the position (--xd X Y Z)",
     )
     parser.add_argument(
         "--orientation-scale",
@@ -210,20 +247,55 @@ def task_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _spatial_arm(args, task, scale):
+    """The spatial arm of ``--robot``, ``--urdf`` or ``--dh``, or None for a planar one."""
+    from fttools.model.robots import from_dh_file, from_urdf, robot
+
+    given = [f"--{k}" for k in ("robot", "urdf", "dh") if getattr(args, k, None) is not None]
+    if not given:
+        for k in ("base", "tip"):
+            if getattr(args, k, None) is not None:
+                raise ValueError(f"--{k} belongs to a spatial arm: give it with --urdf or --robot")
+        return None
+    if len(given) > 1:
+        raise ValueError(f"give one spatial arm: {' and '.join(given)} were both given")
+    if getattr(args, "links", None) is not None:
+        raise ValueError(f"give --links (a planar arm) or {given[0]} (a spatial arm), not both")
+    options = {"task": task, "orientation_scale": scale}
+    if args.base is not None and args.urdf is None:
+        raise ValueError("--base goes with --urdf (a named robot has its base)")
+    if args.robot is not None:
+        if args.tip is not None:
+            options["tip"] = args.tip
+        return robot(args.robot, **options)
+    if args.urdf is not None:
+        if args.tip is None:
+            raise ValueError("--urdf needs --tip FRAME: the frame whose pose is the task")
+        return from_urdf(args.urdf, base=args.base, tip=args.tip, **options)
+    if args.tip is not None:
+        raise ValueError("--tip goes with --urdf or --robot; a DH table ends at its tool")
+    return from_dh_file(args.dh, **options)
+
+
 def arm_of(args) -> PlanarArm:
-    """The arm of ``--links``, ``--task`` and ``--orientation-scale``; a bad value named so.
+    """The arm of the options (``--links`` or a spatial arm's), ``--task``, ``--orientation-scale``.
 
     Also checks ``--xd`` (and ``--xi``) against the task (``X Y``, or ``X Y PHI_DEG`` for
-    the pose task) and turns its orientation into radians for the library; the values as
-    typed stay in ``args.xd_shown`` (``args.xi_shown``) for the outputs (degrees at the
-    edges).
+    the planar pose task; ``X Y Z`` or ``X Y Z RX RY RZ`` for a spatial arm) and turns
+    its angles into radians for the library; the values as typed stay in
+    ``args.xd_shown`` (``args.xi_shown``) for the outputs (degrees at the edges).
     """
-    task = getattr(args, "task", "position")
+    task = getattr(args, "task", None)
     scale = getattr(args, "orientation_scale", None)
+    spatial = _spatial_arm(args, task or "pose", 1.0 if scale is None else scale)
+    task = task or ("pose" if spatial is not None else "position")
     if scale is not None and task != "pose":
         raise ValueError("--orientation-scale applies to --task pose only")
+    if spatial is not None:
+        return _checked_points(args, spatial)
+    links = PAPER_LINKS if getattr(args, "links", None) is None else args.links
     try:
-        arm = PlanarArm(args.links, task=task, orientation_scale=1.0 if scale is None else scale)
+        arm = PlanarArm(links, task=task, orientation_scale=1.0 if scale is None else scale)
     except ValueError as exc:
         # The library names its parameter ("links: ..."); the user typed --links.
         message = str(exc).removeprefix("links: ").removeprefix("links ")
@@ -231,27 +303,53 @@ def arm_of(args) -> PlanarArm:
             rest = message.removeprefix("orientation_scale")
             raise ValueError(f"--orientation-scale{rest}") from None
         raise ValueError(f"--links: {message}") from None
+    return _checked_points(args, arm)
+
+
+#: What ``--xd`` holds for each kind of arm and task dimension.
+_POINT_WORDS = {
+    (True, 2): "X Y", (True, 3): "X Y PHI_DEG", (False, 3): "X Y Z", (False, 6): "X Y Z RX RY RZ"
+}  # fmt: skip
+
+
+def _checked_points(args, arm):
+    """``arm``, after ``--xd``/``--xi`` are checked against its task and turned into radians."""
+    planar = isinstance(arm, PlanarArm)
     for name in ("xd", "xi"):
         point = getattr(args, name, None)
         if point is None:
             continue
         if len(point) != arm.m:
-            need = "X Y" if arm.m == 2 else "X Y PHI_DEG"
+            need = _POINT_WORDS[(planar, arm.m)]
+            kind = "" if planar else "spatial "
             raise ValueError(
-                f"--{name} needs {arm.m} values ({need}) for the {arm.task} task, got {len(point)}"
+                f"--{name} needs {arm.m} values ({need}) for the {kind}{arm.task} task, "
+                f"got {len(point)}"
             )
         setattr(args, f"{name}_shown", list(point))
-        if arm.m == 3:
+        if planar and arm.m == 3:
             setattr(args, name, [point[0], point[1], math.radians(point[2])])
+        elif arm.m == 6:
+            setattr(args, name, [*point[:3], *(math.radians(v) for v in point[3:])])
     return arm
 
 
 def shown_task_point(arm: PlanarArm, x) -> list[float]:
-    """A task point for the user: a pose's orientation in degrees, within (−180, 180]."""
+    """A task point for the user: a planar pose's orientation in degrees, within (−180, 180];
+    a spatial pose's rotation vector in degrees."""
     x = [float(v) for v in x]
-    if arm.m == 3:
+    if isinstance(arm, PlanarArm) and arm.m == 3:
         x[2] = float(to_degrees(x[2]))
+    elif arm.m == 6:
+        x[3:] = [math.degrees(v) for v in x[3:]]
     return x
+
+
+def arm_words(arm) -> str:
+    """The arm in a line of text: its links, or a spatial arm's name and joints."""
+    if isinstance(arm, PlanarArm):
+        return f"links {arm.links.tolist()}"
+    return f"{arm.name} ({arm.n} joints, the {arm.task} task; joint limits not applied)"
 
 
 def shown_xd(args) -> list[float]:

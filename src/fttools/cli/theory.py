@@ -17,6 +17,7 @@ from fttools.cli.options import (
     CLASS_LINKS,
     METHODS,
     arm_of,
+    arm_words,
     arrival_tol_of,
     common_options,
     control_law,
@@ -69,7 +70,7 @@ def add_commands(sub) -> None:
         type=float,
         required=True,
         metavar="DEG",
-        help="start configuration, where the failure occurs: one joint angle per link, in "
+        help="start configuration, where the failure occurs: one joint angle per joint, in "
         "degrees (|angle| up to ten thousand turns; give them within a turn)",
     )
     p.add_argument(
@@ -172,7 +173,7 @@ def _cmd_simulate(args) -> int:
         out = result.to_dict()
         out["outcome"] = Outcome(int(result.outcome)).name.lower()
         out["x0"] = shown_task_point(arm, arm.fkine(q0))
-        if arm.m == 3:  # a pose as the user typed it: the orientation in degrees
+        if arm.task == "pose":  # a pose as the user typed it: the orientation in degrees
             out["xd"] = shown_xd(args)
             out["x_final"] = shown_task_point(arm, result.x_final)
         out["time_budget"] = budget
@@ -191,7 +192,7 @@ def _cmd_simulate(args) -> int:
     if json_to_stdout(args):
         return print_json(document())
     locked = ", ".join(f"{j} at {args.q0[j - 1]:.2f}°" for j in args.joint) or "none"
-    print(f"arm: {arm.n} links {arm.links.tolist()}; locked joints: {locked}")
+    print(f"arm: {arm.n} joints, {arm_words(arm)}; locked joints: {locked}")
     start_x = np.array(shown_task_point(arm, arm.fkine(q0)))
     print(f"start  q = {format_vector(np.asarray(args.q0))} deg  x = {format_vector(start_x)}")
     final_x = np.array(shown_task_point(arm, result.x_final))
@@ -290,7 +291,7 @@ def _cmd_box(args) -> int:
         print_json(document())
         return finish_outputs(args, document, figure=figure)
     print(
-        f"x_d = {shown_xd(args)}{_task_words(arm)}, links {arm.links.tolist()}: "
+        f"x_d = {shown_xd(args)}{_task_words(arm)}, {arm_words(arm)}: "
         f"{counted(len(boxes), 'self-motion manifold')}; "
         "joint ranges in degrees (lo > hi wraps through 180)"
     )
@@ -312,7 +313,11 @@ def _plot_needs_3r(args, arm, what: str) -> None:
 
 def _task_words(arm) -> str:
     """`` (pose x, y, phi in degrees)`` for the pose task, nothing for the position task."""
-    return " (pose x, y, phi in degrees)" if arm.task == "pose" else ""
+    if arm.task != "pose":
+        return ""
+    if arm.m == 6:
+        return " (pose x, y, z and rotation vector rx, ry, rz in degrees)"
+    return " (pose x, y, phi in degrees)"
 
 
 def _fig1(boxes):
@@ -343,7 +348,7 @@ def _cmd_stationary(args) -> int:
         return {
             "xd": shown_xd(args),
             "task": arm.task,
-            "links": arm.links.tolist(),
+            **arm.summary_dict(),
             "joint": args.joint,
             "angle_deg": args.angle,
             "gain": law.gain,
@@ -447,7 +452,7 @@ def _numeric_sinks(args, arm) -> int:
     if args.plot is not None:
         raise ValueError(
             f"--plot: Fig. 3 needs the stationary manifolds, traced for the planar 3R arm "
-            f"only; this arm has {arm.n} links and the {arm.task} task (its sink range is "
+            f"only; this arm has {arm.n} joints and the {arm.task} task (its sink range is "
             "computed without them)"
         )
     # The scan classifies every rest point by its eigenvalues: no zero band to widen.
@@ -457,7 +462,7 @@ def _numeric_sinks(args, arm) -> int:
     def document():
         return {
             "xd": shown_xd(args),
-            "links": arm.links.tolist(),
+            **arm.summary_dict(),
             "task": arm.task,
             "joint": args.joint,
             "method": "numeric",

@@ -69,7 +69,7 @@ _CAPABILITY_NEEDS = {
         "arms with one degree of redundancy, n = m + 1 (planar: 3 links for the position "
         "task, 4 for the pose task; spatial: 4 joints for the position task, 7 for the pose task)"
     ),
-    PLANAR_CHAIN: "planar chains (the compiled kernels of fttools.engine.chain)",
+    PLANAR_CHAIN: "planar arms (a spatial arm's is not built yet)",
 }
 
 
@@ -316,6 +316,10 @@ class PlanarArm(TaskSpace):
 
     def __hash__(self) -> int:
         return hash((self._task, self._scale, tuple(self._links.tolist())))
+
+    def summary_dict(self) -> dict:
+        """The arm in a result's summary: ``{"links": [...]}`` (the CLI's JSON contract)."""
+        return {"links": self._links.tolist()}
 
     def to_dict(self) -> dict:
         """Plain-Python description for JSON (the pose task's ``orientation_scale`` with it)."""

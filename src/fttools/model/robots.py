@@ -22,7 +22,7 @@ import numpy as np
 
 from fttools.model.spatial import SpatialArm
 
-__all__ = ["RobotSpec", "example_robot_data_dir", "from_dh", "from_urdf", "robot"]
+__all__ = ["RobotSpec", "example_robot_data_dir", "from_dh", "from_dh_file", "from_urdf", "robot"]
 
 #: Where the ``example-robot-data`` wheel puts its robots, below a ``site-packages``.
 _ROBOTS_SUBDIR = Path("cmeel.prefix", "share", "example-robot-data", "robots")
@@ -82,8 +82,10 @@ def example_robot_data_dir() -> Path:
     )
 
 
-def robot(name: str, *, tool=None, **options) -> SpatialArm:
+def robot(name: str, *, tip: str | None = None, tool=None, **options) -> SpatialArm:
     """A robot of :data:`ROBOTS` by name, from its URDF (``options`` as :func:`from_urdf`'s).
+
+    ``tip`` replaces the robot's own tip frame (``panda_link8``: the Panda's flange).
 
     Examples
     --------
@@ -96,8 +98,8 @@ def robot(name: str, *, tool=None, **options) -> SpatialArm:
         raise ValueError(f"unknown robot {name!r}; known: {sorted(ROBOTS)}")
     spec = ROBOTS[name]
     return from_urdf(
-        example_robot_data_dir() / spec.urdf, base=spec.base, tip=spec.tip, tool=tool,
-        name=name, **options,
+        example_robot_data_dir() / spec.urdf, base=spec.base, tip=spec.tip if tip is None else tip,
+        tool=tool, name=name, **options,
     )  # fmt: skip
 
 
@@ -275,3 +277,77 @@ def from_dh(
         placements, np.tile([0.0, 0.0, 1.0], (n, 1)), task=task,
         orientation_scale=orientation_scale, joint_limits=joint_limits, name=name,
     )  # fmt: skip
+
+
+#: The keys of a DH file's ``[[joint]]`` (angles in degrees) and of its optional ``[tool]``.
+_DH_JOINT_KEYS = {"a", "d", "alpha", "offset", "lower", "upper"}
+_DH_TOOL_KEYS = {"xyz", "rpy"}
+
+
+def from_dh_file(path, *, name: str | None = None, **options) -> SpatialArm:
+    r"""The arm of a DH table written in TOML (angles in degrees, lengths in the arm's unit).
+
+    The file holds ``convention = "standard"`` or ``"modified"``, one ``[[joint]]`` table
+    per joint with ``a``, ``d``, ``alpha`` and optionally ``offset``, ``lower``, ``upper``
+    (the joint's limits), and optionally ``[tool]`` with ``xyz`` and ``rpy`` (roll, pitch,
+    yaw about the fixed x, y, z axes, degrees). ``options`` as :func:`from_dh`'s.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from fttools.model.robots import from_dh_file
+    >>> rows = [(0, 90), (1, 0), (1, 0), (1, 0)]
+    >>> text = 'convention = "standard"\n' + "".join(
+    ...     f"[[joint]]\na = {a}\nd = 0\nalpha = {al}\n" for a, al in rows)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "arm.toml"
+    >>> _ = path.write_text(text)
+    >>> from_dh_file(path, task="position").fkine([0, 0, 0, 0]).round(12) + 0.0
+    array([3., 0., 0.])
+    """
+    import tomllib
+
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"DH file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"DH file {path.name} is not valid TOML: {exc}") from None
+    joints = data.get("joint")
+    if not isinstance(joints, list) or not joints:
+        raise ValueError(f"DH file {path.name} has no [[joint]] tables")
+    for k, joint in enumerate(joints, start=1):
+        unknown = set(joint) - _DH_JOINT_KEYS
+        missing = {"a", "d", "alpha"} - set(joint)
+        if unknown or missing:
+            raise ValueError(
+                f"DH file {path.name}, joint {k}: "
+                + (f"unknown keys {sorted(unknown)}" if unknown else f"missing {sorted(missing)}")
+                + f" (a joint has {sorted(_DH_JOINT_KEYS)})"
+            )
+    column = {
+        key: [float(j.get(key, 0.0)) for j in joints] for key in ("a", "d", "alpha", "offset")
+    }
+    limits = [
+        [np.radians(j.get("lower", -np.inf)), np.radians(j.get("upper", np.inf))] for j in joints
+    ]
+    tool = np.eye(4)
+    if "tool" in data:
+        unknown = set(data["tool"]) - _DH_TOOL_KEYS
+        if unknown:
+            raise ValueError(f"DH file {path.name}: unknown [tool] keys {sorted(unknown)}")
+        roll, pitch, yaw = np.radians(data["tool"].get("rpy", [0.0, 0.0, 0.0]))
+        tool[:3, :3] = _rot_z(yaw)[:3, :3] @ _rot_y(pitch)[:3, :3] @ _rot_x(roll)[:3, :3]
+        tool[:3, 3] = data["tool"].get("xyz", [0.0, 0.0, 0.0])
+    return from_dh(
+        a=column["a"], d=column["d"], alpha=np.radians(column["alpha"]),
+        offset=np.radians(column["offset"]), convention=data.get("convention", "standard"),
+        tool=tool, joint_limits=limits, name=path.stem if name is None else name, **options,
+    )  # fmt: skip
+
+
+def _rot_y(beta: float) -> np.ndarray:
+    c, s = np.cos(beta), np.sin(beta)
+    T = np.eye(4)
+    T[0, 0], T[0, 2], T[2, 0], T[2, 2] = c, s, -s, c
+    return T

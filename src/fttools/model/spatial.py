@@ -258,6 +258,15 @@ class SpatialArm:
     def __hash__(self) -> int:
         return hash(self._key())
 
+    def summary_dict(self) -> dict:
+        """The arm in a result's summary: its name, joints and the limits' use (off so far)."""
+        return {
+            "robot": self._name,
+            "joints": self.n,
+            "joint_names": list(self._names),
+            "joint_limits": "off",
+        }
+
     def to_dict(self) -> dict:
         """Plain-Python description for JSON (the whole chain: a result's key names the arm)."""
         limits = [[None if not np.isfinite(v) else float(v) for v in row] for row in self._limits]

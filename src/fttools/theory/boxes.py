@@ -201,7 +201,7 @@ class ReachabilityBoxes(SequenceOf):
         """JSON-ready bounds in degrees (:meth:`ManifoldBox.summary_dict`), per manifold."""
         return {
             "xd": self.x.tolist(),
-            "links": self.arm.links.tolist(),
+            **self.arm.summary_dict(),
             "manifolds": [box.summary_dict() for box in self.boxes],
         }
 
@@ -219,7 +219,7 @@ class ReachabilityBoxes(SequenceOf):
 
         return {
             "xd": self.x.tolist(),
-            "links": self.arm.links.tolist(),
+            **self.arm.summary_dict(),
             "manifolds": [box_dict(box) for box in self.boxes],
             "arm": self.arm.to_dict(),
             "motion": self.motion.to_dict(),

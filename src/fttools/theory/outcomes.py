@@ -203,7 +203,7 @@ class MotionResult:
         from fttools.util.circle import to_degrees
 
         return {
-            "links": self.arm.links.tolist(),
+            **self.arm.summary_dict(),
             "xd": self.xd.tolist(),
             "failed_joints": [
                 (np.flatnonzero(row) + 1).tolist() for row in self.locked.reshape(-1, self.arm.n)
