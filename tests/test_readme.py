@@ -4,8 +4,8 @@ Every ``$ .venv/bin/fttools ...`` line of a console block is run (as ``python -m
 fttools``) and its output compared with the lines the README shows after it: ``...``
 inside a line stands for any text, a line of its own ``...`` for any lines, and the
 README may stop before the output does. A command shown without output must succeed
-(and, with ``--json``, print JSON). The Python block of "The library on your own arm"
-is executed as written.
+(and, with ``--json``, print JSON). Every Python block (the spatial arms' and "The
+library on your own arm") is executed as written.
 """
 
 from __future__ import annotations
@@ -82,8 +82,9 @@ def test_readme_command(arguments, shown, tmp_path):
         json.loads(proc.stdout)
 
 
-def test_readme_library_block(tmp_path):
-    (code,) = [block for block in _blocks("python") if any("import fttools" in b for b in block)]
+@pytest.mark.parametrize("index", range(len(_blocks("python"))))
+def test_readme_library_block(tmp_path, index):
+    code = _blocks("python")[index]
     proc = subprocess.run(
         [sys.executable, "-c", "\n".join(code)],
         capture_output=True,

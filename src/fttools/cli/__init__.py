@@ -37,10 +37,10 @@ def build_parser():
     parser = Parser(
         prog="fttools",
         description=(
-            "Failure-tolerance analysis of redundant planar arms with undetected "
-            "locked-joint failures (Goel, Maciejewski & Balakrishnan). Angles are in "
-            "degrees, lengths in the unit of --links, rates in 1/s; joints are numbered "
-            "from 1."
+            "Failure-tolerance analysis of redundant arms with undetected locked-joint "
+            "failures (Goel, Maciejewski & Balakrishnan): planar arms (--links) and spatial "
+            "ones (--robot, --urdf, --dh). Angles are in degrees, lengths in the unit of "
+            "--links (metres for a spatial arm), rates in 1/s; joints are numbered from 1."
         ),
     )
     parser.add_argument("--version", action="version", version=f"fttools {__version__}")

@@ -22,6 +22,7 @@ from fttools.analysis.measures import MEASURES, measure_label
 from fttools.cli.options import (
     CLASS_LINKS,
     DEFAULT_SETTINGS,
+    PAPER_LINKS,
     SETTING_OPTIONS,
     arm_of,
     law_options,
@@ -411,10 +412,9 @@ def _cmd_initial_sweep(args) -> int:
         raise ValueError("give either --xd (every initial position) or --xi / --q0, not both")
     q0 = None
     if args.q0 is not None:
-        if len(args.q0) != len(args.links):
-            raise ValueError(
-                f"--q0 needs {len(args.links)} angles, one per joint, got {len(args.q0)}"
-            )
+        n = len(PAPER_LINKS if args.links is None else args.links)
+        if len(args.q0) != n:
+            raise ValueError(f"--q0 needs {n} angles, one per joint, got {len(args.q0)}")
         as_angles(args.q0, "--q0", degrees=True)
         q0 = to_radians(args.q0)
 
