@@ -18,6 +18,7 @@ parts:
       - file: notebooks/10_report
       - file: notebooks/11_your_arm
       - file: notebooks/12_pose_arm
+      - file: notebooks/13_panda
   - caption: Reference
     chapters:
       - file: notation

@@ -23,10 +23,13 @@ Q_GOAL = np.array([0.5, -0.2, 0.0, -1.7, 0.1, 2.1, 0.3])
 #: Test angles stay this far (radians, 3°) from the range's ends: the classification of an
 #: angle next to an end is the bisection's business (1e-9 rad), not a simulation's.
 END_MARGIN = np.radians(3.0)
-#: The perturbation of a rest point (radians, per joint) and how long a motion runs (s):
-#: the Panda's slowest sinks here contract at ~0.05/s, so 400 s shrinks 1e-2 to ~1e-10.
+#: The perturbation of a rest point (radians, per joint).
 KICK = 1e-2
-HORIZON = 400.0
+#: How long a motion runs: this many time constants of the rest point's slowest mode (its
+#: eigenvalue of smallest |Re| among the attracting ones for a sink, the largest repelling
+#: one otherwise), so that a sink's motion shrinks by e^-30 and a saddle's unstable part
+#: grows by e^30 — whatever the rates (the Panda's here run from 1e-3/s to 3/s).
+TIME_CONSTANTS = 30.0
 #: A motion this far (radians) from the rest point it was kicked off has left it: it is
 #: stopped there (a saddle's motion may run on into a singular configuration, where the
 #: integration would crawl).
@@ -61,7 +64,7 @@ class PinocchioFailedArm:
         v[joint - 1] = 0.0
         return v
 
-    def run(self, q0, joint, rest):
+    def run(self, q0, joint, rest, horizon):
         """Where the motion from ``q0`` ends: back at ``rest``, or stopped once it has left."""
 
         def left(t, q):
@@ -69,7 +72,7 @@ class PinocchioFailedArm:
 
         left.terminal = True
         sol = solve_ivp(
-            lambda t, q: self.rate(q, joint), (0.0, HORIZON), q0, method="LSODA",
+            lambda t, q: self.rate(q, joint), (0.0, horizon), q0, method="LSODA",
             rtol=1e-10, atol=1e-12, events=left,
         )  # fmt: skip
         return sol.y[:, -1]
@@ -88,16 +91,14 @@ def _test_angles(angle_set):
     """One angle inside the range and one outside, each ``END_MARGIN`` from every end."""
     grid = np.radians(np.arange(-177.5, 180.0, 5.0))
     ends = np.array([a for arc in angle_set.intervals for a in arc])
-    far = [
-        t
-        for t in grid
-        if not len(ends) or np.min(np.abs(np.angle(np.exp(1j * (t - ends))))) > END_MARGIN
-    ]
-    inside = [t for t in far if angle_set.contains(t)]
-    outside = [t for t in far if not angle_set.contains(t)]
-    return inside[len(inside) // 2 : len(inside) // 2 + 1], outside[
-        len(outside) // 2 : len(outside) // 2 + 1
-    ]
+    if len(ends):
+        gaps = np.abs(np.angle(np.exp(1j * (grid[:, None] - ends[None, :]))))
+        grid = grid[np.min(gaps, axis=1) > END_MARGIN]
+    inside = [t for t in grid if angle_set.contains(t)]
+    outside = [t for t in grid if not angle_set.contains(t)]
+    return [inside[len(inside) // 2]] if inside else [], [
+        outside[len(outside) // 2]
+    ] if outside else []
 
 
 @pytest.mark.parametrize("joint", range(1, 8))
@@ -108,14 +109,15 @@ def test_the_sink_range_agrees_with_motions_simulated_by_pinocchio_and_scipy(set
     for angle in inside + outside:
         points = [p for p in rest_configurations(arm, goal, joint, angle) if not p.at_target]
         q = np.array([p.q for p in points]).reshape(-1, 7)
-        sinks = (
-            is_sink(np.linalg.eigvals(restricted_jacobian(arm, q, goal, joint))) if len(q) else []
-        )
-        assert any(sinks) == (angle in inside)
-        for q_rest, sink in zip(q, sinks, strict=True):
+        lams = np.linalg.eigvals(restricted_jacobian(arm, q, goal, joint)).reshape(-1, 6)
+        sinks = is_sink(lams)
+        # The scan's range says whether the slice has a sink; the slice's own rest points agree.
+        assert bool(np.any(sinks)) == (angle in inside), (joint, np.degrees(angle))
+        for q_rest, sink, lam in zip(q, sinks, lams, strict=True):
             kick = rng.normal(size=7) * KICK
             kick[joint - 1] = 0.0
-            end = brute.run(q_rest + kick, joint, q_rest)
+            rate = np.min(-lam.real) if sink else np.max(lam.real)
+            end = brute.run(q_rest + kick, joint, q_rest, TIME_CONSTANTS / rate)
             back = np.linalg.norm(np.angle(np.exp(1j * (end - q_rest))))
             # A sink draws the motion back; a saddle or source sends it away.
-            assert (back < 1e-6) == bool(sink), (joint, np.degrees(angle), back, sink)
+            assert (back < 1e-6) == bool(sink), (joint, np.degrees(angle), back, sink, lam)

@@ -27,6 +27,7 @@ _NAMES = {
     "field_jacobian": "fttools.model.field",
     "finite_difference_jacobian": "fttools.model.field",
     "from_dh": "fttools.model.robots",
+    "from_dh_file": "fttools.model.robots",
     "from_urdf": "fttools.model.robots",
     "generalized_inverse": "fttools.model.inverse",
     "gram_inverse": "fttools.model.inverse",

@@ -11,7 +11,8 @@ objects that have a figure draw it with their ``.plot()``, which delegates here.
 * :mod:`fttools.plotting.boxes`: bounding boxes, post-failure reachability (§III, Fig. 1);
 * :mod:`fttools.plotting.phase`: basins and rest points (§IV-B, Fig. 2), sinks (§IV-C, Fig. 3);
 * :mod:`fttools.plotting.maps`: workspace maps of the measures (§V, Fig. 4);
-* :mod:`fttools.plotting.sequence`: a task of several moves.
+* :mod:`fttools.plotting.sequence`: a task of several moves;
+* :mod:`fttools.plotting.spatial`: a spatial arm in 3-D, its manifolds in planes of two joints.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from fttools.plotting.maps import (
 )
 from fttools.plotting.phase import plot_phase_portrait, plot_sink_segments
 from fttools.plotting.sequence import plot_sequence
+from fttools.plotting.spatial import plot_manifold_projections, plot_spatial_arm
 
 __all__ = [
     "limits_around",
@@ -41,12 +43,14 @@ __all__ = [
     "plot_box_3d",
     "plot_joint_path",
     "plot_joint_path_3d",
+    "plot_manifold_projections",
     "plot_measure_difference",
     "plot_measure_map",
     "plot_phase_portrait",
     "plot_reachability",
     "plot_sequence",
     "plot_sink_segments",
+    "plot_spatial_arm",
     "plot_task_path",
     "plot_workspace_measures",
     "setup_joint_axes",
