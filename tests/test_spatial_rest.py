@@ -13,7 +13,7 @@ from fttools.model.field import (
     locked_mask,
 )
 from fttools.model.robots import robot
-from fttools.theory.rest_numeric import erroneous_from
+from fttools.theory.rest_numeric import erroneous_from, slice_starts
 from fttools.theory.stationary import rest_configurations
 from fttools.util.circle import unique_on_torus
 
@@ -91,3 +91,20 @@ def test_rest_points_solve_theorem_1_and_more_starts_find_no_new_one(panda, goal
     ratio = ft.model.inverse.gram_inverse(panda.jacob(found), None)[1]
     found = found[ratio >= ft.model.field.SINGULAR_RCOND]
     assert len(unique_on_torus(np.vstack([known, found]), tol=1e-7)) == len(known)
+
+
+@pytest.mark.parametrize(("joint", "angle"), [(4, -1.5), (1, 0.3), (6, 1.0)])
+def test_the_compiled_spatial_newton_finds_the_numpy_newtons_rest_points(panda, goal, joint, angle):
+    # The same iteration row by row (fttools.engine.spatial_newton): the same rest points
+    # from the same starts, and a row that converges in both ends at the same point to
+    # round-off (a start that wanders may take another way: 0.1 % of them here).
+    i = joint - 1
+    starts = slice_starts(panda, i, angle)
+    qn, okn = erroneous_from(panda, goal, i, angle, starts, engine="numpy")
+    qc, okc = erroneous_from(panda, goal, i, angle, starts, engine="compiled")
+    a, b = unique_on_torus(qn[okn], tol=1e-7), unique_on_torus(qc[okc], tol=1e-7)
+    assert len(a) == len(b) == len(unique_on_torus(np.vstack([a, b]), tol=1e-7))
+    both = okn & okc
+    gap = np.max(np.abs(np.angle(np.exp(1j * (qn[both] - qc[both])))), axis=-1)
+    assert np.mean(gap <= 1e-9) >= 0.99
+    assert abs(int(okn.sum()) - int(okc.sum())) <= 0.01 * len(starts)

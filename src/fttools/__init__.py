@@ -48,6 +48,8 @@ it checks (``tests/test_layering.py``):
       rest points of a lock
   ``spatial_chain``  A spatial chain of revolute joints, compiled: its frames, ``f(q)`` and
       ``J`` (eqs. 1–2)
+  ``spatial_newton``  Newton on Theorem 1's square system for a spatial chain, compiled:
+      the rest points of a lock
   ``torus``  Angles on the torus, compiled: the recurrence test's geometry, shared by the
       failed kernels
   ``trace_kernel``  The self-motion tracer of a planar chain, compiled: one closed curve

@@ -38,6 +38,8 @@ _NAMES = {
     "section_crossing": "fttools.engine.torus",
     "small_det": "fttools.engine.chain",
     "solution": "fttools.engine.dp_steps",
+    "solve_in_place": "fttools.engine.rest_newton",
+    "spatial_erroneous_newton": "fttools.engine.spatial_newton",
     "stage_state": "fttools.engine.dp_steps",
     "start_guess": "fttools.engine.dp_steps",
     "start_step": "fttools.engine.dp_steps",
@@ -58,6 +60,7 @@ _MODULES = (
     "planar3r",
     "rest_newton",
     "spatial_chain",
+    "spatial_newton",
     "torus",
     "trace_kernel",
 )

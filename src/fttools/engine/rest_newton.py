@@ -29,11 +29,11 @@ import numpy as np
 from fttools.engine.chain import chain_kinematics, gauss_eliminate, small_det
 from fttools.engine.torus import wrap
 
-__all__ = ["erroneous_newton"]
+__all__ = ["erroneous_newton", "solve_in_place"]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _solve(A, F, k, step):
+def solve_in_place(A, F, k, step):
     """``step = A⁻¹ F`` of a ``k × k`` system in place (``A``, ``F`` overwritten); ``|det A|``."""
     det = gauss_eliminate(A, F, k)
     if det == 0.0:
@@ -124,7 +124,7 @@ def erroneous_newton(
             for r in range(m):
                 A[r, m] = -J[r, i]
             A[m, m] = 0.0
-            if not _solve(A, F, size_z, step) > 1e-300:
+            if not solve_in_place(A, F, size_z, step) > 1e-300:
                 break
             size = 0.0
             finite = True

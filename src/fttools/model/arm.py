@@ -61,6 +61,11 @@ WRIST_3R = "wrist_3r"
 #: the failed motions, the healthy paths). Other arms take the numpy code beside them.
 PLANAR_CHAIN = "planar_chain"
 
+#: A spatial chain of revolute joints (every :class:`~fttools.model.spatial.SpatialArm`):
+#: its placements and axes in the compiled kernels of :mod:`fttools.engine.spatial_chain`
+#: and :mod:`fttools.engine.spatial_newton`.
+SPATIAL_CHAIN = "spatial_chain"
+
 #: What an arm must have, for each capability, in words (the one message of a refusal).
 _CAPABILITY_NEEDS = {
     CLOSED_FORM_3R: "the planar 3R positioner (3 links, the position task)",
@@ -70,6 +75,7 @@ _CAPABILITY_NEEDS = {
         "task, 4 for the pose task; spatial: 4 joints for the position task, 7 for the pose task)"
     ),
     PLANAR_CHAIN: "planar arms (a spatial arm's is not built yet)",
+    SPATIAL_CHAIN: "spatial chains of revolute joints",
 }
 
 

@@ -31,7 +31,13 @@ from __future__ import annotations
 import numpy as np
 
 from fttools.errors import SingularConfigurationError, UnreachableTargetError
-from fttools.model.arm import ONE_REDUNDANCY, PlanarArm, cross3, require_capability
+from fttools.model.arm import (
+    ONE_REDUNDANCY,
+    SPATIAL_CHAIN,
+    PlanarArm,
+    cross3,
+    require_capability,
+)
 from fttools.model.inverse import DEFAULT_RCOND, singular_value_ratio
 from fttools.model.minors import signed_minors, signed_minors_derivative
 from fttools.model.so3 import so3_exp, so3_log, so3_right_jacobian_inverse
@@ -225,8 +231,11 @@ class SpatialArm:
 
     @property
     def capabilities(self) -> frozenset[str]:
-        """:data:`~fttools.model.arm.ONE_REDUNDANCY` where ``n = m + 1``; no closed forms."""
-        return frozenset({ONE_REDUNDANCY} if self.redundancy == 1 else ())
+        """:data:`~fttools.model.arm.SPATIAL_CHAIN`, and ONE_REDUNDANCY where ``n = m + 1``."""
+        found = {SPATIAL_CHAIN}
+        if self.redundancy == 1:
+            found.add(ONE_REDUNDANCY)
+        return frozenset(found)
 
     def require(self, capability: str, what: str) -> None:
         """Refuse an analysis that needs a capability this arm lacks (one message for it)."""

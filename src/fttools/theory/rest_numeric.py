@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from fttools.model.arm import ONE_REDUNDANCY, PLANAR_CHAIN, PlanarArm
+from fttools.model.arm import ONE_REDUNDANCY, PLANAR_CHAIN, SPATIAL_CHAIN, PlanarArm
 from fttools.model.field import SINGULAR_RCOND
 from fttools.model.inverse import gram_inverse
 from fttools.model.minors import signed_minor, signed_minor_derivative
+from fttools.model.so3 import NEAR_PI, SMALL_ANGLE, so3_exp
 from fttools.util.circle import unique_on_torus, wrap
 from fttools.util.validation import as_choice
 
@@ -193,8 +194,9 @@ def erroneous_from(
 
     ``engine``: ``"numpy"`` the batched iteration here (the reference), ``"compiled"``
     the same iteration row by row in :func:`fttools.engine.rest_newton.erroneous_newton`
-    (a planar chain of up to :data:`~fttools.engine.chain.MAX_JOINTS` joints), ``"auto"``
-    (default) the compiled one where it applies. The two differ by round-off.
+    (a planar chain of up to :data:`~fttools.engine.chain.MAX_JOINTS` joints) or
+    :func:`fttools.engine.spatial_newton.spatial_erroneous_newton` (a spatial chain),
+    ``"auto"`` (default) the compiled one where it applies. They differ by round-off.
     """
     engine = as_choice(engine, "engine", NEWTON_ENGINES)
     q = np.asarray(q, dtype=np.float64).reshape(-1, arm.n)
@@ -211,13 +213,24 @@ def erroneous_from(
         from fttools.engine.chain import MAX_JOINTS
         from fttools.engine.rest_newton import erroneous_newton
 
-        if arm.n > MAX_JOINTS or PLANAR_CHAIN not in arm.capabilities:
+        if arm.n > MAX_JOINTS or not {PLANAR_CHAIN, SPATIAL_CHAIN} & arm.capabilities:
             if engine == "compiled":
                 raise ValueError(
-                    f"the compiled Newton runs planar chains of at most {MAX_JOINTS} joints"
+                    f"the compiled Newton runs planar and spatial chains of at most "
+                    f"{MAX_JOINTS} joints"
                 )
             engine = "numpy"
-    if engine != "numpy":
+    if engine != "numpy" and SPATIAL_CHAIN in arm.capabilities:
+        from fttools.engine.spatial_newton import spatial_erroneous_newton
+
+        angles = np.ascontiguousarray(np.broadcast_to(np.asarray(theta, np.float64), len(z)))
+        xd = np.asarray(xd, dtype=np.float64)
+        Rd = so3_exp(xd[3:]) if m == 6 else np.eye(3)
+        z = spatial_erroneous_newton(
+            arm.placements, arm.axes, m, i, angles, np.ascontiguousarray(xd[:3]), Rd, z, steps,
+            _MAX_MOVE, _STEP_DONE, _ROUND_OFF_BAND, SMALL_ANGLE, NEAR_PI,
+        )  # fmt: skip
+    elif engine != "numpy":
         angles = np.ascontiguousarray(np.broadcast_to(np.asarray(theta, np.float64), len(z)))
         z = erroneous_newton(arm.links.astype(np.float64), m, i, angles,
                              np.asarray(xd, dtype=np.float64), z, steps, _MAX_MOVE,
