@@ -130,3 +130,10 @@ def test_bad_spatial_input_is_one_line_exit_2(capsys, argv, message):
     status, out, err = run(capsys, *argv)
     assert status == 2 and out == ""
     assert message in err and err.count("\n") == 1, err
+
+
+def test_box_plot_draws_the_manifolds_in_planes_of_two_joints(capsys, tmp_path):
+    path = tmp_path / "panda.png"
+    status, out, _ = run(capsys, "box", *PANDA, "--plot", str(path))
+    assert status == 0 and path.stat().st_size > 10_000
+    assert "the manifolds in planes of two joints written to" in out

@@ -36,7 +36,7 @@ from fttools.cli.output import (
     json_to_stdout,
     print_json,
 )
-from fttools.model.arm import CLOSED_FORM_3R
+from fttools.model.arm import CLOSED_FORM_3R, SPATIAL_CHAIN
 from fttools.theory.boxes import bounding_boxes
 from fttools.theory.motion import simulate_motion
 from fttools.theory.options import MotionOptions
@@ -274,7 +274,9 @@ def _outcome_line(arm, result, law, stop_ball_time: float) -> str:
 def _cmd_box(args) -> int:
     check_outputs(args)
     arm = arm_of(args)
-    _plot_needs_3r(args, arm, "Fig. 1 (the boxes in the space of three joint angles)")
+    spatial = SPATIAL_CHAIN in arm.capabilities
+    if not spatial:
+        _plot_needs_3r(args, arm, "Fig. 1 (the boxes in the space of three joint angles)")
     boxes = bounding_boxes(arm, args.xd, method=METHODS[args.method])
 
     def document():
@@ -287,6 +289,8 @@ def _cmd_box(args) -> int:
         return out
 
     figure = (lambda: _fig1(boxes)) if arm.m == 2 else None
+    if spatial:
+        figure = lambda: _spatial_manifolds(boxes)  # noqa: E731
     if json_to_stdout(args):
         print_json(document())
         return finish_outputs(args, document, figure=figure)
@@ -300,7 +304,8 @@ def _cmd_box(args) -> int:
         for j, (lo, hi) in enumerate(box.bounds_deg(), start=1):
             free = "  (unconstrained)" if box.interval(j).is_full else ""
             print(f"  joint {j}: [{lo:9.4f}, {hi:9.4f}]{free}")
-    return finish_outputs(args, document, figure=figure, what="Fig. 1")
+    what = "the manifolds in planes of two joints" if spatial else "Fig. 1"
+    return finish_outputs(args, document, figure=figure, what=what)
 
 
 def _plot_needs_3r(args, arm, what: str) -> None:
@@ -318,6 +323,20 @@ def _task_words(arm) -> str:
     if arm.m == 6:
         return " (pose x, y, z and rotation vector rx, ry, rz in degrees)"
     return " (pose x, y, phi in degrees)"
+
+
+def _spatial_manifolds(boxes):
+    """A spatial arm's manifolds in planes of two joints (1-2, 3-4, 5-6)."""
+    import matplotlib.pyplot as plt
+
+    from fttools.plotting import plot_manifold_projections
+
+    fig, axes = plt.subplots(1, 3, figsize=(9.6, 3.3))
+    plot_manifold_projections(boxes.motion, pairs=((1, 2), (3, 4), (5, 6)), axes=axes)
+    axes[0].legend(fontsize=8, loc="best")
+    fig.suptitle(f"{boxes.arm.name}: the self-motion manifolds in planes of two joints")
+    fig.tight_layout()
+    return fig
 
 
 def _fig1(boxes):

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from fttools.util.circle import to_degrees
+
 __all__ = ["plot_manifold_projections", "plot_spatial_arm"]
 
 
@@ -51,7 +53,8 @@ def plot_manifold_projections(motion, pairs=((1, 2), (3, 4), (5, 6)), axes=None)
     """The manifolds of a :class:`~fttools.theory.manifolds.SelfMotion` in planes of two joints.
 
     ``pairs`` are joint numbers (from 1); one axes each (new ones when ``axes`` is
-    omitted). Angles in degrees, continuous along each curve. Returns the axes.
+    omitted). Angles in degrees on ``(-180°, 180°]``, each curve broken where it crosses
+    a seam of the torus. Returns the axes.
     """
     import matplotlib.pyplot as plt
 
@@ -60,9 +63,13 @@ def plot_manifold_projections(motion, pairs=((1, 2), (3, 4), (5, 6)), axes=None)
     axes = np.atleast_1d(axes)
     for ax, (a, b) in zip(axes, pairs, strict=True):
         for k, manifold in enumerate(motion, start=1):
-            q = np.degrees(manifold.trace)
-            ax.plot(q[:, a - 1], q[:, b - 1], lw=1.3, color=f"C{(k - 1) % 10}",
-                    label=f"manifold {k}")  # fmt: skip
-        ax.set_xlabel(f"$q_{a}$ (°, continuous)")
-        ax.set_ylabel(f"$q_{b}$ (°, continuous)")
+            q = to_degrees(manifold.trace[:, [a - 1, b - 1]])
+            # A jump of more than half a turn between neighbours is a seam, not a move.
+            seam = np.any(np.abs(np.diff(q, axis=0)) > 180.0, axis=-1)
+            q = np.insert(q, np.flatnonzero(seam) + 1, np.nan, axis=0)
+            ax.plot(q[:, 0], q[:, 1], lw=1.3, color=f"C{(k - 1) % 10}", label=f"manifold {k}")
+        ax.set_xlim(-180, 180)
+        ax.set_ylim(-180, 180)
+        ax.set_xlabel(f"$q_{a}$ (°)")
+        ax.set_ylabel(f"$q_{b}$ (°)")
     return axes
