@@ -34,6 +34,13 @@ TIME_CONSTANTS = 30.0
 #: stopped there (a saddle's motion may run on into a singular configuration, where the
 #: integration would crawl).
 LEAVE = 0.2
+#: A motion that needs more evaluations of its rate than this is reported, not waited for
+#: (the motions here take a few thousand).
+MAX_EVALUATIONS = 100_000
+
+
+class _TooLong(Exception):
+    pass
 
 
 class PinocchioFailedArm:
@@ -71,10 +78,19 @@ class PinocchioFailedArm:
             return LEAVE - np.linalg.norm(np.angle(np.exp(1j * (q - rest))))
 
         left.terminal = True
-        sol = solve_ivp(
-            lambda t, q: self.rate(q, joint), (0.0, horizon), q0, method="LSODA",
-            rtol=1e-10, atol=1e-12, events=left,
-        )  # fmt: skip
+        count = [0]
+
+        def rate(t, q):
+            count[0] += 1
+            if count[0] > MAX_EVALUATIONS:
+                raise _TooLong
+            return self.rate(q, joint)
+
+        try:
+            sol = solve_ivp(rate, (0.0, horizon), q0, method="LSODA", rtol=1e-10, atol=1e-12,
+                            events=left)  # fmt: skip
+        except _TooLong:
+            pytest.fail(f"the motion from {q0.tolist()} took over {MAX_EVALUATIONS} evaluations")
         return sol.y[:, -1]
 
 

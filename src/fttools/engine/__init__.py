@@ -44,6 +44,7 @@ _NAMES = {
     "start_guess": "fttools.engine.dp_steps",
     "start_step": "fttools.engine.dp_steps",
     "step_factor": "fttools.engine.ode",
+    "take_step": "fttools.engine.rest_newton",
     "trace_closed_curve": "fttools.engine.trace_kernel",
     "wrap": "fttools.engine.torus",
     "wrapped_difference": "fttools.engine.torus",

@@ -29,7 +29,7 @@ import numpy as np
 from fttools.engine.chain import chain_kinematics, gauss_eliminate, small_det
 from fttools.engine.torus import wrap
 
-__all__ = ["erroneous_newton", "solve_in_place"]
+__all__ = ["erroneous_newton", "solve_in_place", "take_step"]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -44,6 +44,28 @@ def solve_in_place(A, F, k, step):
             s -= A[c, b] * step[b]
         step[c] = s / A[c, c]
     return abs(det)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def take_step(z, row, step, size_z, max_move, step_done, round_off_band, previous):
+    """Add the clipped ``step`` to ``z[row]``; its size, or ``-1`` where the row stops.
+
+    The stop rules of :mod:`fttools.theory.rest_numeric`: a non-finite row, a step at
+    round-off (``≤ step_done``), or one in the round-off band no smaller than half the one
+    before (``previous``).
+    """
+    size = 0.0
+    finite = True
+    for a in range(size_z):
+        s = min(max(step[a], -max_move), max_move)
+        z[row, a] += s
+        size = max(size, abs(s))
+        finite = finite and np.isfinite(z[row, a])
+    if not finite or size <= step_done:
+        return -1.0
+    if size < round_off_band and size > 0.5 * previous:
+        return -1.0
+    return size
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -126,16 +148,8 @@ def erroneous_newton(
             A[m, m] = 0.0
             if not solve_in_place(A, F, size_z, step) > 1e-300:
                 break
-            size = 0.0
-            finite = True
-            for a in range(size_z):
-                s = min(max(step[a], -max_move), max_move)
-                z[row, a] += s
-                size = max(size, abs(s))
-                finite = finite and np.isfinite(z[row, a])
-            if not finite or size <= step_done:
+            previous = take_step(z, row, step, size_z, max_move, step_done, round_off_band,
+                                 previous)  # fmt: skip
+            if previous < 0.0:
                 break
-            if size < round_off_band and size > 0.5 * previous:
-                break
-            previous = size
     return z

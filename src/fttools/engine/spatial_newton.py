@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from fttools.engine.chain import small_det
-from fttools.engine.rest_newton import solve_in_place
+from fttools.engine.rest_newton import solve_in_place, take_step
 from fttools.engine.spatial_chain import chain_frames
 
 __all__ = ["spatial_erroneous_newton"]
@@ -205,16 +205,8 @@ def spatial_erroneous_newton(
             A[m, m] = 0.0
             if not solve_in_place(A, F, size_z, step) > 1e-300:
                 break
-            size = 0.0
-            finite = True
-            for a in range(size_z):
-                s = min(max(step[a], -max_move), max_move)
-                z[row, a] += s
-                size = max(size, abs(s))
-                finite = finite and np.isfinite(z[row, a])
-            if not finite or size <= step_done:
+            previous = take_step(z, row, step, size_z, max_move, step_done, round_off_band,
+                                 previous)  # fmt: skip
+            if previous < 0.0:
                 break
-            if size < round_off_band and size > 0.5 * previous:
-                break
-            previous = size
     return z

@@ -19,6 +19,7 @@ _NAMES = {
     "as_control_law": "fttools.model.law",
     "attraction_certificate": "fttools.model.certificate",
     "check_target": "fttools.model.checked",
+    "checked_orientation_scale": "fttools.model.arm",
     "cofactors": "fttools.model.minors",
     "critical_radii": "fttools.model.ik3r",
     "example_robot_data_dir": "fttools.model.robots",

@@ -23,7 +23,7 @@ from fttools.model.task import TaskSpace
 from fttools.util.report import counted
 from fttools.util.validation import as_batch, as_float_array, joint_indices
 
-__all__ = ["PlanarArm", "require_capability"]
+__all__ = ["PlanarArm", "checked_orientation_scale", "require_capability"]
 
 #: The largest reach (sum of the link lengths) an arm may have. The kinematics
 #: multiplies up to four lengths (|x|^2 against products of link lengths, J J^T and
@@ -77,6 +77,29 @@ _CAPABILITY_NEEDS = {
     PLANAR_CHAIN: "planar arms (a spatial arm's is not built yet)",
     SPATIAL_CHAIN: "spatial chains of revolute joints",
 }
+
+
+def checked_orientation_scale(orientation_scale, task: str) -> float:
+    """``orientation_scale`` as a float, or the ``ValueError`` every arm class gives for it.
+
+    A positive finite length (the task's length per radian of orientation), and 1 for the
+    position task, which has no orientation.
+    """
+    try:
+        scale = float(orientation_scale)
+    except (TypeError, ValueError):
+        scale = float("nan")
+    if not (np.isfinite(scale) and scale > 0):
+        raise ValueError(
+            "orientation_scale must be a positive finite length (the task's length per "
+            f"radian of orientation), got {orientation_scale!r}"
+        )
+    if task == "position" and scale != 1.0:
+        raise ValueError(
+            "orientation_scale applies to the pose task only (the position task has no "
+            f"orientation), got {orientation_scale!r} with task='position'"
+        )
+    return scale
 
 
 def require_capability(capabilities, capability: str, what: str, this_arm: str) -> None:
@@ -184,20 +207,7 @@ class PlanarArm(TaskSpace):
             raise ValueError(
                 f"a {task} task needs at least {_TASK_DIMENSIONS[task]} joints, got {links.size}"
             )
-        try:
-            scale = float(orientation_scale)
-        except (TypeError, ValueError):
-            scale = float("nan")
-        if not (np.isfinite(scale) and scale > 0):
-            raise ValueError(
-                "orientation_scale must be a positive finite length (the task's length per "
-                f"radian of orientation), got {orientation_scale!r}"
-            )
-        if task == "position" and scale != 1.0:
-            raise ValueError(
-                "orientation_scale applies to the pose task only (the position task has no "
-                f"orientation), got {orientation_scale!r} with task='position'"
-            )
+        scale = checked_orientation_scale(orientation_scale, task)
         self._links = links
         self._links.setflags(write=False)
         self._task = task

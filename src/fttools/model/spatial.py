@@ -35,6 +35,7 @@ from fttools.model.arm import (
     ONE_REDUNDANCY,
     SPATIAL_CHAIN,
     PlanarArm,
+    checked_orientation_scale,
     cross3,
     require_capability,
 )
@@ -137,20 +138,7 @@ class SpatialArm:
             raise ValueError(f"task must be one of {sorted(SPATIAL_TASKS)}, got {task!r}")
         if n < SPATIAL_TASKS[task]:
             raise ValueError(f"a {task} task needs at least {SPATIAL_TASKS[task]} joints, got {n}")
-        try:
-            scale = float(orientation_scale)
-        except (TypeError, ValueError):
-            scale = float("nan")
-        if not (np.isfinite(scale) and scale > 0):
-            raise ValueError(
-                "orientation_scale must be a positive finite length (the task's length per "
-                f"radian of orientation), got {orientation_scale!r}"
-            )
-        if task == "position" and scale != 1.0:
-            raise ValueError(
-                "orientation_scale applies to the pose task only (the position task has no "
-                f"orientation), got {orientation_scale!r} with task='position'"
-            )
+        scale = checked_orientation_scale(orientation_scale, task)
         limits = np.tile([-np.inf, np.inf], (n, 1)) if joint_limits is None else joint_limits
         limits = np.array(limits, dtype=np.float64)
         shape_ok = limits.shape == (n, 2) and not np.any(np.isnan(limits))
