@@ -14,6 +14,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
+from fttools.model.field import SINGULAR_RCOND
 from fttools.model.robots import ROBOTS, example_robot_data_dir, robot
 from fttools.theory.sink_scan_numeric import scan_sink_range_numeric
 from fttools.theory.sinks import is_sink, restricted_jacobian
@@ -34,6 +35,11 @@ TIME_CONSTANTS = 30.0
 #: stopped there (a saddle's motion may run on into a singular configuration, where the
 #: integration would crawl).
 LEAVE = 0.2
+#: Rest points whose orientation error is within this of a half turn (radians) are not
+#: simulated: there the rotation vector of R_d R^T meets the logarithm's cut, the field is
+#: discontinuous (in fttools and in pinocchio's log3 alike) and no integrator follows a
+#: motion across it; they are saddles of the failed arm's field on one side of the cut.
+NEAR_CUT = 0.05
 #: A motion that needs more evaluations of its rate than this is reported, not waited for
 #: (the motions here take a few thousand).
 MAX_EVALUATIONS = 100_000
@@ -77,7 +83,16 @@ class PinocchioFailedArm:
         def left(t, q):
             return LEAVE - np.linalg.norm(np.angle(np.exp(1j * (q - rest))))
 
-        left.terminal = True
+        def singular(t, q):
+            # fttools' singular rule (SINGULAR_RCOND): a motion drawn into a singularity of J
+            # stops there, in both; it has left the rest point.
+            J = pin.computeFrameJacobian(
+                self.model, self.data, q, self.tip, pin.LOCAL_WORLD_ALIGNED
+            )
+            s = np.linalg.svd(J, compute_uv=False)
+            return s[-1] / s[0] - SINGULAR_RCOND
+
+        left.terminal = singular.terminal = True
         count = [0]
 
         def rate(t, q):
@@ -88,7 +103,7 @@ class PinocchioFailedArm:
 
         try:
             sol = solve_ivp(rate, (0.0, horizon), q0, method="LSODA", rtol=1e-10, atol=1e-12,
-                            events=left)  # fmt: skip
+                            events=(left, singular))  # fmt: skip
         except _TooLong:
             pytest.fail(f"the motion from {q0.tolist()} took over {MAX_EVALUATIONS} evaluations")
         return sol.y[:, -1]
@@ -130,6 +145,9 @@ def test_the_sink_range_agrees_with_motions_simulated_by_pinocchio_and_scipy(set
         # The scan's range says whether the slice has a sink; the slice's own rest points agree.
         assert bool(np.any(sinks)) == (angle in inside), (joint, np.degrees(angle))
         for q_rest, sink, lam in zip(q, sinks, lams, strict=True):
+            if np.linalg.norm(brute.error(q_rest)[3:]) > np.pi - NEAR_CUT:
+                assert not sink  # a sink on the cut would be a finding of its own
+                continue
             kick = rng.normal(size=7) * KICK
             kick[joint - 1] = 0.0
             rate = np.min(-lam.real) if sink else np.max(lam.real)
