@@ -192,7 +192,9 @@ def _cmd_simulate(args) -> int:
     if json_to_stdout(args):
         return print_json(document())
     locked = ", ".join(f"{j} at {args.q0[j - 1]:.2f}°" for j in args.joint) or "none"
-    print(f"arm: {arm.n} joints, {arm_words(arm)}; locked joints: {locked}")
+    # "3 links [...]" for a planar arm (as before), its name and joints for a spatial one.
+    spatial = SPATIAL_CHAIN in arm.capabilities
+    print(f"arm: {'' if spatial else f'{arm.n} '}{arm_words(arm)}; locked joints: {locked}")
     start_x = np.array(shown_task_point(arm, arm.fkine(q0)))
     print(f"start  q = {format_vector(np.asarray(args.q0))} deg  x = {format_vector(start_x)}")
     final_x = np.array(shown_task_point(arm, result.x_final))
