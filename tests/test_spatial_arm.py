@@ -267,3 +267,22 @@ def test_bad_arms_and_targets_are_refused_by_name(panda, tmp_path, monkeypatch):
     monkeypatch.setattr("sys.path", [str(tmp_path)])
     with pytest.raises(FileNotFoundError, match="pip install example-robot-data"):
         example_robot_data_dir()
+
+
+def test_the_healthy_paths_follow_the_straight_line_of_the_pose_error(panda):
+    # fttools' nominal trajectories (eq. 6) for a spatial pose: the error to the target falls
+    # as (1 - s) e0 in all six coordinates, and the path ends on the target. Before the line
+    # was the rotation vectors' sum, which is no rotation's path: the corrector pulled the
+    # arm to another orientation.
+    from fttools.theory.healthy import healthy_motion
+
+    q0 = np.array([0.1, -0.4, 0.2, -2.0, 0.3, 1.8, 0.5])
+    target = panda.fkine(np.array([0.5, 0.1, -0.3, -1.6, -0.2, 2.2, 0.9]))
+    path = healthy_motion(panda, q0, target, n_points=11)
+    e0 = panda.task_error(target, q0)
+    along = panda.task_error(target, path.q)
+    np.testing.assert_allclose(along, (1 - path.s)[:, None] * e0, rtol=0, atol=1e-9)
+    assert panda.task_distance(target, path.q[-1]) <= 1e-9
+    line = panda.task_line(panda.fkine(q0), e0, 0.5)
+    np.testing.assert_allclose(panda.task_error(target, path.q[5]), 0.5 * e0, atol=1e-9)
+    np.testing.assert_allclose(panda.task_difference(line, path.x[5]), 0, atol=1e-9)

@@ -474,6 +474,23 @@ class SpatialArm:
             D[..., 3:, :] = A @ D[..., 3:, :]
         return D
 
+    def task_line(self, x0, d, s) -> np.ndarray:
+        """The task point a fraction ``s`` along the straight line from ``x0`` by ``d`` (eq. 6).
+
+        The position moves by ``s`` of ``d``'s position part; the orientation turns by ``s``
+        of its rotation vector about that fixed axis, ``R(s) = exp(s [d_ω]) R₀``, so the
+        error to ``x0``'s target falls as ``(1 − s) e₀`` in every coordinate (the line the
+        resolved-rate arm follows, see the module notes). Broadcast over leading axes.
+        """
+        x0, d, s = np.broadcast_arrays(
+            np.asarray(x0, np.float64), np.asarray(d, np.float64), np.asarray(s, np.float64)
+        )
+        position = x0[..., :3] + s[..., :3] * d[..., :3]
+        if self.m == 3:
+            return position
+        turned = so3_exp(s[..., 3:] * d[..., 3:]) @ so3_exp(x0[..., 3:])
+        return np.concatenate([position, so3_log(turned)], axis=-1)
+
     def task_distance(self, xd, q) -> np.ndarray:
         """``‖S e‖``, shape ``(...)``: the task error's length in the controller's units."""
         return np.linalg.norm(self.task_scale * self.task_error(xd, q), axis=-1)

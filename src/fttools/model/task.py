@@ -70,6 +70,15 @@ class TaskSpace:
         """
         return -np.asarray(J, dtype=np.float64)
 
+    def task_line(self, x0, d, s) -> np.ndarray:
+        """The task point a fraction ``s`` along the straight line from ``x0`` by ``d`` (eq. 6).
+
+        ``x0 + s d`` (the pose's angle too: it moves linearly); broadcast over leading axes.
+        A spatial pose's line turns about a fixed axis instead
+        (:meth:`fttools.model.spatial.SpatialArm.task_line`).
+        """
+        return np.asarray(x0) + np.asarray(s) * np.asarray(d)
+
     def task_distance(self, xd, q) -> np.ndarray:
         """``‖S e‖``, shape ``(...)``: the task error's length in the controller's units.
 

@@ -304,7 +304,7 @@ def healthy_motion(
 
         Q, singular_index = ode.integrate_at(velocity, q, s, rtol=rtol, atol=atol)
         # One Gauss–Newton step squares the integration error's task-space part (~rtol).
-        line = x0[:, None, :] + s[None, :, None] * d[:, None, :]
+        line = arm.task_line(x0[:, None, :], d[:, None, :], s[None, :, None])
         correction, _, bad = field.solve(Q, arm.task_error(line, Q))
         # Samples a singular trajectory did not reach repeat its last one reached.
         reached = (singular_index[:, None] < 0) | (np.arange(s.size) < singular_index[:, None])
