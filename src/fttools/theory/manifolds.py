@@ -445,7 +445,8 @@ def self_motion_manifolds(
     * ``"numeric"`` (any arm with one degree of redundancy, from its kinematics
       only): the tracer from the covering seeds
       (:func:`~fttools.theory.tracing.covering_seeds`: solutions in slices of
-      ``q₁`` and the extremum configurations of joint 1, by Newton from a grid),
+      ``q₁`` and the extremum configurations of joint 1, by Newton from a grid;
+      for a spatial arm :func:`~fttools.theory.tracing.sampled_seeds`, random starts),
       turning points refined by Newton on eqs. (8)–(9).
     * ``"trace"`` (any arm with one degree of redundancy): seeds — for the planar
       3R arm the closed-form extremum configurations of joint 1 and the

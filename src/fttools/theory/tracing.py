@@ -284,7 +284,8 @@ def trace_self_motion(
     checks them; ``step`` is reduced below the neck of a manifold that pinches
     near a critical radius. With ``covering`` (and for every arm without the 3R
     closed form) the seeds are :func:`covering_seeds` instead of the closed
-    form's: the tracer then uses the arm's kinematics only.
+    form's — for a spatial arm :func:`sampled_seeds`, random starts — and the
+    tracer then uses the arm's kinematics only.
 
     ``engine``: ``"numpy"`` the loop here (the reference), ``"compiled"`` the same
     continuation in :func:`fttools.engine.trace_kernel.trace_closed_curve` (a planar
